@@ -1,0 +1,50 @@
+//! The command line: thin wrappers that parse arguments and call the library.
+
+use clap::{Parser, Subcommand};
+
+/// autopen: learn a handwriting style from samples and write new text in it on a pen plotter.
+#[derive(Debug, Parser)]
+#[command(name = "autopen", version, about, long_about = None)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Convert or preview an ink file (native JSON) as SVG, PNG or JSON.
+    Render(RenderArgs),
+}
+
+/// Arguments of `autopen render`.
+#[derive(Debug, clap::Args)]
+pub struct RenderArgs {
+    /// Ink file (autopen-ink JSON).
+    pub input: std::path::PathBuf,
+    /// Output file; the extension picks the format (.svg, .png, .json).
+    #[arg(short, long)]
+    pub output: std::path::PathBuf,
+    /// Pen width in millimetres.
+    #[arg(long, default_value_t = 0.4)]
+    pub pen_width: f64,
+    /// Resolution of PNG output.
+    #[arg(long, default_value_t = 150.0)]
+    pub dpi: f64,
+}
+
+/// Run a parsed command line.
+pub fn run(cli: Cli) -> crate::Result<()> {
+    match cli.command {
+        Command::Render(a) => {
+            let ink = crate::ink::json::read(&a.input)?;
+            let opts = crate::render::RenderOptions {
+                pen_width: a.pen_width,
+                dpi: a.dpi,
+                ..Default::default()
+            };
+            crate::render::save(&ink, &a.output, &opts)
+        }
+    }
+}

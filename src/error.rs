@@ -1,0 +1,68 @@
+//! The crate's error type. Every error a user can cause says what was wrong and where
+//! (file and line when it came from a file); none of them is a panic.
+
+use std::path::PathBuf;
+
+/// Any error of the autopen library.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A file could not be read or written.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// What the operating system said.
+        #[source]
+        source: std::io::Error,
+    },
+    /// Input was malformed at a known place.
+    #[error("{}:{line}: {message}", file.display())]
+    Parse {
+        /// The file (or a pseudo-name such as `<stdin>`).
+        file: PathBuf,
+        /// 1-based line number (0 when the whole file is at fault).
+        line: usize,
+        /// What was wrong.
+        message: String,
+    },
+    /// A request that cannot be carried out (bad option value, missing data, ...).
+    #[error("{0}")]
+    Invalid(String),
+}
+
+impl Error {
+    /// A parse error at `file:line`.
+    pub fn parse(file: impl Into<PathBuf>, line: usize, message: impl Into<String>) -> Self {
+        Error::Parse {
+            file: file.into(),
+            line,
+            message: message.into(),
+        }
+    }
+
+    /// An I/O error on `path`.
+    pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        Error::Io {
+            path: path.into(),
+            source,
+        }
+    }
+}
+
+/// The library's result type.
+pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+/// Read a whole file as UTF-8 text, naming the file on failure.
+pub fn read_text(path: &std::path::Path) -> Result<String> {
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    String::from_utf8(bytes).map_err(|e| {
+        let upto = &e.as_bytes()[..e.utf8_error().valid_up_to()];
+        let line = upto.iter().filter(|&&b| b == b'\n').count() + 1;
+        Error::parse(path, line, "not valid UTF-8 text")
+    })
+}
+
+/// Write a file, naming it on failure.
+pub fn write_file(path: &std::path::Path, contents: impl AsRef<[u8]>) -> Result<()> {
+    std::fs::write(path, contents).map_err(|e| Error::io(path, e))
+}

@@ -1,0 +1,103 @@
+//! Turning an `Ink` into files people look at: SVG (single-line strokes for plotters and
+//! vector editors), PNG previews, and the native JSON. The format follows the extension.
+
+pub mod png;
+pub mod svg;
+
+use crate::error::{Error, Result};
+use crate::geom::{Point, Rect};
+use crate::ink::{Ink, Page};
+use std::path::Path;
+
+/// How to draw ink.
+#[derive(Clone, Debug)]
+pub struct RenderOptions {
+    /// Pen width in millimetres.
+    pub pen_width: f64,
+    /// PNG resolution, dots per inch.
+    pub dpi: f64,
+    /// Margin around the ink when it has no page of its own, mm.
+    pub margin: f64,
+}
+
+impl Default for RenderOptions {
+    fn default() -> Self {
+        RenderOptions {
+            pen_width: 0.4,
+            dpi: 150.0,
+            margin: 5.0,
+        }
+    }
+}
+
+/// The output formats, chosen by file extension.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Format {
+    /// Scalable vector graphics.
+    Svg,
+    /// Raster preview.
+    Png,
+    /// Native `autopen-ink` JSON.
+    Json,
+}
+
+impl Format {
+    /// The format a file name asks for (`None` for an unknown extension).
+    pub fn from_path(path: &Path) -> Option<Format> {
+        let ext = path.extension()?.to_str()?.to_ascii_lowercase();
+        match ext.as_str() {
+            "svg" => Some(Format::Svg),
+            "png" => Some(Format::Png),
+            "json" => Some(Format::Json),
+            _ => None,
+        }
+    }
+}
+
+/// The drawing area of an ink: its page when it has one, else its bounds plus a margin,
+/// as `(origin, page)`, the origin being the page's top-left in ink coordinates.
+pub fn canvas(ink: &Ink, margin: f64) -> (Point, Page) {
+    match ink.page {
+        Some(page) => (Point::ZERO, page),
+        None => {
+            let b: Rect = ink.bounds();
+            if b.is_empty() {
+                return (
+                    Point::ZERO,
+                    Page {
+                        width: 2.0 * margin.max(1.0),
+                        height: 2.0 * margin.max(1.0),
+                    },
+                );
+            }
+            let origin = b.min - Point::new(margin, margin);
+            (
+                origin,
+                Page {
+                    width: b.width() + 2.0 * margin,
+                    height: b.height() + 2.0 * margin,
+                },
+            )
+        }
+    }
+}
+
+/// Encode the ink in the given format.
+pub fn encode(ink: &Ink, format: Format, opts: &RenderOptions) -> Result<Vec<u8>> {
+    match format {
+        Format::Svg => Ok(svg::to_string(ink, opts).into_bytes()),
+        Format::Png => png::to_png(ink, opts),
+        Format::Json => Ok(crate::ink::json::to_string(ink).into_bytes()),
+    }
+}
+
+/// Write the ink to `path` in the format its extension names.
+pub fn save(ink: &Ink, path: &Path, opts: &RenderOptions) -> Result<()> {
+    let format = Format::from_path(path).ok_or_else(|| {
+        Error::Invalid(format!(
+            "{}: unknown output format (use .svg, .png or .json)",
+            path.display()
+        ))
+    })?;
+    crate::error::write_file(path, encode(ink, format, opts)?)
+}
