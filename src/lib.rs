@@ -12,5 +12,6 @@ pub mod error;
 pub mod geom;
 pub mod ink;
 pub mod render;
+pub mod style;
 
 pub use error::{Error, Result};

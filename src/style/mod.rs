@@ -1,0 +1,135 @@
+//! Styles: what autopen learns from a writer's samples, and the `autopen-style` file.
+//!
+//! A [`Style`] holds a morphable model per character (with allographs), the writer's start and
+//! finish groups and cursive probabilities, the learned joining trajectories with the shape
+//! parameters that preceded them, and the layout statistics. It is trained by [`train::train`]
+//! from `Ink` and saved as versioned JSON that round-trips exactly.
+
+pub mod joins;
+pub mod layout;
+pub mod letters;
+pub mod model;
+pub mod pca;
+pub mod samples;
+pub mod shape_context;
+pub mod summary;
+pub mod train;
+
+use crate::error::{Error, Result};
+use joins::{Cursive, JoinSample};
+use layout::Layout;
+use model::Variant;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// The `format` field of a style file.
+pub const FORMAT: &str = "autopen-style";
+/// The version this build reads and writes.
+pub const VERSION: u32 = 1;
+
+/// Where (part of) a style's data came from, for credit.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Source {
+    /// The writer.
+    pub writer: String,
+    /// Dataset and files.
+    pub dataset: String,
+    /// License of the data.
+    pub license: String,
+    /// Which characters of the style came from this writer.
+    pub characters: String,
+}
+
+/// The model of one character: its allographs.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CharModel {
+    /// The variants, most frequent first.
+    pub variants: Vec<Variant>,
+    /// The writer whose samples it was built from.
+    pub source: String,
+}
+
+impl CharModel {
+    /// Training instances over all variants.
+    pub fn count(&self) -> usize {
+        self.variants.iter().map(|v| v.count).sum()
+    }
+}
+
+/// A learned handwriting style.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Style {
+    /// Always [`FORMAT`].
+    pub format: String,
+    /// Always [`VERSION`] for files this build writes.
+    pub version: u32,
+    /// A short name for the style.
+    pub name: String,
+    /// The writer whose hand this is.
+    pub writer: String,
+    /// Where the data came from and under which license.
+    pub sources: Vec<Source>,
+    /// Per-character models, keyed by the character.
+    pub chars: BTreeMap<String, CharModel>,
+    /// Groups and cursive probabilities.
+    pub cursive: Cursive,
+    /// Learned joins per pair ("th"), in the order they were seen.
+    pub joins: BTreeMap<String, Vec<JoinSample>>,
+    /// Layout statistics.
+    pub layout: Layout,
+    /// How the style was trained (options and counts), for the summary.
+    pub training: train::TrainingRecord,
+}
+
+impl Style {
+    /// The model of a character, if the style has it.
+    pub fn char_model(&self, c: char) -> Option<&CharModel> {
+        self.chars.get(&c.to_string())
+    }
+
+    /// True when the style can write `c`.
+    pub fn has(&self, c: char) -> bool {
+        self.char_model(c).is_some_and(|m| !m.variants.is_empty())
+    }
+
+    /// Serialize as JSON.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string(self).unwrap_or_default()
+    }
+
+    /// Parse a style from JSON; `file` names it in errors.
+    pub fn from_json(text: &str, file: &Path) -> Result<Style> {
+        #[derive(Deserialize)]
+        struct Header {
+            format: Option<String>,
+            version: Option<u32>,
+        }
+        let json_err = |e: serde_json::Error| Error::parse(file, e.line(), e.to_string());
+        let h: Header = serde_json::from_str(text).map_err(json_err)?;
+        if h.format.as_deref() != Some(FORMAT) {
+            return Err(Error::parse(file, 0, format!("not an {FORMAT} file")));
+        }
+        if h.version != Some(VERSION) {
+            return Err(Error::parse(
+                file,
+                0,
+                format!(
+                    "style version {:?} is not supported (this autopen reads {VERSION})",
+                    h.version
+                ),
+            ));
+        }
+        serde_json::from_str(text).map_err(json_err)
+    }
+
+    /// Read a style file.
+    pub fn load(path: &Path) -> Result<Style> {
+        Style::from_json(&crate::error::read_text(path)?, path)
+    }
+
+    /// Write a style file.
+    pub fn save(&self, path: &Path) -> Result<()> {
+        crate::error::write_file(path, self.to_json())
+    }
+}

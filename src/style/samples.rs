@@ -1,0 +1,567 @@
+//! From ink to normalized training samples: every labelled character becomes an
+//! [`Instance`] in *style units* (baseline at y = 0, y down, the writer's in-word x-height = 1,
+//! x relative to the instance's centre), and every word becomes a [`WordSample`] that records
+//! which neighbours were joined, the joining trajectories, the gaps, and the baseline slope.
+//!
+//! Neither the kai words nor the kai isolated characters record a baseline (every box is
+//! shifted to its lowest point), so it is estimated: in a word, from the bottoms of the
+//! letters that rest on the baseline (a robust line fit) and the tops of x-height letters;
+//! in an isolated box, from the letter's bottom and its depth below the baseline as measured
+//! in the writer's words (or a typical depth when the letter never occurs in words).
+
+use super::letters::{Vertical, default_depth, rests_on_baseline, vertical};
+use crate::geom::polyline::bounds;
+use crate::geom::{Point, Rect};
+use crate::ink::{Hand, Ink, Segment, SegmentKind};
+use std::collections::BTreeMap;
+
+/// Where a training sample was written.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Context {
+    /// Alone in a box, in a session of the given hand.
+    Isolated(Option<Hand>),
+    /// Inside a word.
+    Word,
+}
+
+/// One character instance in style units.
+#[derive(Clone, Debug)]
+pub struct Instance {
+    /// The character.
+    pub ch: char,
+    /// Where it was written.
+    pub context: Context,
+    /// Its pen-down components in writing order (style units).
+    pub components: Vec<Vec<Point>>,
+    /// For each component, whether it was written after later letters of the word (an i-dot
+    /// or t-bar added at the end).
+    pub delayed: Vec<bool>,
+    /// Where the pen leaves the main body (end of the last component that is not delayed).
+    pub finish: Point,
+    /// Where the pen first touches.
+    pub start: Point,
+    /// Who wrote it and where it came from, for provenance.
+    pub origin: String,
+}
+
+impl Instance {
+    /// Number of pen-down components.
+    pub fn topology(&self) -> usize {
+        self.components.len()
+    }
+
+    /// Bounding box in style units.
+    pub fn bounds(&self) -> Rect {
+        bounds(self.components.iter().flatten())
+    }
+}
+
+/// One word of training ink: its letters (indices into the instance list), joins, ligature
+/// trajectories, gaps and slope.
+#[derive(Clone, Debug)]
+pub struct WordSample {
+    /// The word's text.
+    pub text: String,
+    /// Instance index of each letter, in order (`None` for characters that could not be used).
+    pub letters: Vec<Option<usize>>,
+    /// For each adjacent pair, whether it was written without lifting the pen.
+    pub joined: Vec<bool>,
+    /// For each joined pair, the joining trajectory in style units, relative to the point where
+    /// the first letter finishes; its last point is where the second letter starts.
+    pub ligatures: Vec<Option<Vec<Point>>>,
+    /// For each unjoined pair, the horizontal gap between the letters' boxes (style units).
+    pub gaps: Vec<Option<f64>>,
+    /// Baseline slope (radians, positive = rising to the right on the page).
+    pub slope: f64,
+    /// The word's x-height in millimetres.
+    pub x_height_mm: f64,
+    /// Width of the word in style units.
+    pub width: f64,
+}
+
+/// Everything extracted from the training ink.
+#[derive(Clone, Debug, Default)]
+pub struct Samples {
+    /// Every usable character instance.
+    pub instances: Vec<Instance>,
+    /// Every word with at least one usable letter.
+    pub words: Vec<WordSample>,
+    /// Median x-height of isolated-character sessions, mm (0 when there were none).
+    pub isolated_x_height_mm: f64,
+    /// Median x-height inside words, mm (0 when there were none).
+    pub word_x_height_mm: f64,
+    /// Segments that were skipped, with the reason.
+    pub skipped: Vec<String>,
+}
+
+/// The single character a segment labels, if it labels exactly one.
+fn single_char(seg: &Segment) -> Option<char> {
+    let mut it = seg.text.chars();
+    let c = it.next()?;
+    it.next().is_none().then_some(c)
+}
+
+fn median(v: &mut [f64]) -> Option<f64> {
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    Some(if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    })
+}
+
+/// Median of a list (0 for an empty one).
+pub fn median_of(mut v: Vec<f64>) -> f64 {
+    median(&mut v).unwrap_or(0.0)
+}
+
+/// A char segment of a word, with its raw geometry.
+struct RawLetter {
+    seg: usize,
+    ch: char,
+    pieces: Vec<Vec<Point>>,
+    /// Stroke index of the first point, and of the last point of each range.
+    first_stroke: usize,
+    range_end_strokes: Vec<usize>,
+    bbox: Rect,
+}
+
+/// The baseline of a word: `y = y0 + slope_k · (x − x0)` in page mm.
+#[derive(Clone, Copy, Debug)]
+struct Baseline {
+    x0: f64,
+    y0: f64,
+    /// dy/dx on the page (y down, so a rising line has negative k).
+    k: f64,
+}
+
+impl Baseline {
+    fn at(&self, x: f64) -> f64 {
+        self.y0 + self.k * (x - self.x0)
+    }
+}
+
+/// Theil–Sen line through points: median of pairwise slopes, median intercept.
+fn robust_line(points: &[(f64, f64)]) -> Option<(f64, f64)> {
+    match points.len() {
+        0 => None,
+        1 => Some((0.0, points[0].1)),
+        _ => {
+            let mut slopes = Vec::new();
+            for i in 0..points.len() {
+                for j in i + 1..points.len() {
+                    let dx = points[j].0 - points[i].0;
+                    if dx.abs() > 1e-9 {
+                        slopes.push((points[j].1 - points[i].1) / dx);
+                    }
+                }
+            }
+            let k = median(&mut slopes).unwrap_or(0.0);
+            let mut icpt: Vec<f64> = points.iter().map(|(x, y)| y - k * x).collect();
+            Some((k, median(&mut icpt).unwrap_or(0.0)))
+        }
+    }
+}
+
+/// Largest baseline slope we believe, as dy/dx (about 15°).
+const MAX_SLOPE: f64 = 0.27;
+
+/// Extract the training samples from a set of inks.
+pub fn extract(inks: &[Ink]) -> Samples {
+    let mut out = Samples::default();
+    // Pass 1: words. Raw letters per word, baselines and x-heights.
+    struct RawWord {
+        ink: usize,
+        text: String,
+        letters: Vec<RawLetter>,
+        baseline: Baseline,
+        x_height: Option<f64>,
+    }
+    let mut raw_words = Vec::new();
+    for (ii, ink) in inks.iter().enumerate() {
+        let mut by_word: BTreeMap<usize, Vec<usize>> = BTreeMap::new();
+        for (si, seg) in ink.segments.iter().enumerate() {
+            if seg.kind == SegmentKind::Char
+                && let Some(w) = seg.word
+            {
+                by_word.entry(w).or_default().push(si);
+            }
+        }
+        for (w, mut segs) in by_word {
+            segs.sort_by_key(|&s| ink.segments[s].index);
+            let mut letters = Vec::new();
+            for s in segs {
+                let seg = &ink.segments[s];
+                let Some(ch) = single_char(seg) else {
+                    out.skipped.push(format!(
+                        "{}: segment \"{}\" is not one character",
+                        source(ink),
+                        seg.text
+                    ));
+                    continue;
+                };
+                let pieces: Vec<Vec<Point>> = ink
+                    .pieces(&seg.ranges)
+                    .into_iter()
+                    .map(<[Point]>::to_vec)
+                    .collect();
+                if pieces.is_empty() {
+                    continue;
+                }
+                let bbox = bounds(pieces.iter().flatten());
+                letters.push(RawLetter {
+                    seg: s,
+                    ch,
+                    first_stroke: seg.ranges.first().map_or(0, |r| r.from.stroke),
+                    range_end_strokes: seg.ranges.iter().map(|r| r.to.stroke).collect(),
+                    pieces,
+                    bbox,
+                });
+            }
+            if letters.is_empty() {
+                continue;
+            }
+            let base_pts: Vec<(f64, f64)> = letters
+                .iter()
+                .filter(|l| rests_on_baseline(l.ch))
+                .filter_map(|l| {
+                    l.pieces
+                        .iter()
+                        .flatten()
+                        .max_by(|a, b| a.y.total_cmp(&b.y))
+                        .map(|p| (p.x, p.y))
+                })
+                .collect();
+            let (k, c) = robust_line(&base_pts).unwrap_or_else(|| {
+                // No letter rests on the baseline (e.g. "gy"): use the letters' bottoms.
+                let mut b: Vec<f64> = letters.iter().map(|l| l.bbox.max.y).collect();
+                (0.0, median(&mut b).unwrap_or(0.0))
+            });
+            let k = k.clamp(-MAX_SLOPE, MAX_SLOPE);
+            let x0 = letters
+                .iter()
+                .map(|l| l.bbox.min.x)
+                .fold(f64::INFINITY, f64::min);
+            let baseline = Baseline {
+                x0,
+                y0: c + k * x0,
+                k,
+            };
+            let mut heights: Vec<f64> = letters
+                .iter()
+                .filter(|l| vertical(l.ch) == Vertical::XHeight)
+                .map(|l| baseline.at(l.bbox.center().x) - l.bbox.min.y)
+                .filter(|h| *h > 0.0)
+                .collect();
+            let x_height = if heights.len() >= 2 {
+                median(&mut heights)
+            } else {
+                None
+            };
+            let text = ink
+                .words
+                .get(w)
+                .map_or_else(String::new, |s| s.text.clone());
+            raw_words.push(RawWord {
+                ink: ii,
+                text,
+                letters,
+                baseline,
+                x_height,
+            });
+        }
+    }
+    let word_xh = median_of(raw_words.iter().filter_map(|w| w.x_height).collect());
+    out.word_x_height_mm = word_xh;
+
+    // Pass 2: normalize word letters; measure each character's depth below the baseline.
+    let mut depth: BTreeMap<char, Vec<f64>> = BTreeMap::new();
+    for rw in &raw_words {
+        let ink = &inks[rw.ink];
+        let xh = rw.x_height.unwrap_or(word_xh);
+        if xh <= 0.0 {
+            continue;
+        }
+        let angle = rw.baseline.k.atan();
+        let origin = Point::new(rw.baseline.x0, rw.baseline.y0);
+        // Page → word frame: rotate about the baseline origin so the baseline is horizontal,
+        // then scale by the x-height.
+        let to_word = |p: Point| (p - origin).rotate(-angle) / xh;
+        let mut letters = Vec::with_capacity(rw.letters.len());
+        let mut frames = Vec::with_capacity(rw.letters.len());
+        for (li, l) in rw.letters.iter().enumerate() {
+            let comps: Vec<Vec<Point>> = l
+                .pieces
+                .iter()
+                .map(|pc| pc.iter().map(|&p| to_word(p)).collect())
+                .collect();
+            let wb = bounds(comps.iter().flatten());
+            depth.entry(l.ch).or_default().push(wb.max.y);
+            // Components written after the next letter started are delayed strokes.
+            let next_start = rw.letters.get(li + 1).map(|n| n.first_stroke);
+            let seg = &ink.segments[l.seg];
+            let mut delayed = Vec::new();
+            for r in &seg.ranges {
+                let is_delayed = next_start.is_some_and(|ns| r.from.stroke > ns);
+                for _ in ink.range_pieces(r) {
+                    delayed.push(is_delayed);
+                }
+            }
+            delayed.resize(comps.len(), false);
+            let cx = wb.center().x;
+            let shift = Point::new(cx, 0.0);
+            let local: Vec<Vec<Point>> = comps
+                .iter()
+                .map(|c| c.iter().map(|&p| p - shift).collect())
+                .collect();
+            let main_last = (0..local.len())
+                .rev()
+                .find(|&i| !delayed[i])
+                .unwrap_or(local.len() - 1);
+            let finish = *local[main_last].last().unwrap_or(&Point::ZERO);
+            let start = *local[0].first().unwrap_or(&Point::ZERO);
+            let idx = out.instances.len();
+            out.instances.push(Instance {
+                ch: l.ch,
+                context: Context::Word,
+                components: local,
+                delayed,
+                finish,
+                start,
+                origin: source(ink),
+            });
+            letters.push(Some(idx));
+            frames.push((shift, wb));
+        }
+        // Joins, ligatures and gaps between neighbours.
+        let n = rw.letters.len();
+        let mut joined = Vec::with_capacity(n.saturating_sub(1));
+        let mut ligatures = Vec::with_capacity(n.saturating_sub(1));
+        let mut gaps = Vec::with_capacity(n.saturating_sub(1));
+        for li in 0..n.saturating_sub(1) {
+            let (a, b) = (&rw.letters[li], &rw.letters[li + 1]);
+            let adjacent = ink.segments[b.seg].index == ink.segments[a.seg].index + 1;
+            // The stroke where a's main body ends: the last range that ends before b starts.
+            let a_end = a
+                .range_end_strokes
+                .iter()
+                .copied()
+                .filter(|&s| s <= b.first_stroke)
+                .max()
+                .unwrap_or(a.range_end_strokes[0]);
+            let is_joined = adjacent && a_end == b.first_stroke;
+            joined.push(is_joined);
+            let ia = letters[li].unwrap_or(0);
+            let ib = letters[li + 1].unwrap_or(0);
+            let a_finish = out.instances[ia].finish + frames[li].0;
+            let b_start = out.instances[ib].start + frames[li + 1].0;
+            if is_joined {
+                let lig_seg = ink.segments.iter().find(|s| {
+                    s.kind == SegmentKind::Ligature
+                        && s.word == ink.segments[a.seg].word
+                        && s.index == ink.segments[a.seg].index
+                });
+                let mut path = vec![Point::ZERO];
+                if let Some(ls) = lig_seg {
+                    for pc in ink.pieces(&ls.ranges) {
+                        path.extend(pc.iter().map(|&p| to_word(p) - a_finish));
+                    }
+                }
+                path.push(b_start - a_finish);
+                ligatures.push(Some(path));
+                gaps.push(None);
+            } else {
+                ligatures.push(None);
+                gaps.push(adjacent.then(|| frames[li + 1].1.min.x - frames[li].1.max.x));
+            }
+        }
+        let width = frames
+            .iter()
+            .map(|f| f.1.max.x)
+            .fold(f64::NEG_INFINITY, f64::max)
+            - frames
+                .iter()
+                .map(|f| f.1.min.x)
+                .fold(f64::INFINITY, f64::min);
+        out.words.push(WordSample {
+            text: rw.text.clone(),
+            letters,
+            joined,
+            ligatures,
+            gaps,
+            slope: -angle,
+            x_height_mm: xh,
+            width,
+        });
+    }
+    let depth: BTreeMap<char, f64> = depth
+        .into_iter()
+        .filter(|(_, v)| v.len() >= 2)
+        .map(|(c, v)| (c, median_of(v)))
+        .collect();
+
+    // Pass 3: isolated characters, session by session.
+    let mut iso_xh = Vec::new();
+    for ink in inks {
+        let isolated: Vec<(usize, char)> = ink
+            .segments
+            .iter()
+            .enumerate()
+            .filter(|(_, s)| s.kind == SegmentKind::Char && s.word.is_none())
+            .filter_map(|(i, s)| single_char(s).map(|c| (i, c)))
+            .collect();
+        if isolated.is_empty() {
+            continue;
+        }
+        let geo: Vec<(char, Vec<Vec<Point>>, Rect)> = isolated
+            .iter()
+            .filter_map(|&(i, c)| {
+                let pieces: Vec<Vec<Point>> = ink
+                    .pieces(&ink.segments[i].ranges)
+                    .into_iter()
+                    .map(<[Point]>::to_vec)
+                    .collect();
+                if pieces.is_empty() {
+                    return None;
+                }
+                let b = bounds(pieces.iter().flatten());
+                Some((c, pieces, b))
+            })
+            .collect();
+        let xh = median_of(
+            geo.iter()
+                .filter(|(c, _, _)| vertical(*c) == Vertical::XHeight)
+                .map(|(_, _, b)| b.height())
+                .filter(|h| *h > 0.0)
+                .collect(),
+        );
+        if xh <= 0.0 {
+            out.skipped.push(format!(
+                "{}: no x-height letters (a c e m n o r s u v w x z) to size the isolated characters by",
+                source(ink)
+            ));
+            continue;
+        }
+        iso_xh.push(xh);
+        for (c, pieces, b) in geo {
+            let d = depth
+                .get(&c)
+                .copied()
+                .map_or_else(|| default_depth(c), |d| d.max(0.0));
+            let baseline = b.max.y - d * xh;
+            let centre = Point::new(b.center().x, baseline);
+            let comps: Vec<Vec<Point>> = pieces
+                .iter()
+                .map(|pc| pc.iter().map(|&p| (p - centre) / xh).collect())
+                .collect();
+            let finish = *comps.last().and_then(|c| c.last()).unwrap_or(&Point::ZERO);
+            let start = *comps[0].first().unwrap_or(&Point::ZERO);
+            out.instances.push(Instance {
+                ch: c,
+                context: Context::Isolated(ink.hand),
+                delayed: vec![false; comps.len()],
+                components: comps,
+                finish,
+                start,
+                origin: source(ink),
+            });
+        }
+    }
+    out.isolated_x_height_mm = median_of(iso_xh);
+    out
+}
+
+/// A short name for where an ink came from.
+fn source(ink: &Ink) -> String {
+    match (&ink.writer, &ink.source) {
+        (Some(w), Some(s)) => format!("{w} ({s})"),
+        (Some(w), None) => w.clone(),
+        (None, Some(s)) => s.clone(),
+        (None, None) => "unnamed ink".to_string(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ink::{PointRef, Range, Span, Stroke};
+
+    /// A word "an" written on a baseline at y = 10 rising 5°, x-height 2 mm, with 'a' and 'n'
+    /// joined in one stroke, followed by an isolated 'o' in the same ink.
+    fn word_ink() -> Ink {
+        let slope = 5f64.to_radians();
+        let on_line = |x: f64, h: f64| Point::new(x, 10.0 - x * slope.tan() - h);
+        let mut pts = Vec::new();
+        // 'a': a loop from x=0..2, height 2
+        for i in 0..=20 {
+            let t = i as f64 / 20.0 * std::f64::consts::TAU;
+            pts.push(on_line(1.0 + t.cos(), 1.0 + t.sin()));
+        }
+        let a_end = pts.len() - 1;
+        // 'n': x=3..5
+        for i in 0..=20 {
+            let t = i as f64 / 20.0;
+            pts.push(on_line(
+                3.0 + 2.0 * t,
+                2.0 * (t * std::f64::consts::PI).sin(),
+            ));
+        }
+        let mut ink = Ink::new();
+        ink.strokes.push(Stroke::new(pts.clone()));
+        let n = pts.len();
+        ink.words.push(Span {
+            text: "an".into(),
+            index: 0,
+            ranges: vec![Range::whole_stroke(0, n)],
+            line: None,
+        });
+        ink.segments.push(Segment {
+            kind: SegmentKind::Char,
+            text: "a".into(),
+            index: 0,
+            ranges: vec![Range::new(PointRef::new(0, 0), PointRef::new(0, a_end))],
+            word: Some(0),
+        });
+        ink.segments.push(Segment {
+            kind: SegmentKind::Char,
+            text: "n".into(),
+            index: 1,
+            ranges: vec![Range::new(
+                PointRef::new(0, a_end + 1),
+                PointRef::new(0, n - 1),
+            )],
+            word: Some(0),
+        });
+        ink
+    }
+
+    #[test]
+    fn word_baseline_slope_and_join_are_found() {
+        let s = extract(&[word_ink()]);
+        assert_eq!(s.words.len(), 1);
+        let w = &s.words[0];
+        assert_eq!(w.joined, vec![true]);
+        assert!(
+            (w.slope - 5f64.to_radians()).abs() < 0.02,
+            "slope {}",
+            w.slope.to_degrees()
+        );
+        assert!((w.x_height_mm - 2.0).abs() < 0.1, "xh {}", w.x_height_mm);
+        // Letters are in style units: bottom near 0, top near -1.
+        let a = &s.instances[0];
+        let b = a.bounds();
+        assert!(
+            b.max.y.abs() < 0.05 && (b.min.y + 1.0).abs() < 0.05,
+            "{b:?}"
+        );
+        // The ligature runs from a's finish (x = 2 mm, mid-height) to n's start (x = 3 mm, on
+        // the baseline): half an x-height right and half down, in style units.
+        let lig = w.ligatures[0].as_ref().unwrap();
+        let end = *lig.last().unwrap();
+        assert!((end - Point::new(0.5, 0.5)).norm() < 0.06, "{end:?}");
+    }
+}

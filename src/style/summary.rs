@@ -1,0 +1,142 @@
+//! The human-readable summary of a style, printed by `autopen train` and `autopen style show`.
+
+use super::Style;
+use super::model::Origin;
+use std::fmt::Write;
+
+/// The 100 most frequent letter pairs of English text, most frequent first (order after
+/// published bigram counts of large English corpora), used to report pair coverage.
+pub const COMMON_PAIRS: [&str; 100] = [
+    "th", "he", "in", "er", "an", "re", "on", "at", "en", "nd", "ti", "es", "or", "te", "of", "ed",
+    "is", "it", "al", "ar", "st", "to", "nt", "ng", "se", "ha", "as", "ou", "io", "le", "ve", "co",
+    "me", "de", "hi", "ri", "ro", "ic", "ne", "ea", "ra", "ce", "li", "ch", "ll", "be", "ma", "si",
+    "om", "ur", "ca", "el", "ta", "la", "ns", "di", "fo", "ho", "pe", "ec", "pr", "no", "ct", "us",
+    "ac", "ot", "il", "tr", "ly", "nc", "et", "ut", "ss", "so", "rs", "un", "lo", "wa", "ge", "ie",
+    "wh", "ee", "wi", "em", "ad", "ol", "rt", "po", "we", "na", "ul", "ni", "ts", "mo", "ow", "pa",
+    "im", "mi", "ai", "sh",
+];
+
+fn origin_name(o: Origin) -> &'static str {
+    match o {
+        Origin::Word => "word",
+        Origin::Printed => "printed",
+        Origin::Cursive => "cursive",
+        Origin::Isolated => "isolated",
+    }
+}
+
+/// Count how many of `set` the style models.
+fn coverage(style: &Style, set: impl Iterator<Item = char>) -> (usize, usize) {
+    let mut have = 0;
+    let mut all = 0;
+    for c in set {
+        all += 1;
+        if style.has(c) {
+            have += 1;
+        }
+    }
+    (have, all)
+}
+
+/// The summary text.
+pub fn summary(style: &Style) -> String {
+    let mut s = String::new();
+    let t = &style.training;
+    let _ = writeln!(s, "style \"{}\" (writer {})", style.name, style.writer);
+    for src in &style.sources {
+        let _ = writeln!(
+            s,
+            "  data: {} — {} [{}], characters: {}",
+            src.writer, src.dataset, src.license, src.characters
+        );
+    }
+    let (lo, lo_all) = coverage(style, 'a'..='z');
+    let (up, up_all) = coverage(style, 'A'..='Z');
+    let (dg, dg_all) = coverage(style, '0'..='9');
+    let _ = writeln!(
+        s,
+        "characters modelled: {} (a-z {lo}/{lo_all}, A-Z {up}/{up_all}, 0-9 {dg}/{dg_all}, other {})",
+        style.chars.len(),
+        style
+            .chars
+            .keys()
+            .filter(|c| !c.chars().all(|c| c.is_ascii_alphanumeric()))
+            .count()
+    );
+    let _ = writeln!(
+        s,
+        "samples: {} ({} isolated, {} in {} words); hand: {:?}",
+        t.isolated + t.in_words,
+        t.isolated,
+        t.in_words,
+        t.words,
+        t.hand
+    );
+    let l = &style.layout;
+    let _ = writeln!(
+        s,
+        "x-height: {:.2} mm in words, {:.2} mm isolated; ascender {:.2}, descender {:.2}, capital {:.2} x-heights; slant {:.1}°",
+        l.x_height_mm, l.isolated_x_height_mm, l.ascender, l.descender, l.capital, l.slant_deg
+    );
+    let _ = writeln!(
+        s,
+        "spacing: letter gap {:.2} ± {:.2}, word space {:.2}{} x-heights; word slope {:.1}° ± {:.1}°",
+        l.letter_gap.mean,
+        l.letter_gap.sd,
+        l.word_space.mean,
+        if l.word_space.n == 0 {
+            " (default)"
+        } else {
+            ""
+        },
+        l.word_slope_deg.mean,
+        l.word_slope_deg.sd
+    );
+    let share = if t.adjacent_pairs > 0 {
+        100.0 * t.joined_pairs as f64 / t.adjacent_pairs as f64
+    } else {
+        0.0
+    };
+    let _ = writeln!(
+        s,
+        "joins: {} of {} adjacent letter pairs written joined ({share:.0}%), {} distinct pairs joined, {} with learned trajectories",
+        t.joined_pairs,
+        t.adjacent_pairs,
+        style.cursive.joined_pairs(),
+        style.joins.len()
+    );
+    let seen = COMMON_PAIRS
+        .iter()
+        .filter(|p| style.cursive.pairs.contains_key(**p))
+        .count();
+    let joined = COMMON_PAIRS
+        .iter()
+        .filter(|p| style.cursive.pairs.get(**p).is_some_and(|c| c.joined > 0))
+        .count();
+    let _ = writeln!(
+        s,
+        "pair coverage: {seen} of the 100 most common English letter pairs seen in words, {joined} of them joined"
+    );
+    let _ = writeln!(
+        s,
+        "per character: variants as origin×samples N=<control points per component> r=<modes> (<variance explained>)"
+    );
+    for (c, m) in &style.chars {
+        let mut line = format!("  {c}:");
+        for v in &m.variants {
+            let n: Vec<String> = v.ctrl_counts.iter().map(usize::to_string).collect();
+            let _ = write!(
+                line,
+                " {}×{} N={} r={} ({:.0}%);",
+                origin_name(v.origin),
+                v.count,
+                n.join("+"),
+                v.modes_kept(),
+                100.0 * v.explained
+            );
+        }
+        line.pop();
+        let _ = writeln!(s, "{line}");
+    }
+    s
+}
