@@ -13,5 +13,6 @@ pub mod geom;
 pub mod ink;
 pub mod render;
 pub mod style;
+pub mod synth;
 
 pub use error::{Error, Result};

@@ -13,6 +13,12 @@ pub struct Rect {
     pub max: Point,
 }
 
+impl Default for Rect {
+    fn default() -> Self {
+        Rect::EMPTY
+    }
+}
+
 impl Rect {
     /// The empty rectangle: extending it with a point gives that point.
     pub const EMPTY: Rect = Rect {

@@ -1,0 +1,93 @@
+//! One new character shape from its morphable model (Chen et al. 2015, Eq. 6):
+//! `ĉ = c_ref + μ + Φ_r α̂`, `α̂ = α + δ`, `δ_j ~ N(0, √λ_j / 3)`, where `α` is the shape
+//! parameter vector of one of the writer's own instances (chosen at random) — so the new
+//! shape stays inside the writer's variation without ever copying a sample.
+
+use crate::geom::{BSpline, Point};
+use crate::style::model::{Origin, Variant};
+use crate::style::{CharModel, Style};
+use rand::{Rng, RngExt};
+use rand_distr::{Distribution, Normal};
+
+/// A sampled character: which variant, its shape parameters, and its control points
+/// (style units: baseline y = 0, x-height 1, y down, x relative to the instance's centre).
+#[derive(Clone, Debug)]
+pub struct Glyph {
+    /// The character.
+    pub ch: char,
+    /// Index of the variant in the character model.
+    pub variant: usize,
+    /// Shape parameters α̂.
+    pub alpha: Vec<f64>,
+    /// Control points, all components concatenated.
+    pub ctrl: Vec<Point>,
+}
+
+/// Where a glyph will be used: variants written inside words are preferred for words.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Use {
+    /// A letter inside a word of two or more characters.
+    InWord,
+    /// A character standing alone.
+    Alone,
+}
+
+/// Pick a variant with the writer's own frequency, among those that suit the use.
+pub fn choose_variant<R: Rng + ?Sized>(model: &CharModel, usage: Use, rng: &mut R) -> usize {
+    let suits = |v: &Variant| match usage {
+        Use::InWord => v.origin == Origin::Word,
+        Use::Alone => true,
+    };
+    let pool: Vec<usize> = if model.variants.iter().any(suits) {
+        (0..model.variants.len()).filter(|&i| suits(&model.variants[i])).collect()
+    } else {
+        (0..model.variants.len()).collect()
+    };
+    let total: usize = pool.iter().map(|&i| model.variants[i].count.max(1)).sum();
+    let mut pick = rng.random_range(0..total.max(1));
+    for &i in &pool {
+        let w = model.variants[i].count.max(1);
+        if pick < w {
+            return i;
+        }
+        pick -= w;
+    }
+    pool.first().copied().unwrap_or(0)
+}
+
+/// Sample shape parameters for a variant: a random instance's α plus δ ~ N(0, √λ/3).
+pub fn sample_alpha<R: Rng + ?Sized>(v: &Variant, rng: &mut R) -> Vec<f64> {
+    let base: Vec<f64> = if v.coords.is_empty() {
+        vec![0.0; v.modes.len()]
+    } else {
+        v.coords[rng.random_range(0..v.coords.len())].clone()
+    };
+    base.iter()
+        .zip(&v.variances)
+        .map(|(a, lambda)| {
+            let sd = lambda.max(0.0).sqrt() / 3.0;
+            let d = Normal::new(0.0, sd).map_or(0.0, |n| n.sample(rng));
+            a + d
+        })
+        .collect()
+}
+
+/// Sample a new glyph of `ch` from the style (None when the style lacks it).
+pub fn sample<R: Rng + ?Sized>(style: &Style, ch: char, usage: Use, rng: &mut R) -> Option<Glyph> {
+    let model = style.char_model(ch)?;
+    if model.variants.is_empty() {
+        return None;
+    }
+    let variant = choose_variant(model, usage, rng);
+    let v = &model.variants[variant];
+    let alpha = sample_alpha(v, rng);
+    let ctrl = v.control_points(&alpha);
+    Some(Glyph { ch, variant, alpha, ctrl })
+}
+
+impl Glyph {
+    /// The glyph's splines, one per pen-down component.
+    pub fn splines(&self, v: &Variant) -> Vec<BSpline> {
+        v.splines(&self.ctrl)
+    }
+}

@@ -1,0 +1,180 @@
+//! Joining two characters (Chen et al. 2015, §4.5, Eq. 8): adjust the shape parameters of
+//! the first character so that it ends where the joining stroke must begin, leaving in the
+//! direction the join goes, while staying close to how the writer shapes that letter before
+//! that join:
+//!
+//! `α̂ = argmin_α  Σ_j (α_j − β̄_j)² / λ_j  +  γ · (θ_end(α) − θ_next)²  +  w · (y_end(α) − y*)²`
+//!
+//! `β̄` is the mean of the shape parameters of the writer's instances that were joined to the
+//! next letter (the paper's `Σ_k ‖α − β_k‖²` up to a constant, measured in standard
+//! deviations of each mode), `θ` the direction of the last control-polygon leg, `γ = 0.8`.
+//! The constraint `end of i = start of i+1` is a stiff penalty during the descent and is then
+//! met exactly by bending the end of the last component (its horizontal part is met exactly by
+//! where the next letter is placed). Coordinate descent: one golden-section line search per
+//! mode, a few sweeps, starting from the Eq. 6 sample.
+
+use crate::geom::Point;
+use crate::style::model::Variant;
+
+/// The paper's weight of the slope term.
+pub const GAMMA: f64 = 0.8;
+/// Weight of the closure penalty during the descent (per squared x-height).
+const CLOSURE_WEIGHT: f64 = 50.0;
+/// Sweeps over all modes.
+const SWEEPS: usize = 3;
+/// Golden-section steps per line search.
+const LINE_STEPS: usize = 18;
+/// Search range of a mode, in standard deviations.
+const RANGE_SD: f64 = 3.0;
+
+/// What the join asks of the first letter.
+#[derive(Clone, Copy, Debug)]
+pub struct JoinTarget {
+    /// Required y of the first letter's finish point (its own frame).
+    pub end_y: f64,
+    /// Required direction at the finish (radians).
+    pub angle: f64,
+}
+
+/// Index range of component `c`'s control points in the concatenated list.
+pub fn component_range(v: &Variant, c: usize) -> std::ops::Range<usize> {
+    let start: usize = v.ctrl_counts[..c].iter().sum();
+    start..start + v.ctrl_counts[c]
+}
+
+/// The component a join leaves from: the last one not written late.
+pub fn main_last_component(v: &Variant) -> usize {
+    (0..v.ctrl_counts.len()).rev().find(|&c| !v.delayed.get(c).copied().unwrap_or(false)).unwrap_or(0)
+}
+
+/// Smallest signed difference of two angles.
+pub fn angle_diff(a: f64, b: f64) -> f64 {
+    let d = (a - b).rem_euclid(std::f64::consts::TAU);
+    if d > std::f64::consts::PI { d - std::f64::consts::TAU } else { d }
+}
+
+/// The linear dependence of one control point on α: `p(α) = base + Σ α_j g_j`.
+struct Linear {
+    base: Point,
+    grads: Vec<Point>,
+}
+
+impl Linear {
+    fn new(v: &Variant, idx: usize) -> Linear {
+        let base = v.reference[idx] + Point::new(v.mean[2 * idx], v.mean[2 * idx + 1]);
+        let grads = v.modes.iter().map(|m| Point::new(m[2 * idx], m[2 * idx + 1])).collect();
+        Linear { base, grads }
+    }
+
+    fn at(&self, alpha: &[f64]) -> Point {
+        let mut p = self.base;
+        for (g, a) in self.grads.iter().zip(alpha) {
+            p += *g * *a;
+        }
+        p
+    }
+}
+
+/// The result of a join optimization.
+#[derive(Clone, Debug)]
+pub struct Joined {
+    /// New shape parameters.
+    pub alpha: Vec<f64>,
+    /// New control points, with the end closed exactly.
+    pub ctrl: Vec<Point>,
+    /// Energy before and after (for diagnostics and tests).
+    pub energy: (f64, f64),
+}
+
+/// Optimize the first letter of a joined pair (Eq. 8). `betas` are shape parameters of the
+/// writer's instances of this variant joined to the next letter (may be empty: then the
+/// start sample itself anchors the data term).
+pub fn optimize(v: &Variant, alpha0: &[f64], betas: &[&[f64]], target: JoinTarget) -> Joined {
+    let r = v.modes.len();
+    let comp = main_last_component(v);
+    let range = component_range(v, comp);
+    let last = range.end - 1;
+    let anchor: Vec<f64> = if betas.is_empty() {
+        alpha0.to_vec()
+    } else {
+        (0..r)
+            .map(|j| betas.iter().map(|b| b.get(j).copied().unwrap_or(0.0)).sum::<f64>() / betas.len() as f64)
+            .collect()
+    };
+    let p_last = Linear::new(v, last);
+    // The leg that defines the end direction: the last one, or the one before when the last
+    // control points coincide.
+    let prev_candidates: Vec<Linear> =
+        (range.start..last).rev().take(3).map(|i| Linear::new(v, i)).collect();
+    let sd: Vec<f64> = v.variances.iter().map(|l| l.max(1e-12).sqrt()).collect();
+    let energy = |alpha: &[f64]| -> f64 {
+        let mut e = 0.0;
+        for j in 0..r {
+            e += (alpha[j] - anchor[j]).powi(2) / (sd[j] * sd[j]);
+        }
+        let end = p_last.at(alpha);
+        let mut dir = Point::new(1.0, 0.0);
+        for pl in &prev_candidates {
+            let d = end - pl.at(alpha);
+            if d.norm() > 1e-6 {
+                dir = d;
+                break;
+            }
+        }
+        e += GAMMA * angle_diff(dir.angle(), target.angle).powi(2);
+        e += CLOSURE_WEIGHT * (end.y - target.end_y).powi(2);
+        e
+    };
+    let mut alpha = alpha0.to_vec();
+    alpha.resize(r, 0.0);
+    let e_start = energy(&alpha);
+    let phi = (5f64.sqrt() - 1.0) / 2.0;
+    for _ in 0..SWEEPS {
+        for j in 0..r {
+            let (mut lo, mut hi) = (-RANGE_SD * sd[j], RANGE_SD * sd[j]);
+            lo = lo.min(alpha[j]);
+            hi = hi.max(alpha[j]);
+            let eval = |x: f64, alpha: &mut Vec<f64>| {
+                alpha[j] = x;
+                energy(alpha)
+            };
+            let keep = alpha[j];
+            let keep_e = eval(keep, &mut alpha);
+            let mut x1 = hi - phi * (hi - lo);
+            let mut x2 = lo + phi * (hi - lo);
+            let mut f1 = eval(x1, &mut alpha);
+            let mut f2 = eval(x2, &mut alpha);
+            for _ in 0..LINE_STEPS {
+                if f1 < f2 {
+                    hi = x2;
+                    x2 = x1;
+                    f2 = f1;
+                    x1 = hi - phi * (hi - lo);
+                    f1 = eval(x1, &mut alpha);
+                } else {
+                    lo = x1;
+                    x1 = x2;
+                    f1 = f2;
+                    x2 = lo + phi * (hi - lo);
+                    f2 = eval(x2, &mut alpha);
+                }
+            }
+            let (best_x, best_f) = if f1 < f2 { (x1, f1) } else { (x2, f2) };
+            alpha[j] = if best_f < keep_e { best_x } else { keep };
+        }
+    }
+    let e_end = energy(&alpha);
+    let mut ctrl = v.control_points(&alpha);
+    // Close the remaining vertical gap exactly, bending the component towards its end.
+    let residual = target.end_y - ctrl[last].y;
+    let n = range.len();
+    if n >= 2 {
+        for (m, i) in range.clone().enumerate() {
+            let w = (m as f64 / (n - 1) as f64).powi(2);
+            ctrl[i].y += w * residual;
+        }
+    } else {
+        ctrl[last].y += residual;
+    }
+    Joined { alpha, ctrl, energy: (e_start, e_end) }
+}

@@ -1,0 +1,253 @@
+//! Words: sample each character, decide and optimize joins, place the letters, and trace the
+//! pen path (style units: baseline y = 0, x-height 1, y down, the word starting at x = 0).
+
+use super::glyph::{Glyph, Use, sample};
+use super::join::{JoinTarget, main_last_component, optimize};
+use crate::geom::bspline::end_leg;
+use crate::geom::{Point, Rect};
+use crate::style::Style;
+use crate::style::joins::{JoinSample, pair_key};
+use rand::{Rng, RngExt};
+use rand_distr::{Distribution, Normal};
+
+/// Whether adjacent letters are joined.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum CursiveMode {
+    /// Join with the writer's cursive probability for each pair.
+    #[default]
+    Auto,
+    /// Never join (print every letter separately).
+    Never,
+    /// Join every pair of letters.
+    Always,
+}
+
+/// Spacing of the sampled curves, in x-heights.
+const CURVE_STEP: f64 = 0.04;
+
+/// A run of points of one stroke: `(stroke, first, last)`, inclusive.
+pub type Piece = (usize, usize, usize);
+
+/// A word traced in style units.
+#[derive(Clone, Debug, Default)]
+pub struct WordShape {
+    /// Pen-down strokes in writing order.
+    pub strokes: Vec<Vec<Point>>,
+    /// For each character of the word, its pieces.
+    pub chars: Vec<Vec<Piece>>,
+    /// For each joined pair (by the position of its first character), the ligature's piece.
+    pub ligatures: Vec<(usize, Piece)>,
+    /// For each adjacent pair, whether it was joined.
+    pub joined: Vec<bool>,
+    /// The bounding box.
+    pub bounds: Rect,
+}
+
+/// A character to write and the style that provides it.
+#[derive(Clone, Copy, Debug)]
+pub struct Letter<'a> {
+    /// The character.
+    pub ch: char,
+    /// The style it comes from (the writer's, or the fallback).
+    pub style: &'a Style,
+    /// True when it comes from the writer's own style.
+    pub own: bool,
+}
+
+/// One placed glyph with its curves.
+struct Placed {
+    curves: Vec<Vec<Point>>,
+    delayed: Vec<bool>,
+    main_last: usize,
+}
+
+/// The learned joins to use for `a → b`: the pair's own, else joins from `a` to letters that
+/// start in `b`'s start group, else joins between the same finish and start groups.
+pub fn joins_for<'s>(style: &'s Style, a: char, b: char) -> Vec<&'s JoinSample> {
+    if let Some(j) = style.joins.get(&pair_key(a, b))
+        && !j.is_empty()
+    {
+        return j.iter().collect();
+    }
+    let c = &style.cursive;
+    let sb = c.start(b);
+    let fa = c.finish(a);
+    let mut same_first = Vec::new();
+    let mut same_groups = Vec::new();
+    for (k, samples) in &style.joins {
+        let mut it = k.chars();
+        let (Some(x), Some(y)) = (it.next(), it.next()) else { continue };
+        if sb.is_some() && c.start(y) == sb {
+            if x == a {
+                same_first.extend(samples.iter());
+            } else if fa.is_some() && c.finish(x) == fa {
+                same_groups.extend(samples.iter());
+            }
+        }
+    }
+    if same_first.is_empty() { same_groups } else { same_first }
+}
+
+/// Decide whether to join `a` to `b`.
+fn decide_join<R: Rng + ?Sized>(style: &Style, a: char, b: char, mode: CursiveMode, rng: &mut R) -> bool {
+    if !(a.is_alphabetic() && b.is_alphabetic()) {
+        return false;
+    }
+    match mode {
+        CursiveMode::Never => false,
+        CursiveMode::Always => true,
+        CursiveMode::Auto => {
+            let (p, _) = style.cursive.probability(a, b);
+            rng.random_bool(p.clamp(0.0, 1.0))
+        }
+    }
+}
+
+/// Trace a word.
+pub fn compose<R: Rng + ?Sized>(letters: &[Letter<'_>], mode: CursiveMode, rng: &mut R) -> WordShape {
+    let n = letters.len();
+    let usage = if n > 1 { Use::InWord } else { Use::Alone };
+    // 1. A new shape for every character (Eq. 6).
+    let mut glyphs: Vec<Option<Glyph>> = letters.iter().map(|l| sample(l.style, l.ch, usage, rng)).collect();
+    // 2. Joins, decided per pair.
+    let mut joined: Vec<bool> = (0..n.saturating_sub(1))
+        .map(|p| {
+            let (a, b) = (&letters[p], &letters[p + 1]);
+            a.own && b.own && glyphs[p].is_some() && glyphs[p + 1].is_some() && decide_join(a.style, a.ch, b.ch, mode, rng)
+        })
+        .collect();
+    // 3. Optimize joined letters right to left, so each is fitted to a final successor (Eq. 8);
+    //    remember the ligature used.
+    let mut ligature: Vec<Vec<Point>> = vec![Vec::new(); n.saturating_sub(1)];
+    for p in (0..n.saturating_sub(1)).rev() {
+        if !joined[p] {
+            continue;
+        }
+        let style = letters[p].style;
+        let (Some(gi), Some(gn)) = (&glyphs[p], &glyphs[p + 1]) else {
+            joined[p] = false;
+            continue;
+        };
+        let Some(vi) = style.char_model(gi.ch).and_then(|m| m.variants.get(gi.variant)) else { continue };
+        let Some(vn) = style.char_model(gn.ch).and_then(|m| m.variants.get(gn.variant)) else { continue };
+        let samples = joins_for(style, gi.ch, gn.ch);
+        let betas: Vec<&[f64]> = samples
+            .iter()
+            .filter(|s| s.variant == gi.variant && s.beta.len() == gi.alpha.len())
+            .map(|s| s.beta.as_slice())
+            .collect();
+        let path: Vec<Point> = match pick_ligature(&samples, gi, rng) {
+            Some(s) => s.path.clone(),
+            None => vec![Point::ZERO, Point::new(0.05, 0.0)],
+        };
+        let next_start_comp = vn.splines(&gn.ctrl);
+        let next_start = next_start_comp.first().and_then(|s| s.ctrl.first().copied()).unwrap_or_default();
+        let next_dir = next_start_comp.first().map_or(Point::new(1.0, 0.0), |s| end_leg(&s.ctrl, false));
+        let lig_end = *path.last().unwrap_or(&Point::ZERO);
+        let lig_len = crate::geom::polyline::length(&path);
+        let angle = if lig_len > 0.15 { end_leg(&path, false).angle() } else { next_dir.angle() };
+        let target = JoinTarget { end_y: next_start.y - lig_end.y, angle };
+        let result = optimize(vi, &gi.alpha, &betas, target);
+        if let Some(g) = glyphs[p].as_mut() {
+            g.alpha = result.alpha;
+            g.ctrl = result.ctrl;
+        }
+        ligature[p] = path;
+    }
+    // 4. Curves of every glyph.
+    let placed: Vec<Option<Placed>> = letters
+        .iter()
+        .zip(&glyphs)
+        .map(|(l, g)| {
+            let g = g.as_ref()?;
+            let v = l.style.char_model(g.ch)?.variants.get(g.variant)?;
+            let curves: Vec<Vec<Point>> = v.splines(&g.ctrl).iter().map(|s| s.sample_step(CURVE_STEP)).collect();
+            Some(Placed { curves, delayed: v.delayed.clone(), main_last: main_last_component(v) })
+        })
+        .collect();
+    // 5. Horizontal placement, left to right.
+    let gap = letters.first().map(|l| l.style.layout.letter_gap).unwrap_or(crate::style::layout::Stat::default_value(0.25, 0.1));
+    let gap_dist = Normal::new(gap.mean, gap.sd.max(1e-6)).ok();
+    let mut offsets = vec![0.0; n];
+    let mut prev: Option<usize> = None;
+    for i in 0..n {
+        let Some(pl) = &placed[i] else { continue };
+        let b = crate::geom::polyline::bounds(pl.curves.iter().flatten());
+        offsets[i] = match prev {
+            None => -b.min.x,
+            Some(pi) => {
+                let pp = placed[pi].as_ref().map_or(Rect::EMPTY, |q| crate::geom::polyline::bounds(q.curves.iter().flatten()));
+                if pi + 1 == i && joined[pi] {
+                    let finish = placed[pi].as_ref().and_then(|q| q.curves[q.main_last].last().copied()).unwrap_or_default();
+                    let start = pl.curves[0].first().copied().unwrap_or_default();
+                    let lig_end = ligature[pi].last().copied().unwrap_or_default();
+                    offsets[pi] + finish.x + lig_end.x - start.x
+                } else {
+                    let g = gap_dist.as_ref().map_or(gap.mean, |d| d.sample(rng)).max(0.02);
+                    offsets[pi] + pp.max.x + g - b.min.x
+                }
+            }
+        };
+        prev = Some(i);
+    }
+    // 6. The pen path.
+    let mut shape = WordShape { chars: vec![Vec::new(); n], joined: joined.clone(), ..Default::default() };
+    let mut late: Vec<(usize, Vec<Point>)> = Vec::new();
+    let mut open = false;
+    for i in 0..n {
+        let Some(pl) = &placed[i] else { continue };
+        let shift = Point::new(offsets[i], 0.0);
+        for (c, curve) in pl.curves.iter().enumerate() {
+            let pts: Vec<Point> = curve.iter().map(|&p| p + shift).collect();
+            if pl.delayed.get(c).copied().unwrap_or(false) {
+                late.push((i, pts));
+                continue;
+            }
+            let continues = c == 0 && i > 0 && joined[i - 1] && open;
+            if continues {
+                // The ligature of the previous pair, then this letter, on the same stroke.
+                let s = shape.strokes.len() - 1;
+                let stroke = &mut shape.strokes[s];
+                let finish = *stroke.last().unwrap_or(&Point::ZERO);
+                let lig = &ligature[i - 1];
+                if lig.len() > 2 {
+                    let from = stroke.len();
+                    stroke.extend(lig[1..lig.len() - 1].iter().map(|&q| finish + q));
+                    shape.ligatures.push((i - 1, (s, from, stroke.len() - 1)));
+                }
+                let from = stroke.len();
+                let skip = usize::from(pts.first().is_some_and(|p| stroke.last().is_some_and(|q| q.dist(*p) < 1e-9)));
+                stroke.extend_from_slice(&pts[skip..]);
+                shape.chars[i].push((s, from.min(stroke.len() - 1), stroke.len() - 1));
+            } else {
+                let s = shape.strokes.len();
+                let len = pts.len();
+                shape.strokes.push(pts);
+                shape.chars[i].push((s, 0, len.saturating_sub(1)));
+            }
+            open = c == pl.main_last && joined.get(i).copied().unwrap_or(false);
+        }
+    }
+    // Delayed strokes (i-dots, t-bars) after the word's main path, in letter order.
+    for (i, pts) in late {
+        let s = shape.strokes.len();
+        let len = pts.len();
+        shape.strokes.push(pts);
+        shape.chars[i].push((s, 0, len.saturating_sub(1)));
+    }
+    shape.bounds = crate::geom::polyline::bounds(shape.strokes.iter().flatten());
+    shape
+}
+
+/// The learned ligature to draw: one of this variant's, chosen at random (any when none).
+fn pick_ligature<'s, R: Rng + ?Sized>(samples: &[&'s JoinSample], g: &Glyph, rng: &mut R) -> Option<&'s JoinSample> {
+    if samples.is_empty() {
+        return None;
+    }
+    let own: Vec<&&JoinSample> = samples.iter().filter(|s| s.variant == g.variant).collect();
+    if own.is_empty() {
+        Some(samples[rng.random_range(0..samples.len())])
+    } else {
+        Some(*own[rng.random_range(0..own.len())])
+    }
+}
