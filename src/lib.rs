@@ -9,8 +9,10 @@
 pub mod cli;
 pub mod data;
 pub mod error;
+pub mod gcode;
 pub mod geom;
 pub mod ink;
+pub mod machine;
 pub mod render;
 
 pub use error::{Error, Result};

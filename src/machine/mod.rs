@@ -1,0 +1,429 @@
+//! Machine profiles: what the G-code emitter (and the time estimates) need to know about a
+//! plotter — its work area and how machine coordinates sit on the page, feeds and limits,
+//! the pen commands and their dwell, the G-code dialect. Profiles are TOML files; the ones
+//! under `config/machines/` are embedded in the binary so `--machine grbl-servo` works
+//! anywhere, and `--machine PATH` loads a user's file. Paper sizes live in [`paper`].
+
+pub mod paper;
+
+use crate::error::{Error, Result};
+use crate::geom::{Affine, Point};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// The profiles shipped with autopen: `(name, TOML text)`.
+const BUILTIN: &[(&str, &str)] = &[
+    (
+        "grbl-servo",
+        include_str!("../../config/machines/grbl-servo.toml"),
+    ),
+    ("grbl-z", include_str!("../../config/machines/grbl-z.toml")),
+    (
+        "marlin-servo",
+        include_str!("../../config/machines/marlin-servo.toml"),
+    ),
+];
+
+/// GRBL's limit on the length of one line of G-code (characters, without the newline).
+pub const MAX_LINE: usize = 80;
+
+/// Which firmware family reads the program; decides the few commands that differ.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Dialect {
+    /// GRBL 1.1: `G4 P<seconds>`, `G0` runs at the machine's maximum rate.
+    Grbl,
+    /// Marlin 2: `G4 P<milliseconds>`, `G0` uses the feed it is given.
+    Marlin,
+}
+
+/// A corner of the work area, seen with the page upright on the bed (top = the page's top).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Corner {
+    /// Top-left (the page's own origin).
+    TopLeft,
+    /// Top-right.
+    TopRight,
+    /// Bottom-left (the usual machine origin: +Y away from the user).
+    BottomLeft,
+    /// Bottom-right.
+    BottomRight,
+}
+
+impl Corner {
+    /// True for the two corners on the right.
+    pub fn is_right(self) -> bool {
+        matches!(self, Corner::TopRight | Corner::BottomRight)
+    }
+
+    /// True for the two corners at the bottom.
+    pub fn is_bottom(self) -> bool {
+        matches!(self, Corner::BottomLeft | Corner::BottomRight)
+    }
+}
+
+/// The work area and how machine coordinates map onto it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Area {
+    /// Width of the reachable area, mm (left to right with the page upright).
+    pub width: f64,
+    /// Height of the reachable area, mm (top to bottom with the page upright).
+    pub height: f64,
+    /// The corner where machine `X0 Y0` is.
+    pub origin: Corner,
+    /// Machine X grows towards the origin corner (negative X across the bed), as on GRBL
+    /// machines homed to a right-hand corner.
+    #[serde(default)]
+    pub invert_x: bool,
+    /// Machine Y grows towards the origin corner (negative Y across the bed).
+    #[serde(default)]
+    pub invert_y: bool,
+}
+
+/// Feeds and the limits a time estimate needs.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Motion {
+    /// Feed of drawing moves (`G1`), mm/min.
+    pub draw_feed: f64,
+    /// Feed of pen-up travel, mm/min (GRBL's `G0` runs at `max_feed` instead; Marlin's at this).
+    pub travel_feed: f64,
+    /// Acceleration per axis `[x, y]`, mm/s².
+    pub acceleration: [f64; 2],
+    /// Maximum feed per axis `[x, y]`, mm/min.
+    pub max_feed: [f64; 2],
+    /// Junction deviation (GRBL `$11`), mm: how fast the planner takes corners.
+    pub junction_deviation: f64,
+}
+
+/// How the pen is put down and lifted.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Pen {
+    /// Lines that put the pen on the paper.
+    pub down: Vec<String>,
+    /// Lines that lift the pen.
+    pub up: Vec<String>,
+    /// Seconds to wait after putting the pen down (0 for none).
+    #[serde(default)]
+    pub down_dwell: f64,
+    /// Seconds to wait after lifting the pen (0 for none).
+    #[serde(default)]
+    pub up_dwell: f64,
+}
+
+/// A plotter profile (one `config/machines/*.toml` file).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Machine {
+    /// Short name (`grbl-servo`).
+    pub name: String,
+    /// One line for people.
+    #[serde(default)]
+    pub description: String,
+    /// Firmware family.
+    pub dialect: Dialect,
+    /// Serial speed, baud.
+    pub baud: u32,
+    /// Whether the machine has limit switches and can home (`$H` / `G28`).
+    #[serde(default)]
+    pub homing: bool,
+    /// Decimals written for coordinates.
+    pub precision: u8,
+    /// Default deviation allowed when simplifying strokes and flattening curves, mm.
+    pub tolerance: f64,
+    /// Where the pen parks at the end of a program, machine coordinates; the origin when
+    /// absent.
+    #[serde(default)]
+    pub park: Option<[f64; 2]>,
+    /// Extra lines after the standard header (e.g. a tool setup), verbatim.
+    #[serde(default)]
+    pub start: Vec<String>,
+    /// Extra lines at the very end of the program, verbatim.
+    #[serde(default)]
+    pub end: Vec<String>,
+    /// Work area and coordinate mapping.
+    pub area: Area,
+    /// Feeds and limits.
+    pub motion: Motion,
+    /// Pen commands.
+    pub pen: Pen,
+}
+
+impl Machine {
+    /// The names of the embedded profiles.
+    pub fn builtin_names() -> Vec<&'static str> {
+        BUILTIN.iter().map(|(n, _)| *n).collect()
+    }
+
+    /// An embedded profile by name, `None` when there is none of that name.
+    pub fn builtin(name: &str) -> Option<Result<Machine>> {
+        BUILTIN.iter().find(|(n, _)| *n == name).map(|(n, text)| {
+            let file = PathBuf::from(format!("config/machines/{n}.toml"));
+            Machine::from_toml(text, &file)
+        })
+    }
+
+    /// A profile by embedded name, or from a TOML file when `name_or_path` is a path
+    /// (contains a path separator, ends in `.toml`, or names an existing file).
+    pub fn load(name_or_path: &str) -> Result<Machine> {
+        let looks_like_path = name_or_path.contains(['/', '\\'])
+            || name_or_path.ends_with(".toml")
+            || Path::new(name_or_path).is_file();
+        if !looks_like_path && let Some(m) = Machine::builtin(name_or_path) {
+            return m;
+        }
+        if looks_like_path {
+            return Machine::read(Path::new(name_or_path));
+        }
+        Err(Error::Invalid(format!(
+            "unknown machine \"{name_or_path}\" (built in: {}; or give the path of a .toml profile)",
+            Machine::builtin_names().join(", ")
+        )))
+    }
+
+    /// Read a profile file.
+    pub fn read(path: &Path) -> Result<Machine> {
+        let text = crate::error::read_text(path)?;
+        Machine::from_toml(&text, path)
+    }
+
+    /// Parse and validate a profile's TOML text; `file` names it in errors.
+    pub fn from_toml(text: &str, file: &Path) -> Result<Machine> {
+        let m: Machine = toml::from_str(text).map_err(|e| {
+            let line = e.span().map(|s| line_of(text, s.start)).unwrap_or_default();
+            Error::parse(file, line, e.message().trim().to_string())
+        })?;
+        m.validate().map_err(|(key, msg)| {
+            Error::parse(file, key_line(text, key), format!("{key}: {msg}"))
+        })?;
+        Ok(m)
+    }
+
+    /// Check every value: positive sizes and feeds, pen lines that fit GRBL's line limit,
+    /// a park point inside the work area. The error is `(dotted key, message)`.
+    pub fn validate(&self) -> Result<(), (&'static str, String)> {
+        fn positive(key: &'static str, v: f64) -> Result<(), (&'static str, String)> {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err((key, format!("must be a positive number of mm (got {v})")))
+            }
+        }
+        fn non_negative(key: &'static str, v: f64) -> Result<(), (&'static str, String)> {
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                Err((key, format!("must be zero or a positive number (got {v})")))
+            }
+        }
+        fn lines(key: &'static str, ls: &[String]) -> Result<(), (&'static str, String)> {
+            for l in ls {
+                if l.contains(['\n', '\r']) || l.trim() != l || l.is_empty() {
+                    return Err((
+                        key,
+                        format!("\"{l}\" must be one non-empty line without surrounding spaces"),
+                    ));
+                }
+                if l.len() > MAX_LINE {
+                    return Err((key, format!("\"{l}\" is longer than {MAX_LINE} characters")));
+                }
+                if !l.is_ascii() {
+                    return Err((key, format!("\"{l}\" is not plain ASCII")));
+                }
+            }
+            Ok(())
+        }
+        if self.name.trim().is_empty() {
+            return Err(("name", "must not be empty".into()));
+        }
+        if self.baud == 0 {
+            return Err(("baud", "must be positive".into()));
+        }
+        if self.precision > 6 {
+            return Err((
+                "precision",
+                format!("must be 0 to 6 decimals (got {})", self.precision),
+            ));
+        }
+        positive("tolerance", self.tolerance)?;
+        if self.tolerance <= self.rounding_error() {
+            return Err((
+                "tolerance",
+                format!(
+                    "{} mm is not larger than the rounding of {} decimals",
+                    self.tolerance, self.precision
+                ),
+            ));
+        }
+        positive("area.width", self.area.width)?;
+        positive("area.height", self.area.height)?;
+        positive("motion.draw_feed", self.motion.draw_feed)?;
+        positive("motion.travel_feed", self.motion.travel_feed)?;
+        positive("motion.acceleration", self.motion.acceleration[0])?;
+        positive("motion.acceleration", self.motion.acceleration[1])?;
+        positive("motion.max_feed", self.motion.max_feed[0])?;
+        positive("motion.max_feed", self.motion.max_feed[1])?;
+        positive("motion.junction_deviation", self.motion.junction_deviation)?;
+        let max = self.motion.max_feed[0].min(self.motion.max_feed[1]);
+        if self.motion.draw_feed > max {
+            return Err((
+                "motion.draw_feed",
+                format!(
+                    "{} mm/min is faster than the axes' max_feed {max}",
+                    self.motion.draw_feed
+                ),
+            ));
+        }
+        if self.pen.down.is_empty() {
+            return Err(("pen.down", "needs at least one line".into()));
+        }
+        if self.pen.up.is_empty() {
+            return Err(("pen.up", "needs at least one line".into()));
+        }
+        lines("pen.down", &self.pen.down)?;
+        lines("pen.up", &self.pen.up)?;
+        lines("start", &self.start)?;
+        lines("end", &self.end)?;
+        non_negative("pen.down_dwell", self.pen.down_dwell)?;
+        non_negative("pen.up_dwell", self.pen.up_dwell)?;
+        if let Some(p) = self.park {
+            let bed = self.machine_to_bed(Point::new(p[0], p[1]));
+            if !p.iter().all(|v| v.is_finite()) || !self.in_area(bed) {
+                return Err((
+                    "park",
+                    format!(
+                        "[{}, {}] is outside the work area (machine coordinates)",
+                        p[0], p[1]
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The largest error that rounding a point to `precision` decimals introduces, mm.
+    pub fn rounding_error(&self) -> f64 {
+        0.5 * 10f64.powi(-i32::from(self.precision)) * std::f64::consts::SQRT_2
+    }
+
+    /// The map from bed coordinates (page orientation: origin at the work area's top-left,
+    /// x right, y down) to machine coordinates. It is an isometry (a reflection and a shift).
+    pub fn bed_to_machine(&self) -> Affine {
+        let a = &self.area;
+        // Distance from the origin corner, measured into the work area.
+        let (sx, tx) = if a.origin.is_right() {
+            (-1.0, a.width)
+        } else {
+            (1.0, 0.0)
+        };
+        let (sy, ty) = if a.origin.is_bottom() {
+            (-1.0, a.height)
+        } else {
+            (1.0, 0.0)
+        };
+        let fx = if a.invert_x { -1.0 } else { 1.0 };
+        let fy = if a.invert_y { -1.0 } else { 1.0 };
+        Affine {
+            a: fx * sx,
+            b: 0.0,
+            c: 0.0,
+            d: fy * sy,
+            tx: fx * tx,
+            ty: fy * ty,
+        }
+    }
+
+    /// The map from page coordinates to machine coordinates when the page's top-left corner
+    /// lies at `offset` in bed coordinates.
+    pub fn page_to_machine(&self, offset: Point) -> Affine {
+        Affine::translate(offset).then(&self.bed_to_machine())
+    }
+
+    /// The inverse of [`Machine::bed_to_machine`] (the map is its own kind of reflection, so
+    /// this is cheap and exact).
+    pub fn machine_to_bed(&self, p: Point) -> Point {
+        let m = self.bed_to_machine();
+        // m is diagonal with entries ±1: its inverse is x = (p - t) / s.
+        Point::new((p.x - m.tx) / m.a, (p.y - m.ty) / m.d)
+    }
+
+    /// True when a bed point lies in the work area.
+    pub fn in_area(&self, bed: Point) -> bool {
+        bed.x >= 0.0 && bed.y >= 0.0 && bed.x <= self.area.width && bed.y <= self.area.height
+    }
+
+    /// The park point in machine coordinates (the origin unless the profile names one).
+    pub fn park_point(&self) -> Point {
+        self.park.map_or(Point::ZERO, |p| Point::new(p[0], p[1]))
+    }
+}
+
+/// 1-based line of a byte offset.
+fn line_of(text: &str, offset: usize) -> usize {
+    text.as_bytes()[..offset.min(text.len())]
+        .iter()
+        .filter(|&&b| b == b'\n')
+        .count()
+        + 1
+}
+
+/// 1-based line where a dotted key (`motion.draw_feed`, `tolerance`) is set, 0 if not found.
+fn key_line(text: &str, dotted: &str) -> usize {
+    let (table, key) = match dotted.rsplit_once('.') {
+        Some((t, k)) => (t, k),
+        None => ("", dotted),
+    };
+    let mut current = String::new();
+    for (i, line) in text.lines().enumerate() {
+        let l = line.trim();
+        if let Some(h) = l.strip_prefix('[') {
+            current = h.trim_end_matches(']').trim().to_string();
+            continue;
+        }
+        if current == table
+            && let Some(rest) = l.strip_prefix(key)
+            && rest.trim_start().starts_with('=')
+        {
+            return i + 1;
+        }
+    }
+    0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn key_lines_are_found_in_their_table() {
+        let text = "tolerance = 1\n[motion]\ndraw_feed = 3\n[pen]\ndown = []\n";
+        assert_eq!(key_line(text, "tolerance"), 1);
+        assert_eq!(key_line(text, "motion.draw_feed"), 3);
+        assert_eq!(key_line(text, "pen.down"), 5);
+        assert_eq!(key_line(text, "pen.up"), 0);
+    }
+
+    #[test]
+    fn corners_map_to_the_machine_origin() {
+        let mut m = Machine::builtin("grbl-servo").unwrap().unwrap();
+        let (w, h) = (m.area.width, m.area.height);
+        let cases = [
+            (Corner::TopLeft, Point::new(0.0, 0.0)),
+            (Corner::TopRight, Point::new(w, 0.0)),
+            (Corner::BottomLeft, Point::new(0.0, h)),
+            (Corner::BottomRight, Point::new(w, h)),
+        ];
+        for (corner, bed_origin) in cases {
+            m.area.origin = corner;
+            let map = m.bed_to_machine();
+            assert_eq!(map.apply(bed_origin), Point::ZERO, "{corner:?}");
+            let inside = Point::new(w / 2.0, h / 2.0);
+            let p = map.apply(inside);
+            assert!(p.x > 0.0 && p.y > 0.0, "{corner:?}: {p:?}");
+            assert_eq!(m.machine_to_bed(p), inside);
+        }
+    }
+}
