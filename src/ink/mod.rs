@@ -6,6 +6,7 @@
 //! one. Coordinates are page millimetres with y pointing down.
 
 pub mod json;
+pub mod unipen;
 
 use crate::geom::{Affine, Point, Rect};
 use serde::{Deserialize, Serialize};

@@ -1,0 +1,379 @@
+//! Turning the interpreted UNIPEN files that annotate one ink file into one `Ink`: merging
+//! their segments (each counted once), telling joining `\@` ligatures from delayed strokes,
+//! grouping characters into words and words into lines, and building the text that every
+//! segment's `index` counts into.
+
+use super::stream::{Doc, RawSegment};
+use crate::ink::{Hand, Ink, PointRef, Range, Segment, SegmentKind, Span};
+use std::collections::{HashMap, HashSet};
+
+/// Letters whose delayed strokes (dots, bars, crosses) are written after the word; a
+/// delayed `\@` stroke overlapping one of them goes to it.
+const DELAYED_LETTERS: &[&str] = &["i", "j", "t", "x", "f"];
+
+/// The dataset credit the UNIPEN data carries.
+pub(crate) const LICENSE: &str = "CC BY 4.0";
+
+fn first(ranges: &[Range]) -> PointRef {
+    ranges
+        .iter()
+        .map(|r| r.from)
+        .min()
+        .unwrap_or(PointRef::new(0, 0))
+}
+
+fn contains(ranges: &[Range], p: PointRef) -> bool {
+    ranges.iter().any(|r| r.from <= p && p <= r.to)
+}
+
+/// Horizontal extent (min x, max x) of some ranges of `ink`.
+fn x_extent(ink: &Ink, ranges: &[Range]) -> Option<(f64, f64)> {
+    let mut out: Option<(f64, f64)> = None;
+    for piece in ink.pieces(ranges) {
+        for p in piece {
+            out = Some(match out {
+                Some((lo, hi)) => (lo.min(p.x), hi.max(p.x)),
+                None => (p.x, p.x),
+            });
+        }
+    }
+    out
+}
+
+struct Char {
+    text: String,
+    ranges: Vec<Range>,
+    word: Option<usize>,
+    index: usize,
+}
+
+/// Build one `Ink` from the documents that share an ink file (`docs` non-empty, in a
+/// deterministic order). Returns the ink and its warnings.
+pub(crate) fn build(docs: &[Doc]) -> (Ink, Vec<String>) {
+    let mut warnings = Vec::new();
+    let head = &docs[0];
+    let mut ink = Ink::new();
+    ink.writer = head.writer.clone();
+    ink.hand = head.style.as_deref().and_then(|s| match s {
+        "PRINTED" => Some(Hand::Printed),
+        "CURSIVE" => Some(Hand::Cursive),
+        "MIXED" => Some(Hand::Mixed),
+        _ => None,
+    });
+    ink.source = Some(format!("UNIPEN {}", head.rel));
+    ink.license = Some(LICENSE.to_string());
+    ink.strokes = head.ink.strokes();
+
+    // Merge: every distinct (type, delineation, label) once.
+    let mut seen = HashSet::new();
+    let mut segs: Vec<&RawSegment> = Vec::new();
+    for d in docs {
+        if d.ink.stroke_count() != ink.strokes.len() {
+            warnings.push(format!(
+                "{}: {} strokes where other files including the same ink found {} (its segments are ignored)",
+                d.segments
+                    .first()
+                    .map_or_else(|| d.rel.clone(), |s| s.file.display().to_string()),
+                d.ink.stroke_count(),
+                ink.strokes.len()
+            ));
+            continue;
+        }
+        for s in &d.segments {
+            let key = (&s.kind, &s.ranges, &s.label.text, s.label.marks);
+            if seen.insert(key) {
+                segs.push(s);
+            }
+        }
+    }
+
+    let mut chars: Vec<Char> = Vec::new();
+    let mut marks: Vec<&RawSegment> = Vec::new();
+    let mut words: Vec<&RawSegment> = Vec::new();
+    let mut lines: Vec<&RawSegment> = Vec::new();
+    for s in segs {
+        match s.kind.as_str() {
+            "CHARACTER" if s.label.is_mark() => marks.push(s),
+            "CHARACTER" => chars.push(Char {
+                text: s.label.text.clone(),
+                ranges: s.ranges.clone(),
+                word: None,
+                index: 0,
+            }),
+            "WORD" => words.push(s),
+            "TEXT" | "LINE" => lines.push(s),
+            _ => {}
+        }
+    }
+    chars.sort_by_key(|c| first(&c.ranges));
+    words.sort_by_key(|w| first(&w.ranges));
+    lines.sort_by_key(|l| first(&l.ranges));
+    for c in &mut chars {
+        let p = first(&c.ranges);
+        c.word = words.iter().position(|w| contains(&w.ranges, p));
+    }
+
+    // Ligatures: a mark inside one stroke, right between the end of one letter and the
+    // start of the next. Everything else is a delayed stroke or noise.
+    let mut ends: HashMap<PointRef, usize> = HashMap::new();
+    let mut starts: HashMap<PointRef, usize> = HashMap::new();
+    for (i, c) in chars.iter().enumerate() {
+        for r in &c.ranges {
+            ends.entry(r.to).or_insert(i);
+            starts.entry(r.from).or_insert(i);
+        }
+    }
+    let mut ligatures: Vec<(usize, usize, Range)> = Vec::new();
+    let mut delayed: Vec<&RawSegment> = Vec::new();
+    let mut additions: Vec<(usize, Vec<Range>)> = Vec::new();
+    for m in marks {
+        let (prev, next, range) = match m.ranges.as_slice() {
+            [r] if r.from.stroke == r.to.stroke => (
+                r.from
+                    .point
+                    .checked_sub(1)
+                    .and_then(|p| ends.get(&PointRef::new(r.from.stroke, p)).copied()),
+                starts
+                    .get(&PointRef::new(r.to.stroke, r.to.point + 1))
+                    .copied(),
+                *r,
+            ),
+            _ => (None, None, m.ranges[0]),
+        };
+        match (prev, next) {
+            // Between two letters in one stroke: the joining stroke.
+            (Some(p), Some(n)) => ligatures.push((p, n, range)),
+            // The tail of a letter before a pen lift, or the lead-in of one after it:
+            // part of that letter's stroke.
+            (Some(c), None) | (None, Some(c)) => additions.push((c, vec![range])),
+            (None, None) => delayed.push(m),
+        }
+    }
+    let mut dropped = 0;
+    let extents: Vec<Option<(f64, f64)>> =
+        chars.iter().map(|c| x_extent(&ink, &c.ranges)).collect();
+    for m in delayed {
+        let p = first(&m.ranges);
+        if chars.iter().any(|c| contains(&c.ranges, p)) {
+            continue; // already part of a letter: nothing to add, nothing to count twice
+        }
+        let candidates: Vec<usize> = if words.is_empty() {
+            preceding_run(&chars, &extents, p)
+        } else {
+            match words.iter().position(|w| contains(&w.ranges, p)) {
+                Some(w) => (0..chars.len())
+                    .filter(|&i| chars[i].word == Some(w))
+                    .collect(),
+                None => Vec::new(),
+            }
+        };
+        let target = x_extent(&ink, &m.ranges).and_then(|(lo, hi)| {
+            let overlapping: Vec<(usize, f64)> = candidates
+                .iter()
+                .filter_map(|&i| {
+                    let (clo, chi) = extents[i]?;
+                    (clo <= hi && lo <= chi).then(|| (i, hi.min(chi) - lo.max(clo)))
+                })
+                .collect();
+            let preferred: Vec<(usize, f64)> = overlapping
+                .iter()
+                .copied()
+                .filter(|(i, _)| DELAYED_LETTERS.contains(&chars[*i].text.as_str()))
+                .collect();
+            let pool = if preferred.is_empty() {
+                overlapping
+            } else {
+                preferred
+            };
+            pool.into_iter()
+                .fold(None, |best: Option<(usize, f64)>, (i, o)| match best {
+                    Some((_, bo)) if bo >= o => best,
+                    _ => Some((i, o)),
+                })
+                .map(|(i, _)| i)
+        });
+        match target {
+            Some(i) => additions.push((i, m.ranges.clone())),
+            None => dropped += 1,
+        }
+    }
+    for (i, rs) in additions {
+        chars[i].ranges.extend(rs);
+        chars[i].ranges.sort_by_key(|r| r.from);
+    }
+    if dropped > 0 {
+        warnings.push(format!(
+            "{}: dropped {dropped} `\\@` segment(s) that are neither a joining stroke nor overlap a letter of their word",
+            ink.source.as_deref().unwrap_or("UNIPEN")
+        ));
+    }
+
+    // The text: words, characters outside words, and lines holding neither, in writing
+    // order, joined by single spaces.
+    enum Unit {
+        Word(usize),
+        Char(usize),
+        Line(usize),
+    }
+    let mut units: Vec<(PointRef, Unit)> = Vec::new();
+    for (i, w) in words.iter().enumerate() {
+        units.push((first(&w.ranges), Unit::Word(i)));
+    }
+    for (i, c) in chars.iter().enumerate() {
+        if c.word.is_none() {
+            units.push((first(&c.ranges), Unit::Char(i)));
+        }
+    }
+    for (i, l) in lines.iter().enumerate() {
+        let holds = words.iter().any(|w| contains(&l.ranges, first(&w.ranges)))
+            || chars.iter().any(|c| contains(&l.ranges, first(&c.ranges)));
+        if !holds {
+            units.push((first(&l.ranges), Unit::Line(i)));
+        }
+    }
+    units.sort_by_key(|u| u.0);
+    let mut text = String::new();
+    let mut pos = 0usize;
+    let mut word_index = vec![0usize; words.len()];
+    let mut line_self_index = vec![None; lines.len()];
+    for (_, u) in &units {
+        if !text.is_empty() {
+            text.push(' ');
+            pos += 1;
+        }
+        let t = match u {
+            Unit::Word(i) => {
+                word_index[*i] = pos;
+                &words[*i].label.text
+            }
+            Unit::Char(i) => {
+                chars[*i].index = pos;
+                &chars[*i].text
+            }
+            Unit::Line(i) => {
+                line_self_index[*i] = Some(pos);
+                &lines[*i].label.text
+            }
+        };
+        text.push_str(t);
+        pos += t.chars().count();
+    }
+    // Letters inside words: their place in the word's spelling.
+    for (w, word) in words.iter().enumerate() {
+        let spelled: Vec<char> = word.label.text.chars().collect();
+        let mut cursor = 0;
+        let mut mismatch = false;
+        for c in chars.iter_mut().filter(|c| c.word == Some(w)) {
+            let ct: Vec<char> = c.text.chars().collect();
+            let found =
+                (cursor..spelled.len()).find(|&p| !ct.is_empty() && spelled[p..].starts_with(&ct));
+            match found {
+                Some(p) => {
+                    if p != cursor {
+                        mismatch = true;
+                    }
+                    c.index = word_index[w] + p;
+                    cursor = p + ct.len();
+                }
+                None => {
+                    mismatch = true;
+                    c.index = word_index[w] + cursor.min(spelled.len().saturating_sub(1));
+                }
+            }
+        }
+        if mismatch {
+            warnings.push(format!(
+                "{}:{}: the letter segments of word \"{}\" do not spell it",
+                word.file.display(),
+                word.line,
+                word.label.text
+            ));
+        }
+    }
+
+    ink.words = words
+        .iter()
+        .enumerate()
+        .map(|(i, w)| Span {
+            text: w.label.text.clone(),
+            index: word_index[i],
+            ranges: w.ranges.clone(),
+            line: lines
+                .iter()
+                .position(|l| contains(&l.ranges, first(&w.ranges))),
+        })
+        .collect();
+    ink.lines = lines
+        .iter()
+        .enumerate()
+        .map(|(i, l)| {
+            let inner = ink
+                .words
+                .iter()
+                .filter(|w| w.line == Some(i))
+                .map(|w| w.index)
+                .chain(
+                    chars
+                        .iter()
+                        .filter(|c| contains(&l.ranges, first(&c.ranges)))
+                        .map(|c| c.index),
+                )
+                .chain(line_self_index[i])
+                .min()
+                .unwrap_or(0);
+            Span {
+                text: l.label.text.clone(),
+                index: inner,
+                ranges: l.ranges.clone(),
+                line: None,
+            }
+        })
+        .collect();
+
+    let mut segments: Vec<Segment> = chars
+        .iter()
+        .map(|c| Segment {
+            kind: SegmentKind::Char,
+            text: c.text.clone(),
+            index: c.index,
+            ranges: c.ranges.clone(),
+            word: c.word,
+        })
+        .collect();
+    for (p, n, r) in ligatures {
+        segments.push(Segment {
+            kind: SegmentKind::Ligature,
+            text: format!("{}{}", chars[p].text, chars[n].text),
+            index: chars[p].index,
+            ranges: vec![r],
+            word: chars[p].word,
+        });
+    }
+    segments.sort_by_key(|s| first(&s.ranges));
+    ink.segments = segments;
+    if !text.is_empty() {
+        ink.text = Some(text);
+    }
+    (ink, warnings)
+}
+
+/// Without word segments: the characters written just before point `p` that run left to
+/// right up to it (one word or line of writing), as candidates for a delayed stroke.
+fn preceding_run(chars: &[Char], extents: &[Option<(f64, f64)>], p: PointRef) -> Vec<usize> {
+    let Some(last) = chars.iter().rposition(|c| first(&c.ranges) < p) else {
+        return Vec::new();
+    };
+    let mut run = vec![last];
+    let mut k = last;
+    while k > 0 {
+        let (Some((lo, hi)), Some((plo, _))) = (extents[k], extents[k - 1]) else {
+            break;
+        };
+        if plo > lo + 0.5 * (hi - lo) {
+            break;
+        }
+        k -= 1;
+        run.push(k);
+    }
+    run
+}

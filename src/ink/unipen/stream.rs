@@ -1,0 +1,575 @@
+//! Interpreting one top-level UNIPEN file as a stream: resolving `.INCLUDE`s (nested, with a
+//! cycle guard), tracking the header state (`.COORD`, resolution, writer, style), numbering
+//! the components, and resolving every `.SEGMENT` to point ranges over the pen-down strokes.
+
+use super::lex::{self, Entry, Lexed};
+use super::segment::{self, Label, Quality};
+use crate::error::{Error, Result};
+use crate::geom::Point;
+use crate::ink::{PointRef, Range, Stroke};
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// Include files nest at most this deep (a guard against runaway recursion beyond cycles).
+const MAX_DEPTH: usize = 32;
+
+/// Lexed files, shared between the streams of one read: the ink file included by seven
+/// category files is read and lexed once.
+#[derive(Default)]
+pub(crate) struct Cache {
+    files: HashMap<PathBuf, Arc<Lexed>>,
+    /// Lenient-mode warnings of every file lexed so far.
+    pub warnings: Vec<String>,
+}
+
+impl Cache {
+    /// The lexed content of `path` (canonical), reading it on first use.
+    pub fn get(&mut self, path: &Path, lenient: bool) -> Result<Arc<Lexed>> {
+        if let Some(l) = self.files.get(path) {
+            return Ok(l.clone());
+        }
+        let text = crate::error::read_text(path)?;
+        self.lex_text(path, &text, lenient)
+    }
+
+    /// Lex `text` as the content of `path` and remember it.
+    pub fn lex_text(&mut self, path: &Path, text: &str, lenient: bool) -> Result<Arc<Lexed>> {
+        let lexed = Arc::new(lex::lex(text, path, lenient)?);
+        self.warnings.extend(lexed.warnings.iter().cloned());
+        self.files.insert(path.to_path_buf(), lexed.clone());
+        Ok(lexed)
+    }
+}
+
+/// A segment resolved to stroke ranges.
+#[derive(Clone, Debug)]
+pub(crate) struct RawSegment {
+    /// Segment type as written (`CHARACTER`, `WORD`, `TEXT`, ...).
+    pub kind: String,
+    /// Its label (empty when omitted).
+    pub label: Label,
+    /// The pen-down points it covers.
+    pub ranges: Vec<Range>,
+    /// Where it was declared.
+    pub file: PathBuf,
+    /// 1-based line of the `.SEGMENT`.
+    pub line: usize,
+}
+
+/// One top-level file, interpreted.
+#[derive(Debug)]
+pub(crate) struct Doc {
+    /// The file that contributed the ink (canonical path), or the top-level file itself.
+    pub key: PathBuf,
+    /// The ink file's path relative to the include folder (for `Ink::source`).
+    pub rel: String,
+    /// `.WRITER_ID`.
+    pub writer: Option<String>,
+    /// `.STYLE`.
+    pub style: Option<String>,
+    /// The pen-down strokes (placeholders and hover dropped), mm, y down.
+    pub ink: InkData,
+    /// The segments, in file order.
+    pub segments: Vec<RawSegment>,
+}
+
+/// Options of one stream.
+pub(crate) struct StreamOptions<'a> {
+    /// The folder `.INCLUDE` names are relative to (`.../include`), if known.
+    pub include_root: Option<&'a Path>,
+    /// Skip bad records with a warning instead of failing.
+    pub lenient: bool,
+}
+
+struct Comp {
+    down: bool,
+    placeholder: bool,
+    /// Index into `State::lexed` and entry index of the component there.
+    lexed: usize,
+    entry: usize,
+    /// The rows kept (lenient mode skipped some) or `None` for all of them.
+    keep: Option<Vec<u32>>,
+    /// Number of points.
+    len: usize,
+    /// Field positions of X, Y, T at the time the component was read.
+    coord: (usize, usize, Option<usize>),
+    file: usize,
+    line: u32,
+}
+
+impl Comp {
+    fn raw<'a>(&'a self, lexed: &'a [Arc<Lexed>]) -> &'a lex::Component {
+        match &lexed[self.lexed].entries[self.entry] {
+            Entry::Component(c) => c,
+            // `Comp`s are only made from component entries.
+            Entry::Keyword { .. } => unreachable!("component entry expected"),
+        }
+    }
+
+    /// The raw rows of the points, in order.
+    fn rows<'a>(&'a self, lexed: &'a [Arc<Lexed>]) -> impl Iterator<Item = &'a [f64]> + 'a {
+        let c = self.raw(lexed);
+        let lx = &lexed[self.lexed];
+        let all = if self.keep.is_none() {
+            c.first..c.end
+        } else {
+            0..0
+        };
+        all.chain(self.keep.iter().flatten().copied())
+            .map(move |r| lx.row(r as usize))
+    }
+}
+
+/// The pen-down ink of a document, converted to strokes on demand (documents merged onto
+/// one ink file only need it once).
+#[derive(Debug, Default)]
+pub(crate) struct InkData {
+    comps: Vec<Comp>,
+    lexed: Vec<Arc<Lexed>>,
+    x_res: f64,
+    y_res: f64,
+    y_dim: Option<f64>,
+}
+
+impl std::fmt::Debug for Comp {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "Comp({} points)", self.len)
+    }
+}
+
+impl InkData {
+    /// Number of strokes.
+    pub fn stroke_count(&self) -> usize {
+        self.comps
+            .iter()
+            .filter(|c| c.down && !c.placeholder)
+            .count()
+    }
+
+    /// The strokes in millimetres, y down.
+    pub fn strokes(&self) -> Vec<Stroke> {
+        let ink = || self.comps.iter().filter(|c| c.down && !c.placeholder);
+        let top = self.y_dim.unwrap_or_else(|| {
+            ink()
+                .flat_map(|c| c.rows(&self.lexed).map(|r| r[c.coord.1]))
+                .fold(f64::MIN, f64::max)
+        });
+        ink()
+            .map(|c| {
+                let (ix, iy, it) = c.coord;
+                let points = c
+                    .rows(&self.lexed)
+                    .map(|r| Point::new(r[ix] / self.x_res, (top - r[iy]) / self.y_res))
+                    .collect();
+                let times = it.map(|t| c.rows(&self.lexed).map(|r| r[t]).collect());
+                Stroke { points, times }
+            })
+            .collect()
+    }
+}
+
+struct Pending {
+    args: String,
+    file: usize,
+    line: u32,
+    set: usize,
+}
+
+#[derive(Default)]
+struct State {
+    coord: Option<(usize, usize, Option<usize>)>,
+    x_res: Option<f64>,
+    y_res: Option<f64>,
+    y_dim: Option<f64>,
+    writer: Option<String>,
+    style: Option<String>,
+    comps: Vec<Comp>,
+    sets: Vec<usize>,
+    pending: Vec<Pending>,
+    files: Vec<PathBuf>,
+    lexed: Vec<Arc<Lexed>>,
+    warnings: Vec<String>,
+}
+
+impl State {
+    fn fail(&mut self, lenient: bool, file: usize, line: usize, msg: String) -> Result<()> {
+        if lenient {
+            self.warnings.push(format!(
+                "{}:{line}: {msg} (skipped)",
+                self.files[file].display()
+            ));
+            Ok(())
+        } else {
+            Err(Error::parse(&self.files[file], line, msg))
+        }
+    }
+}
+
+/// Find the include folder for a file: the `include` child of the nearest ancestor that has
+/// one.
+pub(crate) fn find_include_root(file: &Path) -> Option<PathBuf> {
+    file.ancestors()
+        .skip(1)
+        .map(|a| a.join("include"))
+        .find(|c| c.is_dir())
+}
+
+fn number_arg(args: &str) -> Option<f64> {
+    args.split_ascii_whitespace()
+        .next()
+        .and_then(|t| t.parse::<f64>().ok())
+        .filter(|v| v.is_finite())
+}
+
+/// Interpret the top-level file `path` (canonical). Returns the document and the warnings
+/// of lenient mode.
+pub(crate) fn read_stream(
+    path: &Path,
+    cache: &mut Cache,
+    opts: &StreamOptions,
+) -> Result<(Doc, Vec<String>)> {
+    let lexed = cache.get(path, opts.lenient)?;
+    if lexed.entries.is_empty() {
+        return Err(Error::parse(path, 1, "empty file: no UNIPEN keyword"));
+    }
+    let mut st = State {
+        sets: vec![0],
+        files: vec![path.to_path_buf()],
+        ..State::default()
+    };
+    let mut stack = vec![path.to_path_buf()];
+    st.lexed.push(lexed.clone());
+    walk(&lexed, 0, 0, &mut st, &mut stack, cache, opts)?;
+    finish(st, path, opts)
+}
+
+fn walk(
+    lexed: &Lexed,
+    lexed_id: usize,
+    file: usize,
+    st: &mut State,
+    stack: &mut Vec<PathBuf>,
+    cache: &mut Cache,
+    opts: &StreamOptions,
+) -> Result<()> {
+    let lenient = opts.lenient;
+    for (i, e) in lexed.entries.iter().enumerate() {
+        match e {
+            Entry::Component(c) => {
+                if c.len() == 0 {
+                    continue; // empty components are not counted
+                }
+                let coord = st.coord.unwrap_or((0, 1, None));
+                let need = coord.0.max(coord.1).max(coord.2.unwrap_or(0)) + 1;
+                let mut keep = None;
+                if (c.min_fields as usize) < need {
+                    let mut kept = Vec::new();
+                    for r in c.first..c.end {
+                        let row = lexed.rows[r as usize];
+                        if (row.len as usize) < need {
+                            let msg = format!(
+                                "point line has {} numbers, `.COORD` declares at least {need}",
+                                row.len
+                            );
+                            st.fail(lenient, file, row.line as usize, msg)?;
+                        } else {
+                            kept.push(r);
+                        }
+                    }
+                    keep = Some(kept);
+                }
+                let len = keep.as_ref().map_or(c.len(), Vec::len);
+                if len == 0 {
+                    continue;
+                }
+                st.comps.push(Comp {
+                    down: c.down,
+                    placeholder: c.placeholder,
+                    lexed: lexed_id,
+                    entry: i,
+                    keep,
+                    len,
+                    coord,
+                    file,
+                    line: c.line,
+                });
+            }
+            Entry::Keyword { name, args, line } => {
+                let line = *line as usize;
+                match name.as_str() {
+                    "INCLUDE" => include(args, line, file, st, stack, cache, opts)?,
+                    "COORD" => {
+                        let fields: Vec<String> = args
+                            .split_ascii_whitespace()
+                            .map(|f| f.to_ascii_uppercase())
+                            .collect();
+                        let pos = |n: &str| fields.iter().position(|f| f == n);
+                        match (pos("X"), pos("Y")) {
+                            (Some(x), Some(y)) => st.coord = Some((x, y, pos("T"))),
+                            _ => {
+                                return Err(Error::parse(
+                                    &st.files[file],
+                                    line,
+                                    format!("`.COORD {args}` does not declare both X and Y"),
+                                ));
+                            }
+                        }
+                    }
+                    "X_POINTS_PER_INCH" | "Y_POINTS_PER_INCH" | "X_POINTS_PER_MM"
+                    | "Y_POINTS_PER_MM" | "X_DIM" | "Y_DIM" | "DT" => {
+                        let v = number_arg(args).filter(|v| *v > 0.0 || name == "DT");
+                        let Some(v) = v.filter(|v| *v >= 0.0) else {
+                            let msg = format!("`.{name}` needs a positive number, found `{args}`");
+                            st.fail(lenient, file, line, msg)?;
+                            continue;
+                        };
+                        match name.as_str() {
+                            "X_POINTS_PER_INCH" => st.x_res = Some(v / 25.4),
+                            "Y_POINTS_PER_INCH" => st.y_res = Some(v / 25.4),
+                            "X_POINTS_PER_MM" => st.x_res = Some(v),
+                            "Y_POINTS_PER_MM" => st.y_res = Some(v),
+                            "Y_DIM" => st.y_dim = Some(v),
+                            // `.X_DIM` is not needed; `.DT` (time where points were dropped)
+                            // only matters for synthesised time stamps, which this reader
+                            // does not make: T fields are kept as recorded.
+                            _ => {}
+                        }
+                    }
+                    "WRITER_ID" => st.writer = Some(args.trim().to_string()),
+                    "STYLE" => {
+                        st.style = args.split_ascii_whitespace().next().map(str::to_string);
+                    }
+                    "START_SET" => st.sets.push(st.comps.len()),
+                    "SEGMENT" => st.pending.push(Pending {
+                        args: args.clone(),
+                        file,
+                        line: line as u32,
+                        set: st.sets.len() - 1,
+                    }),
+                    _ => {}
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+fn include(
+    args: &str,
+    line: usize,
+    file: usize,
+    st: &mut State,
+    stack: &mut Vec<PathBuf>,
+    cache: &mut Cache,
+    opts: &StreamOptions,
+) -> Result<()> {
+    let here = &st.files[file];
+    let Some(name) = args.split_ascii_whitespace().next() else {
+        return Err(Error::parse(here, line, "`.INCLUDE` without a file name"));
+    };
+    let mut candidates = Vec::new();
+    if let Some(root) = opts.include_root {
+        candidates.push(root.join(name));
+    }
+    if let Some(dir) = here.parent() {
+        candidates.push(dir.join(name));
+    }
+    let Some(found) = candidates.iter().find(|c| c.is_file()) else {
+        let looked: Vec<String> = candidates.iter().map(|c| c.display().to_string()).collect();
+        return Err(Error::parse(
+            here,
+            line,
+            format!(
+                "cannot find included file `{name}` (looked for {})",
+                looked.join(", ")
+            ),
+        ));
+    };
+    let canon = found.canonicalize().map_err(|e| Error::io(found, e))?;
+    if stack.contains(&canon) {
+        let chain: Vec<String> = stack
+            .iter()
+            .chain(std::iter::once(&canon))
+            .map(|p| p.display().to_string())
+            .collect();
+        return Err(Error::parse(
+            here,
+            line,
+            format!("include cycle: {}", chain.join(" -> ")),
+        ));
+    }
+    if stack.len() > MAX_DEPTH {
+        return Err(Error::parse(
+            here,
+            line,
+            format!("includes nest deeper than {MAX_DEPTH} files"),
+        ));
+    }
+    let lexed = cache.get(&canon, opts.lenient)?;
+    st.files.push(canon.clone());
+    st.lexed.push(lexed.clone());
+    let id = st.files.len() - 1;
+    stack.push(canon);
+    walk(&lexed, st.lexed.len() - 1, id, st, stack, cache, opts)?;
+    stack.pop();
+    Ok(())
+}
+
+fn finish(mut st: State, path: &Path, opts: &StreamOptions) -> Result<(Doc, Vec<String>)> {
+    let lenient = opts.lenient;
+    // Strokes: pen-down components that are not placeholders.
+    let mut stroke_of: Vec<Option<usize>> = Vec::with_capacity(st.comps.len());
+    let mut n = 0;
+    for c in &st.comps {
+        if c.down && !c.placeholder {
+            stroke_of.push(Some(n));
+            n += 1;
+        } else {
+            stroke_of.push(None);
+        }
+    }
+    let (mut x_res, mut y_res) = (1.0, 1.0);
+    if n > 0 {
+        let Some(xr) = st.x_res else {
+            let c = &st.comps[0];
+            return Err(Error::parse(
+                &st.files[c.file],
+                c.line as usize,
+                "no resolution declared (`.X_POINTS_PER_INCH` or `.X_POINTS_PER_MM`) for this ink",
+            ));
+        };
+        x_res = xr;
+        y_res = st.y_res.unwrap_or(xr);
+    }
+    let key = st
+        .comps
+        .first()
+        .map_or_else(|| path.to_path_buf(), |c| st.files[c.file].clone());
+    let rel = match opts.include_root.and_then(|r| key.strip_prefix(r).ok()) {
+        Some(r) => r.to_string_lossy().replace('\\', "/"),
+        None => key
+            .file_name()
+            .map_or_else(String::new, |f| f.to_string_lossy().into_owned()),
+    };
+
+    let mut segments = Vec::with_capacity(st.pending.len());
+    let pending = std::mem::take(&mut st.pending);
+    for p in pending {
+        let line = p.line as usize;
+        let parsed = match segment::parse_segment(&p.args) {
+            Ok(s) => s,
+            Err(m) => {
+                st.fail(lenient, p.file, line, m)?;
+                continue;
+            }
+        };
+        let base = st.sets[p.set];
+        let end = st.sets.get(p.set + 1).copied().unwrap_or(st.comps.len());
+        let mut ranges = Vec::with_capacity(parsed.parts.len());
+        let mut error = None;
+        for part in &parsed.parts {
+            match resolve(part, base, end, &st.comps, &stroke_of) {
+                Ok(Some(r)) => ranges.push(r),
+                Ok(None) => {}
+                Err(m) => {
+                    error = Some(m);
+                    break;
+                }
+            }
+        }
+        if let Some(m) = error {
+            st.fail(lenient, p.file, line, m)?;
+            continue;
+        }
+        if ranges.is_empty() {
+            st.warnings.push(format!(
+                "{}:{line}: segment covers no pen-down ink (dropped)",
+                st.files[p.file].display()
+            ));
+            continue;
+        }
+        if parsed.quality == Some(Quality::Bad) {
+            st.warnings.push(format!(
+                "{}:{line}: segment marked BAD (illegible): dropped",
+                st.files[p.file].display()
+            ));
+            continue;
+        }
+        segments.push(RawSegment {
+            kind: parsed.kind,
+            label: parsed.label.unwrap_or_default(),
+            ranges,
+            file: st.files[p.file].clone(),
+            line,
+        });
+    }
+    let doc = Doc {
+        key,
+        rel,
+        writer: st.writer,
+        style: st.style,
+        ink: InkData {
+            comps: std::mem::take(&mut st.comps),
+            lexed: std::mem::take(&mut st.lexed),
+            x_res,
+            y_res,
+            y_dim: st.y_dim,
+        },
+        segments,
+    };
+    Ok((doc, st.warnings))
+}
+
+/// Resolve one delineation part of the set starting at component `base` (exclusive end
+/// `end`) to a range over strokes; `None` when it covers no pen-down ink.
+fn resolve(
+    part: &segment::Part,
+    base: usize,
+    end: usize,
+    comps: &[Comp],
+    stroke_of: &[Option<usize>],
+) -> std::result::Result<Option<Range>, String> {
+    let count = end - base;
+    let (a, m) = part.from;
+    let (b, nn) = part.to;
+    for c in [a, b] {
+        if c >= count {
+            return Err(format!(
+                "segment refers to component {c}, but there are only {count} components"
+            ));
+        }
+    }
+    let (ga, gb) = (base + a, base + b);
+    for (g, pt) in [(ga, m), (gb, nn)] {
+        if let Some(pt) = pt
+            && pt >= comps[g].len
+        {
+            return Err(format!(
+                "segment refers to point {pt} of component {}, which has {} points",
+                g - base,
+                comps[g].len
+            ));
+        }
+    }
+    let Some(first) = (ga..=gb).find(|&g| stroke_of[g].is_some()) else {
+        return Ok(None);
+    };
+    let last = (ga..=gb)
+        .rev()
+        .find(|&g| stroke_of[g].is_some())
+        .unwrap_or(first);
+    let from_point = if first == ga { m.unwrap_or(0) } else { 0 };
+    let to_point = if last == gb {
+        nn.unwrap_or(comps[last].len - 1)
+    } else {
+        comps[last].len - 1
+    };
+    let (Some(sf), Some(sl)) = (stroke_of[first], stroke_of[last]) else {
+        return Ok(None);
+    };
+    Ok(Some(Range::new(
+        PointRef::new(sf, from_point),
+        PointRef::new(sl, to_point),
+    )))
+}
