@@ -6,6 +6,8 @@
 //! one. Coordinates are page millimetres with y pointing down.
 
 pub mod json;
+pub mod read;
+pub mod ujipen;
 pub mod unipen;
 
 use crate::geom::{Affine, Point, Rect};

@@ -1,0 +1,244 @@
+//! Reading ink from files and folders in any supported format: UNIPEN, UJI Pen Characters
+//! v2 and the native `autopen-ink` JSON. The format is detected from each file's content.
+//!
+//! Folders are walked recursively in sorted order. Files under `include/` folders met
+//! during the walk are skipped (UNIPEN data files reach them through `.INCLUDE`), and so
+//! are UNIPEN lexicons and headers (`.lex`, `.doc`) and files that are not ink at all
+//! (READMEs, licenses). Every UNIPEN file annotating the same ink file is merged onto one
+//! [`Ink`](crate::ink::Ink).
+
+use crate::error::{Error, Result};
+use crate::ink::{Ink, json, ujipen, unipen};
+use std::path::{Path, PathBuf};
+
+/// A supported input format.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum InputFormat {
+    /// UNIPEN (`.SEGMENT` data files including pen data).
+    Unipen,
+    /// UJI Pen Characters v2.
+    Ujipen,
+    /// The native `autopen-ink` JSON.
+    Json,
+}
+
+/// How to read.
+#[derive(Clone, Debug, Default)]
+pub struct ReadOptions {
+    /// Force a format instead of detecting it from each file's content.
+    pub format: Option<InputFormat>,
+    /// Keep only this writer's ink: the UNIPEN `.WRITER_ID` (compared exactly), the UJI
+    /// writer (`trn_UJI_W01` or `W01`), or the JSON `writer` field.
+    pub writer: Option<String>,
+    /// UNIPEN: the folder `.INCLUDE` names are relative to (the data root holding
+    /// `include/`, or `include/` itself); found from each file's ancestors when `None`.
+    pub include_dir: Option<PathBuf>,
+    /// Skip bad records with a warning instead of failing.
+    pub lenient: bool,
+}
+
+/// What [`read_paths`] found.
+#[derive(Clone, Debug, Default)]
+pub struct Loaded {
+    /// The inks: UNIPEN ones first (ordered by ink file), then UJI (by file, then writer in
+    /// file order), then JSON (by file).
+    pub inks: Vec<Ink>,
+    /// `file:line: message` for every record skipped in lenient mode, and notes (dropped
+    /// noise segments, ...).
+    pub warnings: Vec<String>,
+    /// How many ink files were read (after walking folders and skipping non-ink files).
+    pub files: usize,
+}
+
+/// Detect the format of a file from (the start of) its text.
+pub fn detect(text: &str) -> Option<InputFormat> {
+    if json::looks_like(text) {
+        Some(InputFormat::Json)
+    } else if unipen::looks_like(text) {
+        Some(InputFormat::Unipen)
+    } else if ujipen::looks_like(text) {
+        Some(InputFormat::Ujipen)
+    } else {
+        None
+    }
+}
+
+/// How much of a file is looked at to detect its format.
+const HEAD: usize = 8192;
+
+/// The first bytes of a file as text (cut at a character boundary); `None` when they are
+/// not UTF-8 text.
+fn head(path: &Path) -> Result<Option<String>> {
+    use std::io::Read;
+    let mut f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let mut buf = vec![0u8; HEAD];
+    let mut n = 0;
+    while n < HEAD {
+        let k = f.read(&mut buf[n..]).map_err(|e| Error::io(path, e))?;
+        if k == 0 {
+            break;
+        }
+        n += k;
+    }
+    buf.truncate(n);
+    Ok(match String::from_utf8(buf) {
+        Ok(s) => Some(s),
+        Err(e) if n == HEAD && e.utf8_error().error_len().is_none() => {
+            let valid = e.utf8_error().valid_up_to();
+            let mut b = e.into_bytes();
+            b.truncate(valid);
+            String::from_utf8(b).ok()
+        }
+        Err(_) => None,
+    })
+}
+
+fn is_unipen_aux(p: &Path) -> bool {
+    p.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("lex") || e.eq_ignore_ascii_case("doc"))
+}
+
+fn walk(dir: &Path, out: &mut Vec<PathBuf>) -> Result<()> {
+    let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map_err(|e| Error::io(dir, e))?
+        .map(|e| e.map(|e| e.path()).map_err(|e| Error::io(dir, e)))
+        .collect::<Result<_>>()?;
+    entries.sort();
+    for p in entries {
+        let name = p.file_name().map(|n| n.to_string_lossy().into_owned());
+        let hidden = name.as_deref().is_some_and(|n| n.starts_with('.'));
+        if hidden {
+            continue;
+        }
+        if p.is_dir() {
+            if name.as_deref() != Some("include") {
+                walk(&p, out)?;
+            }
+        } else if !is_unipen_aux(&p) {
+            out.push(p);
+        }
+    }
+    Ok(())
+}
+
+/// Read ink from files and folders (see the module documentation). Fails on the first bad
+/// file (naming it and the line) unless `opts.lenient`; fails when nothing is found.
+pub fn read_paths(paths: &[PathBuf], opts: &ReadOptions) -> Result<Loaded> {
+    // (path, given explicitly)
+    let mut files: Vec<(PathBuf, bool)> = Vec::new();
+    for p in paths {
+        let meta = std::fs::metadata(p).map_err(|e| Error::io(p, e))?;
+        if meta.is_dir() {
+            let mut found = Vec::new();
+            walk(p, &mut found)?;
+            files.extend(found.into_iter().map(|f| (f, false)));
+        } else {
+            if is_unipen_aux(p) {
+                return Err(Error::Invalid(format!(
+                    "{}: a UNIPEN lexicon or header file, not ink (data files reach it through .INCLUDE)",
+                    p.display()
+                )));
+            }
+            files.push((p.clone(), true));
+        }
+    }
+    files.sort();
+    files.dedup_by(|a, b| a.0 == b.0);
+
+    let mut loaded = Loaded::default();
+    let mut unipen_files = Vec::new();
+    let mut uji_files = Vec::new();
+    let mut json_files = Vec::new();
+    for (path, explicit) in files {
+        let format = match opts.format {
+            Some(f) => Some(f),
+            None => match head(&path)? {
+                Some(text) if text.trim().is_empty() => {
+                    if explicit {
+                        return Err(Error::parse(&path, 1, "empty file: no ink"));
+                    }
+                    None
+                }
+                Some(text) => detect(&text),
+                None => None,
+            },
+        };
+        match format {
+            Some(InputFormat::Unipen) => unipen_files.push(path),
+            Some(InputFormat::Ujipen) => uji_files.push(path),
+            Some(InputFormat::Json) => json_files.push(path),
+            None if explicit => {
+                return Err(Error::parse(
+                    &path,
+                    1,
+                    "not a recognised ink file (expected UNIPEN, UJI Pen Characters or autopen-ink JSON)",
+                ));
+            }
+            None => {}
+        }
+    }
+    loaded.files = unipen_files.len() + uji_files.len() + json_files.len();
+
+    if !unipen_files.is_empty() {
+        let uopts = unipen::UnipenOptions {
+            include_dir: opts.include_dir.clone(),
+            writer: opts.writer.clone(),
+            lenient: opts.lenient,
+        };
+        let r = unipen::read_files(&unipen_files, &uopts)?;
+        loaded.inks.extend(r.inks);
+        loaded.warnings.extend(r.warnings);
+    }
+    for f in &uji_files {
+        let (inks, w) = ujipen::read(f, opts.writer.as_deref(), opts.lenient)?;
+        loaded.inks.extend(inks);
+        loaded.warnings.extend(w);
+    }
+    for f in &json_files {
+        let ink = json::read(f)?;
+        if opts
+            .writer
+            .as_ref()
+            .is_none_or(|w| ink.writer.as_ref() == Some(w))
+        {
+            loaded.inks.push(ink);
+        }
+    }
+    if loaded.inks.is_empty() {
+        let list: Vec<String> = paths.iter().map(|p| p.display().to_string()).collect();
+        let who = opts
+            .writer
+            .as_ref()
+            .map_or_else(String::new, |w| format!(" of writer `{w}`"));
+        return Err(Error::Invalid(format!(
+            "no ink{who} found in {} ({} ink files read)",
+            list.join(", "),
+            loaded.files
+        )));
+    }
+    Ok(loaded)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn detects_each_format() {
+        assert_eq!(detect(".VERSION 1.0\n"), Some(InputFormat::Unipen));
+        assert_eq!(
+            detect("\n.INCLUDE kai/kai0.doc\n.SEGMENT CHARACTER 0 OK \"a\"\n"),
+            Some(InputFormat::Unipen)
+        );
+        assert_eq!(
+            detect("//\n// UJI: 100 units per millimetre\n//\nWORD c trn_UJI_W01-01\n"),
+            Some(InputFormat::Ujipen)
+        );
+        assert_eq!(
+            detect("{\n  \"format\": \"autopen-ink\",\n  \"version\": 1\n}"),
+            Some(InputFormat::Json)
+        );
+        assert_eq!(detect("hello"), None);
+        assert_eq!(detect(""), None);
+    }
+}
