@@ -1,5 +1,8 @@
 //! The command line: thin wrappers that parse arguments and call the library.
 
+pub mod train;
+pub mod write;
+
 use clap::{Parser, Subcommand};
 
 /// autopen: learn a handwriting style from samples and write new text in it on a pen plotter.
@@ -14,8 +17,23 @@ pub struct Cli {
 /// The subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// Learn a handwriting style from samples (UNIPEN, UJI Pen Characters, autopen-ink JSON).
+    Train(train::TrainArgs),
+    /// Write text in a learned hand (SVG, PNG, JSON or G-code).
+    Write(write::WriteArgs),
+    /// Inspect styles.
+    #[command(subcommand)]
+    Style(StyleCommand),
     /// Convert or preview an ink file (native JSON) as SVG, PNG or JSON.
     Render(RenderArgs),
+}
+
+/// `autopen style …`
+#[derive(Debug, Subcommand)]
+pub enum StyleCommand {
+    /// Print a style's summary: characters, samples, control points and modes, joins,
+    /// layout, and where its data came from.
+    Show(train::StyleShowArgs),
 }
 
 /// Arguments of `autopen render`.
@@ -37,6 +55,9 @@ pub struct RenderArgs {
 /// Run a parsed command line.
 pub fn run(cli: Cli) -> crate::Result<()> {
     match cli.command {
+        Command::Train(a) => train::run(a),
+        Command::Write(a) => write::run(a),
+        Command::Style(StyleCommand::Show(a)) => train::show(a),
         Command::Render(a) => {
             let ink = crate::ink::json::read(&a.input)?;
             let opts = crate::render::RenderOptions {

@@ -212,7 +212,7 @@ pub fn fit(points: &[Point], n_ctrl: usize) -> BSpline {
 /// Rounds of parameter correction in [`fit`]: each moves every data point's parameter to
 /// its nearest point on the current curve and refits, so that the fit measures shape rather
 /// than the speed of the pen along it.
-pub const PARAMETER_CORRECTIONS: usize = 2;
+pub const PARAMETER_CORRECTIONS: usize = 1;
 
 /// One Gauss–Newton step per data point towards the parameter of its nearest curve point,
 /// keeping the ends at 0 and 1 and the parameters non-decreasing.
@@ -328,16 +328,16 @@ pub fn fit_with_parameters(points: &[Point], params: &[f64], n: usize) -> BSplin
 }
 
 /// How far the data points lie from the fitted curve: the distance of each point to the
-/// curve near its chord-length parameter (a window of ±15% of the curve), which measures the
+/// curve near its chord-length parameter (a window of ±8% of the curve), which measures the
 /// shape error without penalizing a different speed along the curve.
 pub fn fit_error(points: &[Point], spline: &BSpline) -> FitError {
     if points.is_empty() {
         return FitError { rms: 0.0, max: 0.0 };
     }
     let params = chord_parameters(points);
-    let dense_n = (4 * points.len()).clamp(16, 1024);
+    let dense_n = (3 * points.len()).clamp(16, 768);
     let dense = spline.sample(dense_n);
-    let window = ((dense_n as f64) * 0.15).ceil() as usize + 1;
+    let window = ((dense_n as f64) * 0.08).ceil() as usize + 1;
     let mut sum = 0.0;
     let mut max: f64 = 0.0;
     for (pt, &t) in points.iter().zip(&params) {

@@ -35,7 +35,9 @@ impl Point {
 
     /// Euclidean length of the vector.
     pub fn norm(self) -> f64 {
-        self.x.hypot(self.y)
+        // Plain square root of the sum of squares: `hypot`'s overflow care costs several
+        // times as much and millimetre coordinates never come near overflowing.
+        (self.x * self.x + self.y * self.y).sqrt()
     }
 
     /// Distance to another point.

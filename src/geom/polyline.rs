@@ -169,15 +169,20 @@ pub fn dedup(points: &[Point], eps: f64) -> Vec<Point> {
     out
 }
 
-/// Distance from `p` to the segment `a`–`b`.
-pub fn point_segment_distance(p: Point, a: Point, b: Point) -> f64 {
+/// Squared distance from `p` to the segment `a`–`b`.
+pub fn point_segment_distance2(p: Point, a: Point, b: Point) -> f64 {
     let ab = b - a;
     let len2 = ab.dot(ab);
     if len2 == 0.0 {
-        return p.dist(a);
+        return p.dist2(a);
     }
     let t = ((p - a).dot(ab) / len2).clamp(0.0, 1.0);
-    p.dist(a + ab * t)
+    p.dist2(a + ab * t)
+}
+
+/// Distance from `p` to the segment `a`–`b`.
+pub fn point_segment_distance(p: Point, a: Point, b: Point) -> f64 {
+    point_segment_distance2(p, a, b).sqrt()
 }
 
 /// Distance from `p` to the nearest point of a polyline.
@@ -187,8 +192,9 @@ pub fn point_polyline_distance(p: Point, line: &[Point]) -> f64 {
         1 => p.dist(line[0]),
         _ => line
             .windows(2)
-            .map(|w| point_segment_distance(p, w[0], w[1]))
-            .fold(f64::INFINITY, f64::min),
+            .map(|w| point_segment_distance2(p, w[0], w[1]))
+            .fold(f64::INFINITY, f64::min)
+            .sqrt(),
     }
 }
 

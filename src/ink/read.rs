@@ -12,7 +12,7 @@ use crate::ink::{Ink, json, ujipen, unipen};
 use std::path::{Path, PathBuf};
 
 /// A supported input format.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, clap::ValueEnum)]
 pub enum InputFormat {
     /// UNIPEN (`.SEGMENT` data files including pen data).
     Unipen,

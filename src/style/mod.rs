@@ -5,6 +5,8 @@
 //! parameters that preceded them, and the layout statistics. It is trained by [`train::train`]
 //! from `Ink` and saved as versioned JSON that round-trips exactly.
 
+pub mod adopt;
+pub mod builtin;
 pub mod joins;
 pub mod layout;
 pub mod letters;

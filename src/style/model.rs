@@ -92,6 +92,12 @@ impl Variant {
         out
     }
 
+    /// Index range of component `c`'s control points in the concatenated list.
+    pub fn component_range(&self, c: usize) -> std::ops::Range<usize> {
+        let start: usize = self.ctrl_counts[..c].iter().sum();
+        start..start + self.ctrl_counts[c]
+    }
+
     /// Number of kept modes.
     pub fn modes_kept(&self) -> usize {
         self.modes.len()
@@ -135,7 +141,7 @@ const CANDIDATES: [usize; 17] = [2, 3, 4, 5, 6, 7, 8, 10, 12, 14, 16, 19, 22, 26
 const EDGE_POINTS: usize = 64;
 
 /// How many instances the control-point search looks at (spread over the sorted lengths).
-const SEARCH_SAMPLE: usize = 12;
+const SEARCH_SAMPLE: usize = 8;
 
 /// The smallest control-point count for component `c` of the instances within tolerance.
 fn choose_ctrl_count(instances: &[&Instance], c: usize, opts: &ModelOptions) -> usize {
@@ -150,16 +156,29 @@ fn choose_ctrl_count(instances: &[&Instance], c: usize, opts: &ModelOptions) -> 
             .collect();
     }
     let need = ((pick.len() as f64) * 0.9).ceil() as usize;
-    for &n in CANDIDATES.iter().filter(|&&n| n <= opts.max_ctrl) {
-        let ok = pick
-            .iter()
+    let passes = |n: usize| {
+        pick.iter()
             .filter(|pts| pts.len() <= 1 || fit_error(pts, &fit(pts, n)).max <= opts.fit_tolerance)
-            .count();
-        if ok >= need {
-            return n;
+            .count()
+            >= need
+    };
+    // The fit error falls as control points are added: binary search for the first
+    // candidate that passes.
+    let cands: Vec<usize> = CANDIDATES
+        .iter()
+        .copied()
+        .filter(|&n| n <= opts.max_ctrl)
+        .collect();
+    let (mut lo, mut hi) = (0usize, cands.len());
+    while lo < hi {
+        let mid = (lo + hi) / 2;
+        if passes(cands[mid]) {
+            hi = mid;
+        } else {
+            lo = mid + 1;
         }
     }
-    opts.max_ctrl
+    cands.get(lo).copied().unwrap_or(opts.max_ctrl)
 }
 
 /// Build one variant from instances of the same character and topology.

@@ -77,6 +77,8 @@ pub struct WordSample {
     pub x_height_mm: f64,
     /// Width of the word in style units.
     pub width: f64,
+    /// The word's ink in its own frame (style units: baseline y = 0, x-height 1, level).
+    pub points: Vec<Vec<Point>>,
 }
 
 /// Everything extracted from the training ink.
@@ -180,6 +182,7 @@ pub fn extract(inks: &[Ink]) -> Samples {
         letters: Vec<RawLetter>,
         baseline: Baseline,
         x_height: Option<f64>,
+        ranges: Vec<crate::ink::Range>,
     }
     let mut raw_words = Vec::new();
     for (ii, ink) in inks.iter().enumerate() {
@@ -266,12 +269,14 @@ pub fn extract(inks: &[Ink]) -> Samples {
                 .words
                 .get(w)
                 .map_or_else(String::new, |s| s.text.clone());
+            let ranges = ink.words.get(w).map_or_else(Vec::new, |s| s.ranges.clone());
             raw_words.push(RawWord {
                 ink: ii,
                 text,
                 letters,
                 baseline,
                 x_height,
+                ranges,
             });
         }
     }
@@ -293,6 +298,7 @@ pub fn extract(inks: &[Ink]) -> Samples {
         let to_word = |p: Point| (p - origin).rotate(-angle) / xh;
         let mut letters = Vec::with_capacity(rw.letters.len());
         let mut frames = Vec::with_capacity(rw.letters.len());
+        let mut word_points: Vec<Vec<Point>> = Vec::new();
         for (li, l) in rw.letters.iter().enumerate() {
             let comps: Vec<Vec<Point>> = l
                 .pieces
@@ -301,6 +307,9 @@ pub fn extract(inks: &[Ink]) -> Samples {
                 .collect();
             let wb = bounds(comps.iter().flatten());
             depth.entry(l.ch).or_default().push(wb.max.y);
+            if rw.ranges.is_empty() {
+                word_points.extend(comps.iter().cloned());
+            }
             // Components written after the next letter started are delayed strokes.
             let next_start = rw.letters.get(li + 1).map(|n| n.first_stroke);
             let seg = &ink.segments[l.seg];
@@ -336,6 +345,10 @@ pub fn extract(inks: &[Ink]) -> Samples {
             });
             letters.push(Some(idx));
             frames.push((shift, wb));
+        }
+        // The whole word (ligatures and strokes no letter claims included), when it is a span.
+        for pc in ink.pieces(&rw.ranges) {
+            word_points.push(pc.iter().map(|&p| to_word(p)).collect());
         }
         // Joins, ligatures and gaps between neighbours.
         let n = rw.letters.len();
@@ -396,6 +409,7 @@ pub fn extract(inks: &[Ink]) -> Samples {
             slope: -angle,
             x_height_mm: xh,
             width,
+            points: word_points,
         });
     }
     let depth: BTreeMap<char, f64> = depth
@@ -406,6 +420,7 @@ pub fn extract(inks: &[Ink]) -> Samples {
 
     // Pass 3: isolated characters, session by session.
     let mut iso_xh = Vec::new();
+    let mut sessions = Vec::new();
     for ink in inks {
         let isolated: Vec<(usize, char)> = ink
             .segments
@@ -439,6 +454,22 @@ pub fn extract(inks: &[Ink]) -> Samples {
                 .filter(|h| *h > 0.0)
                 .collect(),
         );
+        sessions.push((ink, geo, xh));
+    }
+    // Sessions without x-height letters (capitals only, digits only) take the size of the
+    // writer's other isolated sessions, or of the words.
+    let known: Vec<f64> = sessions.iter().map(|s| s.2).filter(|x| *x > 0.0).collect();
+    let session_default = if known.is_empty() {
+        word_xh
+    } else {
+        median_of(known)
+    };
+    for (ink, geo, own_xh) in sessions {
+        let xh = if own_xh > 0.0 {
+            own_xh
+        } else {
+            session_default
+        };
         if xh <= 0.0 {
             out.skipped.push(format!(
                 "{}: no x-height letters (a c e m n o r s u v w x z) to size the isolated characters by",
@@ -446,7 +477,9 @@ pub fn extract(inks: &[Ink]) -> Samples {
             ));
             continue;
         }
-        iso_xh.push(xh);
+        if own_xh > 0.0 {
+            iso_xh.push(xh);
+        }
         for (c, pieces, b) in geo {
             let d = depth
                 .get(&c)

@@ -53,9 +53,7 @@ pub fn descriptors(ctrl: &[Point], edge: &[Point]) -> Vec<Descriptor> {
                     .iter()
                     .take_while(|&&e| r >= e)
                     .count();
-                let a = v.angle().rem_euclid(std::f64::consts::TAU);
-                let ab =
-                    ((a / std::f64::consts::TAU * ANGLE_BINS as f64) as usize).min(ANGLE_BINS - 1);
+                let ab = angle_bin(v);
                 d[rb * ANGLE_BINS + ab] += 1.0;
                 count += 1.0;
             }
@@ -70,6 +68,32 @@ pub fn descriptors(ctrl: &[Point], edge: &[Point]) -> Vec<Descriptor> {
             d
         })
         .collect()
+}
+
+/// The 30° sector (0…11, counter-clockwise from +x in a y-up frame) of a vector's direction,
+/// found with comparisons against the sector boundaries instead of `atan2`.
+fn angle_bin(v: Point) -> usize {
+    // tan of 30° and 60°: the boundaries inside each quadrant.
+    const T30: f64 = 0.577_350_269_189_625_8;
+    const T60: f64 = 1.732_050_807_568_877_2;
+    let (ax, ay) = (v.x.abs(), v.y.abs());
+    // Sector within the quadrant, measured from the quadrant's first axis.
+    let within = |a: f64, b: f64| -> usize {
+        // Angle from the a-axis towards the b-axis: atan(b / a).
+        if b < a * T30 {
+            0
+        } else if b < a * T60 {
+            1
+        } else {
+            2
+        }
+    };
+    match (v.x >= 0.0, v.y >= 0.0) {
+        (true, true) => within(ax, ay),
+        (false, true) => 3 + within(ay, ax),
+        (false, false) => 6 + within(ax, ay),
+        (true, false) => 9 + within(ay, ax),
+    }
 }
 
 /// Matching cost of two descriptors: χ² distance of the histograms plus the squared distance
@@ -211,6 +235,16 @@ mod tests {
         let ctrl3: Vec<Point> = ctrl.iter().map(|p| p.rotate(1.0)).collect();
         let c = descriptors(&ctrl3, &edge3);
         assert!(descriptor_cost(&a[3], &c[3]) > 0.05);
+    }
+
+    #[test]
+    fn angle_bins_match_atan2() {
+        for k in 0..3600 {
+            let a = (k as f64 + 0.37) / 3600.0 * std::f64::consts::TAU;
+            let v = Point::new(a.cos(), a.sin()) * 2.5;
+            let expect = ((a / std::f64::consts::TAU) * 12.0) as usize;
+            assert_eq!(angle_bin(v), expect.min(11), "angle {a}");
+        }
     }
 
     #[test]

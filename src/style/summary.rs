@@ -50,6 +50,11 @@ pub fn summary(style: &Style) -> String {
             src.writer, src.dataset, src.license, src.characters
         );
     }
+    for (c, m) in &style.chars {
+        if !style.sources.iter().any(|src| src.writer == m.source) {
+            let _ = writeln!(s, "  data: {c} ← {}", m.source);
+        }
+    }
     let (lo, lo_all) = coverage(style, 'a'..='z');
     let (up, up_all) = coverage(style, 'A'..='Z');
     let (dg, dg_all) = coverage(style, '0'..='9');

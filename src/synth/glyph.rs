@@ -39,7 +39,9 @@ pub fn choose_variant<R: Rng + ?Sized>(model: &CharModel, usage: Use, rng: &mut 
         Use::Alone => true,
     };
     let pool: Vec<usize> = if model.variants.iter().any(suits) {
-        (0..model.variants.len()).filter(|&i| suits(&model.variants[i])).collect()
+        (0..model.variants.len())
+            .filter(|&i| suits(&model.variants[i]))
+            .collect()
     } else {
         (0..model.variants.len()).collect()
     };
@@ -82,7 +84,12 @@ pub fn sample<R: Rng + ?Sized>(style: &Style, ch: char, usage: Use, rng: &mut R)
     let v = &model.variants[variant];
     let alpha = sample_alpha(v, rng);
     let ctrl = v.control_points(&alpha);
-    Some(Glyph { ch, variant, alpha, ctrl })
+    Some(Glyph {
+        ch,
+        variant,
+        alpha,
+        ctrl,
+    })
 }
 
 impl Glyph {

@@ -36,21 +36,22 @@ pub struct JoinTarget {
     pub angle: f64,
 }
 
-/// Index range of component `c`'s control points in the concatenated list.
-pub fn component_range(v: &Variant, c: usize) -> std::ops::Range<usize> {
-    let start: usize = v.ctrl_counts[..c].iter().sum();
-    start..start + v.ctrl_counts[c]
-}
-
 /// The component a join leaves from: the last one not written late.
 pub fn main_last_component(v: &Variant) -> usize {
-    (0..v.ctrl_counts.len()).rev().find(|&c| !v.delayed.get(c).copied().unwrap_or(false)).unwrap_or(0)
+    (0..v.ctrl_counts.len())
+        .rev()
+        .find(|&c| !v.delayed.get(c).copied().unwrap_or(false))
+        .unwrap_or(0)
 }
 
 /// Smallest signed difference of two angles.
 pub fn angle_diff(a: f64, b: f64) -> f64 {
     let d = (a - b).rem_euclid(std::f64::consts::TAU);
-    if d > std::f64::consts::PI { d - std::f64::consts::TAU } else { d }
+    if d > std::f64::consts::PI {
+        d - std::f64::consts::TAU
+    } else {
+        d
+    }
 }
 
 /// The linear dependence of one control point on α: `p(α) = base + Σ α_j g_j`.
@@ -62,7 +63,11 @@ struct Linear {
 impl Linear {
     fn new(v: &Variant, idx: usize) -> Linear {
         let base = v.reference[idx] + Point::new(v.mean[2 * idx], v.mean[2 * idx + 1]);
-        let grads = v.modes.iter().map(|m| Point::new(m[2 * idx], m[2 * idx + 1])).collect();
+        let grads = v
+            .modes
+            .iter()
+            .map(|m| Point::new(m[2 * idx], m[2 * idx + 1]))
+            .collect();
         Linear { base, grads }
     }
 
@@ -92,20 +97,29 @@ pub struct Joined {
 pub fn optimize(v: &Variant, alpha0: &[f64], betas: &[&[f64]], target: JoinTarget) -> Joined {
     let r = v.modes.len();
     let comp = main_last_component(v);
-    let range = component_range(v, comp);
+    let range = v.component_range(comp);
     let last = range.end - 1;
     let anchor: Vec<f64> = if betas.is_empty() {
         alpha0.to_vec()
     } else {
         (0..r)
-            .map(|j| betas.iter().map(|b| b.get(j).copied().unwrap_or(0.0)).sum::<f64>() / betas.len() as f64)
+            .map(|j| {
+                betas
+                    .iter()
+                    .map(|b| b.get(j).copied().unwrap_or(0.0))
+                    .sum::<f64>()
+                    / betas.len() as f64
+            })
             .collect()
     };
     let p_last = Linear::new(v, last);
     // The leg that defines the end direction: the last one, or the one before when the last
     // control points coincide.
-    let prev_candidates: Vec<Linear> =
-        (range.start..last).rev().take(3).map(|i| Linear::new(v, i)).collect();
+    let prev_candidates: Vec<Linear> = (range.start..last)
+        .rev()
+        .take(3)
+        .map(|i| Linear::new(v, i))
+        .collect();
     let sd: Vec<f64> = v.variances.iter().map(|l| l.max(1e-12).sqrt()).collect();
     let energy = |alpha: &[f64]| -> f64 {
         let mut e = 0.0;
@@ -176,5 +190,9 @@ pub fn optimize(v: &Variant, alpha0: &[f64], betas: &[&[f64]], target: JoinTarge
     } else {
         ctrl[last].y += residual;
     }
-    Joined { alpha, ctrl, energy: (e_start, e_end) }
+    Joined {
+        alpha,
+        ctrl,
+        energy: (e_start, e_end),
+    }
 }

@@ -26,7 +26,12 @@ pub struct WriteOptions {
 
 /// Write `text` in `style`; `fallback` provides characters the style lacks when the page
 /// options ask for it. Returns one `Ink` per page.
-pub fn write(text: &str, style: &Style, fallback: Option<&Style>, opts: &WriteOptions) -> Result<Vec<Ink>> {
+pub fn write(
+    text: &str,
+    style: &Style,
+    fallback: Option<&Style>,
+    opts: &WriteOptions,
+) -> Result<Vec<Ink>> {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(opts.seed);
     page::lay_out(text, style, fallback, &opts.page, &mut rng)
 }

@@ -27,7 +27,12 @@ pub struct Margins {
 impl Margins {
     /// The same margin on all sides.
     pub fn uniform(m: f64) -> Margins {
-        Margins { top: m, right: m, bottom: m, left: m }
+        Margins {
+            top: m,
+            right: m,
+            bottom: m,
+            left: m,
+        }
     }
 
     /// Parse `M`, `V,H` or `T,R,B,L` (millimetres).
@@ -36,15 +41,31 @@ impl Margins {
             .split(',')
             .map(|x| x.trim().parse::<f64>())
             .collect::<std::result::Result<_, _>>()
-            .map_err(|_| Error::Invalid(format!("--margins {s:?}: expected M, V,H or T,R,B,L in mm")))?;
+            .map_err(|_| {
+                Error::Invalid(format!("--margins {s:?}: expected M, V,H or T,R,B,L in mm"))
+            })?;
         if v.iter().any(|x| !x.is_finite() || *x < 0.0) {
-            return Err(Error::Invalid(format!("--margins {s:?}: margins must be non-negative")));
+            return Err(Error::Invalid(format!(
+                "--margins {s:?}: margins must be non-negative"
+            )));
         }
         match v.as_slice() {
             [m] => Ok(Margins::uniform(*m)),
-            [a, b] => Ok(Margins { top: *a, bottom: *a, left: *b, right: *b }),
-            [t, r, b, l] => Ok(Margins { top: *t, right: *r, bottom: *b, left: *l }),
-            _ => Err(Error::Invalid(format!("--margins {s:?}: expected 1, 2 or 4 numbers"))),
+            [a, b] => Ok(Margins {
+                top: *a,
+                bottom: *a,
+                left: *b,
+                right: *b,
+            }),
+            [t, r, b, l] => Ok(Margins {
+                top: *t,
+                right: *r,
+                bottom: *b,
+                left: *l,
+            }),
+            _ => Err(Error::Invalid(format!(
+                "--margins {s:?}: expected 1, 2 or 4 numbers"
+            ))),
         }
     }
 }
@@ -101,7 +122,9 @@ fn words_of(line: &[(usize, char)]) -> Vec<InputWord> {
     for &(i, c) in line {
         if c.is_whitespace() {
             if !cur.is_empty() {
-                out.push(InputWord { chars: std::mem::take(&mut cur) });
+                out.push(InputWord {
+                    chars: std::mem::take(&mut cur),
+                });
             }
         } else {
             cur.push((c, i));
@@ -115,14 +138,21 @@ fn words_of(line: &[(usize, char)]) -> Vec<InputWord> {
 
 /// Characters of `text` the style lacks (sorted, unique), excluding whitespace.
 pub fn missing_chars(text: &str, style: &Style) -> Vec<char> {
-    let mut m: Vec<char> = text.chars().filter(|c| !c.is_whitespace() && !style.has(*c)).collect();
+    let mut m: Vec<char> = text
+        .chars()
+        .filter(|c| !c.is_whitespace() && !style.has(*c))
+        .collect();
     m.sort_unstable();
     m.dedup();
     m
 }
 
 fn list(chars: &[char]) -> String {
-    chars.iter().map(|c| format!("'{c}'")).collect::<Vec<_>>().join(" ")
+    chars
+        .iter()
+        .map(|c| format!("'{c}'"))
+        .collect::<Vec<_>>()
+        .join(" ")
 }
 
 /// The pages of ink for a text.
@@ -144,7 +174,11 @@ pub fn lay_out<R: Rng + ?Sized>(
                 )));
             }
             MissingPolicy::Fallback => {
-                let still: Vec<char> = missing.iter().copied().filter(|c| !fallback.is_some_and(|f| f.has(*c))).collect();
+                let still: Vec<char> = missing
+                    .iter()
+                    .copied()
+                    .filter(|c| !fallback.is_some_and(|f| f.has(*c)))
+                    .collect();
                 if !still.is_empty() {
                     return Err(Error::Invalid(format!(
                         "neither the style \"{}\" nor the built-in style has glyphs for {} (use --missing skip)",
@@ -161,10 +195,14 @@ pub fn lay_out<R: Rng + ?Sized>(
     let (left, right) = (m.left, opts.paper.width - m.right);
     let (top, bottom) = (m.top, opts.paper.height - m.bottom);
     if !(size > 0.0 && size.is_finite()) {
-        return Err(Error::Invalid(format!("--size {size}: the x-height must be a positive number of mm")));
+        return Err(Error::Invalid(format!(
+            "--size {size}: the x-height must be a positive number of mm"
+        )));
     }
     let l = &style.layout;
-    let ascent = (l.ascender.max(l.capital) + 0.2) * size;
+    // Room above the first baseline: ascenders and capitals, plus what slant and the word's
+    // size and slope variation add.
+    let ascent = (l.ascender.max(l.capital) + 0.6) * size;
     let descent = (l.descender + 0.2) * size;
     let line_step = opts.line_spacing_mm.unwrap_or(l.line_spacing.mean * size);
     if right - left < 4.0 * size || bottom - top < ascent + descent {
@@ -198,19 +236,37 @@ pub fn lay_out<R: Rng + ?Sized>(
             }
             continue;
         }
-        let mut queue: std::collections::VecDeque<Vec<(char, usize)>> = words.into_iter().map(|w| w.chars).collect();
+        let mut queue: std::collections::VecDeque<Vec<(char, usize)>> =
+            words.into_iter().map(|w| w.chars).collect();
         let mut x = left + drift;
-        let mut angle = line_angle.as_ref().map_or(0.0, |d| d.sample(rng)).to_radians();
+        let mut angle = line_angle
+            .as_ref()
+            .map_or(0.0, |d| d.sample(rng))
+            .to_radians();
         let mut line_has_words = false;
         while let Some(word) = queue.pop_front() {
             let letters: Vec<(Letter, usize)> = word
                 .iter()
                 .filter_map(|&(c, i)| {
                     if style.has(c) {
-                        Some((Letter { ch: c, style, own: true }, i))
+                        Some((
+                            Letter {
+                                ch: c,
+                                style,
+                                own: true,
+                            },
+                            i,
+                        ))
                     } else {
                         match (opts.missing, fallback) {
-                            (MissingPolicy::Fallback, Some(f)) if f.has(c) => Some((Letter { ch: c, style: f, own: false }, i)),
+                            (MissingPolicy::Fallback, Some(f)) if f.has(c) => Some((
+                                Letter {
+                                    ch: c,
+                                    style: f,
+                                    own: false,
+                                },
+                                i,
+                            )),
                             _ => None,
                         }
                     }
@@ -221,15 +277,23 @@ pub fn lay_out<R: Rng + ?Sized>(
             }
             let only: Vec<Letter> = letters.iter().map(|(l, _)| *l).collect();
             let shape = compose(&only, opts.cursive, rng);
-            size_dev = CARRY * size_dev + (1.0 - CARRY * CARRY).sqrt() * SIGMA_HEIGHT * unit.as_ref().map_or(0.0, |d| d.sample(rng));
-            slope_dev = CARRY * slope_dev + (1.0 - CARRY * CARRY).sqrt() * SIGMA_SLOPE_DEG * unit.as_ref().map_or(0.0, |d| d.sample(rng));
+            size_dev = CARRY * size_dev
+                + (1.0 - CARRY * CARRY).sqrt()
+                    * SIGMA_HEIGHT
+                    * unit.as_ref().map_or(0.0, |d| d.sample(rng));
+            slope_dev = CARRY * slope_dev
+                + (1.0 - CARRY * CARRY).sqrt()
+                    * SIGMA_SLOPE_DEG
+                    * unit.as_ref().map_or(0.0, |d| d.sample(rng));
             let scale = size * (1.0 + size_dev).clamp(0.8, 1.2);
             let width = shape.bounds.width() * scale;
             if width > right - left {
                 // A word longer than the line: split it where it must break.
                 let half = word.len() / 2;
                 if half == 0 {
-                    return Err(Error::Invalid("a single character is wider than the printable area".into()));
+                    return Err(Error::Invalid(
+                        "a single character is wider than the printable area".into(),
+                    ));
                 }
                 queue.push_front(word[half..].to_vec());
                 queue.push_front(word[..half].to_vec());
@@ -240,9 +304,13 @@ pub fn lay_out<R: Rng + ?Sized>(
                 queue.push_front(word);
                 page.end_line();
                 baseline += line_step;
-                drift = (drift + MARGIN_DRIFT_MM * unit.as_ref().map_or(0.0, |d| d.sample(rng))).clamp(0.0, MARGIN_DRIFT_MAX_MM);
+                drift = (drift + MARGIN_DRIFT_MM * unit.as_ref().map_or(0.0, |d| d.sample(rng)))
+                    .clamp(0.0, MARGIN_DRIFT_MAX_MM);
                 x = left + drift;
-                angle = line_angle.as_ref().map_or(0.0, |d| d.sample(rng)).to_radians();
+                angle = line_angle
+                    .as_ref()
+                    .map_or(0.0, |d| d.sample(rng))
+                    .to_radians();
                 line_has_words = false;
                 if baseline + descent > bottom {
                     pages.push(page.finish());
@@ -261,18 +329,50 @@ pub fn lay_out<R: Rng + ?Sized>(
             // page), then move the word's left end of baseline to (x, y on the line).
             let line_y = baseline - (x - left) * angle.tan();
             let mut placement = Affine::scale(scale, scale)
-                .then(&Affine::translate(Point::new(-shape.bounds.min.x * scale, 0.0)))
+                .then(&Affine::translate(Point::new(
+                    -shape.bounds.min.x * scale,
+                    0.0,
+                )))
                 .then(&Affine::rotate(-word_angle))
                 .then(&Affine::translate(Point::new(x, line_y)));
             let mut b = transformed_bounds(&shape, &placement);
-            let area = Rect { min: Point::new(left, top), max: Point::new(right, bottom) };
+            let area = Rect {
+                min: Point::new(left, top),
+                max: Point::new(right, bottom),
+            };
             if !area.contains(b.min, 1e-9) || !area.contains(b.max, 1e-9) {
                 // Near an edge, a slanted word may poke out: write it level and pull it in.
                 let dx = (right - b.max.x).min(0.0);
                 placement = Affine::scale(scale, scale)
-                    .then(&Affine::translate(Point::new(-shape.bounds.min.x * scale, 0.0)))
+                    .then(&Affine::translate(Point::new(
+                        -shape.bounds.min.x * scale,
+                        0.0,
+                    )))
                     .then(&Affine::translate(Point::new(x + dx, baseline)));
                 b = transformed_bounds(&shape, &placement);
+                if b.min.y < top {
+                    // Taller than the room above the first baseline: lower the line.
+                    baseline += top - b.min.y + 0.1 * size;
+                    queue.push_front(word);
+                    continue;
+                }
+                if b.max.y > bottom {
+                    if page.is_empty() {
+                        return Err(Error::Invalid(format!(
+                            "a word does not fit between the top and bottom margins at {size} mm (try a smaller --size or margins)"
+                        )));
+                    }
+                    page.end_line();
+                    pages.push(
+                        std::mem::replace(&mut page, PageBuilder::new(opts.paper, text, style))
+                            .finish(),
+                    );
+                    baseline = top + ascent;
+                    x = left + drift;
+                    line_has_words = false;
+                    queue.push_front(word);
+                    continue;
+                }
                 if !area.contains(b.min, 1e-9) || !area.contains(b.max, 1e-9) {
                     if line_has_words {
                         queue.push_front(word);
@@ -288,12 +388,17 @@ pub fn lay_out<R: Rng + ?Sized>(
             let word_text: String = letters.iter().map(|(l, _)| l.ch).collect();
             page.add_word(&shape, &placement, &indices, &word_text);
             line_has_words = true;
-            let space = word_space.as_ref().map_or(l.word_space.mean, |d| d.sample(rng)).max(0.4) * scale;
+            let space = word_space
+                .as_ref()
+                .map_or(l.word_space.mean, |d| d.sample(rng))
+                .max(0.4)
+                * scale;
             x = b.max.x.max(x + width) + space;
         }
         page.end_line();
         baseline += line_step;
-        drift = (drift + MARGIN_DRIFT_MM * unit.as_ref().map_or(0.0, |d| d.sample(rng))).clamp(0.0, MARGIN_DRIFT_MAX_MM);
+        drift = (drift + MARGIN_DRIFT_MM * unit.as_ref().map_or(0.0, |d| d.sample(rng)))
+            .clamp(0.0, MARGIN_DRIFT_MAX_MM);
         if baseline + descent > bottom {
             pages.push(page.finish());
             page = PageBuilder::new(opts.paper, text, style);
@@ -307,7 +412,15 @@ pub fn lay_out<R: Rng + ?Sized>(
 }
 
 fn transformed_bounds(shape: &WordShape, m: &Affine) -> Rect {
-    crate::geom::polyline::bounds(shape.strokes.iter().flatten().map(|p| m.apply(*p)).collect::<Vec<_>>().iter())
+    crate::geom::polyline::bounds(
+        shape
+            .strokes
+            .iter()
+            .flatten()
+            .map(|p| m.apply(*p))
+            .collect::<Vec<_>>()
+            .iter(),
+    )
 }
 
 /// Accumulates one page of ink.
@@ -326,7 +439,10 @@ impl PageBuilder {
             text: Some(text.to_string()),
             ..Ink::default()
         };
-        PageBuilder { ink, line_words: Vec::new() }
+        PageBuilder {
+            ink,
+            line_words: Vec::new(),
+        }
     }
 
     fn is_empty(&self) -> bool {
@@ -336,13 +452,17 @@ impl PageBuilder {
     fn add_word(&mut self, shape: &WordShape, m: &Affine, indices: &[usize], text: &str) {
         let base = self.ink.strokes.len();
         for s in &shape.strokes {
-            self.ink.strokes.push(Stroke::new(s.iter().map(|p| m.apply(*p)).collect()));
+            self.ink
+                .strokes
+                .push(Stroke::new(s.iter().map(|p| m.apply(*p)).collect()));
         }
         if shape.strokes.is_empty() {
             return;
         }
         let word_idx = self.ink.words.len();
-        let range = |(s, a, b): (usize, usize, usize)| Range::new(PointRef::new(base + s, a), PointRef::new(base + s, b));
+        let range = |(s, a, b): (usize, usize, usize)| {
+            Range::new(PointRef::new(base + s, a), PointRef::new(base + s, b))
+        };
         let chars: Vec<char> = text.chars().collect();
         for (k, pieces) in shape.chars.iter().enumerate() {
             if pieces.is_empty() {
@@ -370,7 +490,10 @@ impl PageBuilder {
         self.ink.words.push(Span {
             text: text.to_string(),
             index: indices.first().copied().unwrap_or(0),
-            ranges: vec![Range::new(PointRef::new(base, 0), PointRef::new(last, self.ink.strokes[last].points.len() - 1))],
+            ranges: vec![Range::new(
+                PointRef::new(base, 0),
+                PointRef::new(last, self.ink.strokes[last].points.len() - 1),
+            )],
             line: None,
         });
         self.line_words.push(word_idx);

@@ -63,7 +63,7 @@ struct Placed {
 
 /// The learned joins to use for `a → b`: the pair's own, else joins from `a` to letters that
 /// start in `b`'s start group, else joins between the same finish and start groups.
-pub fn joins_for<'s>(style: &'s Style, a: char, b: char) -> Vec<&'s JoinSample> {
+pub fn joins_for(style: &Style, a: char, b: char) -> Vec<&JoinSample> {
     if let Some(j) = style.joins.get(&pair_key(a, b))
         && !j.is_empty()
     {
@@ -76,7 +76,9 @@ pub fn joins_for<'s>(style: &'s Style, a: char, b: char) -> Vec<&'s JoinSample> 
     let mut same_groups = Vec::new();
     for (k, samples) in &style.joins {
         let mut it = k.chars();
-        let (Some(x), Some(y)) = (it.next(), it.next()) else { continue };
+        let (Some(x), Some(y)) = (it.next(), it.next()) else {
+            continue;
+        };
         if sb.is_some() && c.start(y) == sb {
             if x == a {
                 same_first.extend(samples.iter());
@@ -85,11 +87,21 @@ pub fn joins_for<'s>(style: &'s Style, a: char, b: char) -> Vec<&'s JoinSample> 
             }
         }
     }
-    if same_first.is_empty() { same_groups } else { same_first }
+    if same_first.is_empty() {
+        same_groups
+    } else {
+        same_first
+    }
 }
 
 /// Decide whether to join `a` to `b`.
-fn decide_join<R: Rng + ?Sized>(style: &Style, a: char, b: char, mode: CursiveMode, rng: &mut R) -> bool {
+fn decide_join<R: Rng + ?Sized>(
+    style: &Style,
+    a: char,
+    b: char,
+    mode: CursiveMode,
+    rng: &mut R,
+) -> bool {
     if !(a.is_alphabetic() && b.is_alphabetic()) {
         return false;
     }
@@ -104,16 +116,27 @@ fn decide_join<R: Rng + ?Sized>(style: &Style, a: char, b: char, mode: CursiveMo
 }
 
 /// Trace a word.
-pub fn compose<R: Rng + ?Sized>(letters: &[Letter<'_>], mode: CursiveMode, rng: &mut R) -> WordShape {
+pub fn compose<R: Rng + ?Sized>(
+    letters: &[Letter<'_>],
+    mode: CursiveMode,
+    rng: &mut R,
+) -> WordShape {
     let n = letters.len();
     let usage = if n > 1 { Use::InWord } else { Use::Alone };
     // 1. A new shape for every character (Eq. 6).
-    let mut glyphs: Vec<Option<Glyph>> = letters.iter().map(|l| sample(l.style, l.ch, usage, rng)).collect();
+    let mut glyphs: Vec<Option<Glyph>> = letters
+        .iter()
+        .map(|l| sample(l.style, l.ch, usage, rng))
+        .collect();
     // 2. Joins, decided per pair.
     let mut joined: Vec<bool> = (0..n.saturating_sub(1))
         .map(|p| {
             let (a, b) = (&letters[p], &letters[p + 1]);
-            a.own && b.own && glyphs[p].is_some() && glyphs[p + 1].is_some() && decide_join(a.style, a.ch, b.ch, mode, rng)
+            a.own
+                && b.own
+                && glyphs[p].is_some()
+                && glyphs[p + 1].is_some()
+                && decide_join(a.style, a.ch, b.ch, mode, rng)
         })
         .collect();
     // 3. Optimize joined letters right to left, so each is fitted to a final successor (Eq. 8);
@@ -128,8 +151,18 @@ pub fn compose<R: Rng + ?Sized>(letters: &[Letter<'_>], mode: CursiveMode, rng: 
             joined[p] = false;
             continue;
         };
-        let Some(vi) = style.char_model(gi.ch).and_then(|m| m.variants.get(gi.variant)) else { continue };
-        let Some(vn) = style.char_model(gn.ch).and_then(|m| m.variants.get(gn.variant)) else { continue };
+        let Some(vi) = style
+            .char_model(gi.ch)
+            .and_then(|m| m.variants.get(gi.variant))
+        else {
+            continue;
+        };
+        let Some(vn) = style
+            .char_model(gn.ch)
+            .and_then(|m| m.variants.get(gn.variant))
+        else {
+            continue;
+        };
         let samples = joins_for(style, gi.ch, gn.ch);
         let betas: Vec<&[f64]> = samples
             .iter()
@@ -141,12 +174,24 @@ pub fn compose<R: Rng + ?Sized>(letters: &[Letter<'_>], mode: CursiveMode, rng: 
             None => vec![Point::ZERO, Point::new(0.05, 0.0)],
         };
         let next_start_comp = vn.splines(&gn.ctrl);
-        let next_start = next_start_comp.first().and_then(|s| s.ctrl.first().copied()).unwrap_or_default();
-        let next_dir = next_start_comp.first().map_or(Point::new(1.0, 0.0), |s| end_leg(&s.ctrl, false));
+        let next_start = next_start_comp
+            .first()
+            .and_then(|s| s.ctrl.first().copied())
+            .unwrap_or_default();
+        let next_dir = next_start_comp
+            .first()
+            .map_or(Point::new(1.0, 0.0), |s| end_leg(&s.ctrl, false));
         let lig_end = *path.last().unwrap_or(&Point::ZERO);
         let lig_len = crate::geom::polyline::length(&path);
-        let angle = if lig_len > 0.15 { end_leg(&path, false).angle() } else { next_dir.angle() };
-        let target = JoinTarget { end_y: next_start.y - lig_end.y, angle };
+        let angle = if lig_len > 0.15 {
+            end_leg(&path, false).angle()
+        } else {
+            next_dir.angle()
+        };
+        let target = JoinTarget {
+            end_y: next_start.y - lig_end.y,
+            angle,
+        };
         let result = optimize(vi, &gi.alpha, &betas, target);
         if let Some(g) = glyphs[p].as_mut() {
             g.alpha = result.alpha;
@@ -161,12 +206,23 @@ pub fn compose<R: Rng + ?Sized>(letters: &[Letter<'_>], mode: CursiveMode, rng: 
         .map(|(l, g)| {
             let g = g.as_ref()?;
             let v = l.style.char_model(g.ch)?.variants.get(g.variant)?;
-            let curves: Vec<Vec<Point>> = v.splines(&g.ctrl).iter().map(|s| s.sample_step(CURVE_STEP)).collect();
-            Some(Placed { curves, delayed: v.delayed.clone(), main_last: main_last_component(v) })
+            let curves: Vec<Vec<Point>> = v
+                .splines(&g.ctrl)
+                .iter()
+                .map(|s| s.sample_step(CURVE_STEP))
+                .collect();
+            Some(Placed {
+                curves,
+                delayed: v.delayed.clone(),
+                main_last: main_last_component(v),
+            })
         })
         .collect();
     // 5. Horizontal placement, left to right.
-    let gap = letters.first().map(|l| l.style.layout.letter_gap).unwrap_or(crate::style::layout::Stat::default_value(0.25, 0.1));
+    let gap = letters
+        .first()
+        .map(|l| l.style.layout.letter_gap)
+        .unwrap_or(crate::style::layout::Stat::default_value(0.25, 0.1));
     let gap_dist = Normal::new(gap.mean, gap.sd.max(1e-6)).ok();
     let mut offsets = vec![0.0; n];
     let mut prev: Option<usize> = None;
@@ -176,14 +232,22 @@ pub fn compose<R: Rng + ?Sized>(letters: &[Letter<'_>], mode: CursiveMode, rng: 
         offsets[i] = match prev {
             None => -b.min.x,
             Some(pi) => {
-                let pp = placed[pi].as_ref().map_or(Rect::EMPTY, |q| crate::geom::polyline::bounds(q.curves.iter().flatten()));
+                let pp = placed[pi].as_ref().map_or(Rect::EMPTY, |q| {
+                    crate::geom::polyline::bounds(q.curves.iter().flatten())
+                });
                 if pi + 1 == i && joined[pi] {
-                    let finish = placed[pi].as_ref().and_then(|q| q.curves[q.main_last].last().copied()).unwrap_or_default();
+                    let finish = placed[pi]
+                        .as_ref()
+                        .and_then(|q| q.curves[q.main_last].last().copied())
+                        .unwrap_or_default();
                     let start = pl.curves[0].first().copied().unwrap_or_default();
                     let lig_end = ligature[pi].last().copied().unwrap_or_default();
                     offsets[pi] + finish.x + lig_end.x - start.x
                 } else {
-                    let g = gap_dist.as_ref().map_or(gap.mean, |d| d.sample(rng)).max(0.02);
+                    let g = gap_dist
+                        .as_ref()
+                        .map_or(gap.mean, |d| d.sample(rng))
+                        .max(0.02);
                     offsets[pi] + pp.max.x + g - b.min.x
                 }
             }
@@ -191,7 +255,11 @@ pub fn compose<R: Rng + ?Sized>(letters: &[Letter<'_>], mode: CursiveMode, rng: 
         prev = Some(i);
     }
     // 6. The pen path.
-    let mut shape = WordShape { chars: vec![Vec::new(); n], joined: joined.clone(), ..Default::default() };
+    let mut shape = WordShape {
+        chars: vec![Vec::new(); n],
+        joined: joined.clone(),
+        ..Default::default()
+    };
     let mut late: Vec<(usize, Vec<Point>)> = Vec::new();
     let mut open = false;
     for i in 0..n {
@@ -216,7 +284,10 @@ pub fn compose<R: Rng + ?Sized>(letters: &[Letter<'_>], mode: CursiveMode, rng: 
                     shape.ligatures.push((i - 1, (s, from, stroke.len() - 1)));
                 }
                 let from = stroke.len();
-                let skip = usize::from(pts.first().is_some_and(|p| stroke.last().is_some_and(|q| q.dist(*p) < 1e-9)));
+                let skip = usize::from(
+                    pts.first()
+                        .is_some_and(|p| stroke.last().is_some_and(|q| q.dist(*p) < 1e-9)),
+                );
                 stroke.extend_from_slice(&pts[skip..]);
                 shape.chars[i].push((s, from.min(stroke.len() - 1), stroke.len() - 1));
             } else {
@@ -240,7 +311,11 @@ pub fn compose<R: Rng + ?Sized>(letters: &[Letter<'_>], mode: CursiveMode, rng: 
 }
 
 /// The learned ligature to draw: one of this variant's, chosen at random (any when none).
-fn pick_ligature<'s, R: Rng + ?Sized>(samples: &[&'s JoinSample], g: &Glyph, rng: &mut R) -> Option<&'s JoinSample> {
+fn pick_ligature<'s, R: Rng + ?Sized>(
+    samples: &[&'s JoinSample],
+    g: &Glyph,
+    rng: &mut R,
+) -> Option<&'s JoinSample> {
     if samples.is_empty() {
         return None;
     }

@@ -1,0 +1,119 @@
+//! `autopen train` and `autopen style show`.
+
+use crate::error::{Error, Result};
+use crate::ink::read::{InputFormat, ReadOptions, read_paths};
+use crate::style::model::ModelOptions;
+use crate::style::train::{HandChoice, TrainOptions, train};
+use std::path::PathBuf;
+
+/// Arguments of `autopen train`.
+#[derive(Debug, clap::Args)]
+#[command(
+    after_help = "Example (the shared UNIPEN data):\n  autopen train ../shared/data/unipen/data --writer scoh -o scoh.json\n\nPaths may be files or folders (searched recursively). UNIPEN category files that\nannotate the same ink (isolated characters, letters in words, words) are merged."
+)]
+pub struct TrainArgs {
+    /// Sample files or folders: UNIPEN .dat, UJI Pen Characters text, autopen-ink JSON.
+    #[arg(required = true)]
+    pub paths: Vec<PathBuf>,
+    /// Where to write the style (autopen-style JSON).
+    #[arg(short, long, value_name = "STYLE.json")]
+    pub output: PathBuf,
+    /// Train on this writer only (UNIPEN .WRITER_ID, UJI writer such as W01).
+    #[arg(long, value_name = "ID")]
+    pub writer: Option<String>,
+    /// Input format (default: detected from each file's content).
+    #[arg(long, value_enum)]
+    pub format: Option<InputFormat>,
+    /// The UNIPEN folder that holds `include/` (default: found from the file's ancestors).
+    #[arg(long, value_name = "DIR")]
+    pub include_dir: Option<PathBuf>,
+    /// Skip malformed records (reporting them) instead of stopping at the first.
+    #[arg(long)]
+    pub lenient: bool,
+    /// Which isolated sessions' letter forms to learn.
+    #[arg(long, value_enum, default_value_t = HandChoice::Both)]
+    pub hand: HandChoice,
+    /// Fit tolerance of the B-splines, in x-heights.
+    #[arg(long, default_value_t = ModelOptions::default().fit_tolerance)]
+    pub tolerance: f64,
+    /// Share of shape variance the PCA modes keep.
+    #[arg(long, default_value_t = ModelOptions::default().variance_share)]
+    pub variance: f64,
+    /// A name for the style (default: the writer's id).
+    #[arg(long)]
+    pub name: Option<String>,
+}
+
+/// Arguments of `autopen style show`.
+#[derive(Debug, clap::Args)]
+pub struct StyleShowArgs {
+    /// A style file, or `builtin`.
+    #[arg(default_value = "builtin")]
+    pub style: String,
+}
+
+/// Run `autopen train`.
+pub fn run(a: TrainArgs) -> Result<()> {
+    if !(a.tolerance > 0.0 && a.tolerance < 1.0) {
+        return Err(Error::Invalid(format!(
+            "--tolerance {}: expected a share of the x-height in (0, 1)",
+            a.tolerance
+        )));
+    }
+    if !(a.variance > 0.0 && a.variance <= 1.0) {
+        return Err(Error::Invalid(format!(
+            "--variance {}: expected a share in (0, 1]",
+            a.variance
+        )));
+    }
+    let ropts = ReadOptions {
+        format: a.format,
+        writer: a.writer.clone(),
+        include_dir: a.include_dir.clone(),
+        lenient: a.lenient,
+    };
+    let loaded = read_paths(&a.paths, &ropts)?;
+    for w in &loaded.warnings {
+        eprintln!("warning: {w}");
+    }
+    if loaded.inks.is_empty() {
+        return Err(Error::Invalid(match &a.writer {
+            Some(w) => format!("no ink of writer \"{w}\" in the given paths"),
+            None => "no ink found in the given paths".into(),
+        }));
+    }
+    let writers: std::collections::BTreeSet<&str> = loaded
+        .inks
+        .iter()
+        .filter_map(|i| i.writer.as_deref())
+        .collect();
+    if writers.len() > 1 && a.writer.is_none() {
+        let list: Vec<&str> = writers.into_iter().collect();
+        return Err(Error::Invalid(format!(
+            "the paths hold {} writers ({}): choose one with --writer",
+            list.len(),
+            list.join(", ")
+        )));
+    }
+    let opts = TrainOptions {
+        hand: a.hand,
+        model: ModelOptions {
+            fit_tolerance: a.tolerance,
+            variance_share: a.variance,
+            ..ModelOptions::default()
+        },
+        name: a.name.clone(),
+    };
+    let style = train(&loaded.inks, &opts)?;
+    style.save(&a.output)?;
+    print!("{}", crate::style::summary::summary(&style));
+    println!("read {} files; wrote {}", loaded.files, a.output.display());
+    Ok(())
+}
+
+/// Run `autopen style show`.
+pub fn show(a: StyleShowArgs) -> Result<()> {
+    let style = crate::cli::write::load_style(&a.style)?;
+    print!("{}", crate::style::summary::summary(&style));
+    Ok(())
+}

@@ -1,0 +1,174 @@
+//! `autopen write`: text in a learned hand, as SVG, PNG, JSON or G-code.
+
+use crate::error::{Error, Result};
+use crate::ink::Ink;
+use crate::render::{Format, RenderOptions};
+use crate::style::Style;
+use crate::synth::page::{Margins, MissingPolicy, PageOptions};
+use crate::synth::word::CursiveMode;
+use crate::synth::{WriteOptions, write};
+use std::io::{Read, Write};
+use std::path::{Path, PathBuf};
+
+/// Arguments of `autopen write`.
+#[derive(Debug, clap::Args)]
+#[command(
+    after_help = "Examples:\n  autopen write \"Dear Ada, thank you.\" -o card.svg\n  autopen write --file letter.txt --paper a4 --size 3.5 -o letter.png\n  echo hello | autopen write - -o - > hello.svg\n  autopen write \"Hi\" --style my-style.json -o hi.gcode --machine grbl-servo"
+)]
+pub struct WriteArgs {
+    /// The text to write; `-` reads standard input. Line breaks and blank lines are kept.
+    pub text: Option<String>,
+    /// Read the text from a UTF-8 file instead.
+    #[arg(long, value_name = "PATH", conflicts_with = "text")]
+    pub file: Option<PathBuf>,
+    /// Output file: .svg, .png, .json (autopen-ink) or .gcode; `-` writes SVG to standard
+    /// output. A text longer than a page writes one file per page (name-2.svg, …).
+    #[arg(short, long, value_name = "FILE")]
+    pub output: PathBuf,
+    /// Style: `builtin` or a style file made by `autopen train`.
+    #[arg(long, default_value = "builtin", value_name = "NAME|PATH")]
+    pub style: String,
+    /// Seed of the random generator: the same seed, text and style give the same output.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Paper: a3, a4, a5, a6, letter (add -landscape), or WxH in mm.
+    #[arg(long, default_value = "a5")]
+    pub paper: String,
+    /// Margins in mm: M, V,H or T,R,B,L.
+    #[arg(long, default_value = "15")]
+    pub margins: String,
+    /// x-height of the writing in mm.
+    #[arg(long, default_value_t = 3.0)]
+    pub size: f64,
+    /// Distance between lines in mm (default: the writer's, relative to --size).
+    #[arg(long, value_name = "MM")]
+    pub line_spacing: Option<f64>,
+    /// Joining of letters: with the writer's probabilities, never, or always.
+    #[arg(long, value_enum, default_value_t = CursiveMode::Auto)]
+    pub cursive: CursiveMode,
+    /// Characters the style lacks: refuse (listing them), leave out, or take from the
+    /// built-in style.
+    #[arg(long, value_enum, default_value_t = MissingPolicy::Error)]
+    pub missing: MissingPolicy,
+    /// Pen width for SVG and PNG, mm.
+    #[arg(long, default_value_t = 0.4)]
+    pub pen_width: f64,
+    /// PNG resolution.
+    #[arg(long, default_value_t = 200.0)]
+    pub dpi: f64,
+    /// Machine profile for .gcode output: a built-in name or a TOML file.
+    #[arg(long, default_value = "grbl-servo", value_name = "NAME|PATH")]
+    pub machine: String,
+}
+
+/// Load a style by name or path.
+pub fn load_style(spec: &str) -> Result<Style> {
+    if spec == crate::style::builtin::NAME {
+        return crate::style::builtin::style();
+    }
+    let path = Path::new(spec);
+    if path.exists() {
+        return Style::load(path);
+    }
+    Err(Error::Invalid(format!(
+        "style \"{spec}\": no such file (the built-in style is called \"{}\")",
+        crate::style::builtin::NAME
+    )))
+}
+
+/// The text to write, from the argument, a file or standard input.
+fn input_text(a: &WriteArgs) -> Result<String> {
+    match (&a.text, &a.file) {
+        (_, Some(f)) => crate::error::read_text(f),
+        (Some(t), None) if t == "-" => {
+            let mut s = String::new();
+            std::io::stdin()
+                .read_to_string(&mut s)
+                .map_err(|e| Error::io("<stdin>", e))?;
+            Ok(s)
+        }
+        (Some(t), None) => Ok(t.clone()),
+        (None, None) => Err(Error::Invalid(
+            "nothing to write: give the text, --file PATH, or - for standard input".into(),
+        )),
+    }
+}
+
+/// The file name of page `k` (0-based) of `n`.
+pub fn page_path(out: &Path, k: usize, n: usize) -> PathBuf {
+    if n <= 1 || k == 0 {
+        return out.to_path_buf();
+    }
+    let stem = out.file_stem().and_then(|s| s.to_str()).unwrap_or("page");
+    let name = match out.extension().and_then(|e| e.to_str()) {
+        Some(ext) => format!("{stem}-{}.{ext}", k + 1),
+        None => format!("{stem}-{}", k + 1),
+    };
+    out.with_file_name(name)
+}
+
+/// Run `autopen write`.
+pub fn run(a: WriteArgs) -> Result<()> {
+    let text = input_text(&a)?;
+    let text = text.replace("\r\n", "\n");
+    let style = load_style(&a.style)?;
+    let fallback = if a.missing == MissingPolicy::Fallback {
+        Some(crate::style::builtin::style()?)
+    } else {
+        None
+    };
+    let page = PageOptions {
+        paper: crate::machine::paper::parse(&a.paper)?,
+        margins: Margins::parse(&a.margins)?,
+        size_mm: a.size,
+        line_spacing_mm: a.line_spacing,
+        cursive: a.cursive,
+        missing: a.missing,
+    };
+    let pages = write(
+        &text,
+        &style,
+        fallback.as_ref(),
+        &WriteOptions { seed: a.seed, page },
+    )?;
+    let render = RenderOptions {
+        pen_width: a.pen_width,
+        dpi: a.dpi,
+        ..Default::default()
+    };
+    if a.output.as_os_str() == "-" {
+        let mut out = std::io::stdout().lock();
+        for p in &pages {
+            out.write_all(crate::render::svg::to_string(p, &render).as_bytes())
+                .map_err(|e| Error::io("<stdout>", e))?;
+        }
+        return Ok(());
+    }
+    let n = pages.len();
+    for (k, p) in pages.iter().enumerate() {
+        let path = page_path(&a.output, k, n);
+        save_page(p, &path, &a, &render)?;
+        eprintln!("wrote {}", path.display());
+    }
+    Ok(())
+}
+
+fn save_page(p: &Ink, path: &Path, a: &WriteArgs, render: &RenderOptions) -> Result<()> {
+    let is_gcode = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("gcode") || e.eq_ignore_ascii_case("nc"));
+    if is_gcode {
+        let machine = crate::machine::Machine::load(&a.machine)?;
+        let program =
+            crate::gcode::emit::emit(p, &machine, &crate::gcode::emit::EmitOptions::default())?;
+        return crate::error::write_file(path, program.to_string());
+    }
+    match Format::from_path(path) {
+        Some(_) => crate::render::save(p, path, render),
+        None => Err(Error::Invalid(format!(
+            "{}: unknown output format (use .svg, .png, .json or .gcode)",
+            path.display()
+        ))),
+    }
+}

@@ -1,0 +1,186 @@
+//! `autopen write` through the library: the built-in style, reproducibility, joins, layout,
+//! missing characters, and the JSON output.
+
+use autopen::geom::Point;
+use autopen::ink::{Ink, SegmentKind};
+use autopen::style::{Style, builtin};
+use autopen::synth::page::{Margins, MissingPolicy, PageOptions};
+use autopen::synth::word::CursiveMode;
+use autopen::synth::{WriteOptions, write};
+
+fn options(seed: u64) -> WriteOptions {
+    WriteOptions {
+        seed,
+        page: PageOptions {
+            paper: autopen::machine::paper::parse("a5").unwrap(),
+            margins: Margins::uniform(15.0),
+            size_mm: 3.0,
+            line_spacing_mm: None,
+            cursive: CursiveMode::Auto,
+            missing: MissingPolicy::Error,
+        },
+    }
+}
+
+fn builtin_style() -> Style {
+    builtin::style().expect("the committed built-in style loads")
+}
+
+#[test]
+fn builtin_style_writes_the_whole_alphabet() {
+    let style = builtin_style();
+    let text = "abcdefghijklmnopqrstuvwxyz\nABCDEFGHIJKLMNOPQRSTUVWXYZ\n0123456789 . , ; : ! ? ' \" - ( ) / @";
+    let pages = write(text, &style, None, &options(3)).unwrap();
+    let labelled: usize = pages
+        .iter()
+        .map(|p| {
+            p.segments
+                .iter()
+                .filter(|s| s.kind == SegmentKind::Char)
+                .count()
+        })
+        .sum();
+    assert_eq!(
+        labelled,
+        text.chars().filter(|c| !c.is_whitespace()).count()
+    );
+    // Provenance: every character's source is recorded.
+    for (c, m) in &style.chars {
+        assert!(!m.source.is_empty(), "{c} has no source");
+    }
+    assert!(
+        style
+            .sources
+            .iter()
+            .any(|s| s.license.contains("CC BY 4.0"))
+    );
+}
+
+#[test]
+fn same_seed_same_bytes_other_seed_other_shapes() {
+    let style = builtin_style();
+    let text = "the quick brown fox jumps over the lazy dog";
+    let a = write(text, &style, None, &options(11)).unwrap();
+    let b = write(text, &style, None, &options(11)).unwrap();
+    let c = write(text, &style, None, &options(12)).unwrap();
+    let ja = autopen::ink::json::to_string(&a[0]);
+    assert_eq!(ja, autopen::ink::json::to_string(&b[0]));
+    assert_ne!(ja, autopen::ink::json::to_string(&c[0]));
+    // Two instances of a letter in one output differ (never a copy).
+    let es: Vec<Vec<Point>> = a[0]
+        .segments
+        .iter()
+        .filter(|s| s.kind == SegmentKind::Char && s.text == "o")
+        .map(|s| normalized(&a[0], s))
+        .collect();
+    assert!(es.len() >= 2);
+    assert!(shape_distance(&es[0], &es[1]) > 1e-3);
+}
+
+/// A segment's points, resampled to 32 and moved to their centroid.
+fn normalized(ink: &Ink, s: &autopen::ink::Segment) -> Vec<Point> {
+    let pts: Vec<Point> = ink
+        .pieces(&s.ranges)
+        .into_iter()
+        .flatten()
+        .copied()
+        .collect();
+    let r = autopen::geom::polyline::resample_count(&pts, 32);
+    let c = r.iter().fold(Point::ZERO, |a, &p| a + p) / r.len() as f64;
+    r.into_iter().map(|p| p - c).collect()
+}
+
+fn shape_distance(a: &[Point], b: &[Point]) -> f64 {
+    a.iter().zip(b).map(|(p, q)| p.dist(*q)).sum::<f64>() / a.len() as f64
+}
+
+#[test]
+fn missing_characters_behave_as_documented() {
+    let style = builtin_style();
+    let err = write("naïve café", &style, None, &options(1))
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("'é'") && err.contains("'ï'"), "{err}");
+    let mut o = options(1);
+    o.page.missing = MissingPolicy::Skip;
+    let pages = write("naïve café", &style, None, &o).unwrap();
+    let n = pages[0]
+        .segments
+        .iter()
+        .filter(|s| s.kind == SegmentKind::Char)
+        .count();
+    assert_eq!(n, 7);
+}
+
+#[test]
+fn a_thousand_words_stay_inside_the_margins_in_order() {
+    let style = builtin_style();
+    let words = [
+        "letter", "from", "the", "garden", "we", "planted", "roses", "and", "tulips", "in",
+        "spring", "Dear", "friend,",
+    ];
+    let mut text = String::new();
+    for i in 0..1000 {
+        text.push_str(words[i % words.len()]);
+        text.push(if i % 97 == 96 { '\n' } else { ' ' });
+        if i % 300 == 299 {
+            text.push('\n');
+        }
+    }
+    let o = options(5);
+    let pages = write(&text, &style, None, &o).unwrap();
+    assert!(pages.len() > 1, "1000 words need several A5 pages");
+    let m = o.page.margins;
+    let mut next_index = 0;
+    let mut words_seen = 0;
+    for p in &pages {
+        let b = p.bounds();
+        assert!(b.min.x >= m.left - 1e-9 && b.min.y >= m.top - 1e-9, "{b:?}");
+        assert!(b.max.x <= o.page.paper.width - m.right + 1e-9, "{b:?}");
+        assert!(b.max.y <= o.page.paper.height - m.bottom + 1e-9, "{b:?}");
+        for w in &p.words {
+            assert!(w.index >= next_index, "words out of order");
+            next_index = w.index;
+            words_seen += 1;
+        }
+    }
+    assert_eq!(words_seen, 1000);
+    let labelled: usize = pages
+        .iter()
+        .map(|p| {
+            p.segments
+                .iter()
+                .filter(|s| s.kind == SegmentKind::Char)
+                .count()
+        })
+        .sum();
+    assert_eq!(
+        labelled,
+        text.chars().filter(|c| !c.is_whitespace()).count()
+    );
+}
+
+#[test]
+fn json_output_parses_back_and_labels_every_character_once() {
+    let style = builtin_style();
+    let text = "Dear Ada,\n\nthank you for the lovely letter!";
+    let pages = write(text, &style, None, &options(2)).unwrap();
+    assert_eq!(pages.len(), 1);
+    let json = autopen::ink::json::to_string(&pages[0]);
+    let back = autopen::ink::json::from_str(&json, std::path::Path::new("out.json")).unwrap();
+    assert!(back == pages[0], "the JSON does not round-trip exactly");
+    let mut seen = vec![0; text.chars().count()];
+    for s in back.segments.iter().filter(|s| s.kind == SegmentKind::Char) {
+        let c = text.chars().nth(s.index).unwrap();
+        assert_eq!(s.text, c.to_string());
+        seen[s.index] += 1;
+    }
+    for (i, c) in text.chars().enumerate() {
+        assert_eq!(
+            seen[i],
+            usize::from(!c.is_whitespace()),
+            "character {i} {c:?}"
+        );
+    }
+    assert!(back.lines.len() >= 2);
+}
