@@ -134,6 +134,68 @@ pub fn word_letters(shape: &WordShape, text: &str) -> Vec<(char, Vec<Point>)> {
         .collect()
 }
 
+/// Arc length over which the direction before and after a junction is measured, x-heights.
+pub const JUNCTION_WINDOW: f64 = 0.12;
+
+/// The direction of travel of `stroke` arriving at point `i` (over the preceding
+/// [`JUNCTION_WINDOW`] of arc length) or leaving it (over the following).
+fn direction(stroke: &[Point], i: usize, arriving: bool) -> Option<Point> {
+    let mut len = 0.0;
+    let mut j = i;
+    loop {
+        let next = if arriving { j.checked_sub(1)? } else { j + 1 };
+        let q = *stroke.get(next)?;
+        len += q.dist(stroke[j]);
+        j = next;
+        if len >= JUNCTION_WINDOW {
+            break;
+        }
+    }
+    let d = if arriving {
+        stroke[i] - stroke[j]
+    } else {
+        stroke[j] - stroke[i]
+    };
+    (d.norm() > 1e-9).then_some(d)
+}
+
+/// For every joined pair of a word, the largest turn of the pen path (degrees) at the two
+/// junctions: where the first letter hands over to the ligature, and where the ligature (or
+/// the first letter) hands over to the second letter.
+pub fn junction_turns(shape: &WordShape) -> Vec<f64> {
+    junction_turns_split(shape)
+        .into_iter()
+        .map(|(a, b)| a.max(b))
+        .collect()
+}
+
+/// The turns at the two junctions of every joined pair, separately: (leaving the first
+/// letter, entering the second).
+pub fn junction_turns_split(shape: &WordShape) -> Vec<(f64, f64)> {
+    let mut out = Vec::new();
+    for (p, joined) in shape.joined.iter().enumerate() {
+        if !joined {
+            continue;
+        }
+        let Some(b) = shape.chars[p + 1].first() else {
+            continue;
+        };
+        // The first letter's piece on the stroke the second letter starts on.
+        let Some(&(s, _, a_end)) = shape.chars[p].iter().find(|piece| piece.0 == b.0) else {
+            continue;
+        };
+        let stroke = &shape.strokes[s];
+        let turn = |i: usize| match (direction(stroke, i, true), direction(stroke, i, false)) {
+            (Some(u), Some(v)) => crate::synth::join::angle_diff(v.angle(), u.angle())
+                .abs()
+                .to_degrees(),
+            _ => 0.0,
+        };
+        out.push((turn(a_end), turn(b.1)));
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -7,38 +7,64 @@ use autopen::style::train::{HandChoice, TrainOptions, train};
 use std::path::Path;
 
 /// Writers with isolated characters and segmented words (shared data README).
-const WRITERS: [&str; 8] = ["hykim", "jhjung", "jhkim", "ktum", "scoh", "yklyu", "ykryu", "yslee"];
+const WRITERS: [&str; 8] = [
+    "hykim", "jhjung", "jhkim", "ktum", "scoh", "yklyu", "ykryu", "yslee",
+];
 /// Of those, the ones who join most of their letters.
 const JOINERS: [&str; 4] = ["jhjung", "jhkim", "scoh", "hykim"];
 
 fn style_of(data: &Path, writer: &str, hand: HandChoice) -> Style {
     let loaded = read_paths(
         &[data.join("unipen/data")],
-        &ReadOptions { writer: Some(writer.into()), ..Default::default() },
+        &ReadOptions {
+            writer: Some(writer.into()),
+            ..Default::default()
+        },
     )
     .unwrap();
-    train(&loaded.inks, &TrainOptions { hand, ..Default::default() }).unwrap()
+    train(
+        &loaded.inks,
+        &TrainOptions {
+            hand,
+            ..Default::default()
+        },
+    )
+    .unwrap()
 }
 
 #[test]
 fn every_writer_gets_a_model_of_every_lower_case_letter() {
-    let Some(data) = autopen::data::for_test("every_writer_gets_a_model_of_every_lower_case_letter") else { return };
+    let Some(data) =
+        autopen::data::for_test("every_writer_gets_a_model_of_every_lower_case_letter")
+    else {
+        return;
+    };
     for w in WRITERS {
         let style = style_of(&data, w, HandChoice::Both);
         let missing: String = ('a'..='z').filter(|c| !style.has(*c)).collect();
         // yslee's single isolated session is incomplete, but the words fill it in.
         assert!(missing.is_empty(), "{w} lacks {missing}");
-        assert!(style.sources.iter().all(|s| s.license == "CC BY 4.0"), "{w}: license not recorded");
+        assert!(
+            style.sources.iter().all(|s| s.license == "CC BY 4.0"),
+            "{w}: license not recorded"
+        );
         for (c, m) in &style.chars {
             for v in &m.variants {
                 assert_eq!(v.reference.len(), v.ctrl_total(), "{w} {c}");
                 assert_eq!(v.coords.len(), v.count, "{w} {c}");
                 assert!(v.explained > 0.0 && v.explained <= 1.0 + 1e-9, "{w} {c}");
-                assert!(v.modes.len() < v.count.max(1), "{w} {c}: more modes than samples - 1");
+                assert!(
+                    v.modes.len() < v.count.max(1),
+                    "{w} {c}: more modes than samples - 1"
+                );
             }
         }
         if JOINERS.contains(&w) {
-            assert!(style.cursive.joined_pairs() >= 30, "{w}: only {} joined pairs", style.cursive.joined_pairs());
+            assert!(
+                style.cursive.joined_pairs() >= 30,
+                "{w}: only {} joined pairs",
+                style.cursive.joined_pairs()
+            );
             // P_data comes from the pairs seen; pairs never seen fall back to their groups.
             use autopen::style::joins::ProbabilitySource;
             let (key, count) = style
@@ -62,7 +88,9 @@ fn every_writer_gets_a_model_of_every_lower_case_letter() {
 
 #[test]
 fn printed_and_cursive_sessions_are_kept_apart() {
-    let Some(data) = autopen::data::for_test("printed_and_cursive_sessions_are_kept_apart") else { return };
+    let Some(data) = autopen::data::for_test("printed_and_cursive_sessions_are_kept_apart") else {
+        return;
+    };
     use autopen::style::model::Origin;
     let both = style_of(&data, "scoh", HandChoice::Both);
     let printed = style_of(&data, "scoh", HandChoice::Printed);
@@ -75,7 +103,9 @@ fn printed_and_cursive_sessions_are_kept_apart() {
 
 #[test]
 fn the_style_file_round_trips_exactly() {
-    let Some(data) = autopen::data::for_test("the_style_file_round_trips_exactly") else { return };
+    let Some(data) = autopen::data::for_test("the_style_file_round_trips_exactly") else {
+        return;
+    };
     let style = style_of(&data, "jhkim", HandChoice::Both);
     let json = style.to_json();
     let back = Style::from_json(&json, Path::new("jhkim.json")).unwrap();
@@ -85,11 +115,19 @@ fn the_style_file_round_trips_exactly() {
 
 #[test]
 fn bad_style_files_name_the_file_and_line() {
-    let e = Style::from_json("{\"format\": \"autopen-style\",\n \"version\": 1,\n \"name\": 3}", Path::new("s.json"))
-        .unwrap_err()
-        .to_string();
+    let e = Style::from_json(
+        "{\"format\": \"autopen-style\",\n \"version\": 1,\n \"name\": 3}",
+        Path::new("s.json"),
+    )
+    .unwrap_err()
+    .to_string();
     assert!(e.starts_with("s.json:"), "{e}");
-    let e = Style::from_json("{\"format\": \"autopen-ink\", \"version\": 1}", Path::new("i.json")).unwrap_err().to_string();
+    let e = Style::from_json(
+        "{\"format\": \"autopen-ink\", \"version\": 1}",
+        Path::new("i.json"),
+    )
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("not an autopen-style"), "{e}");
 }
 
@@ -99,9 +137,18 @@ fn the_cli_reports_bad_training_input_in_one_line() {
     let dir = std::env::temp_dir().join(format!("autopen-train-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let bad = dir.join("garbled.dat");
-    std::fs::write(&bad, ".VERSION 1.0\n.COORD X Y\n.PEN_DOWN\n12 x7\n.PEN_UP\n").unwrap();
+    std::fs::write(
+        &bad,
+        ".VERSION 1.0\n.COORD X Y\n.PEN_DOWN\n12 x7\n.PEN_UP\n",
+    )
+    .unwrap();
     let out = std::process::Command::new(exe)
-        .args(["train", bad.to_str().unwrap(), "-o", dir.join("s.json").to_str().unwrap()])
+        .args([
+            "train",
+            bad.to_str().unwrap(),
+            "-o",
+            dir.join("s.json").to_str().unwrap(),
+        ])
         .output()
         .unwrap();
     assert!(!out.status.success());

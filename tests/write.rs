@@ -184,3 +184,58 @@ fn json_output_parses_back_and_labels_every_character_once() {
     }
     assert!(back.lines.len() >= 2);
 }
+
+#[test]
+fn joins_are_continuous_and_smoother_than_naive_concatenation() {
+    use autopen::synth::word::{Letter, compose_with};
+    use rand::SeedableRng;
+    let style = builtin_style();
+    let words = [
+        "minimum", "letter", "garden", "thank", "lovely", "dear", "morning", "stone", "answer",
+        "hello",
+    ];
+    let mut turns = [Vec::new(), Vec::new()];
+    for (k, optimize) in [true, false].into_iter().enumerate() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        for _ in 0..10 {
+            for w in words {
+                let letters: Vec<Letter> = w
+                    .chars()
+                    .map(|ch| Letter {
+                        ch,
+                        style: &style,
+                        own: true,
+                    })
+                    .collect();
+                let shape = compose_with(&letters, CursiveMode::Always, optimize, &mut rng);
+                // Continuity: a joined pair is one stroke, the second letter starting on the
+                // stroke where the first ends.
+                for (p, joined) in shape.joined.iter().enumerate() {
+                    if *joined {
+                        let end = shape.chars[p]
+                            .iter()
+                            .map(|piece| piece.0)
+                            .collect::<Vec<_>>();
+                        let start = shape.chars[p + 1][0].0;
+                        assert!(end.contains(&start), "{w}: pair {p} is not on one stroke");
+                    }
+                }
+                turns[k].extend(autopen::eval::junction_turns(&shape));
+            }
+        }
+    }
+    let q = |v: &mut Vec<f64>, f: f64| {
+        v.sort_by(f64::total_cmp);
+        v[((v.len() - 1) as f64 * f) as usize]
+    };
+    let (ours_med, naive_med) = (q(&mut turns[0], 0.5), q(&mut turns[1], 0.5));
+    let (ours_p75, naive_p75) = (q(&mut turns[0], 0.75), q(&mut turns[1], 0.75));
+    eprintln!(
+        "junction turn: ours median {ours_med:.1}° p75 {ours_p75:.1}°, naive median {naive_med:.1}° p75 {naive_p75:.1}°"
+    );
+    // The bound: three quarters of junctions turn by less than 40° with Eq. 8 and the bent
+    // ligature; naive pasting breaks it.
+    assert!(ours_p75 < 40.0, "ours: {ours_p75}");
+    assert!(naive_p75 > 40.0, "naive: {naive_p75}");
+    assert!(ours_med < 0.5 * naive_med, "{ours_med} vs {naive_med}");
+}

@@ -121,6 +121,18 @@ pub fn compose<R: Rng + ?Sized>(
     mode: CursiveMode,
     rng: &mut R,
 ) -> WordShape {
+    compose_with(letters, mode, true, rng)
+}
+
+/// Trace a word; with `optimize_joins` off, joined letters are pasted as sampled (no Eq. 8,
+/// the learned ligature unbent), the pen simply jumping from one to the next: the naive
+/// concatenation the paper's Fig. 6e shows, kept for comparisons.
+pub fn compose_with<R: Rng + ?Sized>(
+    letters: &[Letter<'_>],
+    mode: CursiveMode,
+    optimize_joins: bool,
+    rng: &mut R,
+) -> WordShape {
     let n = letters.len();
     let usage = if n > 1 { Use::InWord } else { Use::Alone };
     // 1. A new shape for every character (Eq. 6).
@@ -192,10 +204,12 @@ pub fn compose<R: Rng + ?Sized>(
             end_y: next_start.y - lig_end.y,
             angle,
         };
-        let result = optimize(vi, &gi.alpha, &betas, target);
-        if let Some(g) = glyphs[p].as_mut() {
-            g.alpha = result.alpha;
-            g.ctrl = result.ctrl;
+        if optimize_joins {
+            let result = optimize(vi, &gi.alpha, &betas, target);
+            if let Some(g) = glyphs[p].as_mut() {
+                g.alpha = result.alpha;
+                g.ctrl = result.ctrl;
+            }
         }
         ligature[p] = path;
     }
@@ -277,7 +291,13 @@ pub fn compose<R: Rng + ?Sized>(
                 let s = shape.strokes.len() - 1;
                 let stroke = &mut shape.strokes[s];
                 let finish = *stroke.last().unwrap_or(&Point::ZERO);
-                let lig = &ligature[i - 1];
+                let arriving = travel_direction(stroke, true);
+                let leaving = travel_direction(&pts, false);
+                let lig = if optimize_joins {
+                    smooth_ligature(&ligature[i - 1], arriving, leaving)
+                } else {
+                    ligature[i - 1].clone()
+                };
                 if lig.len() > 2 {
                     let from = stroke.len();
                     stroke.extend(lig[1..lig.len() - 1].iter().map(|&q| finish + q));
@@ -308,6 +328,69 @@ pub fn compose<R: Rng + ?Sized>(
     }
     shape.bounds = crate::geom::polyline::bounds(shape.strokes.iter().flatten());
     shape
+}
+
+/// Arc length over which a stroke's direction at its end is judged, x-heights.
+const TANGENT_WINDOW: f64 = 0.12;
+/// Largest change of a ligature's end tangents made to meet the letters smoothly; beyond it
+/// the turn is the writer's own cusp (joining into the top of an a or an o).
+const MAX_TANGENT_CHANGE: f64 = 100.0 * std::f64::consts::PI / 180.0;
+
+/// Unit direction of travel at the end (`at_end`) or the start of a polyline, over
+/// [`TANGENT_WINDOW`] of arc length.
+fn travel_direction(points: &[Point], at_end: bool) -> Option<Point> {
+    let n = points.len();
+    if n < 2 {
+        return None;
+    }
+    let anchor = if at_end { points[n - 1] } else { points[0] };
+    let mut other = anchor;
+    for k in 1..n {
+        other = if at_end { points[n - 1 - k] } else { points[k] };
+        if other.dist(anchor) >= TANGENT_WINDOW {
+            break;
+        }
+    }
+    let d = if at_end {
+        anchor - other
+    } else {
+        other - anchor
+    };
+    let len = d.norm();
+    (len > 1e-9).then(|| d / len)
+}
+
+/// Bend a learned ligature (relative to its start) so that it leaves in the direction the
+/// first letter arrives and arrives in the direction the second letter leaves: the difference
+/// of the wanted and the learned end tangents is added through cubic Hermite blending
+/// functions, which keeps both end points and the ligature's own shape in between.
+fn smooth_ligature(lig: &[Point], arriving: Option<Point>, leaving: Option<Point>) -> Vec<Point> {
+    let n = lig.len();
+    if n < 3 {
+        return lig.to_vec();
+    }
+    let chord = lig[n - 1].dist(lig[0]);
+    let (Some(t0), Some(t1)) = (travel_direction(lig, false), travel_direction(lig, true)) else {
+        return lig.to_vec();
+    };
+    let change = |want: Option<Point>, have: Point| match want {
+        Some(w) if super::join::angle_diff(w.angle(), have.angle()).abs() <= MAX_TANGENT_CHANGE => {
+            (w - have) * chord
+        }
+        _ => Point::ZERO,
+    };
+    let (c0, c1) = (change(arriving, t0), change(leaving, t1));
+    let cum = crate::geom::polyline::arc_lengths(lig);
+    let total = cum[n - 1].max(1e-12);
+    lig.iter()
+        .zip(&cum)
+        .map(|(&p, &c)| {
+            let u = c / total;
+            let h10 = u * u * u - 2.0 * u * u + u;
+            let h11 = u * u * u - u * u;
+            p + c0 * h10 + c1 * h11
+        })
+        .collect()
 }
 
 /// The learned ligature to draw: one of this variant's, chosen at random (any when none).

@@ -22,6 +22,31 @@ fn first(ranges: &[Range]) -> PointRef {
         .unwrap_or(PointRef::new(0, 0))
 }
 
+/// Split ranges at stroke boundaries: one range per stroke touched, clipped to the stroke.
+fn per_stroke(ink: &Ink, ranges: &[Range]) -> Vec<Range> {
+    let mut out = Vec::new();
+    for r in ranges {
+        for s in r.from.stroke..=r.to.stroke {
+            let Some(len) = ink.strokes.get(s).map(|st| st.points.len()) else {
+                break;
+            };
+            if len == 0 {
+                continue;
+            }
+            let a = if s == r.from.stroke { r.from.point } else { 0 };
+            let b = if s == r.to.stroke {
+                r.to.point.min(len - 1)
+            } else {
+                len - 1
+            };
+            if a <= b {
+                out.push(Range::new(PointRef::new(s, a), PointRef::new(s, b)));
+            }
+        }
+    }
+    out
+}
+
 fn contains(ranges: &[Range], p: PointRef) -> bool {
     ranges.iter().any(|r| r.from <= p && p <= r.to)
 }
@@ -124,36 +149,35 @@ pub(crate) fn build(docs: &[Doc]) -> (Ink, Vec<String>) {
         }
     }
     let mut ligatures: Vec<(usize, usize, Range)> = Vec::new();
-    let mut delayed: Vec<&RawSegment> = Vec::new();
+    let mut delayed: Vec<Vec<Range>> = Vec::new();
     let mut additions: Vec<(usize, Vec<Range>)> = Vec::new();
     for m in marks {
-        let (prev, next, range) = match m.ranges.as_slice() {
-            [r] if r.from.stroke == r.to.stroke => (
-                r.from
-                    .point
-                    .checked_sub(1)
-                    .and_then(|p| ends.get(&PointRef::new(r.from.stroke, p)).copied()),
-                starts
-                    .get(&PointRef::new(r.to.stroke, r.to.point + 1))
-                    .copied(),
-                *r,
-            ),
-            _ => (None, None, m.ranges[0]),
-        };
-        match (prev, next) {
-            // Between two letters in one stroke: the joining stroke.
-            (Some(p), Some(n)) => ligatures.push((p, n, range)),
-            // The tail of a letter before a pen lift, or the lead-in of one after it:
-            // part of that letter's stroke.
-            (Some(c), None) | (None, Some(c)) => additions.push((c, vec![range])),
-            (None, None) => delayed.push(m),
+        // A mark may run over several strokes (`12:194-14:4`: the tail of a letter, an i-dot
+        // and a t-bar written after the word): judge each stroke's piece on its own.
+        for range in per_stroke(&ink, &m.ranges) {
+            let prev = range
+                .from
+                .point
+                .checked_sub(1)
+                .and_then(|p| ends.get(&PointRef::new(range.from.stroke, p)).copied());
+            let next = starts
+                .get(&PointRef::new(range.to.stroke, range.to.point + 1))
+                .copied();
+            match (prev, next) {
+                // Between two letters in one stroke: the joining stroke.
+                (Some(p), Some(n)) => ligatures.push((p, n, range)),
+                // The tail of a letter before a pen lift, or the lead-in of one after it:
+                // part of that letter's stroke.
+                (Some(c), None) | (None, Some(c)) => additions.push((c, vec![range])),
+                (None, None) => delayed.push(vec![range]),
+            }
         }
     }
     let mut dropped = 0;
     let extents: Vec<Option<(f64, f64)>> =
         chars.iter().map(|c| x_extent(&ink, &c.ranges)).collect();
     for m in delayed {
-        let p = first(&m.ranges);
+        let p = first(&m);
         if chars.iter().any(|c| contains(&c.ranges, p)) {
             continue; // already part of a letter: nothing to add, nothing to count twice
         }
@@ -167,7 +191,7 @@ pub(crate) fn build(docs: &[Doc]) -> (Ink, Vec<String>) {
                 None => Vec::new(),
             }
         };
-        let target = x_extent(&ink, &m.ranges).and_then(|(lo, hi)| {
+        let target = x_extent(&ink, &m).and_then(|(lo, hi)| {
             let overlapping: Vec<(usize, f64)> = candidates
                 .iter()
                 .filter_map(|&i| {
@@ -193,7 +217,7 @@ pub(crate) fn build(docs: &[Doc]) -> (Ink, Vec<String>) {
                 .map(|(i, _)| i)
         });
         match target {
-            Some(i) => additions.push((i, m.ranges.clone())),
+            Some(i) => additions.push((i, m)),
             None => dropped += 1,
         }
     }
