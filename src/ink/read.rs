@@ -52,7 +52,7 @@ pub struct Loaded {
 
 /// Detect the format of a file from (the start of) its text.
 pub fn detect(text: &str) -> Option<InputFormat> {
-    if json::looks_like(text) {
+    if text.trim_start().starts_with('{') && json::looks_like(text) {
         Some(InputFormat::Json)
     } else if unipen::looks_like(text) {
         Some(InputFormat::Unipen)

@@ -4,8 +4,8 @@
 //! segment's `index` counts into.
 
 use super::stream::{Doc, RawSegment};
+use super::{FxMap, FxSet};
 use crate::ink::{Hand, Ink, PointRef, Range, Segment, SegmentKind, Span};
-use std::collections::{HashMap, HashSet};
 
 /// Letters whose delayed strokes (dots, bars, crosses) are written after the word; a
 /// delayed `\@` stroke overlapping one of them goes to it.
@@ -65,7 +65,7 @@ pub(crate) fn build(docs: &[Doc]) -> (Ink, Vec<String>) {
     ink.strokes = head.ink.strokes();
 
     // Merge: every distinct (type, delineation, label) once.
-    let mut seen = HashSet::new();
+    let mut seen = FxSet::default();
     let mut segs: Vec<&RawSegment> = Vec::new();
     for d in docs {
         if d.ink.stroke_count() != ink.strokes.len() {
@@ -115,8 +115,8 @@ pub(crate) fn build(docs: &[Doc]) -> (Ink, Vec<String>) {
 
     // Ligatures: a mark inside one stroke, right between the end of one letter and the
     // start of the next. Everything else is a delayed stroke or noise.
-    let mut ends: HashMap<PointRef, usize> = HashMap::new();
-    let mut starts: HashMap<PointRef, usize> = HashMap::new();
+    let mut ends: FxMap<PointRef, usize> = FxMap::default();
+    let mut starts: FxMap<PointRef, usize> = FxMap::default();
     for (i, c) in chars.iter().enumerate() {
         for r in &c.ranges {
             ends.entry(r.to).or_insert(i);

@@ -103,6 +103,7 @@ const INTERPRETED: &[&str] = &[
 
 /// Parse a decimal number quickly (the common case is a small integer), falling back to the
 /// standard float parser for anything else.
+#[inline]
 fn number(tok: &[u8]) -> Option<f64> {
     let (neg, digits) = match tok.first() {
         Some(b'-') => (true, &tok[1..]),
@@ -123,6 +124,7 @@ fn number(tok: &[u8]) -> Option<f64> {
         .filter(|v| v.is_finite())
 }
 
+#[inline]
 fn is_space(b: &u8) -> bool {
     matches!(b, b' ' | b'\t' | b'\r' | b'\x0c' | b'\x0b')
 }
@@ -252,7 +254,18 @@ fn add_points(
     indented: bool,
 ) -> std::result::Result<(), String> {
     let start = out.values.len();
-    for tok in content.split(is_space).filter(|t| !t.is_empty()) {
+    let n = content.len();
+    let mut i = 0;
+    while i < n {
+        if is_space(&content[i]) {
+            i += 1;
+            continue;
+        }
+        let begin = i;
+        while i < n && !is_space(&content[i]) {
+            i += 1;
+        }
+        let tok = &content[begin..i];
         match number(tok) {
             Some(v) => out.values.push(v),
             None => {

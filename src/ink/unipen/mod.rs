@@ -28,6 +28,62 @@ use crate::ink::Ink;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+/// A small fast hasher (the Firefox/rustc "Fx" hash) for the reader's internal maps, whose
+/// keys are paths, point references and ranges from trusted in-memory data: SipHash's
+/// protection against crafted keys is not needed there and costs a third of the merge.
+#[derive(Default, Clone, Copy)]
+pub(crate) struct FxHasher(u64);
+
+impl FxHasher {
+    #[inline]
+    fn add(&mut self, w: u64) {
+        self.0 = (self.0.rotate_left(5) ^ w).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+    }
+}
+
+impl std::hash::Hasher for FxHasher {
+    fn write(&mut self, bytes: &[u8]) {
+        let mut chunks = bytes.chunks_exact(8);
+        for c in &mut chunks {
+            let mut b = [0u8; 8];
+            b.copy_from_slice(c);
+            self.add(u64::from_le_bytes(b));
+        }
+        let rest = chunks.remainder();
+        if !rest.is_empty() {
+            let mut b = [0u8; 8];
+            b[..rest.len()].copy_from_slice(rest);
+            self.add(u64::from_le_bytes(b));
+        }
+    }
+
+    fn write_u8(&mut self, i: u8) {
+        self.add(u64::from(i));
+    }
+
+    fn write_u32(&mut self, i: u32) {
+        self.add(u64::from(i));
+    }
+
+    fn write_u64(&mut self, i: u64) {
+        self.add(i);
+    }
+
+    fn write_usize(&mut self, i: usize) {
+        self.add(i as u64);
+    }
+
+    fn finish(&self) -> u64 {
+        self.0
+    }
+}
+
+/// A `HashMap` with [`FxHasher`].
+pub(crate) type FxMap<K, V> =
+    std::collections::HashMap<K, V, std::hash::BuildHasherDefault<FxHasher>>;
+/// A `HashSet` with [`FxHasher`].
+pub(crate) type FxSet<K> = std::collections::HashSet<K, std::hash::BuildHasherDefault<FxHasher>>;
+
 /// How to read UNIPEN files.
 #[derive(Clone, Debug, Default)]
 pub struct UnipenOptions {
@@ -89,9 +145,16 @@ pub fn read_files(files: &[PathBuf], opts: &UnipenOptions) -> Result<UnipenRead>
     let mut groups: BTreeMap<(String, PathBuf), Vec<stream::Doc>> = BTreeMap::new();
     for f in files {
         let path = canonical(f)?;
-        let root = fixed_root
-            .clone()
-            .or_else(|| stream::find_include_root(&path));
+        let root = match &fixed_root {
+            Some(r) => Some(r.clone()),
+            None => cache.include_root(&path),
+        };
+        if let Some(want) = &opts.writer
+            && let Some(declared) = cache.declared_writers(&path, root.as_deref(), 0)
+            && !declared.iter().any(|w| w == want)
+        {
+            continue; // another writer's file: no need to read its ink
+        }
         let sopts = stream::StreamOptions {
             include_root: root.as_deref(),
             lenient: opts.lenient,
@@ -116,7 +179,7 @@ pub fn read_files(files: &[PathBuf], opts: &UnipenOptions) -> Result<UnipenRead>
     }
     let mut all = std::mem::take(&mut cache.warnings);
     all.extend(warnings);
-    let mut seen = std::collections::HashSet::new();
+    let mut seen = FxSet::default();
     all.retain(|w| seen.insert(w.clone()));
     Ok(UnipenRead {
         inks,

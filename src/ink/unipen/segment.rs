@@ -132,37 +132,59 @@ pub fn parse_segment(args: &str) -> Result<SegmentLine, String> {
         }
         None => (args, None),
     };
-    let mut toks: Vec<&str> = fields.split_ascii_whitespace().collect();
-    if toks.len() < 2 {
+    let mut toks = fields.split_ascii_whitespace();
+    let Some(kind) = toks.next() else {
         return Err(format!(
             "`.SEGMENT {args}`: expected `type delineation quality \"label\"`"
         ));
-    }
-    let kind = toks.remove(0).to_string();
-    let quality = match toks.last().copied() {
-        Some("OK") => Some(Quality::Ok),
-        Some("GOOD") => Some(Quality::Good),
-        Some("BAD") => Some(Quality::Bad),
-        Some("?") => Some(Quality::Unknown),
+    };
+    // `kind` is a sub-slice of `fields`: the rest starts right after it.
+    let after = kind.as_ptr() as usize - fields.as_ptr() as usize + kind.len();
+    let rest = fields[after..].trim();
+    // The quality is the last field before the label; the delineation is everything in
+    // between (some files put spaces after its commas).
+    let (delineation, last) = match rest.rfind([' ', '\t']) {
+        Some(p) => (rest[..p].trim_end(), &rest[p + 1..]),
+        None => ("", rest),
+    };
+    let quality = match last {
+        "OK" => Some(Quality::Ok),
+        "GOOD" => Some(Quality::Good),
+        "BAD" => Some(Quality::Bad),
+        "?" => Some(Quality::Unknown),
         _ => None,
     };
-    if quality.is_some() {
-        toks.pop();
-    }
-    if toks.is_empty() {
+    let delineation = match quality {
+        Some(_) => delineation,
+        None if delineation.is_empty() => last,
+        None => {
+            return Err(format!(
+                "`.SEGMENT {args}`: unknown quality `{last}` (expected OK, GOOD, BAD or ?)"
+            ));
+        }
+    };
+    if delineation.is_empty() {
         return Err(format!("`.SEGMENT {args}`: no delineation"));
     }
-    // Delineations may carry spaces after their commas in some files.
-    let delineation: String = toks.concat();
-    if toks.len() > 1 && !toks[..toks.len() - 1].iter().all(|t| t.ends_with(',')) {
-        return Err(format!(
-            "`.SEGMENT {args}`: unknown quality `{}` (expected OK, GOOD, BAD or ?)",
-            toks[toks.len() - 1]
-        ));
-    }
+    let parts = if delineation.contains([' ', '\t']) {
+        let joined: String = delineation.split_ascii_whitespace().collect();
+        if !delineation
+            .split_ascii_whitespace()
+            .rev()
+            .skip(1)
+            .all(|t| t.ends_with(','))
+        {
+            return Err(format!(
+                "`.SEGMENT {args}`: unexpected space in delineation `{delineation}`"
+            ));
+        }
+        parse_delineation(&joined)?
+    } else {
+        parse_delineation(delineation)?
+    };
     Ok(SegmentLine {
-        kind,
-        parts: parse_delineation(&delineation)?,
+        kind: kind.to_string(),
+        parts,
         quality,
         label,
     })

@@ -2,44 +2,159 @@
 //! cycle guard), tracking the header state (`.COORD`, resolution, writer, style), numbering
 //! the components, and resolving every `.SEGMENT` to point ranges over the pen-down strokes.
 
+use super::FxMap;
 use super::lex::{self, Entry, Lexed};
 use super::segment::{self, Label, Quality};
 use crate::error::{Error, Result};
 use crate::geom::Point;
 use crate::ink::{PointRef, Range, Stroke};
-use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 /// Include files nest at most this deep (a guard against runaway recursion beyond cycles).
 const MAX_DEPTH: usize = 32;
 
-/// Lexed files, shared between the streams of one read: the ink file included by seven
-/// category files is read and lexed once.
+/// Files read so far, shared between the streams of one read: the ink file included by
+/// seven category files is read and lexed once, and include names are resolved once.
 #[derive(Default)]
 pub(crate) struct Cache {
-    files: HashMap<PathBuf, Arc<Lexed>>,
+    files: FxMap<PathBuf, Arc<Lexed>>,
+    texts: FxMap<PathBuf, Arc<str>>,
+    resolved: FxMap<(PathBuf, String), PathBuf>,
+    roots: FxMap<PathBuf, Option<PathBuf>>,
+    writers: FxMap<PathBuf, Option<Vec<String>>>,
     /// Lenient-mode warnings of every file lexed so far.
     pub warnings: Vec<String>,
 }
 
 impl Cache {
+    /// The text of `path` (canonical), reading it on first use.
+    pub fn text(&mut self, path: &Path) -> Result<Arc<str>> {
+        if let Some(t) = self.texts.get(path) {
+            return Ok(t.clone());
+        }
+        let t: Arc<str> = crate::error::read_text(path)?.into();
+        self.texts.insert(path.to_path_buf(), t.clone());
+        Ok(t)
+    }
+
     /// The lexed content of `path` (canonical), reading it on first use.
     pub fn get(&mut self, path: &Path, lenient: bool) -> Result<Arc<Lexed>> {
         if let Some(l) = self.files.get(path) {
             return Ok(l.clone());
         }
-        let text = crate::error::read_text(path)?;
-        self.lex_text(path, &text, lenient)
-    }
-
-    /// Lex `text` as the content of `path` and remember it.
-    pub fn lex_text(&mut self, path: &Path, text: &str, lenient: bool) -> Result<Arc<Lexed>> {
-        let lexed = Arc::new(lex::lex(text, path, lenient)?);
+        let text = self.text(path)?;
+        let lexed = Arc::new(lex::lex(&text, path, lenient)?);
         self.warnings.extend(lexed.warnings.iter().cloned());
         self.files.insert(path.to_path_buf(), lexed.clone());
         Ok(lexed)
     }
+
+    /// The include folder of a file (canonical): the `include` child of its nearest
+    /// ancestor that has one.
+    pub fn include_root(&mut self, file: &Path) -> Option<PathBuf> {
+        let dir = file.parent()?;
+        if let Some(r) = self.roots.get(dir) {
+            return r.clone();
+        }
+        let r = dir
+            .ancestors()
+            .map(|a| a.join("include"))
+            .find(|c| c.is_dir());
+        self.roots.insert(dir.to_path_buf(), r.clone());
+        r
+    }
+
+    /// Resolve `.INCLUDE name` written in `here`: relative to the include folder, else to
+    /// `here`'s folder. `Ok(None)` when no such file exists; the candidates looked at are
+    /// returned in the error message by the caller.
+    fn resolve(&mut self, root: Option<&Path>, here: &Path, name: &str) -> Result<Option<PathBuf>> {
+        let key = root.map(|r| (r.to_path_buf(), name.to_string()));
+        if let Some(r) = key.as_ref().and_then(|k| self.resolved.get(k)) {
+            return Ok(Some(r.clone()));
+        }
+        let Some(found) = include_candidates(root, here, name)
+            .into_iter()
+            .find(|c| c.is_file())
+        else {
+            return Ok(None);
+        };
+        let canon = found.canonicalize().map_err(|e| Error::io(&found, e))?;
+        // Names found under the include folder mean the same file for every includer.
+        if let Some(k) = key
+            && found.starts_with(&k.0)
+        {
+            self.resolved.insert(k, canon.clone());
+        }
+        Ok(Some(canon))
+    }
+
+    /// The `.WRITER_ID`s declared in `path` and, recursively, in what it includes; `None`
+    /// when that cannot be told cheaply (an include is missing or cycles: the full read
+    /// reports it). Used to skip other writers' files without lexing their ink.
+    pub fn declared_writers(
+        &mut self,
+        path: &Path,
+        root: Option<&Path>,
+        depth: usize,
+    ) -> Option<Vec<String>> {
+        if depth > MAX_DEPTH {
+            return None;
+        }
+        if let Some(known) = self.writers.get(path) {
+            return known.clone();
+        }
+        let found = self.scan_writers(path, root, depth);
+        self.writers.insert(path.to_path_buf(), found.clone());
+        found
+    }
+
+    fn scan_writers(
+        &mut self,
+        path: &Path,
+        root: Option<&Path>,
+        depth: usize,
+    ) -> Option<Vec<String>> {
+        let text = self.text(path).ok()?;
+        let mut out = Vec::new();
+        // Keyword lines are the only lines starting with `.`, and point lines (integers)
+        // have no `.` at all: looking at every `.` (a fast byte search) finds them all.
+        let bytes = text.as_bytes();
+        for (at, _) in text.match_indices('.') {
+            if at > 0 && bytes[at - 1] != b'\n' {
+                continue;
+            }
+            let line = text[at..].split('\n').next().unwrap_or("");
+            let (kw, arg) = match line.find([' ', '\t']) {
+                Some(p) => (&line[..p], line[p..].trim()),
+                None => (line.trim_end(), ""),
+            };
+            match kw {
+                ".WRITER_ID" => out.push(arg.to_string()),
+                ".INCLUDE" => {
+                    let name = arg.split_ascii_whitespace().next()?;
+                    let inc = self.resolve(root, path, name).ok()??;
+                    if inc == path {
+                        return None;
+                    }
+                    out.extend(self.declared_writers(&inc, root, depth + 1)?);
+                }
+                _ => {}
+            }
+        }
+        Some(out)
+    }
+}
+
+fn include_candidates(root: Option<&Path>, here: &Path, name: &str) -> Vec<PathBuf> {
+    let mut c = Vec::new();
+    if let Some(r) = root {
+        c.push(r.join(name));
+    }
+    if let Some(dir) = here.parent() {
+        c.push(dir.join(name));
+    }
+    c
 }
 
 /// A segment resolved to stroke ranges.
@@ -170,7 +285,9 @@ impl InkData {
 }
 
 struct Pending {
-    args: String,
+    /// Index into `State::lexed` and entry index of the `.SEGMENT` there.
+    lexed: usize,
+    entry: usize,
     file: usize,
     line: u32,
     set: usize,
@@ -204,15 +321,6 @@ impl State {
             Err(Error::parse(&self.files[file], line, msg))
         }
     }
-}
-
-/// Find the include folder for a file: the `include` child of the nearest ancestor that has
-/// one.
-pub(crate) fn find_include_root(file: &Path) -> Option<PathBuf> {
-    file.ancestors()
-        .skip(1)
-        .map(|a| a.join("include"))
-        .find(|c| c.is_dir())
 }
 
 fn number_arg(args: &str) -> Option<f64> {
@@ -342,7 +450,8 @@ fn walk(
                     }
                     "START_SET" => st.sets.push(st.comps.len()),
                     "SEGMENT" => st.pending.push(Pending {
-                        args: args.clone(),
+                        lexed: lexed_id,
+                        entry: i,
                         file,
                         line: line as u32,
                         set: st.sets.len() - 1,
@@ -368,17 +477,14 @@ fn include(
     let Some(name) = args.split_ascii_whitespace().next() else {
         return Err(Error::parse(here, line, "`.INCLUDE` without a file name"));
     };
-    let mut candidates = Vec::new();
-    if let Some(root) = opts.include_root {
-        candidates.push(root.join(name));
-    }
-    if let Some(dir) = here.parent() {
-        candidates.push(dir.join(name));
-    }
-    let Some(found) = candidates.iter().find(|c| c.is_file()) else {
-        let looked: Vec<String> = candidates.iter().map(|c| c.display().to_string()).collect();
+    let here = here.clone();
+    let Some(canon) = cache.resolve(opts.include_root, &here, name)? else {
+        let looked: Vec<String> = include_candidates(opts.include_root, &here, name)
+            .iter()
+            .map(|c| c.display().to_string())
+            .collect();
         return Err(Error::parse(
-            here,
+            &here,
             line,
             format!(
                 "cannot find included file `{name}` (looked for {})",
@@ -386,7 +492,6 @@ fn include(
             ),
         ));
     };
-    let canon = found.canonicalize().map_err(|e| Error::io(found, e))?;
     if stack.contains(&canon) {
         let chain: Vec<String> = stack
             .iter()
@@ -394,14 +499,14 @@ fn include(
             .map(|p| p.display().to_string())
             .collect();
         return Err(Error::parse(
-            here,
+            &here,
             line,
             format!("include cycle: {}", chain.join(" -> ")),
         ));
     }
     if stack.len() > MAX_DEPTH {
         return Err(Error::parse(
-            here,
+            &here,
             line,
             format!("includes nest deeper than {MAX_DEPTH} files"),
         ));
@@ -457,7 +562,11 @@ fn finish(mut st: State, path: &Path, opts: &StreamOptions) -> Result<(Doc, Vec<
     let pending = std::mem::take(&mut st.pending);
     for p in pending {
         let line = p.line as usize;
-        let parsed = match segment::parse_segment(&p.args) {
+        let args = match &st.lexed[p.lexed].entries[p.entry] {
+            Entry::Keyword { args, .. } => args.as_str(),
+            Entry::Component(_) => "",
+        };
+        let parsed = match segment::parse_segment(args) {
             Ok(s) => s,
             Err(m) => {
                 st.fail(lenient, p.file, line, m)?;
