@@ -740,3 +740,64 @@ fn detection_picks_the_right_reader_in_a_mixed_folder() {
     from_json.source = inks[0].source.clone();
     assert_eq!(from_json, inks[0]); // JSON round trip
 }
+
+#[test]
+fn letter_tail_before_a_pen_lift_stays_with_its_letter() {
+    let Some(data) = autopen::data::for_test("letter_tail_before_a_pen_lift") else {
+        return;
+    };
+    let d = data.join("unipen/data");
+    let f = |c: &str| d.join(c).join("kai/kai1/jhkim4.dat");
+    let l = read(&[f("3"), f("7")]);
+    let ink = &l.inks[0];
+    // `WORD 255-256 "b\@y"`: `b 255:0-255:28`, `\@ 255:29-255:31`, `y 256:0-256:35`: the
+    // pen lifts after the tail, so it is no ligature but the end of the b.
+    let w = ink.words.iter().position(|w| w.text == "by").unwrap();
+    let b = chars(ink)
+        .find(|s| s.word == Some(w) && s.text == "b")
+        .unwrap();
+    assert_eq!(b.ranges.len(), 1, "{:?}", b.ranges);
+    assert_eq!((b.ranges[0].from.point, b.ranges[0].to.point), (0, 31));
+    assert_eq!(
+        b.ranges[0].to.point + 1,
+        ink.strokes[b.ranges[0].to.stroke].points.len()
+    );
+    assert!(
+        !ink.segments
+            .iter()
+            .any(|s| s.kind == SegmentKind::Ligature && s.word == Some(w))
+    );
+}
+
+#[test]
+fn import_command_saves_what_it_read() {
+    use clap::Parser;
+    let out = std::env::temp_dir().join(format!("autopen-import-{}.json", std::process::id()));
+    let src = fixture("unipen/data/features.dat");
+    let cli = autopen::cli::Cli::try_parse_from([
+        "autopen".as_ref(),
+        "import".as_ref(),
+        src.as_os_str(),
+        "-o".as_ref(),
+        out.as_os_str(),
+    ])
+    .unwrap();
+    autopen::cli::run(cli).unwrap();
+    let back = json::read(&out).unwrap();
+    std::fs::remove_file(&out).unwrap();
+    assert_eq!(back, read(&[src]).inks[0]);
+    // Bad input is an error, not a panic; --lenient turns it into warnings.
+    let bad = fixture("bad/lenient.dat");
+    let cli =
+        autopen::cli::Cli::try_parse_from(["autopen".as_ref(), "import".as_ref(), bad.as_os_str()])
+            .unwrap();
+    assert!(autopen::cli::run(cli).is_err());
+    let cli = autopen::cli::Cli::try_parse_from([
+        "autopen".as_ref(),
+        "import".as_ref(),
+        "--lenient".as_ref(),
+        bad.as_os_str(),
+    ])
+    .unwrap();
+    assert!(autopen::cli::run(cli).is_ok());
+}

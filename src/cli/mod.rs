@@ -1,5 +1,6 @@
 //! The command line: thin wrappers that parse arguments and call the library.
 
+pub mod import;
 pub mod train;
 pub mod write;
 
@@ -26,6 +27,9 @@ pub enum Command {
     Style(StyleCommand),
     /// Convert or preview an ink file (native JSON) as SVG, PNG or JSON.
     Render(RenderArgs),
+    /// Read handwriting samples (UNIPEN, UJI Pen Characters, autopen-ink JSON) and report or
+    /// save them.
+    Import(import::ImportArgs),
 }
 
 /// `autopen style …`
@@ -58,6 +62,7 @@ pub fn run(cli: Cli) -> crate::Result<()> {
         Command::Train(a) => train::run(a),
         Command::Write(a) => write::run(a),
         Command::Style(StyleCommand::Show(a)) => train::show(a),
+        Command::Import(a) => import::run(&a),
         Command::Render(a) => {
             let ink = crate::ink::json::read(&a.input)?;
             let opts = crate::render::RenderOptions {

@@ -199,7 +199,7 @@ pub(crate) fn build(docs: &[Doc]) -> (Ink, Vec<String>) {
     }
     for (i, rs) in additions {
         chars[i].ranges.extend(rs);
-        chars[i].ranges.sort_by_key(|r| r.from);
+        chars[i].ranges = merged(std::mem::take(&mut chars[i].ranges));
     }
     if dropped > 0 {
         warnings.push(format!(
@@ -357,6 +357,24 @@ pub(crate) fn build(docs: &[Doc]) -> (Ink, Vec<String>) {
     (ink, warnings)
 }
 
+/// Ranges sorted, with ranges that touch or overlap inside one stroke joined (a letter's
+/// tail appended to it stays one piece of ink).
+fn merged(mut ranges: Vec<Range>) -> Vec<Range> {
+    ranges.sort_by_key(|r| (r.from, r.to));
+    let mut out: Vec<Range> = Vec::with_capacity(ranges.len());
+    for r in ranges {
+        if let Some(last) = out.last_mut()
+            && last.to.stroke == r.from.stroke
+            && r.from.point <= last.to.point + 1
+        {
+            last.to = last.to.max(r.to);
+            continue;
+        }
+        out.push(r);
+    }
+    out
+}
+
 /// Without word segments: the characters written just before point `p` that run left to
 /// right up to it (one word or line of writing), as candidates for a delayed stroke.
 fn preceding_run(chars: &[Char], extents: &[Option<(f64, f64)>], p: PointRef) -> Vec<usize> {
@@ -376,4 +394,31 @@ fn preceding_run(chars: &[Char], extents: &[Option<(f64, f64)>], p: PointRef) ->
         run.push(k);
     }
     run
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn r(s0: usize, p0: usize, s1: usize, p1: usize) -> Range {
+        Range::new(PointRef::new(s0, p0), PointRef::new(s1, p1))
+    }
+
+    #[test]
+    fn touching_ranges_merge() {
+        assert_eq!(
+            merged(vec![
+                r(3, 0, 3, 5),
+                r(1, 0, 1, 9),
+                r(3, 6, 3, 8),
+                r(4, 0, 4, 2)
+            ]),
+            [r(1, 0, 1, 9), r(3, 0, 3, 8), r(4, 0, 4, 2)]
+        );
+        assert_eq!(merged(vec![r(0, 0, 1, 4), r(1, 5, 1, 7)]), [r(0, 0, 1, 7)]);
+        assert_eq!(
+            merged(vec![r(0, 0, 0, 4), r(0, 6, 0, 7)]),
+            [r(0, 0, 0, 4), r(0, 6, 0, 7)]
+        );
+    }
 }
