@@ -801,3 +801,47 @@ fn import_command_saves_what_it_read() {
     .unwrap();
     assert!(autopen::cli::run(cli).is_ok());
 }
+
+#[test]
+fn no_prefix_or_corruption_of_a_file_panics() {
+    // Every truncation of a UNIPEN file, and every single-byte corruption of it, reads to a
+    // value or an error; strict errors name the file and a line.
+    let text = std::fs::read_to_string(fixture("unipen/data/features.dat")).unwrap();
+    let path = Path::new("t.dat");
+    let mut variants: Vec<String> = (0..text.len()).map(|n| text[..n].to_string()).collect();
+    for (i, c) in text.char_indices() {
+        for repl in ["x", "-", ":", "\"", "\n", "."] {
+            if c.to_string() != repl {
+                variants.push(format!("{}{repl}{}", &text[..i], &text[i + c.len_utf8()..]));
+            }
+        }
+    }
+    for v in &variants {
+        for lenient in [false, true] {
+            let opts = unipen::UnipenOptions {
+                lenient,
+                ..unipen::UnipenOptions::default()
+            };
+            match unipen::read_str(v, path, &opts) {
+                Ok(r) => {
+                    for ink in &r.inks {
+                        assert!(ink.check().is_ok(), "{v:?}: {:?}", ink.check());
+                    }
+                }
+                Err(Error::Parse { file, .. }) => assert!(file.ends_with("t.dat")),
+                Err(e) => panic!("{v:?}: {e}"),
+            }
+        }
+    }
+    // The same for the UJI format, in memory.
+    let uji = "// UJI\nWORD a trn_UJI_W01-01\n  NUMSTROKES 2\n  POINTS 2 # 1 2 3 4\n  POINTS 1 # 5 6\nWORD ñ tst_UPV_W17-02\n  NUMSTROKES 1\n  POINTS 1 # -7 8\n";
+    for (n, _) in uji.char_indices() {
+        for lenient in [false, true] {
+            if let Ok((records, _)) = ujipen::parse(&uji[..n], Path::new("u.txt"), lenient) {
+                for ink in ujipen::to_inks(&records, "u.txt") {
+                    assert!(ink.check().is_ok());
+                }
+            }
+        }
+    }
+}

@@ -133,6 +133,28 @@ pub fn read_file(path: &Path, opts: &UnipenOptions) -> Result<UnipenRead> {
 
 /// Read UNIPEN files, merging those that annotate the same ink file into one [`Ink`].
 pub fn read_files(files: &[PathBuf], opts: &UnipenOptions) -> Result<UnipenRead> {
+    let paths = files
+        .iter()
+        .map(|f| canonical(f))
+        .collect::<Result<Vec<_>>>()?;
+    read_with(&paths, stream::Cache::default(), opts)
+}
+
+/// Read UNIPEN text held in memory as if it were the content of `file` (which need not
+/// exist): `.INCLUDE`s are resolved from `file`'s location, and errors name it.
+pub fn read_str(text: &str, file: &Path, opts: &UnipenOptions) -> Result<UnipenRead> {
+    let path = file.canonicalize().unwrap_or_else(|_| file.to_path_buf());
+    let mut cache = stream::Cache::default();
+    cache.insert_text(&path, text);
+    read_with(&[path], cache, opts)
+}
+
+/// Read the files (canonical paths) with a cache that may already hold some texts.
+fn read_with(
+    files: &[PathBuf],
+    mut cache: stream::Cache,
+    opts: &UnipenOptions,
+) -> Result<UnipenRead> {
     let fixed_root = match &opts.include_dir {
         Some(d) => {
             let inner = d.join("include");
@@ -140,11 +162,10 @@ pub fn read_files(files: &[PathBuf], opts: &UnipenOptions) -> Result<UnipenRead>
         }
         None => None,
     };
-    let mut cache = stream::Cache::default();
     let mut warnings = Vec::new();
     let mut groups: BTreeMap<(String, PathBuf), Vec<stream::Doc>> = BTreeMap::new();
-    for f in files {
-        let path = canonical(f)?;
+    for path in files {
+        let path = path.clone();
         let root = match &fixed_root {
             Some(r) => Some(r.clone()),
             None => cache.include_root(&path),

@@ -38,6 +38,11 @@ impl Cache {
         Ok(t)
     }
 
+    /// Use `text` as the content of `path` instead of reading it.
+    pub fn insert_text(&mut self, path: &Path, text: &str) {
+        self.texts.insert(path.to_path_buf(), text.into());
+    }
+
     /// The lexed content of `path` (canonical), reading it on first use.
     pub fn get(&mut self, path: &Path, lenient: bool) -> Result<Arc<Lexed>> {
         if let Some(l) = self.files.get(path) {
