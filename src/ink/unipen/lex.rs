@@ -16,8 +16,8 @@ pub(crate) enum Entry {
     /// A keyword the reader interprets, with its arguments (free-text keywords such as
     /// `.COMMENT`, lexicons and alphabets are not kept).
     Keyword {
-        /// The keyword without its dot, e.g. `SEGMENT`.
-        name: String,
+        /// The keyword without its dot, e.g. `SEGMENT` (one of the interpreted names).
+        name: &'static str,
         /// The arguments, continuation lines joined with a space.
         args: String,
         /// 1-based line of the keyword.
@@ -185,9 +185,9 @@ pub(crate) fn lex(text: &str, file: &Path, lenient: bool) -> Result<Lexed> {
                             .or_else(|m| bad(&mut out, lineno, m))?;
                     }
                 }
-                _ if INTERPRETED.contains(&name) => {
+                _ if let Some(&known) = INTERPRETED.iter().find(|k| **k == name) => {
                     out.entries.push(Entry::Keyword {
-                        name: name.to_string(),
+                        name: known,
                         args: args.to_string(),
                         line: lineno as u32,
                     });

@@ -410,7 +410,7 @@ fn walk(
             }
             Entry::Keyword { name, args, line } => {
                 let line = *line as usize;
-                match name.as_str() {
+                match *name {
                     "INCLUDE" => include(args, line, file, st, stack, cache, opts)?,
                     "COORD" => {
                         let fields: Vec<String> = args
@@ -431,13 +431,13 @@ fn walk(
                     }
                     "X_POINTS_PER_INCH" | "Y_POINTS_PER_INCH" | "X_POINTS_PER_MM"
                     | "Y_POINTS_PER_MM" | "X_DIM" | "Y_DIM" | "DT" => {
-                        let v = number_arg(args).filter(|v| *v > 0.0 || name == "DT");
+                        let v = number_arg(args).filter(|v| *v > 0.0 || *name == "DT");
                         let Some(v) = v.filter(|v| *v >= 0.0) else {
                             let msg = format!("`.{name}` needs a positive number, found `{args}`");
                             st.fail(lenient, file, line, msg)?;
                             continue;
                         };
-                        match name.as_str() {
+                        match *name {
                             "X_POINTS_PER_INCH" => st.x_res = Some(v / 25.4),
                             "Y_POINTS_PER_INCH" => st.y_res = Some(v / 25.4),
                             "X_POINTS_PER_MM" => st.x_res = Some(v),
