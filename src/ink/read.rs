@@ -238,6 +238,10 @@ mod tests {
             detect("{\n  \"format\": \"autopen-ink\",\n  \"version\": 1\n}"),
             Some(InputFormat::Json)
         );
+        assert_eq!(
+            detect("\u{feff}.VERSION 1.0\r\n"),
+            Some(InputFormat::Unipen)
+        );
         assert_eq!(detect("hello"), None);
         assert_eq!(detect(""), None);
     }

@@ -58,6 +58,7 @@ impl Record {
 /// True when the text looks like a UJI Pen Characters file: its first line that is neither
 /// blank nor a `//` comment is `WORD <char> <set>_<site>_W<nn>-<rep>`.
 pub fn looks_like(text: &str) -> bool {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     text.lines()
         .map(str::trim)
         .find(|l| !l.is_empty() && !l.starts_with("//"))
@@ -109,6 +110,7 @@ pub fn parse(text: &str, file: &Path, lenient: bool) -> Result<(Vec<Record>, Vec
     let mut open: Option<Open> = None;
     let mut skipping = false;
     let mut last_line = 0;
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     // Close the open record, checking its stroke count.
     let close =
         |open: Option<Open>, line: usize| -> std::result::Result<Option<Record>, (usize, String)> {

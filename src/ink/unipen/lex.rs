@@ -149,6 +149,7 @@ pub(crate) fn lex(text: &str, file: &Path, lenient: bool) -> Result<Lexed> {
             Err(Error::parse(file, line, msg))
         }
     };
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     for (i, raw) in text.split('\n').enumerate() {
         let lineno = i + 1;
         let line = raw.strip_suffix('\r').unwrap_or(raw);
@@ -312,7 +313,7 @@ mod tests {
 
     #[test]
     fn keywords_points_and_placeholders() {
-        let text = ".VERSION 1.0\n.COORD X\n  Y\n.COMMENT free\n text\n.PEN_DOWN\n\t1 2\r\n\t3 -4\n.PEN_UP\n.PEN_DOWN\n0 0\n.PEN_DOWN\n\t0 0\n";
+        let text = "\u{feff}.VERSION 1.0\n.COORD X\n  Y\n.COMMENT free\n text\n.PEN_DOWN\n\t1 2\r\n\t3 -4\n.PEN_UP\n.PEN_DOWN\n0 0\n.PEN_DOWN\n\t0 0\n";
         let lx = lex(text, Path::new("t.dat"), false).unwrap();
         let names: Vec<String> = lx
             .entries

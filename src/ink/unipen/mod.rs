@@ -109,6 +109,7 @@ pub struct UnipenRead {
 
 /// True when the text looks like UNIPEN: its first non-blank line is a `.KEYWORD` line.
 pub fn looks_like(text: &str) -> bool {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     text.lines()
         .map(str::trim_end)
         .find(|l| !l.is_empty())

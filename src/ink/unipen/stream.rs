@@ -382,7 +382,7 @@ fn walk(
                         let row = lexed.rows[r as usize];
                         if (row.len as usize) < need {
                             let msg = format!(
-                                "point line has {} numbers, `.COORD` declares at least {need}",
+                                "point line has {} of the {need} numbers `.COORD` declares",
                                 row.len
                             );
                             st.fail(lenient, file, row.line as usize, msg)?;
