@@ -312,6 +312,8 @@ struct Row {
     words: usize,
     letters: (usize, usize),
     joining: usize,
+    /// Adjacent letter pairs of a word written in one stroke / all adjacent pairs.
+    pairs: (usize, usize),
 }
 
 #[test]
@@ -323,7 +325,10 @@ fn kai_writers_match_the_readme_table() {
     // lying right between two letters inside one stroke; the README counts 265 for jhkim,
     // 235 for scoh and 23 for yslee with its own rule (neighbours in file order): they
     // differ where the file lists letters out of writing order (jhkim5 `s 1:20-1:42` before
-    // `i 1:0-1:16`) or a letter's tail before a pen lift.
+    // `i 1:0-1:16`) or a letter's tail before a pen lift. `pairs`: the adjacent pairs match
+    // the README exactly; the joined ones ("b starts in the stroke where a ends") differ by
+    // one or two for jhjung (451), jhkim (322), scoh (335) and yslee (28) for the same
+    // reasons.
     let table = [
         Row {
             writer: "hykim",
@@ -332,6 +337,7 @@ fn kai_writers_match_the_readme_table() {
             words: 111,
             letters: (428, 0),
             joining: 66,
+            pairs: (81, 325),
         },
         Row {
             writer: "jhjung",
@@ -340,6 +346,7 @@ fn kai_writers_match_the_readme_table() {
             words: 126,
             letters: (539, 39),
             joining: 208,
+            pairs: (452, 452),
         },
         Row {
             writer: "jhkim",
@@ -348,6 +355,7 @@ fn kai_writers_match_the_readme_table() {
             words: 127,
             letters: (553, 0),
             joining: 264,
+            pairs: (323, 428),
         },
         Row {
             writer: "ktum",
@@ -356,6 +364,7 @@ fn kai_writers_match_the_readme_table() {
             words: 128,
             letters: (513, 42),
             joining: 0,
+            pairs: (13, 432),
         },
         Row {
             writer: "scoh",
@@ -364,6 +373,7 @@ fn kai_writers_match_the_readme_table() {
             words: 111,
             letters: (445, 0),
             joining: 237,
+            pairs: (336, 338),
         },
         Row {
             writer: "yklyu",
@@ -372,6 +382,7 @@ fn kai_writers_match_the_readme_table() {
             words: 125,
             letters: (515, 43),
             joining: 1,
+            pairs: (11, 433),
         },
         Row {
             writer: "ykryu",
@@ -380,6 +391,7 @@ fn kai_writers_match_the_readme_table() {
             words: 119,
             letters: (422, 144),
             joining: 45,
+            pairs: (48, 447),
         },
         Row {
             writer: "yslee",
@@ -388,6 +400,7 @@ fn kai_writers_match_the_readme_table() {
             words: 172,
             letters: (772, 38),
             joining: 21,
+            pairs: (30, 638),
         },
         Row {
             writer: "jspark",
@@ -396,6 +409,7 @@ fn kai_writers_match_the_readme_table() {
             words: 111,
             letters: (459, 33),
             joining: 0,
+            pairs: (5, 381),
         },
         Row {
             writer: "kclee",
@@ -404,6 +418,7 @@ fn kai_writers_match_the_readme_table() {
             words: 162,
             letters: (515, 207),
             joining: 22,
+            pairs: (106, 560),
         },
     ];
     let all = read(&[
@@ -422,6 +437,7 @@ fn kai_writers_match_the_readme_table() {
         let inks = &by[row.writer];
         let (mut lower, mut upper, mut words, mut letters, mut joining) =
             ((0, 0), (0, 0), 0, (0, 0), 0);
+        let mut pairs = (0, 0);
         for ink in inks {
             let isolated = ink.source.as_deref().unwrap().contains("/kai0/");
             let low = chars(ink)
@@ -448,6 +464,17 @@ fn kai_writers_match_the_readme_table() {
                 letters.0 += low;
                 letters.1 += up;
                 joining += ligatures(ink);
+                for w in 0..ink.words.len() {
+                    let mut cs: Vec<_> = chars(ink).filter(|s| s.word == Some(w)).collect();
+                    cs.sort_by_key(|s| s.index);
+                    for p in cs.windows(2) {
+                        pairs.1 += 1;
+                        // The first range is the letter's body; later ones are delayed strokes.
+                        if p[0].ranges[0].to.stroke == p[1].ranges[0].from.stroke {
+                            pairs.0 += 1;
+                        }
+                    }
+                }
             }
         }
         assert_eq!(lower, row.lower, "{} isolated lower", row.writer);
@@ -455,6 +482,7 @@ fn kai_writers_match_the_readme_table() {
         assert_eq!(words, row.words, "{} words", row.writer);
         assert_eq!(letters, row.letters, "{} letters in words", row.writer);
         assert_eq!(joining, row.joining, "{} joining ligatures", row.writer);
+        assert_eq!(pairs, row.pairs, "{} joined / adjacent pairs", row.writer);
     }
 }
 
