@@ -3,7 +3,7 @@
 //! grouping characters into words and words into lines, and building the text that every
 //! segment's `index` counts into.
 
-use super::stream::{Doc, RawSegment};
+use super::stream::{Doc, RawSegment, SegType};
 use super::{FxMap, FxSet};
 use crate::ink::{Hand, Ink, PointRef, Range, Segment, SegmentKind, Span};
 
@@ -92,17 +92,17 @@ pub(crate) fn build(docs: &[Doc]) -> (Ink, Vec<String>) {
     let mut words: Vec<&RawSegment> = Vec::new();
     let mut lines: Vec<&RawSegment> = Vec::new();
     for s in segs {
-        match s.kind.as_str() {
-            "CHARACTER" if s.label.is_mark() => marks.push(s),
-            "CHARACTER" => chars.push(Char {
+        match s.kind {
+            SegType::Character if s.label.is_mark() => marks.push(s),
+            SegType::Character => chars.push(Char {
                 text: s.label.text.clone(),
                 ranges: s.ranges.clone(),
                 word: None,
                 index: 0,
             }),
-            "WORD" => words.push(s),
-            "TEXT" | "LINE" => lines.push(s),
-            _ => {}
+            SegType::Word => words.push(s),
+            SegType::Text => lines.push(s),
+            SegType::Other => {}
         }
     }
     chars.sort_by_key(|c| first(&c.ranges));

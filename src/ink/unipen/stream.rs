@@ -162,17 +162,30 @@ fn include_candidates(root: Option<&Path>, here: &Path, name: &str) -> Vec<PathB
     c
 }
 
+/// The segment types the reader maps onto `Ink`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub(crate) enum SegType {
+    /// `CHARACTER`: a letter, or a `\@` mark.
+    Character,
+    /// `WORD`.
+    Word,
+    /// `TEXT` or `LINE`: a line of text.
+    Text,
+    /// Any other hierarchy level (not mapped).
+    Other,
+}
+
 /// A segment resolved to stroke ranges.
 #[derive(Clone, Debug)]
 pub(crate) struct RawSegment {
-    /// Segment type as written (`CHARACTER`, `WORD`, `TEXT`, ...).
-    pub kind: String,
+    /// Segment type.
+    pub kind: SegType,
     /// Its label (empty when omitted).
     pub label: Label,
     /// The pen-down points it covers.
     pub ranges: Vec<Range>,
     /// Where it was declared.
-    pub file: PathBuf,
+    pub file: Arc<Path>,
     /// 1-based line of the `.SEGMENT`.
     pub line: usize,
 }
@@ -309,7 +322,7 @@ struct State {
     comps: Vec<Comp>,
     sets: Vec<usize>,
     pending: Vec<Pending>,
-    files: Vec<PathBuf>,
+    files: Vec<Arc<Path>>,
     lexed: Vec<Arc<Lexed>>,
     warnings: Vec<String>,
 }
@@ -323,7 +336,7 @@ impl State {
             ));
             Ok(())
         } else {
-            Err(Error::parse(&self.files[file], line, msg))
+            Err(Error::parse(&*self.files[file], line, msg))
         }
     }
 }
@@ -348,7 +361,7 @@ pub(crate) fn read_stream(
     }
     let mut st = State {
         sets: vec![0],
-        files: vec![path.to_path_buf()],
+        files: vec![Arc::from(path)],
         ..State::default()
     };
     let mut stack = vec![path.to_path_buf()];
@@ -422,7 +435,7 @@ fn walk(
                             (Some(x), Some(y)) => st.coord = Some((x, y, pos("T"))),
                             _ => {
                                 return Err(Error::parse(
-                                    &st.files[file],
+                                    &*st.files[file],
                                     line,
                                     format!("`.COORD {args}` does not declare both X and Y"),
                                 ));
@@ -478,18 +491,18 @@ fn include(
     cache: &mut Cache,
     opts: &StreamOptions,
 ) -> Result<()> {
-    let here = &st.files[file];
+    let here: Arc<Path> = st.files[file].clone();
+    let here: &Path = &here;
     let Some(name) = args.split_ascii_whitespace().next() else {
         return Err(Error::parse(here, line, "`.INCLUDE` without a file name"));
     };
-    let here = here.clone();
-    let Some(canon) = cache.resolve(opts.include_root, &here, name)? else {
-        let looked: Vec<String> = include_candidates(opts.include_root, &here, name)
+    let Some(canon) = cache.resolve(opts.include_root, here, name)? else {
+        let looked: Vec<String> = include_candidates(opts.include_root, here, name)
             .iter()
             .map(|c| c.display().to_string())
             .collect();
         return Err(Error::parse(
-            &here,
+            here,
             line,
             format!(
                 "cannot find included file `{name}` (looked for {})",
@@ -504,20 +517,20 @@ fn include(
             .map(|p| p.display().to_string())
             .collect();
         return Err(Error::parse(
-            &here,
+            here,
             line,
             format!("include cycle: {}", chain.join(" -> ")),
         ));
     }
     if stack.len() > MAX_DEPTH {
         return Err(Error::parse(
-            &here,
+            here,
             line,
             format!("includes nest deeper than {MAX_DEPTH} files"),
         ));
     }
     let lexed = cache.get(&canon, opts.lenient)?;
-    st.files.push(canon.clone());
+    st.files.push(Arc::from(canon.as_path()));
     st.lexed.push(lexed.clone());
     let id = st.files.len() - 1;
     stack.push(canon);
@@ -544,7 +557,7 @@ fn finish(mut st: State, path: &Path, opts: &StreamOptions) -> Result<(Doc, Vec<
         let Some(xr) = st.x_res else {
             let c = &st.comps[0];
             return Err(Error::parse(
-                &st.files[c.file],
+                &*st.files[c.file],
                 c.line as usize,
                 "no resolution declared (`.X_POINTS_PER_INCH` or `.X_POINTS_PER_MM`) for this ink",
             ));
@@ -555,7 +568,7 @@ fn finish(mut st: State, path: &Path, opts: &StreamOptions) -> Result<(Doc, Vec<
     let key = st
         .comps
         .first()
-        .map_or_else(|| path.to_path_buf(), |c| st.files[c.file].clone());
+        .map_or_else(|| path.to_path_buf(), |c| st.files[c.file].to_path_buf());
     let rel = match opts.include_root.and_then(|r| key.strip_prefix(r).ok()) {
         Some(r) => r.to_string_lossy().replace('\\', "/"),
         None => key
@@ -611,7 +624,12 @@ fn finish(mut st: State, path: &Path, opts: &StreamOptions) -> Result<(Doc, Vec<
             continue;
         }
         segments.push(RawSegment {
-            kind: parsed.kind,
+            kind: match parsed.kind.as_str() {
+                "CHARACTER" => SegType::Character,
+                "WORD" => SegType::Word,
+                "TEXT" | "LINE" => SegType::Text,
+                _ => SegType::Other,
+            },
             label: parsed.label.unwrap_or_default(),
             ranges,
             file: st.files[p.file].clone(),
