@@ -499,6 +499,15 @@ fn writer_filter_is_exact() {
     // 2 isolated + 2 word sessions, none of ykryu's.
     assert_eq!(l.inks.len(), 4);
     assert!(l.inks.iter().all(|i| i.writer.as_deref() == Some("yklyu")));
+    // Skipping other writers' files early (by their declared .WRITER_ID) changes nothing:
+    // the same inks as reading everything and keeping yklyu's.
+    let all = read(&[data.join("unipen")]);
+    let kept: Vec<&Ink> = all
+        .inks
+        .iter()
+        .filter(|i| i.writer.as_deref() == Some("yklyu"))
+        .collect();
+    assert_eq!(kept, l.inks.iter().collect::<Vec<_>>());
     let none = ReadOptions {
         writer: Some("yklyuu".into()),
         ..ReadOptions::default()
