@@ -6,27 +6,6 @@ use crate::ink::read::{InputFormat, Loaded, ReadOptions, read_paths};
 use crate::ink::{Ink, SegmentKind};
 use std::path::PathBuf;
 
-/// Input formats as the command line names them.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum FormatArg {
-    /// UNIPEN data files.
-    Unipen,
-    /// UJI Pen Characters v2.
-    Ujipen,
-    /// autopen-ink JSON.
-    Json,
-}
-
-impl From<FormatArg> for InputFormat {
-    fn from(f: FormatArg) -> Self {
-        match f {
-            FormatArg::Unipen => InputFormat::Unipen,
-            FormatArg::Ujipen => InputFormat::Ujipen,
-            FormatArg::Json => InputFormat::Json,
-        }
-    }
-}
-
 /// Arguments of `autopen import`.
 #[derive(Debug, clap::Args)]
 pub struct ImportArgs {
@@ -36,7 +15,7 @@ pub struct ImportArgs {
     pub paths: Vec<PathBuf>,
     /// Force the input format instead of detecting it from each file's content.
     #[arg(long, value_enum)]
-    pub format: Option<FormatArg>,
+    pub format: Option<InputFormat>,
     /// Keep only this writer (UNIPEN `.WRITER_ID`, UJI `trn_UJI_W01` or `W01`).
     #[arg(long)]
     pub writer: Option<String>,
@@ -77,7 +56,7 @@ pub fn describe(ink: &Ink) -> String {
 /// Run `autopen import`: print one line per ink (and the warnings, on stderr).
 pub fn run(a: &ImportArgs) -> Result<()> {
     let opts = ReadOptions {
-        format: a.format.map(Into::into),
+        format: a.format,
         writer: a.writer.clone(),
         include_dir: a.include_dir.clone(),
         lenient: a.lenient,
