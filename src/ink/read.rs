@@ -5,7 +5,7 @@
 //! during the walk are skipped (UNIPEN data files reach them through `.INCLUDE`), and so
 //! are UNIPEN lexicons and headers (`.lex`, `.doc`) and files that are not ink at all
 //! (READMEs, licenses). Every UNIPEN file annotating the same ink file is merged onto one
-//! [`Ink`](crate::ink::Ink).
+//! [`Ink`].
 
 use crate::error::{Error, Result};
 use crate::ink::{Ink, json, ujipen, unipen};

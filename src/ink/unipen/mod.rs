@@ -11,12 +11,19 @@
 //!   component numbering the segments use);
 //! - `CHARACTER` segments become [`SegmentKind::Char`](crate::ink::SegmentKind) segments;
 //!   a `"\@"` segment lying inside one stroke right between two letters becomes a
-//!   ligature (`text` = the two letters, `index` = the first one's); any other `"\@"`
-//!   (a delayed t-bar, i-dot, x-cross) is appended to the letter of its word that it
-//!   overlaps most horizontally, or dropped as noise (counted in a warning);
+//!   ligature (`text` = the two letters, `index` = the first one's); one that continues a
+//!   letter's stroke up to a pen lift (or leads into a letter after one) becomes part of
+//!   that letter (its range merged with the letter's); any other `"\@"` (a delayed t-bar,
+//!   i-dot, x-cross, whole components written after the word) is appended to the letter
+//!   of its word that it overlaps most horizontally, preferring i, j, t, x, f, or dropped
+//!   as noise when it overlaps none (counted in a warning);
+//! - segments of quality `BAD` (illegible) are dropped with a warning;
 //! - `WORD` segments become [`Ink::words`] (`\@` marks stripped from the label), `TEXT`
 //!   segments [`Ink::lines`]; `Ink::text` is the words (or characters outside words) joined
-//!   by single spaces, and every `index` counts characters into it.
+//!   by single spaces, and every `index` counts characters into it;
+//! - `.COORD` fields are honoured (a `T` field becomes [`Stroke::times`](crate::ink::Stroke));
+//!   `.DT` is validated but makes no time stamps: this reader keeps recorded times only,
+//!   and the declared sampling rates of these datasets are not to be trusted.
 
 mod build;
 mod lex;
