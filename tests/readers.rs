@@ -312,6 +312,8 @@ struct Row {
     words: usize,
     letters: (usize, usize),
     joining: usize,
+    /// Adjacent letter pairs of a word written in one stroke / all adjacent pairs.
+    pairs: (usize, usize),
 }
 
 #[test]
@@ -323,7 +325,10 @@ fn kai_writers_match_the_readme_table() {
     // lying right between two letters inside one stroke; the README counts 265 for jhkim,
     // 235 for scoh and 23 for yslee with its own rule (neighbours in file order): they
     // differ where the file lists letters out of writing order (jhkim5 `s 1:20-1:42` before
-    // `i 1:0-1:16`) or a letter's tail before a pen lift.
+    // `i 1:0-1:16`) or a letter's tail before a pen lift. `pairs`: the adjacent pairs match
+    // the README exactly; the joined ones ("b starts in the stroke where a ends") differ by
+    // one or two for jhjung (451), jhkim (322), scoh (335) and yslee (28) for the same
+    // reasons.
     let table = [
         Row {
             writer: "hykim",
@@ -332,6 +337,7 @@ fn kai_writers_match_the_readme_table() {
             words: 111,
             letters: (428, 0),
             joining: 66,
+            pairs: (81, 325),
         },
         Row {
             writer: "jhjung",
@@ -340,6 +346,7 @@ fn kai_writers_match_the_readme_table() {
             words: 126,
             letters: (539, 39),
             joining: 208,
+            pairs: (452, 452),
         },
         Row {
             writer: "jhkim",
@@ -348,6 +355,7 @@ fn kai_writers_match_the_readme_table() {
             words: 127,
             letters: (553, 0),
             joining: 264,
+            pairs: (323, 428),
         },
         Row {
             writer: "ktum",
@@ -356,6 +364,7 @@ fn kai_writers_match_the_readme_table() {
             words: 128,
             letters: (513, 42),
             joining: 0,
+            pairs: (13, 432),
         },
         Row {
             writer: "scoh",
@@ -364,6 +373,7 @@ fn kai_writers_match_the_readme_table() {
             words: 111,
             letters: (445, 0),
             joining: 237,
+            pairs: (336, 338),
         },
         Row {
             writer: "yklyu",
@@ -372,6 +382,7 @@ fn kai_writers_match_the_readme_table() {
             words: 125,
             letters: (515, 43),
             joining: 1,
+            pairs: (11, 433),
         },
         Row {
             writer: "ykryu",
@@ -380,6 +391,7 @@ fn kai_writers_match_the_readme_table() {
             words: 119,
             letters: (422, 144),
             joining: 45,
+            pairs: (48, 447),
         },
         Row {
             writer: "yslee",
@@ -388,6 +400,7 @@ fn kai_writers_match_the_readme_table() {
             words: 172,
             letters: (772, 38),
             joining: 21,
+            pairs: (30, 638),
         },
         Row {
             writer: "jspark",
@@ -396,6 +409,7 @@ fn kai_writers_match_the_readme_table() {
             words: 111,
             letters: (459, 33),
             joining: 0,
+            pairs: (5, 381),
         },
         Row {
             writer: "kclee",
@@ -404,6 +418,7 @@ fn kai_writers_match_the_readme_table() {
             words: 162,
             letters: (515, 207),
             joining: 22,
+            pairs: (106, 560),
         },
     ];
     let all = read(&[
@@ -422,6 +437,7 @@ fn kai_writers_match_the_readme_table() {
         let inks = &by[row.writer];
         let (mut lower, mut upper, mut words, mut letters, mut joining) =
             ((0, 0), (0, 0), 0, (0, 0), 0);
+        let mut pairs = (0, 0);
         for ink in inks {
             let isolated = ink.source.as_deref().unwrap().contains("/kai0/");
             let low = chars(ink)
@@ -448,6 +464,17 @@ fn kai_writers_match_the_readme_table() {
                 letters.0 += low;
                 letters.1 += up;
                 joining += ligatures(ink);
+                for w in 0..ink.words.len() {
+                    let mut cs: Vec<_> = chars(ink).filter(|s| s.word == Some(w)).collect();
+                    cs.sort_by_key(|s| s.index);
+                    for p in cs.windows(2) {
+                        pairs.1 += 1;
+                        // The first range is the letter's body; later ones are delayed strokes.
+                        if p[0].ranges[0].to.stroke == p[1].ranges[0].from.stroke {
+                            pairs.0 += 1;
+                        }
+                    }
+                }
             }
         }
         assert_eq!(lower, row.lower, "{} isolated lower", row.writer);
@@ -455,6 +482,7 @@ fn kai_writers_match_the_readme_table() {
         assert_eq!(words, row.words, "{} words", row.writer);
         assert_eq!(letters, row.letters, "{} letters in words", row.writer);
         assert_eq!(joining, row.joining, "{} joining ligatures", row.writer);
+        assert_eq!(pairs, row.pairs, "{} joined / adjacent pairs", row.writer);
     }
 }
 
@@ -471,6 +499,15 @@ fn writer_filter_is_exact() {
     // 2 isolated + 2 word sessions, none of ykryu's.
     assert_eq!(l.inks.len(), 4);
     assert!(l.inks.iter().all(|i| i.writer.as_deref() == Some("yklyu")));
+    // Skipping other writers' files early (by their declared .WRITER_ID) changes nothing:
+    // the same inks as reading everything and keeping yklyu's.
+    let all = read(&[data.join("unipen")]);
+    let kept: Vec<&Ink> = all
+        .inks
+        .iter()
+        .filter(|i| i.writer.as_deref() == Some("yklyu"))
+        .collect();
+    assert_eq!(kept, l.inks.iter().collect::<Vec<_>>());
     let none = ReadOptions {
         writer: Some("yklyuu".into()),
         ..ReadOptions::default()
@@ -739,4 +776,109 @@ fn detection_picks_the_right_reader_in_a_mixed_folder() {
     let mut from_json = l.inks[2].clone();
     from_json.source = inks[0].source.clone();
     assert_eq!(from_json, inks[0]); // JSON round trip
+}
+
+#[test]
+fn letter_tail_before_a_pen_lift_stays_with_its_letter() {
+    let Some(data) = autopen::data::for_test("letter_tail_before_a_pen_lift") else {
+        return;
+    };
+    let d = data.join("unipen/data");
+    let f = |c: &str| d.join(c).join("kai/kai1/jhkim4.dat");
+    let l = read(&[f("3"), f("7")]);
+    let ink = &l.inks[0];
+    // `WORD 255-256 "b\@y"`: `b 255:0-255:28`, `\@ 255:29-255:31`, `y 256:0-256:35`: the
+    // pen lifts after the tail, so it is no ligature but the end of the b.
+    let w = ink.words.iter().position(|w| w.text == "by").unwrap();
+    let b = chars(ink)
+        .find(|s| s.word == Some(w) && s.text == "b")
+        .unwrap();
+    assert_eq!(b.ranges.len(), 1, "{:?}", b.ranges);
+    assert_eq!((b.ranges[0].from.point, b.ranges[0].to.point), (0, 31));
+    assert_eq!(
+        b.ranges[0].to.point + 1,
+        ink.strokes[b.ranges[0].to.stroke].points.len()
+    );
+    assert!(
+        !ink.segments
+            .iter()
+            .any(|s| s.kind == SegmentKind::Ligature && s.word == Some(w))
+    );
+}
+
+#[test]
+fn import_command_saves_what_it_read() {
+    use clap::Parser;
+    let out = std::env::temp_dir().join(format!("autopen-import-{}.json", std::process::id()));
+    let src = fixture("unipen/data/features.dat");
+    let cli = autopen::cli::Cli::try_parse_from([
+        "autopen".as_ref(),
+        "import".as_ref(),
+        src.as_os_str(),
+        "-o".as_ref(),
+        out.as_os_str(),
+    ])
+    .unwrap();
+    autopen::cli::run(cli).unwrap();
+    let back = json::read(&out).unwrap();
+    std::fs::remove_file(&out).unwrap();
+    assert_eq!(back, read(&[src]).inks[0]);
+    // Bad input is an error, not a panic; --lenient turns it into warnings.
+    let bad = fixture("bad/lenient.dat");
+    let cli =
+        autopen::cli::Cli::try_parse_from(["autopen".as_ref(), "import".as_ref(), bad.as_os_str()])
+            .unwrap();
+    assert!(autopen::cli::run(cli).is_err());
+    let cli = autopen::cli::Cli::try_parse_from([
+        "autopen".as_ref(),
+        "import".as_ref(),
+        "--lenient".as_ref(),
+        bad.as_os_str(),
+    ])
+    .unwrap();
+    assert!(autopen::cli::run(cli).is_ok());
+}
+
+#[test]
+fn no_prefix_or_corruption_of_a_file_panics() {
+    // Every truncation of a UNIPEN file, and every single-byte corruption of it, reads to a
+    // value or an error; strict errors name the file and a line.
+    let text = std::fs::read_to_string(fixture("unipen/data/features.dat")).unwrap();
+    let path = Path::new("t.dat");
+    let mut variants: Vec<String> = (0..text.len()).map(|n| text[..n].to_string()).collect();
+    for (i, c) in text.char_indices() {
+        for repl in ["x", "-", ":", "\"", "\n", "."] {
+            if c.to_string() != repl {
+                variants.push(format!("{}{repl}{}", &text[..i], &text[i + c.len_utf8()..]));
+            }
+        }
+    }
+    for v in &variants {
+        for lenient in [false, true] {
+            let opts = unipen::UnipenOptions {
+                lenient,
+                ..unipen::UnipenOptions::default()
+            };
+            match unipen::read_str(v, path, &opts) {
+                Ok(r) => {
+                    for ink in &r.inks {
+                        assert!(ink.check().is_ok(), "{v:?}: {:?}", ink.check());
+                    }
+                }
+                Err(Error::Parse { file, .. }) => assert!(file.ends_with("t.dat")),
+                Err(e) => panic!("{v:?}: {e}"),
+            }
+        }
+    }
+    // The same for the UJI format, in memory.
+    let uji = "// UJI\nWORD a trn_UJI_W01-01\n  NUMSTROKES 2\n  POINTS 2 # 1 2 3 4\n  POINTS 1 # 5 6\nWORD ñ tst_UPV_W17-02\n  NUMSTROKES 1\n  POINTS 1 # -7 8\n";
+    for (n, _) in uji.char_indices() {
+        for lenient in [false, true] {
+            if let Ok((records, _)) = ujipen::parse(&uji[..n], Path::new("u.txt"), lenient) {
+                for ink in ujipen::to_inks(&records, "u.txt") {
+                    assert!(ink.check().is_ok());
+                }
+            }
+        }
+    }
 }

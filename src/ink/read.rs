@@ -5,7 +5,7 @@
 //! during the walk are skipped (UNIPEN data files reach them through `.INCLUDE`), and so
 //! are UNIPEN lexicons and headers (`.lex`, `.doc`) and files that are not ink at all
 //! (READMEs, licenses). Every UNIPEN file annotating the same ink file is merged onto one
-//! [`Ink`](crate::ink::Ink).
+//! [`Ink`].
 
 use crate::error::{Error, Result};
 use crate::ink::{Ink, json, ujipen, unipen};
@@ -52,7 +52,7 @@ pub struct Loaded {
 
 /// Detect the format of a file from (the start of) its text.
 pub fn detect(text: &str) -> Option<InputFormat> {
-    if json::looks_like(text) {
+    if text.trim_start().starts_with('{') && json::looks_like(text) {
         Some(InputFormat::Json)
     } else if unipen::looks_like(text) {
         Some(InputFormat::Unipen)
@@ -237,6 +237,10 @@ mod tests {
         assert_eq!(
             detect("{\n  \"format\": \"autopen-ink\",\n  \"version\": 1\n}"),
             Some(InputFormat::Json)
+        );
+        assert_eq!(
+            detect("\u{feff}.VERSION 1.0\r\n"),
+            Some(InputFormat::Unipen)
         );
         assert_eq!(detect("hello"), None);
         assert_eq!(detect(""), None);

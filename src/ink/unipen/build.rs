@@ -3,9 +3,9 @@
 //! grouping characters into words and words into lines, and building the text that every
 //! segment's `index` counts into.
 
-use super::stream::{Doc, RawSegment};
+use super::stream::{Doc, RawSegment, SegType};
+use super::{FxMap, FxSet};
 use crate::ink::{Hand, Ink, PointRef, Range, Segment, SegmentKind, Span};
-use std::collections::{HashMap, HashSet};
 
 /// Letters whose delayed strokes (dots, bars, crosses) are written after the word; a
 /// delayed `\@` stroke overlapping one of them goes to it.
@@ -90,7 +90,7 @@ pub(crate) fn build(docs: &[Doc]) -> (Ink, Vec<String>) {
     ink.strokes = head.ink.strokes();
 
     // Merge: every distinct (type, delineation, label) once.
-    let mut seen = HashSet::new();
+    let mut seen = FxSet::default();
     let mut segs: Vec<&RawSegment> = Vec::new();
     for d in docs {
         if d.ink.stroke_count() != ink.strokes.len() {
@@ -117,17 +117,17 @@ pub(crate) fn build(docs: &[Doc]) -> (Ink, Vec<String>) {
     let mut words: Vec<&RawSegment> = Vec::new();
     let mut lines: Vec<&RawSegment> = Vec::new();
     for s in segs {
-        match s.kind.as_str() {
-            "CHARACTER" if s.label.is_mark() => marks.push(s),
-            "CHARACTER" => chars.push(Char {
+        match s.kind {
+            SegType::Character if s.label.is_mark() => marks.push(s),
+            SegType::Character => chars.push(Char {
                 text: s.label.text.clone(),
                 ranges: s.ranges.clone(),
                 word: None,
                 index: 0,
             }),
-            "WORD" => words.push(s),
-            "TEXT" | "LINE" => lines.push(s),
-            _ => {}
+            SegType::Word => words.push(s),
+            SegType::Text => lines.push(s),
+            SegType::Other => {}
         }
     }
     chars.sort_by_key(|c| first(&c.ranges));
@@ -140,8 +140,8 @@ pub(crate) fn build(docs: &[Doc]) -> (Ink, Vec<String>) {
 
     // Ligatures: a mark inside one stroke, right between the end of one letter and the
     // start of the next. Everything else is a delayed stroke or noise.
-    let mut ends: HashMap<PointRef, usize> = HashMap::new();
-    let mut starts: HashMap<PointRef, usize> = HashMap::new();
+    let mut ends: FxMap<PointRef, usize> = FxMap::default();
+    let mut starts: FxMap<PointRef, usize> = FxMap::default();
     for (i, c) in chars.iter().enumerate() {
         for r in &c.ranges {
             ends.entry(r.to).or_insert(i);
@@ -223,7 +223,7 @@ pub(crate) fn build(docs: &[Doc]) -> (Ink, Vec<String>) {
     }
     for (i, rs) in additions {
         chars[i].ranges.extend(rs);
-        chars[i].ranges.sort_by_key(|r| r.from);
+        chars[i].ranges = merged(std::mem::take(&mut chars[i].ranges));
     }
     if dropped > 0 {
         warnings.push(format!(
@@ -381,6 +381,24 @@ pub(crate) fn build(docs: &[Doc]) -> (Ink, Vec<String>) {
     (ink, warnings)
 }
 
+/// Ranges sorted, with ranges that touch or overlap inside one stroke joined (a letter's
+/// tail appended to it stays one piece of ink).
+fn merged(mut ranges: Vec<Range>) -> Vec<Range> {
+    ranges.sort_by_key(|r| (r.from, r.to));
+    let mut out: Vec<Range> = Vec::with_capacity(ranges.len());
+    for r in ranges {
+        if let Some(last) = out.last_mut()
+            && last.to.stroke == r.from.stroke
+            && r.from.point <= last.to.point + 1
+        {
+            last.to = last.to.max(r.to);
+            continue;
+        }
+        out.push(r);
+    }
+    out
+}
+
 /// Without word segments: the characters written just before point `p` that run left to
 /// right up to it (one word or line of writing), as candidates for a delayed stroke.
 fn preceding_run(chars: &[Char], extents: &[Option<(f64, f64)>], p: PointRef) -> Vec<usize> {
@@ -400,4 +418,31 @@ fn preceding_run(chars: &[Char], extents: &[Option<(f64, f64)>], p: PointRef) ->
         run.push(k);
     }
     run
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn r(s0: usize, p0: usize, s1: usize, p1: usize) -> Range {
+        Range::new(PointRef::new(s0, p0), PointRef::new(s1, p1))
+    }
+
+    #[test]
+    fn touching_ranges_merge() {
+        assert_eq!(
+            merged(vec![
+                r(3, 0, 3, 5),
+                r(1, 0, 1, 9),
+                r(3, 6, 3, 8),
+                r(4, 0, 4, 2)
+            ]),
+            [r(1, 0, 1, 9), r(3, 0, 3, 8), r(4, 0, 4, 2)]
+        );
+        assert_eq!(merged(vec![r(0, 0, 1, 4), r(1, 5, 1, 7)]), [r(0, 0, 1, 7)]);
+        assert_eq!(
+            merged(vec![r(0, 0, 0, 4), r(0, 6, 0, 7)]),
+            [r(0, 0, 0, 4), r(0, 6, 0, 7)]
+        );
+    }
 }

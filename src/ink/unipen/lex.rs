@@ -16,8 +16,8 @@ pub(crate) enum Entry {
     /// A keyword the reader interprets, with its arguments (free-text keywords such as
     /// `.COMMENT`, lexicons and alphabets are not kept).
     Keyword {
-        /// The keyword without its dot, e.g. `SEGMENT`.
-        name: String,
+        /// The keyword without its dot, e.g. `SEGMENT` (one of the interpreted names).
+        name: &'static str,
         /// The arguments, continuation lines joined with a space.
         args: String,
         /// 1-based line of the keyword.
@@ -103,6 +103,7 @@ const INTERPRETED: &[&str] = &[
 
 /// Parse a decimal number quickly (the common case is a small integer), falling back to the
 /// standard float parser for anything else.
+#[inline]
 fn number(tok: &[u8]) -> Option<f64> {
     let (neg, digits) = match tok.first() {
         Some(b'-') => (true, &tok[1..]),
@@ -123,6 +124,7 @@ fn number(tok: &[u8]) -> Option<f64> {
         .filter(|v| v.is_finite())
 }
 
+#[inline]
 fn is_space(b: &u8) -> bool {
     matches!(b, b' ' | b'\t' | b'\r' | b'\x0c' | b'\x0b')
 }
@@ -147,6 +149,7 @@ pub(crate) fn lex(text: &str, file: &Path, lenient: bool) -> Result<Lexed> {
             Err(Error::parse(file, line, msg))
         }
     };
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     for (i, raw) in text.split('\n').enumerate() {
         let lineno = i + 1;
         let line = raw.strip_suffix('\r').unwrap_or(raw);
@@ -183,9 +186,9 @@ pub(crate) fn lex(text: &str, file: &Path, lenient: bool) -> Result<Lexed> {
                             .or_else(|m| bad(&mut out, lineno, m))?;
                     }
                 }
-                _ if INTERPRETED.contains(&name) => {
+                _ if let Some(&known) = INTERPRETED.iter().find(|k| **k == name) => {
                     out.entries.push(Entry::Keyword {
-                        name: name.to_string(),
+                        name: known,
                         args: args.to_string(),
                         line: lineno as u32,
                     });
@@ -252,7 +255,18 @@ fn add_points(
     indented: bool,
 ) -> std::result::Result<(), String> {
     let start = out.values.len();
-    for tok in content.split(is_space).filter(|t| !t.is_empty()) {
+    let n = content.len();
+    let mut i = 0;
+    while i < n {
+        if is_space(&content[i]) {
+            i += 1;
+            continue;
+        }
+        let begin = i;
+        while i < n && !is_space(&content[i]) {
+            i += 1;
+        }
+        let tok = &content[begin..i];
         match number(tok) {
             Some(v) => out.values.push(v),
             None => {
@@ -299,7 +313,7 @@ mod tests {
 
     #[test]
     fn keywords_points_and_placeholders() {
-        let text = ".VERSION 1.0\n.COORD X\n  Y\n.COMMENT free\n text\n.PEN_DOWN\n\t1 2\r\n\t3 -4\n.PEN_UP\n.PEN_DOWN\n0 0\n.PEN_DOWN\n\t0 0\n";
+        let text = "\u{feff}.VERSION 1.0\n.COORD X\n  Y\n.COMMENT free\n text\n.PEN_DOWN\n\t1 2\r\n\t3 -4\n.PEN_UP\n.PEN_DOWN\n0 0\n.PEN_DOWN\n\t0 0\n";
         let lx = lex(text, Path::new("t.dat"), false).unwrap();
         let names: Vec<String> = lx
             .entries

@@ -11,12 +11,19 @@
 //!   component numbering the segments use);
 //! - `CHARACTER` segments become [`SegmentKind::Char`](crate::ink::SegmentKind) segments;
 //!   a `"\@"` segment lying inside one stroke right between two letters becomes a
-//!   ligature (`text` = the two letters, `index` = the first one's); any other `"\@"`
-//!   (a delayed t-bar, i-dot, x-cross) is appended to the letter of its word that it
-//!   overlaps most horizontally, or dropped as noise (counted in a warning);
+//!   ligature (`text` = the two letters, `index` = the first one's); one that continues a
+//!   letter's stroke up to a pen lift (or leads into a letter after one) becomes part of
+//!   that letter (its range merged with the letter's); any other `"\@"` (a delayed t-bar,
+//!   i-dot, x-cross, whole components written after the word) is appended to the letter
+//!   of its word that it overlaps most horizontally, preferring i, j, t, x, f, or dropped
+//!   as noise when it overlaps none (counted in a warning);
+//! - segments of quality `BAD` (illegible) are dropped with a warning;
 //! - `WORD` segments become [`Ink::words`] (`\@` marks stripped from the label), `TEXT`
 //!   segments [`Ink::lines`]; `Ink::text` is the words (or characters outside words) joined
-//!   by single spaces, and every `index` counts characters into it.
+//!   by single spaces, and every `index` counts characters into it;
+//! - `.COORD` fields are honoured (a `T` field becomes [`Stroke::times`](crate::ink::Stroke));
+//!   `.DT` is validated but makes no time stamps: this reader keeps recorded times only,
+//!   and the declared sampling rates of these datasets are not to be trusted.
 
 mod build;
 mod lex;
@@ -27,6 +34,62 @@ use crate::error::{Error, Result};
 use crate::ink::Ink;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+
+/// A small fast hasher (the Firefox/rustc "Fx" hash) for the reader's internal maps, whose
+/// keys are paths, point references and ranges from trusted in-memory data: SipHash's
+/// protection against crafted keys is not needed there and costs a third of the merge.
+#[derive(Default, Clone, Copy)]
+pub(crate) struct FxHasher(u64);
+
+impl FxHasher {
+    #[inline]
+    fn add(&mut self, w: u64) {
+        self.0 = (self.0.rotate_left(5) ^ w).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+    }
+}
+
+impl std::hash::Hasher for FxHasher {
+    fn write(&mut self, bytes: &[u8]) {
+        let mut chunks = bytes.chunks_exact(8);
+        for c in &mut chunks {
+            let mut b = [0u8; 8];
+            b.copy_from_slice(c);
+            self.add(u64::from_le_bytes(b));
+        }
+        let rest = chunks.remainder();
+        if !rest.is_empty() {
+            let mut b = [0u8; 8];
+            b[..rest.len()].copy_from_slice(rest);
+            self.add(u64::from_le_bytes(b));
+        }
+    }
+
+    fn write_u8(&mut self, i: u8) {
+        self.add(u64::from(i));
+    }
+
+    fn write_u32(&mut self, i: u32) {
+        self.add(u64::from(i));
+    }
+
+    fn write_u64(&mut self, i: u64) {
+        self.add(i);
+    }
+
+    fn write_usize(&mut self, i: usize) {
+        self.add(i as u64);
+    }
+
+    fn finish(&self) -> u64 {
+        self.0
+    }
+}
+
+/// A `HashMap` with [`FxHasher`].
+pub(crate) type FxMap<K, V> =
+    std::collections::HashMap<K, V, std::hash::BuildHasherDefault<FxHasher>>;
+/// A `HashSet` with [`FxHasher`].
+pub(crate) type FxSet<K> = std::collections::HashSet<K, std::hash::BuildHasherDefault<FxHasher>>;
 
 /// How to read UNIPEN files.
 #[derive(Clone, Debug, Default)]
@@ -53,6 +116,7 @@ pub struct UnipenRead {
 
 /// True when the text looks like UNIPEN: its first non-blank line is a `.KEYWORD` line.
 pub fn looks_like(text: &str) -> bool {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     text.lines()
         .map(str::trim_end)
         .find(|l| !l.is_empty())
@@ -77,6 +141,28 @@ pub fn read_file(path: &Path, opts: &UnipenOptions) -> Result<UnipenRead> {
 
 /// Read UNIPEN files, merging those that annotate the same ink file into one [`Ink`].
 pub fn read_files(files: &[PathBuf], opts: &UnipenOptions) -> Result<UnipenRead> {
+    let paths = files
+        .iter()
+        .map(|f| canonical(f))
+        .collect::<Result<Vec<_>>>()?;
+    read_with(&paths, stream::Cache::default(), opts)
+}
+
+/// Read UNIPEN text held in memory as if it were the content of `file` (which need not
+/// exist): `.INCLUDE`s are resolved from `file`'s location, and errors name it.
+pub fn read_str(text: &str, file: &Path, opts: &UnipenOptions) -> Result<UnipenRead> {
+    let path = file.canonicalize().unwrap_or_else(|_| file.to_path_buf());
+    let mut cache = stream::Cache::default();
+    cache.insert_text(&path, text);
+    read_with(&[path], cache, opts)
+}
+
+/// Read the files (canonical paths) with a cache that may already hold some texts.
+fn read_with(
+    files: &[PathBuf],
+    mut cache: stream::Cache,
+    opts: &UnipenOptions,
+) -> Result<UnipenRead> {
     let fixed_root = match &opts.include_dir {
         Some(d) => {
             let inner = d.join("include");
@@ -84,14 +170,20 @@ pub fn read_files(files: &[PathBuf], opts: &UnipenOptions) -> Result<UnipenRead>
         }
         None => None,
     };
-    let mut cache = stream::Cache::default();
     let mut warnings = Vec::new();
     let mut groups: BTreeMap<(String, PathBuf), Vec<stream::Doc>> = BTreeMap::new();
-    for f in files {
-        let path = canonical(f)?;
-        let root = fixed_root
-            .clone()
-            .or_else(|| stream::find_include_root(&path));
+    for path in files {
+        let path = path.clone();
+        let root = match &fixed_root {
+            Some(r) => Some(r.clone()),
+            None => cache.include_root(&path),
+        };
+        if let Some(want) = &opts.writer
+            && let Some(declared) = cache.declared_writers(&path, root.as_deref(), 0)
+            && !declared.iter().any(|w| w == want)
+        {
+            continue; // another writer's file: no need to read its ink
+        }
         let sopts = stream::StreamOptions {
             include_root: root.as_deref(),
             lenient: opts.lenient,
@@ -116,7 +208,7 @@ pub fn read_files(files: &[PathBuf], opts: &UnipenOptions) -> Result<UnipenRead>
     }
     let mut all = std::mem::take(&mut cache.warnings);
     all.extend(warnings);
-    let mut seen = std::collections::HashSet::new();
+    let mut seen = FxSet::default();
     all.retain(|w| seen.insert(w.clone()));
     Ok(UnipenRead {
         inks,
