@@ -15,6 +15,7 @@ pub mod geom;
 pub mod ink;
 pub mod machine;
 pub mod render;
+pub mod scan;
 pub mod style;
 pub mod synth;
 

@@ -1,5 +1,7 @@
 //! The command line: thin wrappers that parse arguments and call the library.
 
+pub mod coverage;
+pub mod sheet;
 pub mod train;
 pub mod write;
 
@@ -26,6 +28,10 @@ pub enum Command {
     Style(StyleCommand),
     /// Convert or preview an ink file (native JSON) as SVG, PNG or JSON.
     Render(RenderArgs),
+    /// Make the printable sample sheet (SVG or PDF) a writer fills in by hand.
+    Sheet(sheet::SheetArgs),
+    /// Report which letter pairs a text covers (or rebuild the pair table).
+    Coverage(coverage::CoverageArgs),
 }
 
 /// `autopen style …`
@@ -67,5 +73,7 @@ pub fn run(cli: Cli) -> crate::Result<()> {
             };
             crate::render::save(&ink, &a.output, &opts)
         }
+        Command::Sheet(a) => sheet::run(&a),
+        Command::Coverage(a) => coverage::run(&a),
     }
 }
