@@ -2,6 +2,15 @@
 //! coverage that chooses its texts ([`pairs`]), and reading filled-in scans back into
 //! [`crate::ink::Ink`].
 
+pub mod align;
+pub mod homography;
 pub mod layout;
 pub mod pairs;
+pub mod raster;
+pub mod read;
 pub mod sheet;
+pub mod simulate;
+pub mod skeleton;
+pub mod trace;
+
+pub use read::{ScanOptions, ScanReport, read_scans};

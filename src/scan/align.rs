@@ -1,0 +1,310 @@
+//! Aligning the known text of a word or paragraph line to its traced ink: words are the
+//! ink clusters between the widest horizontal gaps, characters split each word at the
+//! thinnest ink near positions proportional to typical letter widths, and where one
+//! pen-down runs from a letter into the next the ink around the cut is the ligature.
+
+use crate::geom::Point;
+use crate::ink::{PointRef, Range, SegmentKind};
+
+/// A labelled piece of a line, before it is put into an `Ink`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LineSegment {
+    /// Character or ligature.
+    pub kind: SegmentKind,
+    /// The character, or the two characters a ligature joins.
+    pub text: String,
+    /// Position in the line's text, in characters (a ligature: the character it leaves).
+    pub index: usize,
+    /// The word (index into [`AlignedLine::words`]).
+    pub word: usize,
+    /// Point ranges, stroke numbers relative to the line's first stroke.
+    pub ranges: Vec<Range>,
+}
+
+/// A word of a line with its strokes.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LineWord {
+    /// The word.
+    pub text: String,
+    /// Position of its first character in the line's text.
+    pub index: usize,
+    /// The strokes (relative to the line's first stroke), whole.
+    pub strokes: Vec<usize>,
+}
+
+/// The result of aligning a line: the strokes in their new (writing) order, words, segments.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AlignedLine {
+    /// The strokes, reordered word by word.
+    pub strokes: Vec<Vec<Point>>,
+    /// Words in order.
+    pub words: Vec<LineWord>,
+    /// Character and ligature segments in writing order.
+    pub segments: Vec<LineSegment>,
+}
+
+/// Typical advance of a character relative to an `n` (for placing the first cuts).
+pub fn char_weight(c: char) -> f64 {
+    match c {
+        'i' | 'l' | 'j' | '.' | ',' | '\'' | '!' | ':' | ';' => 0.45,
+        'f' | 't' | 'r' | 'I' => 0.65,
+        'm' | 'w' => 1.5,
+        'M' | 'W' => 1.6,
+        c if c.is_ascii_uppercase() => 1.2,
+        _ => 1.0,
+    }
+}
+
+fn x_span(s: &[Point]) -> (f64, f64) {
+    s.iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+            (a.min(p.x), b.max(p.x))
+        })
+}
+
+/// Align `text` to the traced strokes of its line (in page mm). Fails with a message when
+/// the ink cannot hold the text (fewer ink clusters than words).
+pub fn align_line(text: &str, strokes: Vec<Vec<Point>>) -> Result<AlignedLine, String> {
+    let chars: Vec<char> = text.chars().collect();
+    // Words with their character offsets.
+    let mut words: Vec<(usize, String)> = Vec::new();
+    let mut i = 0;
+    while i < chars.len() {
+        if chars[i].is_whitespace() {
+            i += 1;
+            continue;
+        }
+        let s = i;
+        while i < chars.len() && !chars[i].is_whitespace() {
+            i += 1;
+        }
+        words.push((s, chars[s..i].iter().collect()));
+    }
+    if words.is_empty() {
+        return Err("the line has no text".into());
+    }
+    let strokes: Vec<Vec<Point>> = strokes.into_iter().filter(|s| !s.is_empty()).collect();
+    // Clusters of horizontally overlapping strokes.
+    let mut order: Vec<usize> = (0..strokes.len()).collect();
+    let spans: Vec<(f64, f64)> = strokes.iter().map(|s| x_span(s)).collect();
+    order.sort_by(|&a, &b| spans[a].0.total_cmp(&spans[b].0));
+    let mut clusters: Vec<(f64, f64, Vec<usize>)> = Vec::new();
+    for k in order {
+        let (a, b) = spans[k];
+        match clusters.last_mut() {
+            Some(c) if a <= c.1 => {
+                c.1 = c.1.max(b);
+                c.2.push(k);
+            }
+            _ => clusters.push((a, b, vec![k])),
+        }
+    }
+    if clusters.len() < words.len() {
+        return Err(format!(
+            "found {} separate pieces of ink for {} words",
+            clusters.len(),
+            words.len()
+        ));
+    }
+    // Word boundaries: the widest gaps.
+    let mut gaps: Vec<(f64, usize)> = (1..clusters.len())
+        .map(|k| (clusters[k].0 - clusters[k - 1].1, k))
+        .collect();
+    gaps.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let mut cuts: Vec<usize> = gaps[..words.len() - 1].iter().map(|g| g.1).collect();
+    cuts.sort();
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    let mut start = 0;
+    for &c in cuts.iter().chain(std::iter::once(&clusters.len())) {
+        let mut g: Vec<usize> = clusters[start..c]
+            .iter()
+            .flat_map(|c| c.2.clone())
+            .collect();
+        g.sort_by(|&a, &b| spans[a].0.total_cmp(&spans[b].0));
+        groups.push(g);
+        start = c;
+    }
+    let mut out = AlignedLine {
+        strokes: Vec::new(),
+        words: Vec::new(),
+        segments: Vec::new(),
+    };
+    for (w, ((offset, word), group)) in words.iter().zip(groups).enumerate() {
+        // Writing order inside the word: long strokes left to right, then the small marks.
+        let ordered =
+            super::trace::order_strokes(group.iter().map(|&k| strokes[k].clone()).collect());
+        let first = out.strokes.len();
+        out.strokes.extend(ordered);
+        let ws: Vec<usize> = (first..out.strokes.len()).collect();
+        out.words.push(LineWord {
+            text: word.clone(),
+            index: *offset,
+            strokes: ws.clone(),
+        });
+        align_word(&mut out, w, *offset, word, &ws);
+    }
+    Ok(out)
+}
+
+/// Cut one word's strokes into its characters and ligatures.
+fn align_word(out: &mut AlignedLine, w: usize, offset: usize, word: &str, ws: &[usize]) {
+    let wc: Vec<char> = word.chars().collect();
+    let (x0, x1) = ws
+        .iter()
+        .map(|&k| x_span(&out.strokes[k]))
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), (c, d)| {
+            (a.min(c), b.max(d))
+        });
+    let total: f64 = wc.iter().map(|&c| char_weight(c)).sum();
+    let width = (x1 - x0).max(1e-6);
+    let avg = width / wc.len() as f64;
+    // Ink density per column (0.2 mm bins), to snap cuts to thin places.
+    let bin = 0.2;
+    let nb = ((width / bin).ceil() as usize).max(1) + 1;
+    let mut hist = vec![0usize; nb];
+    for &k in ws {
+        for p in &out.strokes[k] {
+            hist[(((p.x - x0) / bin) as usize).min(nb - 1)] += 1;
+        }
+    }
+    let mut bounds = vec![x0 - 1.0];
+    let mut acc = 0.0;
+    for &c in &wc[..wc.len() - 1] {
+        acc += char_weight(c);
+        let guess = x0 + width * acc / total;
+        let lo = ((guess - 0.35 * avg - x0) / bin).max(0.0) as usize;
+        let hi = (((guess + 0.35 * avg - x0) / bin) as usize).min(nb - 1);
+        let prev = *bounds.last().unwrap_or(&x0);
+        let best = (lo..=hi.max(lo))
+            .map(|b| {
+                (
+                    hist[b.min(nb - 1)],
+                    ((x0 + (b as f64 + 0.5) * bin) - guess).abs(),
+                    b,
+                )
+            })
+            .filter(|&(_, _, b)| x0 + (b as f64 + 0.5) * bin > prev)
+            .min_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)));
+        let cut = best.map_or(guess.max(prev + 1e-3), |(_, _, b)| {
+            x0 + (b as f64 + 0.5) * bin
+        });
+        bounds.push(cut);
+    }
+    bounds.push(x1 + 1.0);
+    let char_at = |x: f64| {
+        (1..bounds.len())
+            .find(|&k| x < bounds[k])
+            .map_or(wc.len() - 1, |k| k - 1)
+    };
+    let lig = 0.15 * avg;
+    let mut char_ranges: Vec<Vec<Range>> = vec![Vec::new(); wc.len()];
+    let mut ligatures: Vec<(usize, Range)> = Vec::new();
+    for &k in ws {
+        let s = &out.strokes[k];
+        let small = crate::geom::polyline::length(s) < 0.6 * avg;
+        let labels: Vec<usize> = if small {
+            let (a, b) = x_span(s);
+            vec![char_at((a + b) / 2.0); s.len()]
+        } else {
+            s.iter().map(|p| char_at(p.x)).collect()
+        };
+        // Runs of one label.
+        let mut runs: Vec<(usize, usize, usize)> = Vec::new(); // (label, from, to)
+        for (i, &l) in labels.iter().enumerate() {
+            match runs.last_mut() {
+                Some(r) if r.0 == l => r.2 = i,
+                _ => runs.push((l, i, i)),
+            }
+        }
+        // Carve ligatures where a run hands over to the next character.
+        let mut trimmed: Vec<(usize, usize, usize)> = runs.clone();
+        for r in 1..runs.len() {
+            let (la, _, _) = runs[r - 1];
+            let (lb, _, _) = runs[r];
+            if lb != la + 1 {
+                continue;
+            }
+            let cut = bounds[lb];
+            let mut a = trimmed[r - 1].2;
+            while a > trimmed[r - 1].1 && (s[a].x - cut).abs() < lig {
+                a -= 1;
+            }
+            let mut b = trimmed[r].1;
+            while b < trimmed[r].2 && (s[b].x - cut).abs() < lig {
+                b += 1;
+            }
+            if a + 1 < b {
+                ligatures.push((
+                    la,
+                    Range::new(PointRef::new(k, a + 1), PointRef::new(k, b - 1)),
+                ));
+                trimmed[r - 1].2 = a;
+                trimmed[r].1 = b;
+            }
+        }
+        for (l, a, b) in trimmed {
+            if a <= b {
+                char_ranges[l].push(Range::new(PointRef::new(k, a), PointRef::new(k, b)));
+            }
+        }
+    }
+    for (c, ranges) in char_ranges.into_iter().enumerate() {
+        if !ranges.is_empty() {
+            out.segments.push(LineSegment {
+                kind: SegmentKind::Char,
+                text: wc[c].to_string(),
+                index: offset + c,
+                word: w,
+                ranges,
+            });
+        }
+    }
+    for (c, r) in ligatures {
+        out.segments.push(LineSegment {
+            kind: SegmentKind::Ligature,
+            text: format!("{}{}", wc[c], wc[(c + 1).min(wc.len() - 1)]),
+            index: offset + c,
+            word: w,
+            ranges: vec![r],
+        });
+    }
+    out.segments
+        .sort_by_key(|s| (s.word, s.ranges.first().map(|r| r.from)));
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn line(x0: f64, x1: f64, y: f64) -> Vec<Point> {
+        (0..=20)
+            .map(|i| Point::new(x0 + (x1 - x0) * i as f64 / 20.0, y))
+            .collect()
+    }
+
+    #[test]
+    fn two_words_joined_letters_get_a_ligature() {
+        // "ab": one stroke 0..10 mm; "c": a separate stroke at 20..25 mm.
+        let strokes = vec![line(20.0, 25.0, 5.0), line(0.0, 10.0, 5.0)];
+        let a = align_line("ab c", strokes).unwrap();
+        assert_eq!(a.words.len(), 2);
+        assert_eq!(a.words[0].text, "ab");
+        let kinds: Vec<(SegmentKind, &str)> = a
+            .segments
+            .iter()
+            .map(|s| (s.kind, s.text.as_str()))
+            .collect();
+        assert_eq!(
+            kinds,
+            vec![
+                (SegmentKind::Char, "a"),
+                (SegmentKind::Ligature, "ab"),
+                (SegmentKind::Char, "b"),
+                (SegmentKind::Char, "c")
+            ]
+        );
+        // The word's stroke comes first after reordering.
+        assert!(a.strokes[0][0].x < 1.0);
+        assert!(align_line("a b c d e", a.strokes.clone()).is_err());
+    }
+}

@@ -1,0 +1,604 @@
+//! Reading filled-in sample sheets: find the four registration marks, undo rotation, scale
+//! and perspective with the homography they give, read the sheet id, binarize each box and
+//! line (Sauvola threshold plus a contrast floor against the local paper level, both from
+//! integral images, so uneven lighting and tinted paper pass and the faint printed guides
+//! drop out), thin the ink, trace pen trajectories and label them with the known text.
+
+use super::homography::Homography;
+use super::layout::{
+    CUT_MARGIN, Cell, CellKind, ID_BITS, LAYOUT_VERSION, MARK_SIZE, PageLayout, Paper, SheetId,
+    SheetLayout, id_cell_centre, mark_centres,
+};
+use super::raster::{Gray, Integral, Mask};
+use super::trace::{TraceOptions, trace};
+use crate::geom::Point;
+use crate::ink::{Ink, Page, PointRef, Range, Segment, SegmentKind, Span, Stroke};
+use crate::{Error, Result};
+use std::path::{Path, PathBuf};
+
+/// Tuning of scan ingestion.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ScanOptions {
+    /// Resolution boxes and lines are resampled to before thinning, pixels per mm.
+    pub px_per_mm: f64,
+    /// Sauvola's k (how far below the local mean ink must be, scaled by local contrast).
+    pub sauvola_k: f64,
+    /// Sauvola window side, mm.
+    pub window_mm: f64,
+    /// Window of the paper-level estimate, mm.
+    pub background_mm: f64,
+    /// Ink must be darker than this fraction of the local paper level (drops the guides).
+    pub contrast: f64,
+    /// Ink blobs smaller than this are dirt, mm².
+    pub min_blob_mm2: f64,
+    /// Boxes with less ink than this are empty, mm².
+    pub min_ink_mm2: f64,
+    /// Spurs shorter than this are pruned, mm.
+    pub spur_mm: f64,
+    /// Junctions closer than this are one crossing, mm.
+    pub merge_mm: f64,
+    /// Point spacing of the output strokes, mm.
+    pub step_mm: f64,
+    /// Write images of each stage here.
+    pub debug: Option<PathBuf>,
+}
+
+impl Default for ScanOptions {
+    fn default() -> Self {
+        ScanOptions {
+            px_per_mm: 12.0,
+            sauvola_k: 0.2,
+            window_mm: 4.0,
+            background_mm: 16.0,
+            contrast: 0.62,
+            min_blob_mm2: 0.08,
+            min_ink_mm2: 0.5,
+            spur_mm: 0.6,
+            merge_mm: 0.6,
+            step_mm: 0.25,
+            debug: None,
+        }
+    }
+}
+
+/// What reading scans gave: one `Ink` per sheet page, and what was skipped and why.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ScanReport {
+    /// One ink per page, in page millimetres of the sheet.
+    pub inks: Vec<Ink>,
+    /// Boxes and lines that were skipped, each with the reason.
+    pub warnings: Vec<String>,
+}
+
+/// Where a page is in an image.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Located {
+    /// Sheet millimetres to image pixels.
+    pub to_image: Homography,
+    /// The decoded id.
+    pub id: SheetId,
+    /// Mark centres found, image pixels: top-left, top-right, bottom-right, bottom-left.
+    pub marks: [Point; 4],
+}
+
+const CORNERS: [&str; 4] = ["top-left", "top-right", "bottom-right", "bottom-left"];
+
+/// Read every scanned page (PNG or JPEG files).
+pub fn read_scans(paths: &[PathBuf], opts: &ScanOptions) -> Result<ScanReport> {
+    let mut report = ScanReport::default();
+    for p in paths {
+        let img = Gray::read(p)?;
+        let (ink, warnings) = read_page(&img, p, opts)?;
+        report.inks.push(ink);
+        report.warnings.extend(warnings);
+    }
+    Ok(report)
+}
+
+/// Check that an image has paper and ink levels a page can be read at.
+pub fn check_exposure(img: &Gray, file: &Path) -> Result<()> {
+    let small = img.downsample((img.width.max(img.height) / 1000).max(1));
+    let paper = small.quantile(0.9);
+    let dark = small.quantile(0.002);
+    if paper < 70 {
+        return Err(Error::parse(
+            file,
+            0,
+            format!(
+                "the page is too dark to read (paper level {paper}/255); scan it with more light"
+            ),
+        ));
+    }
+    if (paper as i32 - dark as i32) < 60 {
+        return Err(Error::parse(
+            file,
+            0,
+            format!(
+                "the page is too light (no dark ink or marks: darkest {dark}/255, paper {paper}/255); scan it darker"
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Find the four registration marks (image pixels, corners in the order of [`CORNERS`]).
+pub fn find_marks(img: &Gray, file: &Path) -> Result<[Point; 4]> {
+    let f = (img.width.max(img.height) / 1000).max(1);
+    let small = img.downsample(f);
+    let (w, h) = (small.width, small.height);
+    let it = Integral::new(&small);
+    let r = (w.min(h) / 12).max(3) as isize;
+    let mut mask = Mask::new(w, h);
+    for y in 0..h {
+        for x in 0..w {
+            let (m, _) = it.mean_std(x as isize, y as isize, r);
+            mask.data[y * w + x] = (small.data[y * w + x] as f64) < 0.55 * m;
+        }
+    }
+    let comps = mask.components();
+    let mut found: [Option<(usize, Point)>; 4] = [None; 4];
+    for c in &comps {
+        let (x0, y0, x1, y1) = c.bbox;
+        if x0 == 0 || y0 == 0 || x1 + 1 >= w || y1 + 1 >= h {
+            continue;
+        }
+        let (bw, bh) = ((x1 - x0 + 1) as f64, (y1 - y0 + 1) as f64);
+        let fill = c.area() as f64 / (bw * bh);
+        if bw < 4.0 || bh < 4.0 || !(0.6..=1.6).contains(&(bw / bh)) || fill < 0.6 {
+            continue;
+        }
+        let cx = (x0 + x1) as f64 / 2.0;
+        let cy = (y0 + y1) as f64 / 2.0;
+        let left = cx < 0.35 * w as f64;
+        let right = cx > 0.65 * w as f64;
+        let top = cy < 0.35 * h as f64;
+        let bottom = cy > 0.65 * h as f64;
+        let corner = match (left, right, top, bottom) {
+            (true, _, true, _) => 0,
+            (_, true, true, _) => 1,
+            (_, true, _, true) => 2,
+            (true, _, _, true) => 3,
+            _ => continue,
+        };
+        if found[corner].is_none_or(|(a, _)| c.area() > a) {
+            found[corner] = Some((c.area(), Point::new(cx * f as f64, cy * f as f64)));
+        }
+    }
+    let missing: Vec<&str> = (0..4)
+        .filter(|&i| found[i].is_none())
+        .map(|i| CORNERS[i])
+        .collect();
+    if !missing.is_empty() {
+        return Err(Error::parse(
+            file,
+            0,
+            format!(
+                "registration mark not found in the {} corner{}: is this an autopen sample sheet, with all four corners in the picture?",
+                missing.join(", "),
+                if missing.len() > 1 { "s" } else { "" }
+            ),
+        ));
+    }
+    let areas: Vec<f64> = found.iter().flatten().map(|(a, _)| *a as f64).collect();
+    let amax = areas.iter().cloned().fold(0.0, f64::max);
+    for (i, a) in areas.iter().enumerate() {
+        if *a < amax / 4.0 {
+            return Err(Error::parse(
+                file,
+                0,
+                format!(
+                    "registration mark not found in the {} corner (only a small blot there)",
+                    CORNERS[i]
+                ),
+            ));
+        }
+    }
+    let mut out = [Point::new(0.0, 0.0); 4];
+    for i in 0..4 {
+        let (area, c) = found[i].unwrap_or((0, Point::new(0.0, 0.0)));
+        out[i] = refine_mark(img, c, (area as f64).sqrt() * f as f64);
+    }
+    Ok(out)
+}
+
+/// Centroid of the dark pixels of a mark, at full resolution.
+fn refine_mark(img: &Gray, c: Point, side: f64) -> Point {
+    let r = side.max(2.0);
+    let (x0, x1) = (
+        (c.x - r).max(0.0) as usize,
+        ((c.x + r) as usize).min(img.width - 1),
+    );
+    let (y0, y1) = (
+        (c.y - r).max(0.0) as usize,
+        ((c.y + r) as usize).min(img.height - 1),
+    );
+    let mut lo = 255u8;
+    let mut hi = 0u8;
+    for y in y0..=y1 {
+        for x in x0..=x1 {
+            let v = img.data[y * img.width + x];
+            lo = lo.min(v);
+            hi = hi.max(v);
+        }
+    }
+    let mid = (lo as f64 + hi as f64) / 2.0;
+    let (mut sx, mut sy, mut n) = (0.0, 0.0, 0.0);
+    for y in y0..=y1 {
+        for x in x0..=x1 {
+            if (img.data[y * img.width + x] as f64) < mid {
+                sx += x as f64 + 0.5;
+                sy += y as f64 + 0.5;
+                n += 1.0;
+            }
+        }
+    }
+    if n > 0.0 {
+        Point::new(sx / n, sy / n)
+    } else {
+        c
+    }
+}
+
+/// Read the id code under a homography (sheet mm → image px).
+fn read_id(img: &Gray, h: &Homography) -> Option<SheetId> {
+    let mean_at = |c: Point, half: f64| {
+        let mut s = 0.0;
+        for i in 0..5 {
+            for j in 0..5 {
+                let p =
+                    c + Point::new((i as f64 - 2.0) / 2.0 * half, (j as f64 - 2.0) / 2.0 * half);
+                let q = h.apply(p);
+                s += img.sample(q.x, q.y);
+            }
+        }
+        s / 25.0
+    };
+    let levels: Vec<f64> = (0..ID_BITS)
+        .map(|i| mean_at(id_cell_centre(i), 1.0))
+        .collect();
+    let lo = levels.iter().cloned().fold(f64::INFINITY, f64::min);
+    let hi = levels.iter().cloned().fold(0.0, f64::max);
+    if hi - lo < 40.0 {
+        return None;
+    }
+    let t = (lo + hi) / 2.0;
+    let mut bits = [false; ID_BITS];
+    for (b, v) in bits.iter_mut().zip(&levels) {
+        *b = *v < t;
+    }
+    SheetId::from_bits(&bits)
+}
+
+/// Find the page in an image: exposure, marks, homography and id.
+pub fn locate(img: &Gray, file: &Path) -> Result<Located> {
+    check_exposure(img, file)?;
+    let marks = find_marks(img, file)?;
+    for paper in [Paper::A4, Paper::Letter] {
+        let Some(h) = Homography::from_points(&mark_centres(paper), &marks) else {
+            continue;
+        };
+        if let Some(id) = read_id(img, &h)
+            && id.paper == paper
+        {
+            if id.version != LAYOUT_VERSION {
+                return Err(Error::parse(
+                    file,
+                    0,
+                    format!(
+                        "the sheet has layout version {}, this autopen reads version {LAYOUT_VERSION}: print a new sheet with `autopen sheet`",
+                        id.version
+                    ),
+                ));
+            }
+            return Ok(Located {
+                to_image: h,
+                id,
+                marks,
+            });
+        }
+    }
+    Err(Error::parse(
+        file,
+        0,
+        "wrong or unreadable sheet id (the code between the top marks): not an autopen sample sheet of this layout, or the code is damaged",
+    ))
+}
+
+/// The ink mask of a sheet region, resampled at `opts.px_per_mm`.
+pub struct CellRaster {
+    /// Top-left of the raster, sheet mm.
+    pub origin: Point,
+    /// The ink.
+    pub mask: Mask,
+}
+
+/// Binarize a sheet rectangle (mm) of the image.
+pub fn binarize_region(
+    img: &Gray,
+    it: &Integral,
+    h: &Homography,
+    rect: crate::geom::Rect,
+    opts: &ScanOptions,
+) -> CellRaster {
+    let res = opts.px_per_mm;
+    let w = (rect.width() * res).round().max(1.0) as usize;
+    let ht = (rect.height() * res).round().max(1.0) as usize;
+    let scale = h.scale_at(rect.center());
+    let r1 = (opts.window_mm / 2.0 * scale).round().max(2.0) as isize;
+    let r2 = (opts.background_mm / 2.0 * scale).round().max(4.0) as isize;
+    let mut mask = Mask::new(w, ht);
+    for y in 0..ht {
+        for x in 0..w {
+            let p = rect.min + Point::new((x as f64 + 0.5) / res, (y as f64 + 0.5) / res);
+            let q = h.apply(p);
+            let g = img.sample(q.x, q.y);
+            let (qx, qy) = (q.x as isize, q.y as isize);
+            let (m, sd) = it.mean_std(qx, qy, r1);
+            let (bg, _) = it.mean_std(qx, qy, r2);
+            let t = m * (1.0 + opts.sauvola_k * (sd / 128.0 - 1.0));
+            mask.data[y * w + x] = g < t && g < opts.contrast * bg;
+        }
+    }
+    CellRaster {
+        origin: rect.min,
+        mask,
+    }
+}
+
+/// Smooth a traced pixel path lightly and resample it, in sheet mm.
+fn to_mm(path: &[Point], origin: Point, res: f64, step: f64) -> Vec<Point> {
+    let mm: Vec<Point> = path.iter().map(|p| origin + *p / res).collect();
+    if mm.len() < 3 {
+        return mm;
+    }
+    let n = mm.len();
+    let k = 2usize;
+    let smooth: Vec<Point> = (0..n)
+        .map(|i| {
+            if i == 0 || i == n - 1 {
+                return mm[i];
+            }
+            let r = k.min(i).min(n - 1 - i);
+            let s = mm[i - r..=i + r]
+                .iter()
+                .fold(Point::new(0.0, 0.0), |a, &b| a + b);
+            s / (2 * r + 1) as f64
+        })
+        .collect();
+    crate::geom::polyline::resample_step(&smooth, step)
+}
+
+/// The outcome of reading one cell.
+enum CellInk {
+    Strokes(Vec<Vec<Point>>),
+    Skipped(String),
+}
+
+fn read_cell(
+    img: &Gray,
+    it: &Integral,
+    h: &Homography,
+    cell: &Cell,
+    opts: &ScanOptions,
+    debug: Option<(&Path, String)>,
+) -> Result<CellInk> {
+    let res = opts.px_per_mm;
+    let raster = binarize_region(img, it, h, cell.cut(), opts);
+    let mut mask = raster.mask;
+    let min_blob = (opts.min_blob_mm2 * res * res) as usize;
+    let comps = mask.components();
+    let mut ink_px = 0;
+    let mut stray = false;
+    for c in &comps {
+        if c.area() < min_blob {
+            for &i in &c.pixels {
+                mask.data[i] = false;
+            }
+            continue;
+        }
+        ink_px += c.area();
+        let (x0, y0, x1, y1) = c.bbox;
+        if x0 == 0 || y0 == 0 || x1 + 1 >= mask.width || y1 + 1 >= mask.height {
+            stray = true;
+        }
+    }
+    if (ink_px as f64) < opts.min_ink_mm2 * res * res {
+        return Ok(CellInk::Skipped("is empty".into()));
+    }
+    if stray {
+        return Ok(CellInk::Skipped(format!(
+            "has ink outside the expected size (more than {CUT_MARGIN} mm beyond the printed area)"
+        )));
+    }
+    let skel = super::skeleton::zhang_suen(&mask);
+    let topts = TraceOptions {
+        spur: opts.spur_mm * res,
+        merge: opts.merge_mm * res,
+        direction_reach: 0.6 * res,
+    };
+    let strokes: Vec<Vec<Point>> = trace(&skel, &topts)
+        .iter()
+        .map(|s| to_mm(s, raster.origin, res, opts.step_mm))
+        .collect();
+    if let Some((dir, stem)) = debug {
+        let save = |name: &str, g: &Gray| -> Result<()> {
+            let p = dir.join(format!("{stem}-{name}.png"));
+            crate::error::write_file(&p, g.to_png()?)
+        };
+        save("binarized", &mask.to_gray())?;
+        save("skeleton", &skel.to_gray())?;
+        let mut ink = Ink::new();
+        ink.strokes = strokes.iter().map(|s| Stroke::new(s.clone())).collect();
+        let cut = cell.cut();
+        ink.transform(&crate::geom::Affine::translate(
+            Point::new(0.0, 0.0) - cut.min,
+        ));
+        ink.page = Some(Page {
+            width: cut.width(),
+            height: cut.height(),
+        });
+        let ropts = crate::render::RenderOptions {
+            pen_width: 0.15,
+            dpi: 300.0,
+            margin: 0.0,
+        };
+        crate::render::save(&ink, &dir.join(format!("{stem}-traced.png")), &ropts)?;
+    }
+    Ok(CellInk::Strokes(strokes))
+}
+
+/// Read one page image into an `Ink` (sheet millimetres) and warnings for what was skipped.
+pub fn read_page(img: &Gray, file: &Path, opts: &ScanOptions) -> Result<(Ink, Vec<String>)> {
+    let loc = locate(img, file)?;
+    let sheet = SheetLayout::new(loc.id.paper);
+    let page: &PageLayout = sheet.page(loc.id.page).ok_or_else(|| {
+        Error::parse(
+            file,
+            0,
+            format!(
+                "wrong sheet id: page {} does not exist in layout {} ({} pages)",
+                loc.id.page,
+                loc.id.version,
+                sheet.pages.len()
+            ),
+        )
+    })?;
+    read_located(img, file, &loc, page, opts)
+}
+
+/// Read the cells of a located page.
+pub fn read_located(
+    img: &Gray,
+    file: &Path,
+    loc: &Located,
+    page: &PageLayout,
+    opts: &ScanOptions,
+) -> Result<(Ink, Vec<String>)> {
+    let it = Integral::new(img);
+    let (w, h) = page.size();
+    let name = file.display().to_string();
+    if let Some(dir) = &opts.debug {
+        std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+        let whole = crate::geom::Rect {
+            min: Point::new(0.0, 0.0),
+            max: Point::new(w, h),
+        };
+        let o = ScanOptions {
+            px_per_mm: 4.0,
+            ..opts.clone()
+        };
+        let r = binarize_region(img, &it, &loc.to_image, whole, &o);
+        let p = dir.join(format!("page{}-binarized.png", page.number));
+        crate::error::write_file(&p, r.mask.to_gray().to_png()?)?;
+    }
+    let mut ink = Ink::new();
+    ink.source = Some(format!("scan {name}, sheet page {}", page.number));
+    ink.page = Some(Page {
+        width: w,
+        height: h,
+    });
+    let mut text = String::new();
+    let mut warnings = Vec::new();
+    let mut count: std::collections::HashMap<String, usize> = Default::default();
+    for (ci, cell) in page.cells.iter().enumerate() {
+        let index = text.chars().count();
+        text.push_str(&cell.text);
+        text.push('\n');
+        let n = count.entry(cell.text.clone()).or_insert(0);
+        *n += 1;
+        let debug = opts
+            .debug
+            .as_deref()
+            .map(|d| (d, format!("page{}-cell{ci:03}", page.number)));
+        let strokes = match read_cell(img, &it, &loc.to_image, cell, opts, debug)? {
+            CellInk::Skipped(why) => {
+                let what = match cell.kind {
+                    CellKind::Char => format!("box '{}' (#{n})", cell.text),
+                    _ => format!("line \"{}\"", cell.text),
+                };
+                warnings.push(format!(
+                    "{name}: page {}: {what} {why}; skipped",
+                    page.number
+                ));
+                continue;
+            }
+            CellInk::Strokes(s) => s,
+        };
+        let first = ink.strokes.len();
+        match cell.kind {
+            CellKind::Char => {
+                let ranges = strokes
+                    .iter()
+                    .enumerate()
+                    .map(|(k, s)| Range::whole_stroke(first + k, s.len()))
+                    .collect();
+                ink.strokes.extend(strokes.into_iter().map(Stroke::new));
+                ink.segments.push(Segment {
+                    kind: SegmentKind::Char,
+                    text: cell.text.clone(),
+                    index,
+                    ranges,
+                    word: None,
+                });
+            }
+            CellKind::Words | CellKind::Paragraph => {
+                let a = match super::align::align_line(&cell.text, strokes) {
+                    Ok(a) => a,
+                    Err(why) => {
+                        warnings.push(format!(
+                            "{name}: page {}: line \"{}\": {why}; skipped",
+                            page.number, cell.text
+                        ));
+                        continue;
+                    }
+                };
+                let line_no = ink.lines.len();
+                let word0 = ink.words.len();
+                let shift = |r: &Range| {
+                    Range::new(
+                        PointRef::new(r.from.stroke + first, r.from.point),
+                        PointRef::new(r.to.stroke + first, r.to.point),
+                    )
+                };
+                let whole = |ks: &[usize], strokes: &[Vec<Point>]| -> Vec<Range> {
+                    ks.iter()
+                        .map(|&k| Range::whole_stroke(first + k, strokes[k].len()))
+                        .collect()
+                };
+                ink.lines.push(Span {
+                    text: cell.text.clone(),
+                    index,
+                    ranges: whole(&(0..a.strokes.len()).collect::<Vec<_>>(), &a.strokes),
+                    line: None,
+                });
+                for wd in &a.words {
+                    ink.words.push(Span {
+                        text: wd.text.clone(),
+                        index: index + wd.index,
+                        ranges: whole(&wd.strokes, &a.strokes),
+                        line: Some(line_no),
+                    });
+                }
+                for s in &a.segments {
+                    ink.segments.push(Segment {
+                        kind: s.kind,
+                        text: s.text.clone(),
+                        index: index + s.index,
+                        ranges: s.ranges.iter().map(shift).collect(),
+                        word: Some(word0 + s.word),
+                    });
+                }
+                ink.strokes.extend(a.strokes.into_iter().map(Stroke::new));
+            }
+        }
+    }
+    ink.text = Some(text);
+    ink.check()
+        .map_err(|m| Error::Invalid(format!("{name}: internal error building ink: {m}")))?;
+    Ok((ink, warnings))
+}
+
+/// The size of a registration mark in the image, for checks (pixels per mm near a corner).
+pub fn mark_scale(loc: &Located) -> f64 {
+    loc.to_image.scale_at(Point::new(MARK_SIZE, MARK_SIZE))
+}

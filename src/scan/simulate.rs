@@ -1,0 +1,290 @@
+//! Synthetic scans: a sheet page, optionally filled in with ink, rendered as a scanner or a
+//! phone camera would see it (rotation, perspective, blur, uneven lighting, paper tint,
+//! noise). Tests and benchmarks feed these to [`super::read`] and compare what comes back
+//! with the ink that went in.
+
+use super::homography::Homography;
+use super::layout::PageLayout;
+use super::raster::Gray;
+use super::sheet::{Shape, page_shapes};
+use crate::geom::Point;
+use crate::ink::Ink;
+use crate::{Error, Result};
+use rand::Rng;
+use rand_distr::{Distribution, Normal};
+use tiny_skia::{LineCap, Paint, PathBuilder, Pixmap, Rect as SkRect, Stroke, Transform};
+
+/// How the simulated scan is degraded.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ScanSim {
+    /// Resolution of the flat page, dots per inch.
+    pub dpi: f64,
+    /// Pen width of the ink, mm.
+    pub pen_width: f64,
+    /// Rotation of the page in the image, degrees.
+    pub rotation: f64,
+    /// Perspective: how far (as a fraction of the page size) the corners move apart.
+    pub perspective: f64,
+    /// Gaussian blur, standard deviation in pixels.
+    pub blur: f64,
+    /// Additive Gaussian noise, grey levels.
+    pub noise: f64,
+    /// Lighting fall-off across the page, 0 (even) – 1 (black at the far corner).
+    pub lighting: f64,
+    /// Paper brightness, 0–1 (tint or grey paper).
+    pub paper: f64,
+    /// Brightness of the ink, 0 black – 1 white.
+    pub ink: f64,
+}
+
+impl Default for ScanSim {
+    /// A phone-photo-like scan: 300 dpi, 0.5 mm pen, 2.5° rotation, mild perspective,
+    /// blur, noise, a lighting gradient and tinted paper.
+    fn default() -> Self {
+        ScanSim {
+            dpi: 300.0,
+            pen_width: 0.5,
+            rotation: 2.5,
+            perspective: 0.012,
+            blur: 1.0,
+            noise: 6.0,
+            lighting: 0.35,
+            paper: 0.93,
+            ink: 0.12,
+        }
+    }
+}
+
+fn grey_paint(g: f64) -> Paint<'static> {
+    let v = (g.clamp(0.0, 1.0) * 255.0).round() as u8;
+    let mut p = Paint::default();
+    p.set_color_rgba8(v, v, v, 255);
+    p.anti_alias = true;
+    p
+}
+
+/// Render the page flat (no degradation) at `dpi` with the ink drawn in black.
+pub fn render_flat(page: &PageLayout, ink: Option<&Ink>, dpi: f64, pen_width: f64) -> Result<Gray> {
+    let (w_mm, h_mm) = page.size();
+    let k = dpi / 25.4;
+    let (w, h) = ((w_mm * k).round() as u32, (h_mm * k).round() as u32);
+    let mut pm =
+        Pixmap::new(w, h).ok_or_else(|| Error::Invalid(format!("cannot make a {w}×{h} image")))?;
+    pm.fill(tiny_skia::Color::WHITE);
+    let t = Transform::from_scale(k as f32, k as f32);
+    for sh in page_shapes(page) {
+        match sh {
+            Shape::Fill(r) => {
+                if let Some(rect) = SkRect::from_ltrb(
+                    r.min.x as f32,
+                    r.min.y as f32,
+                    r.max.x as f32,
+                    r.max.y as f32,
+                ) {
+                    pm.fill_rect(rect, &grey_paint(0.0), t, None);
+                }
+            }
+            Shape::Outline { rect, grey, width } => {
+                if let Some(r) = SkRect::from_ltrb(
+                    rect.min.x as f32,
+                    rect.min.y as f32,
+                    rect.max.x as f32,
+                    rect.max.y as f32,
+                ) {
+                    let path = PathBuilder::from_rect(r);
+                    let st = Stroke {
+                        width: width as f32,
+                        ..Stroke::default()
+                    };
+                    pm.stroke_path(&path, &grey_paint(grey), &st, t, None);
+                }
+            }
+            Shape::Line {
+                from,
+                to,
+                grey,
+                width,
+                dash,
+            } => {
+                let mut pb = PathBuilder::new();
+                pb.move_to(from.x as f32, from.y as f32);
+                pb.line_to(to.x as f32, to.y as f32);
+                if let Some(path) = pb.finish() {
+                    let st = Stroke {
+                        width: width as f32,
+                        dash: dash.and_then(|d| {
+                            tiny_skia::StrokeDash::new(vec![d as f32, d as f32], 0.0)
+                        }),
+                        ..Stroke::default()
+                    };
+                    pm.stroke_path(&path, &grey_paint(grey), &st, t, None);
+                }
+            }
+            Shape::Text {
+                at,
+                size,
+                text,
+                grey,
+            } => {
+                // No font renderer here: a bar where the text would be, as dark as text.
+                let len = text.chars().count() as f64 * 0.5 * size;
+                if let Some(r) = SkRect::from_ltrb(
+                    at.x as f32,
+                    (at.y - 0.7 * size) as f32,
+                    (at.x + len) as f32,
+                    at.y as f32,
+                ) {
+                    pm.fill_rect(r, &grey_paint(grey), t, None);
+                }
+            }
+        }
+    }
+    if let Some(ink) = ink {
+        let st = Stroke {
+            width: pen_width as f32,
+            line_cap: LineCap::Round,
+            line_join: tiny_skia::LineJoin::Round,
+            ..Stroke::default()
+        };
+        let paint = grey_paint(0.0);
+        for s in &ink.strokes {
+            let Some(first) = s.points.first() else {
+                continue;
+            };
+            let mut pb = PathBuilder::new();
+            pb.move_to(first.x as f32, first.y as f32);
+            if s.points.len() == 1 {
+                pb.line_to(first.x as f32 + 0.01, first.y as f32);
+            }
+            for p in &s.points[1..] {
+                pb.line_to(p.x as f32, p.y as f32);
+            }
+            if let Some(path) = pb.finish() {
+                pm.stroke_path(&path, &paint, &st, t, None);
+            }
+        }
+    }
+    let data = pm.pixels().iter().map(|p| p.red()).collect();
+    Ok(Gray {
+        width: w as usize,
+        height: h as usize,
+        data,
+    })
+}
+
+/// The map from flat-page pixels to the degraded image's pixels.
+pub fn distortion(width: usize, height: usize, sim: &ScanSim) -> Option<Homography> {
+    let (w, h) = (width as f64, height as f64);
+    let c = Point::new(w / 2.0, h / 2.0);
+    let corners = [
+        Point::new(0.0, 0.0),
+        Point::new(w, 0.0),
+        Point::new(w, h),
+        Point::new(0.0, h),
+    ];
+    let a = sim.rotation.to_radians();
+    let d = sim.perspective;
+    // Top edge narrower than the bottom one (camera tilted towards the top), and shrink a
+    // little so the rotated page stays in the frame.
+    let push = [
+        Point::new(d * w, d * h),
+        Point::new(-d * w, d * h),
+        Point::new(0.0, 0.0),
+        Point::new(0.0, 0.0),
+    ];
+    let s = 0.94;
+    let to: Vec<Point> = corners
+        .iter()
+        .zip(push)
+        .map(|(&p, q)| c + ((p - c) * s + q).rotate(a))
+        .collect();
+    Homography::from_points(&corners, &[to[0], to[1], to[2], to[3]])
+}
+
+/// Blur in place with a separable Gaussian.
+fn gaussian_blur(img: &mut [f32], w: usize, h: usize, sigma: f64) {
+    if sigma <= 0.0 {
+        return;
+    }
+    let r = (3.0 * sigma).ceil() as isize;
+    let kernel: Vec<f32> = (-r..=r)
+        .map(|i| (-(i * i) as f64 / (2.0 * sigma * sigma)).exp() as f32)
+        .collect();
+    let sum: f32 = kernel.iter().sum();
+    let kernel: Vec<f32> = kernel.iter().map(|v| v / sum).collect();
+    let mut tmp = vec![0f32; w * h];
+    for y in 0..h {
+        for x in 0..w {
+            let mut acc = 0.0;
+            for (k, kv) in kernel.iter().enumerate() {
+                let xx = (x as isize + k as isize - r).clamp(0, w as isize - 1) as usize;
+                acc += kv * img[y * w + xx];
+            }
+            tmp[y * w + x] = acc;
+        }
+    }
+    for y in 0..h {
+        for x in 0..w {
+            let mut acc = 0.0;
+            for (k, kv) in kernel.iter().enumerate() {
+                let yy = (y as isize + k as isize - r).clamp(0, h as isize - 1) as usize;
+                acc += kv * tmp[yy * w + x];
+            }
+            img[y * w + x] = acc;
+        }
+    }
+}
+
+/// Degrade a flat page as `sim` says; the image has the flat page's size.
+pub fn degrade(flat: &Gray, sim: &ScanSim, rng: &mut impl Rng) -> Result<Gray> {
+    let (w, h) = (flat.width, flat.height);
+    let inv = distortion(w, h, sim)
+        .and_then(|m| m.inverse())
+        .ok_or_else(|| Error::Invalid("degenerate scan distortion".into()))?;
+    let mut img = vec![0f32; w * h];
+    for y in 0..h {
+        for x in 0..w {
+            let q = inv.apply(Point::new(x as f64 + 0.5, y as f64 + 0.5));
+            let inside = q.x >= 0.0 && q.y >= 0.0 && q.x < w as f64 && q.y < h as f64;
+            let v = if inside {
+                flat.sample(q.x, q.y) / 255.0
+            } else {
+                0.35
+            };
+            // Paper tint and ink level: map white to `paper`, black to `ink`.
+            img[y * w + x] = (sim.ink + (sim.paper - sim.ink) * v) as f32;
+        }
+    }
+    gaussian_blur(&mut img, w, h, sim.blur);
+    let noise = Normal::new(0.0, sim.noise.max(0.0)).map_err(|e| Error::Invalid(e.to_string()))?;
+    let diag = ((w * w + h * h) as f64).sqrt();
+    let data = img
+        .iter()
+        .enumerate()
+        .map(|(i, &v)| {
+            let (x, y) = ((i % w) as f64, (i / w) as f64);
+            // Light falls off from the top-left corner, with a soft vignette.
+            let d = ((x * x + y * y).sqrt() / diag).min(1.0);
+            let light = 1.0 - sim.lighting * (0.7 * d + 0.3 * d * d);
+            (v as f64 * light * 255.0 + noise.sample(rng))
+                .round()
+                .clamp(0.0, 255.0) as u8
+        })
+        .collect();
+    Ok(Gray {
+        width: w,
+        height: h,
+        data,
+    })
+}
+
+/// Render and degrade in one call.
+pub fn scan_page(
+    page: &PageLayout,
+    ink: Option<&Ink>,
+    sim: &ScanSim,
+    rng: &mut impl Rng,
+) -> Result<Gray> {
+    let flat = render_flat(page, ink, sim.dpi, sim.pen_width)?;
+    degrade(&flat, sim, rng)
+}

@@ -1,0 +1,146 @@
+//! Reading rendered sample sheets: a blank sheet gives all marks, its id and every box
+//! (all empty); bad scans get clear errors.
+
+use autopen::geom::Point;
+use autopen::scan::layout::{Paper, SheetLayout, mark_centres};
+use autopen::scan::raster::Gray;
+use autopen::scan::read::{ScanOptions, locate, read_page};
+use autopen::scan::simulate::{ScanSim, distortion, scan_page};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use std::path::Path;
+
+fn blank(paper: Paper, page: usize, sim: &ScanSim, seed: u64) -> Gray {
+    let sheet = SheetLayout::new(paper);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    scan_page(&sheet.pages[page], None, sim, &mut rng).unwrap()
+}
+
+#[test]
+fn blank_sheet_marks_id_and_boxes_are_found() {
+    let sim = ScanSim::default();
+    for (paper, page) in [(Paper::A4, 0), (Paper::Letter, 1)] {
+        let img = blank(paper, page, &sim, 7);
+        let loc = locate(&img, Path::new("blank.png")).unwrap();
+        assert_eq!(loc.id.paper, paper);
+        assert_eq!(loc.id.page as usize, page + 1);
+        // Marks where the simulated camera put them.
+        let k = sim.dpi / 25.4;
+        let d = distortion(img.width, img.height, &sim).unwrap();
+        for (found, mm) in loc.marks.iter().zip(mark_centres(paper)) {
+            let want = d.apply(mm * k);
+            assert!(found.dist(want) < 1.5, "{found:?} vs {want:?}");
+        }
+        // Every cell is found, and every one is empty (the printed guides are not ink).
+        let (ink, warnings) =
+            read_page(&img, Path::new("blank.png"), &ScanOptions::default()).unwrap();
+        let cells = SheetLayout::new(paper).pages[page].cells.len();
+        assert_eq!(ink.strokes.len(), 0, "{:?}", &ink.strokes.first());
+        assert_eq!(warnings.len(), cells, "{warnings:?}");
+        assert!(
+            warnings.iter().all(|w| w.contains("is empty")),
+            "{warnings:?}"
+        );
+        let first = &SheetLayout::new(paper).pages[page].cells[0].text;
+        assert!(
+            warnings[0].contains(&format!("box '{first}' (#1)")),
+            "{}",
+            warnings[0]
+        );
+        // A box's cut maps inside the image.
+        let c = &SheetLayout::new(paper).pages[page].cells[0];
+        let p = loc.to_image.apply(c.rect.center());
+        assert!(p.x > 0.0 && p.y > 0.0 && p.x < img.width as f64 && p.y < img.height as f64);
+        let _ = Point::new(0.0, 0.0);
+    }
+}
+
+#[test]
+fn missing_mark_is_named() {
+    let sim = ScanSim {
+        rotation: 0.0,
+        perspective: 0.0,
+        ..ScanSim::default()
+    };
+    let mut img = blank(Paper::A4, 0, &sim, 1);
+    // Paint over the bottom-right corner.
+    let (w, h) = (img.width, img.height);
+    for y in h * 4 / 5..h {
+        for x in w * 4 / 5..w {
+            img.data[y * w + x] = 230;
+        }
+    }
+    let e = locate(&img, Path::new("scan1.png"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("scan1.png") && e.contains("bottom-right corner"),
+        "{e}"
+    );
+    assert!(!e.contains("top-left"), "{e}");
+}
+
+#[test]
+fn wrong_sheet_id_is_rejected() {
+    let sim = ScanSim {
+        rotation: 0.0,
+        perspective: 0.0,
+        ..ScanSim::default()
+    };
+    let mut img = blank(Paper::A4, 0, &sim, 2);
+    // Blank out the id code (between the top marks).
+    let k = sim.dpi / 25.4;
+    let d = distortion(img.width, img.height, &sim).unwrap();
+    let a = d.apply(Point::new(36.0, 9.0) * k);
+    let b = d.apply(Point::new(104.0, 15.0) * k);
+    for y in a.y as usize..b.y as usize {
+        for x in a.x as usize..b.x as usize {
+            img.data[y * img.width + x] = 235;
+        }
+    }
+    let e = locate(&img, Path::new("scan2.png"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("scan2.png") && e.contains("sheet id"), "{e}");
+}
+
+#[test]
+fn too_dark_and_too_light_pages_are_rejected() {
+    let sim = ScanSim {
+        rotation: 0.0,
+        perspective: 0.0,
+        ..ScanSim::default()
+    };
+    let img = blank(Paper::A4, 0, &sim, 3);
+    let dark = Gray {
+        data: img.data.iter().map(|&v| v / 5).collect(),
+        ..img.clone()
+    };
+    let e = locate(&dark, Path::new("dark.png"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("dark.png") && e.contains("too dark"), "{e}");
+    let light = Gray {
+        data: img.data.iter().map(|&v| 220 + v / 8).collect(),
+        ..img
+    };
+    let e = locate(&light, Path::new("light.png"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("light.png") && e.contains("too light"), "{e}");
+}
+
+#[test]
+fn unreadable_file_names_the_file() {
+    let dir = std::env::temp_dir().join(format!("autopen-scan-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join("not-an-image.png");
+    std::fs::write(&p, b"hello").unwrap();
+    let e = autopen::scan::read_scans(&[p], &ScanOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("not-an-image.png") && e.contains("PNG or JPEG"),
+        "{e}"
+    );
+}
