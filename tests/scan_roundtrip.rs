@@ -1,0 +1,246 @@
+//! Round trip on real handwriting: isolated characters of a KAIST (UNIPEN) writer are
+//! written into the boxes of a sample sheet, the sheet is "scanned" (300 dpi, 0.5 mm pen,
+//! rotation, perspective, blur, noise, uneven light, tinted paper), read back, and each
+//! recovered character is compared with the true pen trajectory.
+
+use autopen::geom::Point;
+use autopen::geom::polyline::point_polyline_distance;
+use autopen::ink::{Ink, SegmentKind, Stroke};
+use autopen::scan::layout::{CellKind, Paper, SheetLayout};
+use autopen::scan::read::{ScanOptions, read_page};
+use autopen::scan::simulate::{ScanSim, scan_page};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use std::collections::HashMap;
+use std::path::Path;
+
+/// The smallest UNIPEN reading this test needs (the crate's reader lives on another branch):
+/// kai isolated-character files, whole-component `.SEGMENT CHARACTER` ranges only.
+/// Returns (label, strokes in device units with y up).
+fn kai_characters(dat: &Path, include: &Path) -> Vec<(String, Vec<Vec<Point>>)> {
+    let text = std::fs::read_to_string(dat).unwrap();
+    let mut components: Vec<Vec<Point>> = Vec::new();
+    let mut segments = Vec::new();
+    for line in text.lines() {
+        if let Some(inc) = line.strip_prefix(".INCLUDE") {
+            let inc = include.join(inc.trim());
+            if inc.extension().is_some_and(|e| e == "dat") {
+                let ink = std::fs::read_to_string(&inc).unwrap();
+                let mut cur: Option<Vec<Point>> = None;
+                for l in ink.lines() {
+                    if l.starts_with('.') {
+                        if let Some(c) = cur.take()
+                            && !c.is_empty()
+                        {
+                            components.push(c);
+                        }
+                        if l.starts_with(".PEN_DOWN") || l.starts_with(".PEN_UP") {
+                            cur = Some(Vec::new());
+                        }
+                        continue;
+                    }
+                    if let Some(c) = cur.as_mut() {
+                        let v: Vec<f64> = l
+                            .split_whitespace()
+                            .filter_map(|t| t.parse().ok())
+                            .collect();
+                        if v.len() >= 2 {
+                            c.push(Point::new(v[0], v[1]));
+                        }
+                    }
+                }
+                if let Some(c) = cur.take()
+                    && !c.is_empty()
+                {
+                    components.push(c);
+                }
+            }
+        } else if let Some(seg) = line.strip_prefix(".SEGMENT CHARACTER") {
+            let parts: Vec<&str> = seg.split_whitespace().collect();
+            let (range, label) = (parts[0], parts[2].trim_matches('"').to_string());
+            if range.contains(':') || range.contains(',') {
+                continue;
+            }
+            let (a, b) = match range.split_once('-') {
+                Some((a, b)) => (a.parse::<usize>().unwrap(), b.parse::<usize>().unwrap()),
+                None => {
+                    let a = range.parse::<usize>().unwrap();
+                    (a, a)
+                }
+            };
+            segments.push((label, a, b));
+        }
+    }
+    segments
+        .into_iter()
+        .filter(|(l, _, _)| l.chars().count() == 1)
+        .map(|(l, a, b)| {
+            (
+                l,
+                (a..=b).filter_map(|k| components.get(k).cloned()).collect(),
+            )
+        })
+        .collect()
+}
+
+/// Place a character's strokes (device units, y up) in a box: scaled at a common size,
+/// centred, standing on the baseline (descenders below it).
+fn place(
+    strokes: &[Vec<Point>],
+    c: char,
+    rect: autopen::geom::Rect,
+    baseline: f64,
+) -> Vec<Vec<Point>> {
+    let all: Vec<Point> = strokes.iter().flatten().copied().collect();
+    let b = autopen::geom::polyline::bounds(&all);
+    let mut s = 0.13; // mm per device unit: kai x-height ~30 units → ~4 mm
+    let (w, h) = (b.width() * s, b.height() * s);
+    let fit = ((rect.width() - 2.0) / w)
+        .min((rect.height() - 2.5) / h)
+        .min(1.0);
+    s *= fit;
+    let drop = if "gjpqy".contains(c) {
+        0.35 * b.height() * s
+    } else {
+        0.0
+    };
+    let bottom = (baseline + drop).min(rect.max.y - 1.0);
+    let cx = rect.center().x;
+    strokes
+        .iter()
+        .map(|st| {
+            st.iter()
+                .map(|p| Point::new(cx + (p.x - b.center().x) * s, bottom - (p.y - b.min.y) * s))
+                .collect()
+        })
+        .collect()
+}
+
+#[test]
+fn kai_characters_survive_a_degraded_scan() {
+    let Some(data) = autopen::data::for_test("kai_characters_survive_a_degraded_scan") else {
+        return;
+    };
+    let unipen = data.join("unipen");
+    let mut pool: HashMap<String, Vec<Vec<Vec<Point>>>> = HashMap::new();
+    for d in 0..4 {
+        let f = unipen.join(format!("data/2/kai/kai0/jhkim{d}.dat"));
+        if !f.exists() {
+            continue;
+        }
+        for (l, s) in kai_characters(&f, &unipen.join("include")) {
+            if !s.is_empty() {
+                pool.entry(l).or_default().push(s);
+            }
+        }
+    }
+    assert!(pool.len() >= 50, "{} characters", pool.len());
+    let sheet = SheetLayout::new(Paper::A4);
+    let page = &sheet.pages[0];
+    let mut used: HashMap<String, usize> = HashMap::new();
+    let mut truth = Ink::new();
+    let mut truth_of_box: Vec<Option<Vec<Vec<Point>>>> = Vec::new();
+    for cell in &page.cells {
+        assert_eq!(cell.kind, CellKind::Char);
+        let k = used.entry(cell.text.clone()).or_insert(0);
+        let placed = pool.get(&cell.text).and_then(|v| v.get(*k)).map(|s| {
+            place(
+                s,
+                cell.text.chars().next().unwrap(),
+                cell.rect,
+                cell.baseline,
+            )
+        });
+        *k += 1;
+        if let Some(p) = &placed {
+            truth
+                .strokes
+                .extend(p.iter().map(|s| Stroke::new(s.clone())));
+        }
+        truth_of_box.push(placed);
+    }
+    let sim = ScanSim::default();
+    let mut rng = ChaCha8Rng::seed_from_u64(2015);
+    let img = scan_page(page, Some(&truth), &sim, &mut rng).unwrap();
+    let (ink, warnings) =
+        read_page(&img, Path::new("kai-scan.png"), &ScanOptions::default()).unwrap();
+    // Boxes without a sample (digits: kai has none) are reported empty, by character.
+    let empty = truth_of_box.iter().filter(|t| t.is_none()).count();
+    assert_eq!(
+        warnings.iter().filter(|w| w.contains("is empty")).count(),
+        empty,
+        "{warnings:?}"
+    );
+    assert!(
+        warnings.iter().any(|w| w.contains("box '0' (#1) is empty")),
+        "{warnings:?}"
+    );
+    let text = ink.text.clone().unwrap();
+    let chars: Vec<char> = text.chars().collect();
+    let mut good = 0;
+    let mut filled = 0;
+    let mut means = Vec::new();
+    let mut coverage = Vec::new();
+    let by_index: HashMap<usize, &autopen::ink::Segment> = ink
+        .segments
+        .iter()
+        .filter(|s| s.kind == SegmentKind::Char)
+        .map(|s| (s.index, s))
+        .collect();
+    let mut index = 0;
+    for (cell, t) in page.cells.iter().zip(&truth_of_box) {
+        let here = index;
+        index += cell.text.chars().count() + 1;
+        let Some(t) = t else { continue };
+        filled += 1;
+        let Some(seg) = by_index.get(&here) else {
+            means.push(f64::INFINITY);
+            continue;
+        };
+        assert_eq!(seg.text, cell.text);
+        assert_eq!(chars[here].to_string(), cell.text);
+        let got: Vec<Point> = ink
+            .pieces(&seg.ranges)
+            .into_iter()
+            .flatten()
+            .copied()
+            .collect();
+        let dist = |p: &Point, lines: &[Vec<Point>]| {
+            lines
+                .iter()
+                .map(|l| point_polyline_distance(*p, l))
+                .fold(f64::INFINITY, f64::min)
+        };
+        let mean = got.iter().map(|p| dist(p, t)).sum::<f64>() / got.len().max(1) as f64;
+        let got_lines: Vec<Vec<Point>> = ink
+            .pieces(&seg.ranges)
+            .into_iter()
+            .map(|s| s.to_vec())
+            .collect();
+        let truth_pts: Vec<Point> = t.iter().flatten().copied().collect();
+        let back = truth_pts.iter().map(|p| dist(p, &got_lines)).sum::<f64>()
+            / truth_pts.len().max(1) as f64;
+        means.push(mean);
+        coverage.push(back);
+        if mean < 0.3 {
+            good += 1;
+        }
+    }
+    let mut sorted = means.clone();
+    sorted.sort_by(f64::total_cmp);
+    let mut cov = coverage.clone();
+    cov.sort_by(f64::total_cmp);
+    println!(
+        "round trip: {good}/{filled} boxes under 0.3 mm; recovered→true mean distance median {:.3} mm, 90th pct {:.3} mm, max {:.3} mm; true→recovered median {:.3} mm, 90th pct {:.3} mm",
+        sorted[sorted.len() / 2],
+        sorted[sorted.len() * 9 / 10],
+        sorted[sorted.len() - 1],
+        cov[cov.len() / 2],
+        cov[cov.len() * 9 / 10],
+    );
+    assert!(filled >= 80, "{filled} boxes filled");
+    assert!(
+        good * 10 >= filled * 9,
+        "{good}/{filled} boxes under 0.3 mm"
+    );
+}
