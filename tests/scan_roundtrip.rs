@@ -14,77 +14,25 @@ use rand_chacha::ChaCha8Rng;
 use std::collections::HashMap;
 use std::path::Path;
 
-/// The smallest UNIPEN reading this test needs (the crate's reader lives on another branch):
-/// kai isolated-character files, whole-component `.SEGMENT CHARACTER` ranges only.
-/// Returns (label, strokes in device units with y up).
-fn kai_characters(dat: &Path, include: &Path) -> Vec<(String, Vec<Vec<Point>>)> {
-    let text = std::fs::read_to_string(dat).unwrap();
-    let mut components: Vec<Vec<Point>> = Vec::new();
-    let mut segments = Vec::new();
-    for line in text.lines() {
-        if let Some(inc) = line.strip_prefix(".INCLUDE") {
-            let inc = include.join(inc.trim());
-            if inc.extension().is_some_and(|e| e == "dat") {
-                let ink = std::fs::read_to_string(&inc).unwrap();
-                let mut cur: Option<Vec<Point>> = None;
-                for l in ink.lines() {
-                    if l.starts_with('.') {
-                        if let Some(c) = cur.take()
-                            && !c.is_empty()
-                        {
-                            components.push(c);
-                        }
-                        if l.starts_with(".PEN_DOWN") || l.starts_with(".PEN_UP") {
-                            cur = Some(Vec::new());
-                        }
-                        continue;
-                    }
-                    if let Some(c) = cur.as_mut() {
-                        let v: Vec<f64> = l
-                            .split_whitespace()
-                            .filter_map(|t| t.parse().ok())
-                            .collect();
-                        if v.len() >= 2 {
-                            c.push(Point::new(v[0], v[1]));
-                        }
-                    }
-                }
-                if let Some(c) = cur.take()
-                    && !c.is_empty()
-                {
-                    components.push(c);
-                }
+/// The isolated characters of a kai character file, via the crate's UNIPEN reader:
+/// (label, strokes in mm, y down).
+fn kai_characters(dat: &Path) -> Vec<(String, Vec<Vec<Point>>)> {
+    let read = autopen::ink::unipen::read_file(dat, &Default::default()).unwrap();
+    let mut out = Vec::new();
+    for ink in &read.inks {
+        for seg in ink.segments.iter().filter(|s| s.kind == SegmentKind::Char) {
+            if seg.text.chars().count() == 1 {
+                let strokes: Vec<Vec<Point>> =
+                    ink.pieces(&seg.ranges).into_iter().map(|p| p.to_vec()).collect();
+                out.push((seg.text.clone(), strokes));
             }
-        } else if let Some(seg) = line.strip_prefix(".SEGMENT CHARACTER") {
-            let parts: Vec<&str> = seg.split_whitespace().collect();
-            let (range, label) = (parts[0], parts[2].trim_matches('"').to_string());
-            if range.contains(':') || range.contains(',') {
-                continue;
-            }
-            let (a, b) = match range.split_once('-') {
-                Some((a, b)) => (a.parse::<usize>().unwrap(), b.parse::<usize>().unwrap()),
-                None => {
-                    let a = range.parse::<usize>().unwrap();
-                    (a, a)
-                }
-            };
-            segments.push((label, a, b));
         }
     }
-    segments
-        .into_iter()
-        .filter(|(l, _, _)| l.chars().count() == 1)
-        .map(|(l, a, b)| {
-            (
-                l,
-                (a..=b).filter_map(|k| components.get(k).cloned()).collect(),
-            )
-        })
-        .collect()
+    out
 }
 
-/// Place a character's strokes (device units, y up) in a box: scaled at a common size,
-/// centred, standing on the baseline (descenders below it).
+/// Place a character's strokes (mm, y down) in a box: scaled at a common size, centred,
+/// standing on the baseline (descenders below it).
 fn place(
     strokes: &[Vec<Point>],
     c: char,
@@ -93,7 +41,7 @@ fn place(
 ) -> Vec<Vec<Point>> {
     let all: Vec<Point> = strokes.iter().flatten().copied().collect();
     let b = autopen::geom::polyline::bounds(&all);
-    let mut s = 0.13; // mm per device unit: kai x-height ~30 units → ~4 mm
+    let mut s = 2.6; // kai x-height ~1.5 mm (see the data README) → ~4 mm
     let (w, h) = (b.width() * s, b.height() * s);
     let fit = ((rect.width() - 2.0) / w)
         .min((rect.height() - 2.5) / h)
@@ -110,7 +58,7 @@ fn place(
         .iter()
         .map(|st| {
             st.iter()
-                .map(|p| Point::new(cx + (p.x - b.center().x) * s, bottom - (p.y - b.min.y) * s))
+                .map(|p| Point::new(cx + (p.x - b.center().x) * s, bottom - (b.max.y - p.y) * s))
                 .collect()
         })
         .collect()
@@ -128,7 +76,7 @@ fn kai_characters_survive_a_degraded_scan() {
         if !f.exists() {
             continue;
         }
-        for (l, s) in kai_characters(&f, &unipen.join("include")) {
+        for (l, s) in kai_characters(&f) {
             if !s.is_empty() {
                 pool.entry(l).or_default().push(s);
             }
