@@ -22,8 +22,11 @@ fn kai_characters(dat: &Path) -> Vec<(String, Vec<Vec<Point>>)> {
     for ink in &read.inks {
         for seg in ink.segments.iter().filter(|s| s.kind == SegmentKind::Char) {
             if seg.text.chars().count() == 1 {
-                let strokes: Vec<Vec<Point>> =
-                    ink.pieces(&seg.ranges).into_iter().map(|p| p.to_vec()).collect();
+                let strokes: Vec<Vec<Point>> = ink
+                    .pieces(&seg.ranges)
+                    .into_iter()
+                    .map(|p| p.to_vec())
+                    .collect();
                 out.push((seg.text.clone(), strokes));
             }
         }
@@ -191,4 +194,145 @@ fn kai_characters_survive_a_degraded_scan() {
         good * 10 >= filled * 9,
         "{good}/{filled} boxes under 0.3 mm"
     );
+}
+
+/// A character's position in its line's text, the character, and its true x extent (mm).
+type Extent = (usize, char, f64, f64);
+
+/// Write `text` on a line as the writer's isolated letters side by side (the first word's
+/// letters joined by connecting strokes, as a cursive writer would), and return the ink
+/// and each character's true x extent.
+fn write_line(
+    pool: &HashMap<String, Vec<Vec<Vec<Point>>>>,
+    text: &str,
+    x0: f64,
+    baseline: f64,
+) -> (Vec<Vec<Point>>, Vec<Extent>) {
+    let mut strokes: Vec<Vec<Point>> = Vec::new();
+    let mut extents = Vec::new();
+    let mut x = x0;
+    let mut offset = 0;
+    for (w, word) in text.split_whitespace().enumerate() {
+        let mut prev_end: Option<usize> = None;
+        while text.chars().nth(offset).is_some_and(char::is_whitespace) {
+            offset += 1;
+        }
+        for c in word.chars() {
+            offset += 1;
+            let Some(sample) = pool.get(&c.to_string()).and_then(|v| v.first()) else {
+                x += 2.0;
+                continue;
+            };
+            let rect = autopen::geom::Rect {
+                min: Point::new(x, baseline - 9.0),
+                max: Point::new(x + 30.0, baseline + 5.0),
+            };
+            let mut placed = place(sample, c, rect, baseline);
+            let b = autopen::geom::polyline::bounds(placed.iter().flatten());
+            let shift = Point::new(x - b.min.x, 0.0);
+            for s in &mut placed {
+                for p in s.iter_mut() {
+                    *p += shift;
+                }
+            }
+            extents.push((offset - 1, c, x, x + b.width()));
+            x += b.width() + 0.6;
+            if w == 0
+                && let Some(k) = prev_end
+            {
+                // Join: the previous letter's last stroke runs into this letter's first.
+                let first = placed.remove(0);
+                strokes[k].extend(first);
+            }
+            strokes.extend(placed);
+            prev_end = strokes.len().checked_sub(1);
+        }
+        x += 6.0;
+    }
+    (strokes, extents)
+}
+
+#[test]
+fn word_line_is_aligned_to_its_text() {
+    let Some(data) = autopen::data::for_test("word_line_is_aligned_to_its_text") else {
+        return;
+    };
+    let unipen = data.join("unipen");
+    let mut pool: HashMap<String, Vec<Vec<Vec<Point>>>> = HashMap::new();
+    for d in 0..2 {
+        let f = unipen.join(format!("data/2/kai/kai0/jhkim{d}.dat"));
+        for (l, s) in kai_characters(&f) {
+            if !s.is_empty() {
+                pool.entry(l).or_default().push(s);
+            }
+        }
+    }
+    let sheet = SheetLayout::new(Paper::A4);
+    let page = &sheet.pages[1];
+    let cell = page
+        .cells
+        .iter()
+        .find(|c| c.kind == CellKind::Words)
+        .unwrap();
+    let (strokes, extents) = write_line(&pool, &cell.text, cell.rect.min.x + 2.0, cell.baseline);
+    let mut truth = Ink::new();
+    truth.strokes = strokes.into_iter().map(Stroke::new).collect();
+    let sim = ScanSim::default();
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let img = scan_page(page, Some(&truth), &sim, &mut rng).unwrap();
+    let (ink, warnings) = read_page(&img, Path::new("line.png"), &ScanOptions::default()).unwrap();
+    assert!(
+        !warnings.iter().any(|w| w.contains(&cell.text)),
+        "{warnings:?}"
+    );
+    let line = ink.lines.iter().position(|l| l.text == cell.text).unwrap();
+    let words: Vec<&str> = ink
+        .words
+        .iter()
+        .filter(|w| w.line == Some(line))
+        .map(|w| w.text.as_str())
+        .collect();
+    assert_eq!(words, cell.text.split_whitespace().collect::<Vec<_>>());
+    // Each character's recovered ink lies over the true letter.
+    let first_word = ink.words.iter().position(|w| w.line == Some(line)).unwrap();
+    let line_index = ink.lines[line].index;
+    let mut inside = 0;
+    for (offset, c, a, b) in &extents {
+        let Some(seg) = ink
+            .segments
+            .iter()
+            .find(|s| s.kind == SegmentKind::Char && s.index == line_index + offset)
+        else {
+            continue;
+        };
+        assert_eq!(seg.text, c.to_string());
+        let mut xs: Vec<f64> = ink
+            .pieces(&seg.ranges)
+            .into_iter()
+            .flatten()
+            .map(|p| p.x)
+            .collect();
+        xs.sort_by(f64::total_cmp);
+        let mid = xs[xs.len() / 2];
+        if mid > *a && mid < *b {
+            inside += 1;
+        }
+    }
+    // Joined letters of the first word give ligatures.
+    let ligatures = ink
+        .segments
+        .iter()
+        .filter(|s| s.kind == SegmentKind::Ligature && s.word == Some(first_word))
+        .count();
+    println!(
+        "line alignment: {inside}/{} characters over their true letter, {ligatures} ligatures in \"{}\"",
+        extents.len(),
+        words[0]
+    );
+    assert!(
+        inside * 10 >= extents.len() * 8,
+        "{inside}/{}",
+        extents.len()
+    );
+    assert!(ligatures >= 3, "{ligatures} ligatures");
 }

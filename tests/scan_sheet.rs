@@ -144,3 +144,40 @@ fn unreadable_file_names_the_file() {
         "{e}"
     );
 }
+
+#[test]
+fn box_with_ink_beyond_it_is_skipped_and_reported() {
+    use autopen::ink::{Ink, Stroke};
+    let sim = ScanSim::default();
+    let sheet = SheetLayout::new(Paper::A4);
+    let page = &sheet.pages[0];
+    let mut ink = Ink::new();
+    // Box 0 ('a'): a small mark inside. Box 1 ('b'): a stroke running 4 mm below the box.
+    let a = &page.cells[0];
+    let c = a.rect.center();
+    ink.strokes
+        .push(Stroke::new(vec![c, c + Point::new(3.0, 2.0)]));
+    let b = &page.cells[1];
+    let top = Point::new(b.rect.center().x, b.rect.min.y + 3.0);
+    ink.strokes.push(Stroke::new(vec![
+        top,
+        Point::new(top.x, b.rect.max.y + 4.0),
+    ]));
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let img = scan_page(page, Some(&ink), &sim, &mut rng).unwrap();
+    let (got, warnings) = read_page(&img, Path::new("stray.png"), &ScanOptions::default()).unwrap();
+    let stray: Vec<&String> = warnings
+        .iter()
+        .filter(|w| w.contains("outside the expected size"))
+        .collect();
+    assert_eq!(stray.len(), 1, "{warnings:?}");
+    assert!(
+        stray[0].contains("stray.png") && stray[0].contains("box 'b' (#1)"),
+        "{}",
+        stray[0]
+    );
+    // Box 'a' was read, box 'b' was not used at all.
+    assert!(got.segments.iter().any(|s| s.text == "a"));
+    assert!(!got.segments.iter().any(|s| s.text == "b"));
+    assert_eq!(got.segments.len(), 1);
+}

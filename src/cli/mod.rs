@@ -1,6 +1,7 @@
 //! The command line: thin wrappers that parse arguments and call the library.
 
 pub mod coverage;
+pub mod scan;
 pub mod sheet;
 pub mod train;
 pub mod write;
@@ -32,6 +33,8 @@ pub enum Command {
     Sheet(sheet::SheetArgs),
     /// Report which letter pairs a text covers (or rebuild the pair table).
     Coverage(coverage::CoverageArgs),
+    /// Read scanned sample-sheet pages (PNG/JPEG) into ink files.
+    Scan(scan::ScanArgs),
 }
 
 /// `autopen style …`
@@ -75,5 +78,6 @@ pub fn run(cli: Cli) -> crate::Result<()> {
         }
         Command::Sheet(a) => sheet::run(&a),
         Command::Coverage(a) => coverage::run(&a),
+        Command::Scan(a) => scan::run(&a),
     }
 }
