@@ -1,7 +1,7 @@
 //! Speed of scan ingestion: render one filled A4 page at 300 dpi (real kai characters when
 //! the shared data is present, else an empty sheet), then time locating the page and reading
 //! all its boxes. Prints the median of several runs. Run with
-//! `cargo run --release --example bench_scan`.
+//! `cargo run --release --example bench_scan [scan.png]` (the optional file keeps the scan).
 
 use autopen::ink::{Ink, SegmentKind, Stroke};
 use autopen::scan::layout::{Paper, SheetLayout};
@@ -57,6 +57,11 @@ fn main() -> autopen::Result<()> {
         t.elapsed().as_secs_f64(),
         ink.strokes.len()
     );
+    if let Some(out) = std::env::args().nth(1) {
+        // Keep the synthetic scan for trying `autopen scan` on it.
+        autopen::error::write_file(Path::new(&out), img.to_png()?)?;
+        println!("wrote {out}");
+    }
     let opts = ScanOptions::default();
     let mut locate_s = Vec::new();
     let mut read_s = Vec::new();

@@ -73,43 +73,32 @@ fn kai_characters_survive_a_degraded_scan() {
         return;
     };
     let unipen = data.join("unipen");
-    let mut pool: HashMap<String, Vec<Vec<Vec<Point>>>> = HashMap::new();
+    let mut inks = Vec::new();
     for d in 0..4 {
         let f = unipen.join(format!("data/2/kai/kai0/jhkim{d}.dat"));
-        if !f.exists() {
-            continue;
-        }
-        for (l, s) in kai_characters(&f) {
-            if !s.is_empty() {
-                pool.entry(l).or_default().push(s);
-            }
+        if f.exists() {
+            inks.extend(
+                autopen::ink::unipen::read_file(&f, &Default::default())
+                    .unwrap()
+                    .inks,
+            );
         }
     }
-    assert!(pool.len() >= 50, "{} characters", pool.len());
     let sheet = SheetLayout::new(Paper::A4);
     let page = &sheet.pages[0];
-    let mut used: HashMap<String, usize> = HashMap::new();
-    let mut truth = Ink::new();
-    let mut truth_of_box: Vec<Option<Vec<Vec<Point>>>> = Vec::new();
-    for cell in &page.cells {
-        assert_eq!(cell.kind, CellKind::Char);
-        let k = used.entry(cell.text.clone()).or_insert(0);
-        let placed = pool.get(&cell.text).and_then(|v| v.get(*k)).map(|s| {
-            place(
-                s,
-                cell.text.chars().next().unwrap(),
-                cell.rect,
-                cell.baseline,
-            )
-        });
-        *k += 1;
-        if let Some(p) = &placed {
-            truth
-                .strokes
-                .extend(p.iter().map(|s| Stroke::new(s.clone())));
-        }
-        truth_of_box.push(placed);
-    }
+    // kai x-height is ~1.5 mm (see the data README): write at ~4 mm.
+    let truth = autopen::scan::simulate::fill_page(page, &inks, 2.6);
+    let truth_of_box: Vec<Option<Vec<Vec<Point>>>> = (0..page.cells.len())
+        .map(|i| {
+            truth.segments.iter().find(|s| s.index == i).map(|s| {
+                truth
+                    .pieces(&s.ranges)
+                    .into_iter()
+                    .map(|p| p.to_vec())
+                    .collect()
+            })
+        })
+        .collect();
     let sim = ScanSim::default();
     let mut rng = ChaCha8Rng::seed_from_u64(2015);
     let img = scan_page(page, Some(&truth), &sim, &mut rng).unwrap();

@@ -288,3 +288,87 @@ pub fn scan_page(
     let flat = render_flat(page, ink, sim.dpi, sim.pen_width)?;
     degrade(&flat, sim, rng)
 }
+
+/// Fill the character boxes of a page with tablet handwriting, as the writer would have:
+/// the n-th box of a character gets the n-th sample of it from `inks` (their `Char`
+/// segments of one character), scaled by `scale` (shrunk further when a sample would not
+/// fit), centred, standing on the printed baseline (descenders of g j p q y below it).
+/// Returns the filled page as an `Ink` in sheet mm with one `Char` segment per filled box
+/// (index = the box's position in the page). Boxes without a sample stay empty.
+///
+/// This is the hook for the scan-versus-tablet comparison: fill pages from a writer's
+/// tablet samples, [`scan_page`] them, read them back with [`super::read::read_page`], and
+/// train once from each.
+pub fn fill_page(page: &PageLayout, inks: &[Ink], scale: f64) -> Ink {
+    use crate::ink::{Range, Segment, SegmentKind, Stroke};
+    let mut pool: std::collections::HashMap<&str, Vec<Vec<&[Point]>>> = Default::default();
+    for ink in inks {
+        for s in ink.segments.iter().filter(|s| s.kind == SegmentKind::Char) {
+            let pieces: Vec<&[Point]> = ink
+                .pieces(&s.ranges)
+                .into_iter()
+                .filter(|p| !p.is_empty())
+                .collect();
+            if s.text.chars().count() == 1 && !pieces.is_empty() {
+                pool.entry(s.text.as_str()).or_default().push(pieces);
+            }
+        }
+    }
+    let mut used: std::collections::HashMap<&str, usize> = Default::default();
+    let mut out = Ink::new();
+    let (w, h) = page.size();
+    out.page = Some(crate::ink::Page {
+        width: w,
+        height: h,
+    });
+    for (index, cell) in page.cells.iter().enumerate() {
+        if cell.kind != super::layout::CellKind::Char {
+            continue;
+        }
+        let n = used.entry(cell.text.as_str()).or_insert(0);
+        let Some(sample) = pool.get(cell.text.as_str()).and_then(|v| v.get(*n)) else {
+            *n += 1;
+            continue;
+        };
+        *n += 1;
+        let b = crate::geom::polyline::bounds(sample.iter().flat_map(|p| p.iter()));
+        let r = cell.rect;
+        let fit = ((r.width() - 2.0) / (b.width() * scale).max(1e-9))
+            .min((r.height() - 2.5) / (b.height() * scale).max(1e-9))
+            .min(1.0);
+        let s = scale * fit;
+        let descender = cell
+            .text
+            .chars()
+            .next()
+            .is_some_and(|c| "gjpqy".contains(c));
+        let drop = if descender {
+            0.35 * b.height() * s
+        } else {
+            0.0
+        };
+        let bottom = (cell.baseline + drop).min(r.max.y - 1.0);
+        let cx = r.center().x;
+        let first = out.strokes.len();
+        for piece in sample {
+            out.strokes.push(Stroke::new(
+                piece
+                    .iter()
+                    .map(|p| {
+                        Point::new(cx + (p.x - b.center().x) * s, bottom - (b.max.y - p.y) * s)
+                    })
+                    .collect(),
+            ));
+        }
+        out.segments.push(Segment {
+            kind: SegmentKind::Char,
+            text: cell.text.clone(),
+            index,
+            ranges: (first..out.strokes.len())
+                .map(|k| Range::whole_stroke(k, out.strokes[k].points.len()))
+                .collect(),
+            word: None,
+        });
+    }
+    out
+}
