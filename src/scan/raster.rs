@@ -148,6 +148,17 @@ impl Integral {
         Integral { w, h, sum, sq }
     }
 
+    /// Mean over the window of half-size `r` around `(x, y)` (clipped to the image).
+    pub fn mean(&self, x: isize, y: isize, r: isize) -> f64 {
+        let x0 = (x - r).clamp(0, self.w as isize) as usize;
+        let x1 = (x + r + 1).clamp(0, self.w as isize) as usize;
+        let y0 = (y - r).clamp(0, self.h as isize) as usize;
+        let y1 = (y + r + 1).clamp(0, self.h as isize) as usize;
+        let n = ((x1 - x0) * (y1 - y0)).max(1) as f64;
+        let at = |x: usize, y: usize| self.sum[y * (self.w + 1) + x];
+        ((at(x1, y1) + at(x0, y0)) as f64 - (at(x0, y1) + at(x1, y0)) as f64) / n
+    }
+
     /// Mean and standard deviation over the window of half-size `r` around `(x, y)`
     /// (clipped to the image).
     pub fn mean_std(&self, x: isize, y: isize, r: isize) -> (f64, f64) {

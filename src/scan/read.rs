@@ -131,7 +131,7 @@ pub fn find_marks(img: &Gray, file: &Path) -> Result<[Point; 4]> {
     let mut mask = Mask::new(w, h);
     for y in 0..h {
         for x in 0..w {
-            let (m, _) = it.mean_std(x as isize, y as isize, r);
+            let m = it.mean(x as isize, y as isize, r);
             mask.data[y * w + x] = (small.data[y * w + x] as f64) < 0.55 * m;
         }
     }
@@ -326,17 +326,34 @@ pub fn binarize_region(
     let scale = h.scale_at(rect.center());
     let r1 = (opts.window_mm / 2.0 * scale).round().max(2.0) as isize;
     let r2 = (opts.background_mm / 2.0 * scale).round().max(4.0) as isize;
+    // The paper level changes slowly: evaluate it on a coarse grid of blocks.
+    const BLOCK: usize = 8;
+    let (bw, bh) = (w.div_ceil(BLOCK), ht.div_ceil(BLOCK));
+    let mut paper = vec![0.0; bw * bh];
+    for by in 0..bh {
+        for bx in 0..bw {
+            let p = rect.min
+                + Point::new(
+                    ((bx * BLOCK) as f64 + BLOCK as f64 / 2.0) / res,
+                    ((by * BLOCK) as f64 + BLOCK as f64 / 2.0) / res,
+                );
+            let q = h.apply(p);
+            paper[by * bw + bx] = it.mean(q.x as isize, q.y as isize, r2);
+        }
+    }
     let mut mask = Mask::new(w, ht);
     for y in 0..ht {
         for x in 0..w {
             let p = rect.min + Point::new((x as f64 + 0.5) / res, (y as f64 + 0.5) / res);
             let q = h.apply(p);
             let g = img.sample(q.x, q.y);
-            let (qx, qy) = (q.x as isize, q.y as isize);
-            let (m, sd) = it.mean_std(qx, qy, r1);
-            let (bg, _) = it.mean_std(qx, qy, r2);
+            // Paper-bright pixels are not ink whatever Sauvola says: skip its window.
+            if g >= opts.contrast * paper[(y / BLOCK) * bw + x / BLOCK] {
+                continue;
+            }
+            let (m, sd) = it.mean_std(q.x as isize, q.y as isize, r1);
             let t = m * (1.0 + opts.sauvola_k * (sd / 128.0 - 1.0));
-            mask.data[y * w + x] = g < t && g < opts.contrast * bg;
+            mask.data[y * w + x] = g < t;
         }
     }
     CellRaster {
