@@ -6,7 +6,7 @@
 use autopen::geom::Point;
 use autopen::geom::polyline::point_polyline_distance;
 use autopen::ink::{Ink, SegmentKind, Stroke};
-use autopen::scan::layout::{CellKind, Paper, SheetLayout};
+use autopen::scan::layout::{CellKind, PageLayout, Paper, SheetLayout};
 use autopen::scan::read::{ScanOptions, read_page};
 use autopen::scan::simulate::{ScanSim, scan_page};
 use rand::SeedableRng;
@@ -67,14 +67,10 @@ fn place(
         .collect()
 }
 
-#[test]
-fn kai_characters_survive_a_degraded_scan() {
-    let Some(data) = autopen::data::for_test("kai_characters_survive_a_degraded_scan") else {
-        return;
-    };
-    let unipen = data.join("unipen");
+/// The kai writer's isolated-character sessions, read with the crate's UNIPEN reader.
+fn jhkim(unipen: &Path, sessions: std::ops::Range<usize>) -> Vec<Ink> {
     let mut inks = Vec::new();
-    for d in 0..4 {
+    for d in sessions {
         let f = unipen.join(format!("data/2/kai/kai0/jhkim{d}.dat"));
         if f.exists() {
             inks.extend(
@@ -84,105 +80,159 @@ fn kai_characters_survive_a_degraded_scan() {
             );
         }
     }
+    inks
+}
+
+/// Per filled box: the mean distance of the recovered points to the true trajectory and of
+/// the true points to the recovered one (mm); `None` for a box read as nothing.
+fn box_errors(page: &PageLayout, truth: &Ink, ink: &Ink) -> Vec<Option<(f64, f64)>> {
+    let dist = |p: &Point, lines: &[Vec<Point>]| {
+        lines
+            .iter()
+            .map(|l| point_polyline_distance(*p, l))
+            .fold(f64::INFINITY, f64::min)
+    };
+    let text: Vec<char> = ink.text.clone().unwrap().chars().collect();
+    let mut out = Vec::new();
+    let mut index = 0;
+    for (i, cell) in page.cells.iter().enumerate() {
+        let here = index;
+        index += cell.text.chars().count() + 1;
+        let Some(t) = truth.segments.iter().find(|s| s.index == i) else {
+            continue;
+        };
+        let t: Vec<Vec<Point>> = truth
+            .pieces(&t.ranges)
+            .into_iter()
+            .map(|p| p.to_vec())
+            .collect();
+        let Some(seg) = ink
+            .segments
+            .iter()
+            .find(|s| s.kind == SegmentKind::Char && s.index == here)
+        else {
+            out.push(None);
+            continue;
+        };
+        assert_eq!(seg.text, cell.text);
+        assert_eq!(text[here].to_string(), cell.text);
+        let got: Vec<Vec<Point>> = ink
+            .pieces(&seg.ranges)
+            .into_iter()
+            .map(|p| p.to_vec())
+            .collect();
+        let gp: Vec<Point> = got.iter().flatten().copied().collect();
+        let tp: Vec<Point> = t.iter().flatten().copied().collect();
+        let fwd = gp.iter().map(|p| dist(p, &t)).sum::<f64>() / gp.len().max(1) as f64;
+        let back = tp.iter().map(|p| dist(p, &got)).sum::<f64>() / tp.len().max(1) as f64;
+        out.push(Some((fwd, back)));
+    }
+    out
+}
+
+/// Summarize, print and check the box errors: at least 90% of boxes under 0.3 mm.
+fn check_errors(what: &str, errors: &[Option<(f64, f64)>]) {
+    let filled = errors.len();
+    let mut fwd: Vec<f64> = errors
+        .iter()
+        .map(|e| e.map_or(f64::INFINITY, |e| e.0))
+        .collect();
+    let mut back: Vec<f64> = errors
+        .iter()
+        .map(|e| e.map_or(f64::INFINITY, |e| e.1))
+        .collect();
+    fwd.sort_by(f64::total_cmp);
+    back.sort_by(f64::total_cmp);
+    let good = fwd.iter().filter(|&&d| d < 0.3).count();
+    println!(
+        "{what}: {good}/{filled} boxes under 0.3 mm; recovered→true mean distance median {:.3} mm, 90th pct {:.3} mm, max {:.3} mm; true→recovered median {:.3} mm, 90th pct {:.3} mm",
+        fwd[filled / 2],
+        fwd[filled * 9 / 10],
+        fwd[filled - 1],
+        back[filled / 2],
+        back[filled * 9 / 10],
+    );
+    assert!(filled >= 60, "{filled} boxes filled");
+    assert!(
+        good * 10 >= filled * 9,
+        "{what}: {good}/{filled} boxes under 0.3 mm"
+    );
+}
+
+#[test]
+fn kai_characters_survive_a_degraded_scan() {
+    let Some(data) = autopen::data::for_test("kai_characters_survive_a_degraded_scan") else {
+        return;
+    };
+    let inks = jhkim(&data.join("unipen"), 0..4);
     let sheet = SheetLayout::new(Paper::A4);
     let page = &sheet.pages[0];
     // kai x-height is ~1.5 mm (see the data README): write at ~4 mm.
     let truth = autopen::scan::simulate::fill_page(page, &inks, 2.6);
-    let truth_of_box: Vec<Option<Vec<Vec<Point>>>> = (0..page.cells.len())
-        .map(|i| {
-            truth.segments.iter().find(|s| s.index == i).map(|s| {
-                truth
-                    .pieces(&s.ranges)
-                    .into_iter()
-                    .map(|p| p.to_vec())
-                    .collect()
-            })
-        })
-        .collect();
     let sim = ScanSim::default();
     let mut rng = ChaCha8Rng::seed_from_u64(2015);
     let img = scan_page(page, Some(&truth), &sim, &mut rng).unwrap();
     let (ink, warnings) =
         read_page(&img, Path::new("kai-scan.png"), &ScanOptions::default()).unwrap();
     // Boxes without a sample (digits: kai has none) are reported empty, by character.
-    let empty = truth_of_box.iter().filter(|t| t.is_none()).count();
+    let filled = truth.segments.len();
     assert_eq!(
         warnings.iter().filter(|w| w.contains("is empty")).count(),
-        empty,
+        page.cells.len() - filled,
         "{warnings:?}"
     );
     assert!(
         warnings.iter().any(|w| w.contains("box '0' (#1) is empty")),
         "{warnings:?}"
     );
-    let text = ink.text.clone().unwrap();
-    let chars: Vec<char> = text.chars().collect();
-    let mut good = 0;
-    let mut filled = 0;
-    let mut means = Vec::new();
-    let mut coverage = Vec::new();
-    let by_index: HashMap<usize, &autopen::ink::Segment> = ink
-        .segments
-        .iter()
-        .filter(|s| s.kind == SegmentKind::Char)
-        .map(|s| (s.index, s))
-        .collect();
-    let mut index = 0;
-    for (cell, t) in page.cells.iter().zip(&truth_of_box) {
-        let here = index;
-        index += cell.text.chars().count() + 1;
-        let Some(t) = t else { continue };
-        filled += 1;
-        let Some(seg) = by_index.get(&here) else {
-            means.push(f64::INFINITY);
-            continue;
-        };
-        assert_eq!(seg.text, cell.text);
-        assert_eq!(chars[here].to_string(), cell.text);
-        let got: Vec<Point> = ink
-            .pieces(&seg.ranges)
-            .into_iter()
-            .flatten()
-            .copied()
-            .collect();
-        let dist = |p: &Point, lines: &[Vec<Point>]| {
-            lines
-                .iter()
-                .map(|l| point_polyline_distance(*p, l))
-                .fold(f64::INFINITY, f64::min)
-        };
-        let mean = got.iter().map(|p| dist(p, t)).sum::<f64>() / got.len().max(1) as f64;
-        let got_lines: Vec<Vec<Point>> = ink
-            .pieces(&seg.ranges)
-            .into_iter()
-            .map(|s| s.to_vec())
-            .collect();
-        let truth_pts: Vec<Point> = t.iter().flatten().copied().collect();
-        let back = truth_pts.iter().map(|p| dist(p, &got_lines)).sum::<f64>()
-            / truth_pts.len().max(1) as f64;
-        means.push(mean);
-        coverage.push(back);
-        if mean < 0.3 {
-            good += 1;
-        }
-    }
-    let mut sorted = means.clone();
-    sorted.sort_by(f64::total_cmp);
-    let mut cov = coverage.clone();
-    cov.sort_by(f64::total_cmp);
-    println!(
-        "round trip: {good}/{filled} boxes under 0.3 mm; recovered→true mean distance median {:.3} mm, 90th pct {:.3} mm, max {:.3} mm; true→recovered median {:.3} mm, 90th pct {:.3} mm",
-        sorted[sorted.len() / 2],
-        sorted[sorted.len() * 9 / 10],
-        sorted[sorted.len() - 1],
-        cov[cov.len() / 2],
-        cov[cov.len() * 9 / 10],
-    );
     assert!(filled >= 80, "{filled} boxes filled");
-    assert!(
-        good * 10 >= filled * 9,
-        "{good}/{filled} boxes under 0.3 mm"
+    check_errors("A4 scan, 300 dpi", &box_errors(page, &truth, &ink));
+}
+
+#[test]
+fn photo_of_a_letter_page_as_jpeg() {
+    let Some(data) = autopen::data::for_test("photo_of_a_letter_page_as_jpeg") else {
+        return;
+    };
+    let inks = jhkim(&data.join("unipen"), 0..4);
+    let sheet = SheetLayout::new(Paper::Letter);
+    let page = &sheet.pages[0];
+    let truth = autopen::scan::simulate::fill_page(page, &inks, 2.6);
+    // A harsher photo: more rotation the other way, stronger perspective and light fall-off,
+    // greyer paper, then JPEG compression.
+    let sim = ScanSim {
+        rotation: -4.0,
+        perspective: 0.025,
+        lighting: 0.5,
+        paper: 0.85,
+        blur: 1.2,
+        noise: 8.0,
+        ..ScanSim::default()
+    };
+    let mut rng = ChaCha8Rng::seed_from_u64(99);
+    let img = scan_page(page, Some(&truth), &sim, &mut rng).unwrap();
+    let dir = std::env::temp_dir().join(format!("autopen-scan-jpeg-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("photo.jpg");
+    let mut bytes = Vec::new();
+    image::codecs::jpeg::JpegEncoder::new_with_quality(&mut bytes, 85)
+        .encode(
+            &img.data,
+            img.width as u32,
+            img.height as u32,
+            image::ExtendedColorType::L8,
+        )
+        .unwrap();
+    std::fs::write(&path, bytes).unwrap();
+    let report =
+        autopen::scan::read_scans(std::slice::from_ref(&path), &ScanOptions::default()).unwrap();
+    assert_eq!(report.inks.len(), 1);
+    assert!(report.warnings.iter().all(|w| w.contains("photo.jpg")));
+    check_errors(
+        "Letter photo, JPEG q85",
+        &box_errors(page, &truth, &report.inks[0]),
     );
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// A character's position in its line's text, the character, and its true x extent (mm).
