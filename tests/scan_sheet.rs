@@ -165,7 +165,24 @@ fn box_with_ink_beyond_it_is_skipped_and_reported() {
     ]));
     let mut rng = ChaCha8Rng::seed_from_u64(11);
     let img = scan_page(page, Some(&ink), &sim, &mut rng).unwrap();
-    let (got, warnings) = read_page(&img, Path::new("stray.png"), &ScanOptions::default()).unwrap();
+    let dir = std::env::temp_dir().join(format!("autopen-scan-debug-{}", std::process::id()));
+    let opts = ScanOptions {
+        debug: Some(dir.clone()),
+        ..ScanOptions::default()
+    };
+    let (got, warnings) = read_page(&img, Path::new("stray.png"), &opts).unwrap();
+    // --debug: the stages of the page and of the box that was read.
+    for f in [
+        "page1-binarized",
+        "page1-boxes",
+        "page1-cell000-binarized",
+        "page1-cell000-skeleton",
+        "page1-cell000-traced",
+    ] {
+        let bytes = std::fs::read(dir.join(format!("{f}.png"))).unwrap();
+        assert!(Gray::decode(&bytes).is_ok(), "{f}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
     let stray: Vec<&String> = warnings
         .iter()
         .filter(|w| w.contains("outside the expected size"))
@@ -180,4 +197,18 @@ fn box_with_ink_beyond_it_is_skipped_and_reported() {
     assert!(got.segments.iter().any(|s| s.text == "a"));
     assert!(!got.segments.iter().any(|s| s.text == "b"));
     assert_eq!(got.segments.len(), 1);
+}
+
+#[test]
+fn page_turned_upside_down_is_read() {
+    let sim = ScanSim {
+        dpi: 150.0,
+        rotation: 178.0,
+        ..ScanSim::default()
+    };
+    let img = blank(Paper::A4, 2, &sim, 4);
+    let loc = locate(&img, Path::new("turned.png")).unwrap();
+    assert_eq!(loc.id.page, 3);
+    // The sheet's top-left mark is at the image's bottom right.
+    assert!(loc.marks[0].x > img.width as f64 / 2.0 && loc.marks[0].y > img.height as f64 / 2.0);
 }

@@ -39,6 +39,8 @@ pub struct ScanOptions {
     pub merge_mm: f64,
     /// Point spacing of the output strokes, mm.
     pub step_mm: f64,
+    /// Who wrote the sheets (stored in each ink's `writer`).
+    pub writer: Option<String>,
     /// Write images of each stage here.
     pub debug: Option<PathBuf>,
 }
@@ -56,6 +58,7 @@ impl Default for ScanOptions {
             spur_mm: 0.6,
             merge_mm: 0.6,
             step_mm: 0.25,
+            writer: None,
             debug: None,
         }
     }
@@ -77,7 +80,9 @@ pub struct Located {
     pub to_image: Homography,
     /// The decoded id.
     pub id: SheetId,
-    /// Mark centres found, image pixels: top-left, top-right, bottom-right, bottom-left.
+    /// Mark centres found, image pixels, in the order of the sheet's corners: top-left,
+    /// top-right, bottom-right, bottom-left of the page (not of the image, when the page is
+    /// turned).
     pub marks: [Point; 4],
 }
 
@@ -273,8 +278,12 @@ fn read_id(img: &Gray, h: &Homography) -> Option<SheetId> {
 pub fn locate(img: &Gray, file: &Path) -> Result<Located> {
     check_exposure(img, file)?;
     let marks = find_marks(img, file)?;
-    for paper in [Paper::A4, Paper::Letter] {
-        let Some(h) = Homography::from_points(&mark_centres(paper), &marks) else {
+    // The page may be upright or turned by quarter turns (a phone photo): sheet corner i
+    // is then image corner i + turn. The id code tells which, and the paper.
+    let tries = (0..4).flat_map(|turn| [(turn, Paper::A4), (turn, Paper::Letter)]);
+    for (turn, paper) in tries {
+        let image_marks: [Point; 4] = std::array::from_fn(|i| marks[(i + turn) % 4]);
+        let Some(h) = Homography::from_points(&mark_centres(paper), &image_marks) else {
             continue;
         };
         if let Some(id) = read_id(img, &h)
@@ -293,7 +302,7 @@ pub fn locate(img: &Gray, file: &Path) -> Result<Located> {
             return Ok(Located {
                 to_image: h,
                 id,
-                marks,
+                marks: image_marks,
             });
         }
     }
@@ -505,11 +514,30 @@ pub fn read_located(
             ..opts.clone()
         };
         let r = binarize_region(img, &it, &loc.to_image, whole, &o);
+        let mut g = r.mask.to_gray();
         let p = dir.join(format!("page{}-binarized.png", page.number));
-        crate::error::write_file(&p, r.mask.to_gray().to_png()?)?;
+        crate::error::write_file(&p, g.to_png()?)?;
+        // The cut of every box and line, outlined in grey on the binarized page.
+        for cell in &page.cells {
+            let c = cell.cut();
+            let (x0, y0) = ((c.min.x * 4.0) as usize, (c.min.y * 4.0) as usize);
+            let (x1, y1) = ((c.max.x * 4.0) as usize, (c.max.y * 4.0) as usize);
+            let (x1, y1) = (x1.min(g.width - 1), y1.min(g.height - 1));
+            for x in x0..=x1 {
+                g.data[y0 * g.width + x] = 128;
+                g.data[y1 * g.width + x] = 128;
+            }
+            for y in y0..=y1 {
+                g.data[y * g.width + x0] = 128;
+                g.data[y * g.width + x1] = 128;
+            }
+        }
+        let p = dir.join(format!("page{}-boxes.png", page.number));
+        crate::error::write_file(&p, g.to_png()?)?;
     }
     let mut ink = Ink::new();
     ink.source = Some(format!("scan {name}, sheet page {}", page.number));
+    ink.writer = opts.writer.clone();
     ink.page = Some(Page {
         width: w,
         height: h,
@@ -569,6 +597,27 @@ pub fn read_located(
                         continue;
                     }
                 };
+                let inked: std::collections::HashSet<usize> = a
+                    .segments
+                    .iter()
+                    .filter(|s| s.kind == SegmentKind::Char)
+                    .map(|s| s.index)
+                    .collect();
+                let missing: Vec<String> = cell
+                    .text
+                    .chars()
+                    .enumerate()
+                    .filter(|(i, c)| !c.is_whitespace() && !inked.contains(i))
+                    .map(|(_, c)| format!("'{c}'"))
+                    .collect();
+                if !missing.is_empty() {
+                    warnings.push(format!(
+                        "{name}: page {}: line \"{}\": no ink found for {} (the neighbouring letters took it)",
+                        page.number,
+                        cell.text,
+                        missing.join(", ")
+                    ));
+                }
                 let line_no = ink.lines.len();
                 let word0 = ink.words.len();
                 let shift = |r: &Range| {
