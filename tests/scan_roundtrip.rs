@@ -41,10 +41,11 @@ fn place(
     c: char,
     rect: autopen::geom::Rect,
     baseline: f64,
+    scale: f64,
 ) -> Vec<Vec<Point>> {
     let all: Vec<Point> = strokes.iter().flatten().copied().collect();
     let b = autopen::geom::polyline::bounds(&all);
-    let mut s = 2.6; // kai x-height ~1.5 mm (see the data README) → ~4 mm
+    let mut s = scale;
     let (w, h) = (b.width() * s, b.height() * s);
     let fit = ((rect.width() - 2.0) / w)
         .min((rect.height() - 2.5) / h)
@@ -246,6 +247,7 @@ fn write_line(
     text: &str,
     x0: f64,
     baseline: f64,
+    scale: f64,
 ) -> (Vec<Vec<Point>>, Vec<Extent>) {
     let mut strokes: Vec<Vec<Point>> = Vec::new();
     let mut extents = Vec::new();
@@ -266,7 +268,7 @@ fn write_line(
                 min: Point::new(x, baseline - 9.0),
                 max: Point::new(x + 30.0, baseline + 5.0),
             };
-            let mut placed = place(sample, c, rect, baseline);
+            let mut placed = place(sample, c, rect, baseline, scale);
             let b = autopen::geom::polyline::bounds(placed.iter().flatten());
             let shift = Point::new(x - b.min.x, 0.0);
             for s in &mut placed {
@@ -275,7 +277,7 @@ fn write_line(
                 }
             }
             extents.push((offset - 1, c, x, x + b.width()));
-            x += b.width() + 0.6;
+            x += b.width() + 0.23 * scale;
             if w == 0
                 && let Some(k) = prev_end
             {
@@ -286,7 +288,7 @@ fn write_line(
             strokes.extend(placed);
             prev_end = strokes.len().checked_sub(1);
         }
-        x += 6.0;
+        x += 2.3 * scale;
     }
     (strokes, extents)
 }
@@ -308,70 +310,92 @@ fn word_line_is_aligned_to_its_text() {
     }
     let sheet = SheetLayout::new(Paper::A4);
     let page = &sheet.pages[1];
-    let cell = page
+    // Every word and paragraph line of page 2, the first word of each written joined.
+    let lines: Vec<&autopen::scan::layout::Cell> = page
         .cells
         .iter()
-        .find(|c| c.kind == CellKind::Words)
-        .unwrap();
-    let (strokes, extents) = write_line(&pool, &cell.text, cell.rect.min.x + 2.0, cell.baseline);
+        .filter(|c| c.kind != CellKind::Char)
+        .collect();
+    assert!(lines.len() >= 6);
     let mut truth = Ink::new();
-    truth.strokes = strokes.into_iter().map(Stroke::new).collect();
+    let mut extents_of = Vec::new();
+    for cell in &lines {
+        // kai x-height is ~1.5 mm: write at ~4 mm, smaller where the line would overflow.
+        let x0 = cell.rect.min.x + 2.0;
+        let mut scale = 2.6;
+        let (mut strokes, mut extents) = write_line(&pool, &cell.text, x0, cell.baseline, scale);
+        let end = extents.last().map_or(x0, |e| e.3);
+        if end > cell.rect.max.x - 2.0 {
+            scale *= (cell.rect.max.x - 2.0 - x0) / (end - x0);
+            (strokes, extents) = write_line(&pool, &cell.text, x0, cell.baseline, scale);
+        }
+        truth.strokes.extend(strokes.into_iter().map(Stroke::new));
+        extents_of.push(extents);
+    }
     let sim = ScanSim::default();
     let mut rng = ChaCha8Rng::seed_from_u64(5);
     let img = scan_page(page, Some(&truth), &sim, &mut rng).unwrap();
-    let (ink, warnings) = read_page(&img, Path::new("line.png"), &ScanOptions::default()).unwrap();
+    let (ink, warnings) = read_page(&img, Path::new("lines.png"), &ScanOptions::default()).unwrap();
     assert!(
-        !warnings.iter().any(|w| w.contains(&cell.text)),
+        !warnings
+            .iter()
+            .any(|w| w.contains(": line \"") && w.contains("skipped")),
         "{warnings:?}"
     );
-    let line = ink.lines.iter().position(|l| l.text == cell.text).unwrap();
-    let words: Vec<&str> = ink
-        .words
-        .iter()
-        .filter(|w| w.line == Some(line))
-        .map(|w| w.text.as_str())
-        .collect();
-    assert_eq!(words, cell.text.split_whitespace().collect::<Vec<_>>());
-    // Each character's recovered ink lies over the true letter.
-    let first_word = ink.words.iter().position(|w| w.line == Some(line)).unwrap();
-    let line_index = ink.lines[line].index;
-    let mut inside = 0;
-    for (offset, c, a, b) in &extents {
-        let Some(seg) = ink
+    let (mut inside, mut total, mut ligatures, mut joins) = (0, 0, 0, 0);
+    for (cell, extents) in lines.iter().zip(&extents_of) {
+        let line = ink.lines.iter().position(|l| l.text == cell.text).unwrap();
+        let words: Vec<&str> = ink
+            .words
+            .iter()
+            .filter(|w| w.line == Some(line))
+            .map(|w| w.text.as_str())
+            .collect();
+        assert_eq!(words, cell.text.split_whitespace().collect::<Vec<_>>());
+        // Each letter's recovered ink lies over the true letter.
+        let first_word = ink.words.iter().position(|w| w.line == Some(line)).unwrap();
+        let line_index = ink.lines[line].index;
+        for (offset, c, a, b) in extents {
+            total += 1;
+            let Some(seg) = ink
+                .segments
+                .iter()
+                .find(|s| s.kind == SegmentKind::Char && s.index == line_index + offset)
+            else {
+                continue;
+            };
+            assert_eq!(seg.text, c.to_string());
+            let mut xs: Vec<f64> = ink
+                .pieces(&seg.ranges)
+                .into_iter()
+                .flatten()
+                .map(|p| p.x)
+                .collect();
+            xs.sort_by(f64::total_cmp);
+            let mid = xs[xs.len() / 2];
+            if mid > *a && mid < *b {
+                inside += 1;
+            }
+        }
+        // Joined letters of the first word give ligatures.
+        ligatures += ink
             .segments
             .iter()
-            .find(|s| s.kind == SegmentKind::Char && s.index == line_index + offset)
-        else {
-            continue;
-        };
-        assert_eq!(seg.text, c.to_string());
-        let mut xs: Vec<f64> = ink
-            .pieces(&seg.ranges)
-            .into_iter()
-            .flatten()
-            .map(|p| p.x)
-            .collect();
-        xs.sort_by(f64::total_cmp);
-        let mid = xs[xs.len() / 2];
-        if mid > *a && mid < *b {
-            inside += 1;
-        }
+            .filter(|s| s.kind == SegmentKind::Ligature && s.word == Some(first_word))
+            .count();
+        joins += words[0]
+            .chars()
+            .filter(|c| c.is_alphabetic())
+            .count()
+            .saturating_sub(1);
     }
-    // Joined letters of the first word give ligatures.
-    let ligatures = ink
-        .segments
-        .iter()
-        .filter(|s| s.kind == SegmentKind::Ligature && s.word == Some(first_word))
-        .count();
     println!(
-        "line alignment: {inside}/{} characters over their true letter, {ligatures} ligatures in \"{}\"",
-        extents.len(),
-        words[0]
+        "line alignment on {} lines: {inside}/{total} letters over their true letter; {ligatures} ligatures for {joins} joins",
+        lines.len()
     );
+    assert!(inside * 10 >= total * 8, "{inside}/{total}");
     assert!(
-        inside * 10 >= extents.len() * 8,
-        "{inside}/{}",
-        extents.len()
+        ligatures * 10 >= joins * 7,
+        "{ligatures} ligatures for {joins} joins"
     );
-    assert!(ligatures >= 3, "{ligatures} ligatures");
 }
