@@ -136,6 +136,10 @@ fn unreadable_file_names_the_file() {
     std::fs::create_dir_all(&dir).unwrap();
     let p = dir.join("not-an-image.png");
     std::fs::write(&p, b"hello").unwrap();
+    assert!(!autopen::scan::is_image(&p), "the bytes say it is no image");
+    let png = dir.join("small.png");
+    std::fs::write(&png, Gray::new(4, 4, 200).to_png().unwrap()).unwrap();
+    assert!(autopen::scan::is_image(&png));
     let e = autopen::scan::read_scans(&[p], &ScanOptions::default())
         .unwrap_err()
         .to_string();
@@ -197,6 +201,21 @@ fn box_with_ink_beyond_it_is_skipped_and_reported() {
     assert!(got.segments.iter().any(|s| s.text == "a"));
     assert!(!got.segments.iter().any(|s| s.text == "b"));
     assert_eq!(got.segments.len(), 1);
+    // The ink is valid and survives the native JSON format.
+    let json = autopen::ink::json::to_string(&got);
+    let back = autopen::ink::json::from_str(&json, Path::new("x.json")).unwrap();
+    assert_eq!(back.segments, got.segments);
+    assert_eq!(back.text, got.text);
+    assert_eq!(back.strokes.len(), got.strokes.len());
+    for (a, b) in back.strokes.iter().zip(&got.strokes) {
+        assert_eq!(a.points.len(), b.points.len());
+        assert!(
+            a.points
+                .iter()
+                .zip(&b.points)
+                .all(|(p, q)| p.dist(*q) < 1e-3)
+        );
+    }
 }
 
 #[test]

@@ -1,6 +1,9 @@
 //! Learning from paper: the printable sample sheet ([`layout`], [`sheet`]), the letter-pair
 //! coverage that chooses its texts ([`pairs`]), and reading filled-in scans back into
-//! [`crate::ink::Ink`].
+//! [`crate::ink::Ink`] ([`read`]: marks and [`homography`], binarization on [`raster`]
+//! integral images, [`skeleton`] thinning, stroke-graph [`trace`]-ing, text [`align`]-ment).
+//! [`simulate`] makes synthetic scans for tests, benchmarks and the scan-versus-tablet
+//! comparison. See `docs/scanning.md`.
 
 pub mod align;
 pub mod homography;
@@ -13,4 +16,4 @@ pub mod simulate;
 pub mod skeleton;
 pub mod trace;
 
-pub use read::{ScanOptions, ScanReport, read_scans};
+pub use read::{ScanOptions, ScanReport, is_image, read_scans};

@@ -6,8 +6,8 @@
 
 use super::homography::Homography;
 use super::layout::{
-    CUT_MARGIN, Cell, CellKind, ID_BITS, LAYOUT_VERSION, MARK_SIZE, PageLayout, Paper, SheetId,
-    SheetLayout, id_cell_centre, mark_centres,
+    CUT_MARGIN, Cell, CellKind, ID_BITS, LAYOUT_VERSION, PageLayout, Paper, SheetId, SheetLayout,
+    id_cell_centre, mark_centres,
 };
 use super::raster::{Gray, Integral, Mask};
 use super::trace::{TraceOptions, trace};
@@ -88,12 +88,35 @@ pub struct Located {
 
 const CORNERS: [&str; 4] = ["top-left", "top-right", "bottom-right", "bottom-left"];
 
-/// Read every scanned page (PNG or JPEG files).
+/// True when a file is a PNG or JPEG image (by its first bytes, else by its extension),
+/// so that callers can send images here and ink files to the ink readers.
+pub fn is_image(path: &Path) -> bool {
+    let mut head = [0u8; 4];
+    let magic = std::fs::File::open(path)
+        .and_then(|mut f| std::io::Read::read_exact(&mut f, &mut head))
+        .is_ok();
+    if magic {
+        return head == [0x89, b'P', b'N', b'G'] || head[..3] == [0xFF, 0xD8, 0xFF];
+    }
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(|e| e.to_ascii_lowercase());
+    matches!(ext.as_deref(), Some("png" | "jpg" | "jpeg"))
+}
+
+/// Read every scanned page (PNG or JPEG files), one `Ink` per image. With `opts.debug`,
+/// each image's stage images go to a folder named after the image.
 pub fn read_scans(paths: &[PathBuf], opts: &ScanOptions) -> Result<ScanReport> {
     let mut report = ScanReport::default();
     for p in paths {
         let img = Gray::read(p)?;
-        let (ink, warnings) = read_page(&img, p, opts)?;
+        let stem = p.file_stem().and_then(|s| s.to_str()).unwrap_or("page");
+        let opts = ScanOptions {
+            debug: opts.debug.as_ref().map(|d| d.join(stem)),
+            ..opts.clone()
+        };
+        let (ink, warnings) = read_page(&img, p, &opts)?;
         report.inks.push(ink);
         report.warnings.extend(warnings);
     }
@@ -662,9 +685,4 @@ pub fn read_located(
     ink.check()
         .map_err(|m| Error::Invalid(format!("{name}: internal error building ink: {m}")))?;
     Ok((ink, warnings))
-}
-
-/// The size of a registration mark in the image, for checks (pixels per mm near a corner).
-pub fn mark_scale(loc: &Located) -> f64 {
-    loc.to_image.scale_at(Point::new(MARK_SIZE, MARK_SIZE))
 }
