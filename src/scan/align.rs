@@ -1,6 +1,7 @@
 //! Aligning the known text of a word or paragraph line to its traced ink: words are the
 //! ink clusters between the widest horizontal gaps, characters split each word at the
-//! thinnest ink near positions proportional to typical letter widths, and where one
+//! thinnest ink near positions proportional to typical letter widths (all cuts of a word
+//! chosen together by dynamic programming, each letter given some width), and where one
 //! pen-down runs from a letter into the next the ink around the cut is the ligature.
 
 use crate::geom::Point;
@@ -146,6 +147,83 @@ pub fn align_line(text: &str, strokes: Vec<Vec<Point>>) -> Result<AlignedLine, S
     Ok(out)
 }
 
+/// Where to cut a word into its letters: the cuts (one fewer than letters) that together
+/// best balance thin ink (few points per column bin of `hist`) against staying near the
+/// positions proportional to typical letter widths, with every letter at least a quarter
+/// of its typical width; found by dynamic programming over the bins.
+fn cut_positions(wc: &[char], hist: &[usize], x0: f64, width: f64, bin: f64) -> Vec<f64> {
+    let n = wc.len();
+    let nb = hist.len();
+    if n < 2 {
+        return Vec::new();
+    }
+    let total: f64 = wc.iter().map(|&c| char_weight(c)).sum();
+    let unit = width / total; // mm per unit of letter weight
+    let x_of = |b: usize| x0 + (b as f64 + 0.5) * bin;
+    // Smoothed, normalized ink density.
+    let dens: Vec<f64> = (0..nb)
+        .map(|b| {
+            let lo = b.saturating_sub(1);
+            let hi = (b + 1).min(nb - 1);
+            hist[lo..=hi].iter().sum::<usize>() as f64 / (hi - lo + 1) as f64
+        })
+        .collect();
+    let peak = dens.iter().cloned().fold(1e-9, f64::max);
+    let mut guesses = Vec::with_capacity(n - 1);
+    let mut acc = 0.0;
+    for &c in &wc[..n - 1] {
+        acc += char_weight(c);
+        guesses.push(x0 + acc * unit);
+    }
+    let cost = |k: usize, b: usize| {
+        let dev = (x_of(b) - guesses[k]) / (unit * char_weight(wc[k]).max(char_weight(wc[k + 1])));
+        dens[b] / peak + dev * dev
+    };
+    let min_bins = |k: usize| ((0.25 * char_weight(wc[k]) * unit / bin).ceil() as usize).max(1);
+    const INF: f64 = f64::INFINITY;
+    // best[k][b]: cheapest placement of cuts 0..=k with cut k in bin b.
+    let mut best = vec![vec![INF; nb]; n - 1];
+    let mut from = vec![vec![usize::MAX; nb]; n - 1];
+    for (b, v) in best[0].iter_mut().enumerate().skip(min_bins(0)) {
+        *v = cost(0, b);
+    }
+    for k in 1..n - 1 {
+        let gap = min_bins(k);
+        // Running minimum of best[k-1][..=b - gap].
+        let (mut m, mut arg) = (INF, usize::MAX);
+        for b in 0..nb {
+            if b >= gap {
+                let j = b - gap;
+                if best[k - 1][j] < m {
+                    m = best[k - 1][j];
+                    arg = j;
+                }
+            }
+            if m < INF {
+                best[k][b] = m + cost(k, b);
+                from[k][b] = arg;
+            }
+        }
+    }
+    // The last letter needs room too.
+    let last = min_bins(n - 1);
+    let end = (0..nb.saturating_sub(last).max(1))
+        .min_by(|&a, &b| best[n - 2][a].total_cmp(&best[n - 2][b]))
+        .filter(|&b| best[n - 2][b] < INF);
+    let Some(mut b) = end else {
+        // Too narrow for the letters: proportional cuts.
+        return guesses;
+    };
+    let mut cuts = vec![0.0; n - 1];
+    for k in (0..n - 1).rev() {
+        cuts[k] = x_of(b);
+        if k > 0 {
+            b = from[k][b];
+        }
+    }
+    cuts
+}
+
 /// Cut one word's strokes into its characters and ligatures.
 fn align_word(out: &mut AlignedLine, w: usize, offset: usize, word: &str, ws: &[usize]) {
     let wc: Vec<char> = word.chars().collect();
@@ -155,7 +233,6 @@ fn align_word(out: &mut AlignedLine, w: usize, offset: usize, word: &str, ws: &[
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), (c, d)| {
             (a.min(c), b.max(d))
         });
-    let total: f64 = wc.iter().map(|&c| char_weight(c)).sum();
     let width = (x1 - x0).max(1e-6);
     let avg = width / wc.len() as f64;
     // Ink density per column (0.2 mm bins), to snap cuts to thin places.
@@ -168,28 +245,7 @@ fn align_word(out: &mut AlignedLine, w: usize, offset: usize, word: &str, ws: &[
         }
     }
     let mut bounds = vec![x0 - 1.0];
-    let mut acc = 0.0;
-    for &c in &wc[..wc.len() - 1] {
-        acc += char_weight(c);
-        let guess = x0 + width * acc / total;
-        let lo = ((guess - 0.35 * avg - x0) / bin).max(0.0) as usize;
-        let hi = (((guess + 0.35 * avg - x0) / bin) as usize).min(nb - 1);
-        let prev = *bounds.last().unwrap_or(&x0);
-        let best = (lo..=hi.max(lo))
-            .map(|b| {
-                (
-                    hist[b.min(nb - 1)],
-                    ((x0 + (b as f64 + 0.5) * bin) - guess).abs(),
-                    b,
-                )
-            })
-            .filter(|&(_, _, b)| x0 + (b as f64 + 0.5) * bin > prev)
-            .min_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)));
-        let cut = best.map_or(guess.max(prev + 1e-3), |(_, _, b)| {
-            x0 + (b as f64 + 0.5) * bin
-        });
-        bounds.push(cut);
-    }
+    bounds.extend(cut_positions(&wc, &hist, x0, width, bin));
     bounds.push(x1 + 1.0);
     let char_at = |x: f64| {
         (1..bounds.len())
