@@ -1,6 +1,9 @@
 //! The command line: thin wrappers that parse arguments and call the library.
 
+pub mod coverage;
 pub mod import;
+pub mod scan;
+pub mod sheet;
 pub mod train;
 pub mod write;
 
@@ -30,6 +33,12 @@ pub enum Command {
     /// Read handwriting samples (UNIPEN, UJI Pen Characters, autopen-ink JSON) and report or
     /// save them.
     Import(import::ImportArgs),
+    /// Make the printable sample sheet (SVG or PDF) a writer fills in by hand.
+    Sheet(sheet::SheetArgs),
+    /// Report which letter pairs a text covers (or rebuild the pair table).
+    Coverage(coverage::CoverageArgs),
+    /// Read scanned sample-sheet pages (PNG/JPEG) into ink files.
+    Scan(scan::ScanArgs),
 }
 
 /// `autopen style …`
@@ -72,5 +81,8 @@ pub fn run(cli: Cli) -> crate::Result<()> {
             };
             crate::render::save(&ink, &a.output, &opts)
         }
+        Command::Sheet(a) => sheet::run(&a),
+        Command::Coverage(a) => coverage::run(&a),
+        Command::Scan(a) => scan::run(&a),
     }
 }

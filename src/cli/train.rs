@@ -12,7 +12,8 @@ use std::path::PathBuf;
     after_help = "Example (the shared UNIPEN data):\n  autopen train ../shared/data/unipen/data --writer scoh -o scoh.json\n\nPaths may be files or folders (searched recursively). UNIPEN category files that\nannotate the same ink (isolated characters, letters in words, words) are merged."
 )]
 pub struct TrainArgs {
-    /// Sample files or folders: UNIPEN .dat, UJI Pen Characters text, autopen-ink JSON.
+    /// Sample files or folders: UNIPEN .dat, UJI Pen Characters text, autopen-ink JSON, or
+    /// scanned sample-sheet pages (PNG/JPEG, from `autopen sheet`).
     #[arg(required = true)]
     pub paths: Vec<PathBuf>,
     /// Where to write the style (autopen-style JSON).
@@ -42,6 +43,10 @@ pub struct TrainArgs {
     /// A name for the style (default: the writer's id).
     #[arg(long)]
     pub name: Option<String>,
+    /// Scans: write images of each reading stage (binarized page, boxes, skeletons, traced
+    /// strokes) into this folder.
+    #[arg(long, value_name = "DIR")]
+    pub debug: Option<PathBuf>,
 }
 
 /// Arguments of `autopen style show`.
