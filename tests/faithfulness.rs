@@ -50,9 +50,9 @@ fn synthesized_letters_are_recognized_as_their_writers() {
             w.ours.votes
         );
         assert!(w.ours.share(i) > 0.2, "{}: {:?}", w.writer, w.ours.votes);
-        // The fully joined writer's words are closer than pasted glyphs (part of (a) that
-        // holds; see the ignored test for the rest).
-        if w.writer == "jhjung" {
+        // The fully joined writers' words are closer than pasted glyphs (the part of (a)
+        // that holds; see the ignored test for the rest).
+        if ["jhjung", "scoh"].contains(&w.writer.as_str()) {
             assert!(
                 w.words.ours_mean() < w.words.baseline_mean()
                     && w.words.ours_median() < w.words.baseline_median(),
@@ -66,7 +66,7 @@ fn synthesized_letters_are_recognized_as_their_writers() {
 }
 
 #[test]
-#[ignore = "fails for 8 of 10 writers (mean chamfer of ours above the pasted baseline): see the eval branch report"]
+#[ignore = "fails for 6 of 10 writers (mean chamfer of ours above the pasted baseline): see the eval branch report"]
 fn synthesized_words_are_closer_than_pasted_glyphs_for_every_writer() {
     let Some(report) = report("synthesized_words_are_closer_than_pasted_glyphs_for_every_writer")
     else {
