@@ -1,0 +1,136 @@
+//! The job journal: a small JSON file beside the G-code (`FILE.gcode.journal`) that records
+//! how far a plot got, so `autopen plot --resume` can go on after a disconnect or power
+//! loss without drawing anything twice or skipping anything.
+
+use super::DeviceError;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// The journal's format name.
+pub const FORMAT: &str = "autopen-journal";
+/// The journal's format version.
+pub const VERSION: u32 = 1;
+
+/// How far a job got. Line indices count the program's non-blank lines from 0 (as
+/// [`crate::gcode::parse::parse_program`] returns them).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Journal {
+    /// Always [`FORMAT`].
+    pub format: String,
+    /// Always [`VERSION`].
+    pub version: u32,
+    /// The G-code file name (without directories).
+    pub gcode: String,
+    /// Fingerprint of the G-code text, so a journal is never applied to another file.
+    pub fingerprint: String,
+    /// Number of program lines.
+    pub lines: usize,
+    /// Index of the last line the controller acknowledged.
+    pub acked: Option<usize>,
+    /// Index of the last line sent (the controller may have executed up to here).
+    pub sent: Option<usize>,
+    /// 1-based line number in the file of the last acknowledged line, for people.
+    pub acked_file_line: Option<usize>,
+    /// True once every line was acknowledged and motion finished.
+    pub complete: bool,
+}
+
+/// FNV-1a 64 of the text, as hex.
+pub fn fingerprint(text: &str) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in text.bytes() {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0100_0000_01b3);
+    }
+    format!("{h:016x}")
+}
+
+/// The journal path for a G-code file: `FILE.gcode.journal`.
+pub fn path_for(gcode: &Path) -> PathBuf {
+    let mut s = gcode.as_os_str().to_owned();
+    s.push(".journal");
+    PathBuf::from(s)
+}
+
+impl Journal {
+    /// A fresh journal for a program.
+    pub fn new(gcode: &Path, text: &str, lines: usize) -> Journal {
+        Journal {
+            format: FORMAT.into(),
+            version: VERSION,
+            gcode: gcode
+                .file_name()
+                .map(|n| n.to_string_lossy().to_string())
+                .unwrap_or_default(),
+            fingerprint: fingerprint(text),
+            lines,
+            acked: None,
+            sent: None,
+            acked_file_line: None,
+            complete: false,
+        }
+    }
+
+    /// Read a journal and check it belongs to `text`.
+    pub fn read(path: &Path, text: &str) -> Result<Journal, DeviceError> {
+        let err = |m: String| DeviceError::Journal {
+            path: path.to_path_buf(),
+            message: m,
+        };
+        let raw = std::fs::read_to_string(path).map_err(|e| err(e.to_string()))?;
+        let j: Journal =
+            serde_json::from_str(&raw).map_err(|e| err(format!("line {}: {e}", e.line())))?;
+        if j.format != FORMAT {
+            return Err(err(format!("not an {FORMAT} file (format {:?})", j.format)));
+        }
+        if j.version != VERSION {
+            return Err(err(format!("unsupported version {}", j.version)));
+        }
+        if j.fingerprint != fingerprint(text) {
+            return Err(err(
+                "the G-code file changed since this journal was written".into(),
+            ));
+        }
+        Ok(j)
+    }
+
+    /// Write the journal (via a temporary file, so a crash never leaves half a journal).
+    pub fn write(&self, path: &Path) -> Result<(), DeviceError> {
+        let err = |e: std::io::Error| DeviceError::Journal {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        };
+        let text = serde_json::to_string_pretty(self).map_err(|e| DeviceError::Journal {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })?;
+        let tmp = {
+            let mut s = path.as_os_str().to_owned();
+            s.push(".tmp");
+            PathBuf::from(s)
+        };
+        std::fs::write(&tmp, text).map_err(err)?;
+        std::fs::rename(&tmp, path).map_err(err)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn round_trip_and_checks() {
+        let dir = tempfile::tempdir().unwrap();
+        let g = dir.path().join("job.gcode");
+        let p = path_for(&g);
+        assert!(p.to_string_lossy().ends_with("job.gcode.journal"));
+        let mut j = Journal::new(&g, "G1 X1\n", 1);
+        j.acked = Some(0);
+        j.write(&p).unwrap();
+        assert_eq!(Journal::read(&p, "G1 X1\n").unwrap(), j);
+        let e = Journal::read(&p, "G1 X2\n").unwrap_err().to_string();
+        assert!(e.contains("changed"), "{e}");
+        std::fs::write(&p, "{\"format\": 3}").unwrap();
+        assert!(Journal::read(&p, "G1 X1\n").is_err());
+    }
+}

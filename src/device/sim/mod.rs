@@ -1,0 +1,970 @@
+//! A simulated GRBL 1.1h (or Marlin) pen plotter on a virtual clock.
+//!
+//! [`Sim`] is a state machine advanced by [`Sim::advance_to`]: bytes written by the host
+//! travel over a modelled serial wire (10 bits per byte at the baud rate plus half the
+//! round-trip latency each way) into a 128-byte receive buffer that loses bytes when full,
+//! as real GRBL's does; real-time commands (`?`, `!`, `~`, Ctrl-X) are picked off on
+//! arrival. The main loop reads lines from the buffer, answers `ok`/`error:N` once a line
+//! is planned, stalls while the 15-block planner is full, synchronises on pen (spindle)
+//! changes and dwells, and the planner executes motion with GRBL's time model. Pen-down
+//! motion is recorded and can be read back as an [`Ink`].
+//!
+//! [`SimLink`] is the host's end of the wire in virtual time (a [`crate::device::link::Link`]);
+//! [`pty`] serves a simulator on a pseudo-terminal in (scaled) real time.
+
+pub mod config;
+pub(crate) mod interp;
+pub mod planner;
+pub mod pty;
+
+pub use config::{Dialect, PenModel, SimConfig};
+pub use interp::Modal;
+
+use crate::device::grbl::{self, MachineState};
+use crate::geom::Point;
+use crate::ink::{Ink, Stroke};
+use interp::Op;
+use planner::{Planner, Step};
+use std::collections::VecDeque;
+
+/// What the simulated controller did, for reports and tests.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct SimStats {
+    /// Lines answered `ok`.
+    pub ok: u64,
+    /// Lines answered `error:N`.
+    pub errors: u64,
+    /// Alarms raised.
+    pub alarms: u64,
+    /// Bytes lost because the receive buffer was full.
+    pub dropped_bytes: u64,
+    /// Most bytes ever waiting in the receive buffer.
+    pub max_rx_fill: usize,
+    /// Pen-down distance, mm.
+    pub draw_mm: f64,
+    /// Pen-up distance, mm.
+    pub travel_mm: f64,
+    /// Times the pen went up after drawing.
+    pub pen_lifts: u64,
+    /// Seconds during which motion was executing.
+    pub motion_time: f64,
+    /// Virtual time of the last motion end, seconds.
+    pub last_motion_end: f64,
+    /// Virtual time of the first motion start, seconds.
+    pub first_motion_start: Option<f64>,
+    /// Soft resets received.
+    pub resets: u64,
+}
+
+/// One direction of the serial link: bytes with their arrival times.
+#[derive(Clone, Debug, Default)]
+struct Wire {
+    queue: VecDeque<(f64, u8)>,
+    last: f64,
+}
+
+impl Wire {
+    fn send(&mut self, now: f64, one_way: f64, byte_time: f64, data: &[u8]) {
+        for &b in data {
+            let t = (now + one_way).max(self.last) + byte_time;
+            self.last = t;
+            self.queue.push_back((t, b));
+        }
+    }
+
+    fn cut_after(&mut self, t: f64) {
+        self.queue.retain(|&(a, _)| a <= t);
+        self.last = self.last.min(t);
+    }
+}
+
+/// The simulated controller with its link.
+#[derive(Clone, Debug)]
+pub struct Sim {
+    cfg: SimConfig,
+    now: f64,
+    to_dev: Wire,
+    to_host: Wire,
+    rx: VecDeque<u8>,
+    line: Vec<u8>,
+    ops: VecDeque<Op>,
+    line_ok_pending: bool,
+    dwell_until: Option<f64>,
+    planner: Planner,
+    idle_pos: [f64; 3],
+    modal: Modal,
+    alarm: Option<u8>,
+    critical: bool,
+    homing: bool,
+    resume_pending: bool,
+    jog_cancel: bool,
+    pen_down: bool,
+    strokes: Vec<Vec<Point>>,
+    stroke_open: bool,
+    report_count: u32,
+    status_mask: u32,
+    stats: SimStats,
+    events: Vec<String>,
+}
+
+impl Sim {
+    /// A powered-up controller at virtual time 0 that has just printed its banner.
+    pub fn new(cfg: SimConfig) -> Self {
+        let planner = Planner::new(cfg.limits, cfg.planner_blocks);
+        let mut s = Sim {
+            modal: Modal::default(),
+            cfg,
+            now: 0.0,
+            to_dev: Wire::default(),
+            to_host: Wire::default(),
+            rx: VecDeque::new(),
+            line: Vec::new(),
+            ops: VecDeque::new(),
+            line_ok_pending: false,
+            dwell_until: None,
+            planner,
+            idle_pos: [0.0; 3],
+            alarm: None,
+            critical: false,
+            homing: false,
+            resume_pending: false,
+            jog_cancel: false,
+            pen_down: false,
+            strokes: Vec::new(),
+            stroke_open: false,
+            report_count: 0,
+            status_mask: 1,
+            stats: SimStats::default(),
+            events: Vec::new(),
+        };
+        if s.cfg.homing {
+            s.alarm = Some(0);
+        }
+        s.banner();
+        s
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &SimConfig {
+        &self.cfg
+    }
+
+    /// Virtual time, seconds.
+    pub fn now(&self) -> f64 {
+        self.now
+    }
+
+    /// Statistics so far.
+    pub fn stats(&self) -> &SimStats {
+        &self.stats
+    }
+
+    /// Notable events (alarms, resets, holds) with their times, for tests and reports.
+    pub fn events(&self) -> &[String] {
+        &self.events
+    }
+
+    /// The machine state as a status report would give it.
+    pub fn state(&self) -> MachineState {
+        if self.alarm.is_some() {
+            MachineState::Alarm
+        } else if self.homing {
+            MachineState::Home
+        } else if self.planner.holding() {
+            MachineState::Hold(self.planner.speed() > 1e-9)
+        } else if self.planner.front().is_some_and(|b| b.jog) {
+            MachineState::Jog
+        } else if !self.planner.is_empty() {
+            MachineState::Run
+        } else {
+            MachineState::Idle
+        }
+    }
+
+    /// Where the tool is, machine millimetres.
+    pub fn position(&self) -> [f64; 3] {
+        self.planner.position(self.idle_pos)
+    }
+
+    /// Whether the pen is down now.
+    pub fn pen_is_down(&self) -> bool {
+        self.pen_down
+    }
+
+    /// The modal G-code state.
+    pub fn modal(&self) -> &Modal {
+        &self.modal
+    }
+
+    /// Bytes waiting in the receive buffer.
+    pub fn rx_fill(&self) -> usize {
+        self.rx.len()
+    }
+
+    /// True when nothing is queued, planned, moving or in flight towards the controller.
+    pub fn is_quiet(&self) -> bool {
+        self.planner.is_empty()
+            && self.ops.is_empty()
+            && self.dwell_until.is_none()
+            && self.to_dev.queue.is_empty()
+            && self.rx.is_empty()
+    }
+
+    /// What was drawn (pen-down paths) in machine millimetres, as an `Ink`.
+    pub fn drawing(&self) -> Ink {
+        let mut ink = Ink::new();
+        ink.source = Some("autopen simulator".into());
+        ink.strokes = self
+            .strokes
+            .iter()
+            .filter(|s| s.len() >= 2)
+            .map(|s| Stroke::new(s.clone()))
+            .collect();
+        ink
+    }
+
+    // ---- the host's side of the wire ----
+
+    /// The host writes `data` now; it arrives after the latency and wire time.
+    pub fn host_write(&mut self, data: &[u8]) {
+        let one_way = self.cfg.latency / 2.0;
+        let bt = self.cfg.byte_time();
+        self.to_dev.send(self.now, one_way, bt, data);
+    }
+
+    /// Bytes that have reached the host by now.
+    pub fn host_read(&mut self) -> Vec<u8> {
+        let mut out = Vec::new();
+        while let Some(&(t, b)) = self.to_host.queue.front() {
+            if t > self.now {
+                break;
+            }
+            out.push(b);
+            self.to_host.queue.pop_front();
+        }
+        out
+    }
+
+    /// When the next byte for the host arrives, if one is on its way.
+    pub fn next_host_byte(&self) -> Option<f64> {
+        self.to_host.queue.front().map(|&(t, _)| t)
+    }
+
+    /// The cable is pulled now: bytes still on the wire are lost both ways. The controller
+    /// goes on with what it has received.
+    pub fn disconnect(&mut self) {
+        self.to_dev.cut_after(self.now);
+        self.to_host.queue.clear();
+        self.to_host.last = self.now;
+        self.events.push(format!("{:.3} disconnect", self.now));
+    }
+
+    // ---- the clock ----
+
+    /// Run the controller until virtual time `t`, or until a byte reaches the host when
+    /// `stop_on_output` (then the time of that byte). Returns the time reached.
+    pub fn advance_to(&mut self, t_end: f64, stop_on_output: bool) -> f64 {
+        loop {
+            self.deliver();
+            self.main_loop();
+            if stop_on_output && self.next_host_byte().is_some_and(|t| t <= self.now) {
+                return self.now;
+            }
+            if self.now >= t_end {
+                return self.now;
+            }
+            let mut t_next = t_end;
+            if let Some(t) = self.next_input_event() {
+                t_next = t_next.min(t);
+            }
+            if let Some(t) = self.dwell_until {
+                t_next = t_next.min(t);
+            }
+            if stop_on_output {
+                if let Some(t) = self.next_host_byte() {
+                    t_next = t_next.min(t);
+                }
+            }
+            let t_next = t_next.max(self.now);
+            self.run_motion(t_next);
+        }
+    }
+
+    /// Run until everything received has been executed and the machine is idle (or
+    /// stopped in a hold or alarm), at most `max_seconds` more.
+    pub fn run_until_quiet(&mut self, max_seconds: f64) {
+        let end = self.now + max_seconds;
+        while self.now < end {
+            let stuck = self.planner.holding() || self.critical || self.alarm.is_some();
+            if self.is_quiet() || (stuck && self.to_dev.queue.is_empty()) {
+                break;
+            }
+            let step = (self.now + 1.0).min(end);
+            self.advance_to(step, false);
+        }
+    }
+
+    /// Advance motion up to `t`, handling block ends and hold stops on the way.
+    fn run_motion(&mut self, t: f64) {
+        while self.now < t {
+            let was_moving = !self.planner.is_empty();
+            match self.planner.step(t - self.now) {
+                Step::Idle => {
+                    self.now = t;
+                }
+                Step::Moved(dt) => {
+                    self.mark_motion(dt);
+                    self.now += dt;
+                }
+                Step::Stopped(dt) => {
+                    self.mark_motion(dt);
+                    self.now += dt;
+                    self.on_hold_stopped();
+                }
+                Step::Finished(dt, b) => {
+                    self.mark_motion(dt);
+                    self.now += dt;
+                    self.idle_pos = b.target;
+                    self.record_segment(b.start, b.target, b.draw);
+                    if self.planner.is_empty() {
+                        self.stats.last_motion_end = self.now;
+                        if self.planner.holding() {
+                            self.on_hold_stopped();
+                        }
+                    }
+                    // a planned line may now fit: let the main loop run before more time passes
+                    if was_moving {
+                        return;
+                    }
+                }
+            }
+        }
+    }
+
+    fn mark_motion(&mut self, dt: f64) {
+        if dt > 0.0 {
+            if self.stats.first_motion_start.is_none() {
+                self.stats.first_motion_start = Some(self.now);
+            }
+            self.stats.motion_time += dt;
+        }
+    }
+
+    fn record_segment(&mut self, from: [f64; 3], to: [f64; 3], draw: bool) {
+        let d = ((to[0] - from[0]).powi(2) + (to[1] - from[1]).powi(2)).sqrt();
+        let draw = draw && self.pen_draws_at(from) && self.pen_draws_at(to);
+        if draw {
+            self.stats.draw_mm += d;
+            let a = Point::new(from[0], from[1]);
+            let b = Point::new(to[0], to[1]);
+            let cont = self.stroke_open
+                && self
+                    .strokes
+                    .last()
+                    .and_then(|s| s.last())
+                    .is_some_and(|p| p.dist(a) < 1e-6);
+            if !cont {
+                self.strokes.push(vec![a]);
+                self.stroke_open = true;
+            }
+            if let Some(s) = self.strokes.last_mut() {
+                s.push(b);
+            }
+        } else {
+            self.stats.travel_mm += d;
+        }
+        if let PenModel::ZBelow(_) = self.cfg.pen {
+            let down = self.pen_draws_at(to);
+            self.set_pen(down);
+        }
+    }
+
+    fn pen_draws_at(&self, p: [f64; 3]) -> bool {
+        match self.cfg.pen {
+            PenModel::ZBelow(z) => p[2] <= z + 1e-9,
+            _ => self.pen_down,
+        }
+    }
+
+    fn set_pen(&mut self, down: bool) {
+        if self.pen_down && !down {
+            self.stats.pen_lifts += 1;
+        }
+        if !down {
+            self.stroke_open = false;
+        }
+        self.pen_down = down;
+    }
+
+    // ---- input ----
+
+    fn next_input_event(&self) -> Option<f64> {
+        // ordinary bytes only matter when they complete a line the main loop can take;
+        // real-time bytes always matter
+        let blocked = self.main_blocked();
+        for &(t, b) in &self.to_dev.queue {
+            let rt = is_realtime(b, self.cfg.dialect);
+            if rt || (!blocked && (b == b'\n' || b == b'\r')) {
+                return Some(t);
+            }
+            if !blocked && self.rx.len() + 1 >= self.cfg.rx_buffer {
+                return Some(t);
+            }
+        }
+        None
+    }
+
+    fn main_blocked(&self) -> bool {
+        !self.ops.is_empty() || self.critical
+    }
+
+    fn deliver(&mut self) {
+        while let Some(&(t, b)) = self.to_dev.queue.front() {
+            if t > self.now {
+                break;
+            }
+            self.to_dev.queue.pop_front();
+            self.isr(b);
+            if !self.main_blocked() {
+                self.main_loop();
+            }
+        }
+    }
+
+    /// The serial receive interrupt: real-time commands act at once, other bytes go into
+    /// the buffer or are lost when it is full.
+    fn isr(&mut self, b: u8) {
+        if is_realtime(b, self.cfg.dialect) {
+            match b {
+                grbl::STATUS_QUERY => self.status_report(),
+                grbl::FEED_HOLD => self.feed_hold(),
+                grbl::CYCLE_START => self.cycle_start(),
+                grbl::SOFT_RESET => self.soft_reset(),
+                grbl::JOG_CANCEL => {
+                    if self.state() == MachineState::Jog {
+                        self.jog_cancel = true;
+                        self.planner.start_hold();
+                    }
+                }
+                _ => {}
+            }
+            return;
+        }
+        if self.rx.len() + 1 >= self.cfg.rx_buffer {
+            self.stats.dropped_bytes += 1;
+            return;
+        }
+        self.rx.push_back(b);
+        self.stats.max_rx_fill = self.stats.max_rx_fill.max(self.rx.len());
+    }
+
+    fn emit(&mut self, text: &str) {
+        let one_way = self.cfg.latency / 2.0;
+        let bt = self.cfg.byte_time();
+        self.to_host.send(self.now, one_way, bt, text.as_bytes());
+    }
+
+    fn banner(&mut self) {
+        match self.cfg.dialect {
+            Dialect::Grbl => {
+                self.emit("\r\nGrbl 1.1h ['$' for help]\r\n");
+                if self.alarm.is_some() {
+                    self.emit("[MSG:'$H'|'$X' to unlock]\r\n");
+                }
+            }
+            Dialect::Marlin => self.emit("start\r\n"),
+        }
+    }
+
+    fn raise_alarm(&mut self, code: u8) {
+        self.alarm = Some(code);
+        self.stats.alarms += 1;
+        self.events.push(format!("{:.3} ALARM:{code}", self.now));
+        self.emit(&format!("ALARM:{code}\r\n"));
+    }
+
+    fn feed_hold(&mut self) {
+        match self.state() {
+            MachineState::Run => {
+                self.planner.start_hold();
+                self.events.push(format!("{:.3} hold", self.now));
+            }
+            MachineState::Jog => {
+                self.jog_cancel = true;
+                self.planner.start_hold();
+            }
+            _ => {}
+        }
+    }
+
+    fn cycle_start(&mut self) {
+        if self.planner.holding() {
+            if self.planner.speed() > 1e-9 {
+                self.resume_pending = true;
+            } else {
+                self.planner.resume();
+                self.events.push(format!("{:.3} resume", self.now));
+            }
+        }
+    }
+
+    fn on_hold_stopped(&mut self) {
+        if self.jog_cancel {
+            self.jog_cancel = false;
+            self.idle_pos = self.planner.clear(self.idle_pos);
+            self.modal.set_position(self.idle_pos);
+            return;
+        }
+        if self.resume_pending {
+            self.resume_pending = false;
+            self.planner.resume();
+        }
+    }
+
+    fn soft_reset(&mut self) {
+        self.stats.resets += 1;
+        let moving = matches!(
+            self.state(),
+            MachineState::Run | MachineState::Jog | MachineState::Home | MachineState::Hold(true)
+        );
+        // the partial block up to here was drawn
+        if let Some(b) = self.planner.front().cloned() {
+            let here = self.planner.position(self.idle_pos);
+            self.record_segment(b.start, here, b.draw);
+        }
+        self.idle_pos = self.planner.clear(self.idle_pos);
+        self.events.push(format!("{:.3} reset", self.now));
+        if moving {
+            self.raise_alarm(3);
+        }
+        self.rx.clear();
+        self.line.clear();
+        self.ops.clear();
+        self.line_ok_pending = false;
+        self.dwell_until = None;
+        self.homing = false;
+        self.critical = false;
+        self.resume_pending = false;
+        self.jog_cancel = false;
+        self.modal.reset(self.idle_pos);
+        self.set_pen(false);
+        self.banner();
+    }
+
+    fn status_report(&mut self) {
+        if self.cfg.dialect == Dialect::Marlin {
+            return;
+        }
+        let p = self.position();
+        let mut s = format!(
+            "<{}|MPos:{:.3},{:.3},{:.3}",
+            self.state().as_grbl(),
+            p[0],
+            p[1],
+            p[2]
+        );
+        if self.status_mask & 2 != 0 {
+            let free_blocks = self.cfg.planner_blocks.saturating_sub(self.planner.len());
+            let free_rx = self.cfg.rx_buffer.saturating_sub(1 + self.rx.len());
+            s.push_str(&format!("|Bf:{free_blocks},{free_rx}"));
+        }
+        s.push_str(&format!(
+            "|FS:{:.0},{:.0}",
+            self.planner.speed() * 60.0,
+            self.modal.spindle_speed()
+        ));
+        if self.report_count % 10 == 0 {
+            let o = self.modal.work_offset();
+            s.push_str(&format!("|WCO:{:.3},{:.3},{:.3}", o[0], o[1], o[2]));
+        } else if self.report_count % 10 == 1 {
+            s.push_str("|Ov:100,100,100");
+        }
+        self.report_count = self.report_count.wrapping_add(1);
+        s.push_str(">\r\n");
+        self.emit(&s);
+    }
+
+    // ---- the main loop ----
+
+    fn main_loop(&mut self) {
+        loop {
+            if self.critical {
+                return;
+            }
+            if !self.ops.is_empty() {
+                if !self.run_ops() {
+                    return;
+                }
+                continue;
+            }
+            if self.line_ok_pending {
+                self.line_ok_pending = false;
+                self.respond_ok();
+            }
+            let Some(b) = self.rx.pop_front() else {
+                return;
+            };
+            if b == b'\n' || b == b'\r' {
+                let raw = std::mem::take(&mut self.line);
+                self.execute_line(&raw);
+            } else if self.line.len() < 4 * self.cfg.line_buffer.max(1) + 256 {
+                self.line.push(b);
+            } else {
+                // keep the overflow visible without growing without bound
+                self.line.truncate(4 * self.cfg.line_buffer.max(1) + 256);
+            }
+        }
+    }
+
+    fn respond_ok(&mut self) {
+        self.stats.ok += 1;
+        self.emit("ok\r\n");
+    }
+
+    fn respond_error(&mut self, code: u8) {
+        self.stats.errors += 1;
+        match self.cfg.dialect {
+            Dialect::Grbl => self.emit(&format!("error:{code}\r\n")),
+            Dialect::Marlin => {
+                self.emit(&format!("echo:{}\r\nok\r\n", grbl::error_message(code)));
+            }
+        }
+    }
+
+    fn execute_line(&mut self, raw: &[u8]) {
+        let text = String::from_utf8_lossy(raw).to_string();
+        let norm = match crate::gcode::parse::normalize(&text) {
+            Ok(n) => n,
+            Err(_) => text.trim().to_string(),
+        };
+        if norm.len() >= self.cfg.line_buffer {
+            return self.respond_error(11);
+        }
+        if norm.is_empty() {
+            return self.respond_ok();
+        }
+        let result = if self.cfg.dialect == Dialect::Grbl && norm.starts_with('$') {
+            self.system_command(&norm)
+        } else if self.alarm.is_some() || self.state() == MachineState::Jog {
+            Err(9)
+        } else {
+            // GRBL applies a line's modal changes only when the whole line is valid
+            let pos = self.modal.position();
+            let mut m = self.modal.clone();
+            let r = interp::gcode_line(&mut m, &self.cfg, &norm, pos);
+            if r.is_ok() {
+                self.modal = m;
+            }
+            r
+        };
+        match result {
+            Ok(ops) => {
+                self.ops = ops.into();
+                self.line_ok_pending = true;
+            }
+            Err(code) => self.respond_error(code),
+        }
+    }
+
+    /// Execute queued operations of the current line; false when blocked.
+    fn run_ops(&mut self) -> bool {
+        while let Some(op) = self.ops.front().cloned() {
+            match op {
+                Op::Plan {
+                    target,
+                    feed,
+                    draw,
+                    jog,
+                } => {
+                    if self.planner.is_full() {
+                        return false;
+                    }
+                    let from = self.modal.planned_end();
+                    if !self.planner.push(from, target, feed, draw, jog) && self.planner.is_empty()
+                    {
+                        self.idle_pos = target;
+                    }
+                    self.modal.set_planned_end(target);
+                }
+                Op::Sync => {
+                    if !self.planner.is_empty() || self.planner.holding() {
+                        return false;
+                    }
+                }
+                Op::Dwell(secs) => match self.dwell_until {
+                    None => {
+                        self.dwell_until = Some(self.now + secs);
+                        return false;
+                    }
+                    Some(t) if t > self.now + 1e-12 => return false,
+                    Some(_) => self.dwell_until = None,
+                },
+                Op::Pen(down) => self.set_pen(down),
+                Op::Output(s) => self.emit(&s),
+                Op::SoftLimit => {
+                    // GRBL: controlled stop, alarm, and wait for a reset
+                    self.idle_pos = self.planner.clear(self.idle_pos);
+                    self.modal.set_position(self.idle_pos);
+                    self.ops.clear();
+                    self.line_ok_pending = false;
+                    self.raise_alarm(2);
+                    self.emit("[MSG:Reset to continue]\r\n");
+                    self.critical = true;
+                    return false;
+                }
+                Op::HomeStart => self.homing = true,
+                Op::HomeDone => {
+                    self.homing = false;
+                    self.alarm = None;
+                }
+                Op::SetStatusMask(m) => self.status_mask = m,
+            }
+            self.ops.pop_front();
+        }
+        true
+    }
+
+    fn system_command(&mut self, cmd: &str) -> Result<Vec<Op>, u8> {
+        let state = self.state();
+        let idle_or_alarm = matches!(state, MachineState::Idle | MachineState::Alarm);
+        match cmd {
+            "$" => Ok(vec![Op::Output(
+                "[HLP:$$ $# $G $I $N $x=val $Nx=line $J=line $SLP $C $X $H ~ ! ? ctrl-x]\r\n"
+                    .into(),
+            )]),
+            "$$" => {
+                if !idle_or_alarm {
+                    return Err(8);
+                }
+                Ok(vec![Op::Output(self.settings_text())])
+            }
+            "$G" => Ok(vec![Op::Output(format!(
+                "[GC:{}]\r\n",
+                self.modal.gc_text()
+            ))]),
+            "$I" => Ok(vec![Op::Output(
+                "[VER:1.1h.20190830:autopen simulator]\r\n[OPT:V,15,128]\r\n".into(),
+            )]),
+            "$#" => {
+                let o = self.modal.wcs();
+                let g = self.modal.g92();
+                Ok(vec![Op::Output(format!(
+                    "[G54:{:.3},{:.3},{:.3}]\r\n[G92:{:.3},{:.3},{:.3}]\r\n[TLO:0.000]\r\n[PRB:0.000,0.000,0.000:0]\r\n",
+                    o[0], o[1], o[2], g[0], g[1], g[2]
+                ))])
+            }
+            "$X" => {
+                if self.alarm.is_some() {
+                    self.alarm = None;
+                    Ok(vec![Op::Output("[MSG:Caution: Unlocked]\r\n".into())])
+                } else {
+                    Ok(vec![])
+                }
+            }
+            "$H" => {
+                if !self.cfg.homing {
+                    return Err(5);
+                }
+                if !idle_or_alarm {
+                    return Err(8);
+                }
+                let here = self.position();
+                self.modal.set_position(here);
+                let home = [self.cfg.travel_min[0], self.cfg.travel_min[1], here[2]];
+                Ok(vec![
+                    Op::HomeStart,
+                    Op::Plan {
+                        target: home,
+                        feed: Some(self.cfg.limits.max_rate[0].min(2000.0)),
+                        draw: false,
+                        jog: false,
+                    },
+                    Op::Sync,
+                    Op::HomeDone,
+                ])
+            }
+            _ => {
+                if let Some(jog) = cmd.strip_prefix("$J=") {
+                    if !matches!(state, MachineState::Idle | MachineState::Jog) {
+                        return Err(8);
+                    }
+                    return interp::jog_line(&mut self.modal, &self.cfg, jog);
+                }
+                if let Some((n, v)) = cmd[1..].split_once('=') {
+                    if !idle_or_alarm {
+                        return Err(8);
+                    }
+                    let n: u32 = n.parse().map_err(|_| 3u8)?;
+                    let v: f64 = v.parse().map_err(|_| 2u8)?;
+                    return self.set_setting(n, v);
+                }
+                Err(3)
+            }
+        }
+    }
+
+    fn set_setting(&mut self, n: u32, v: f64) -> Result<Vec<Op>, u8> {
+        if v < 0.0 {
+            return Err(4);
+        }
+        let l = &mut self.cfg.limits;
+        match n {
+            10 => return Ok(vec![Op::SetStatusMask(v as u32)]),
+            11 => l.junction_deviation = v,
+            12 => self.cfg.arc_tolerance = v,
+            20 => self.cfg.soft_limits = v != 0.0,
+            22 => self.cfg.homing = v != 0.0,
+            110..=112 => l.max_rate[(n - 110) as usize] = v,
+            120..=122 => l.accel[(n - 120) as usize] = v,
+            130..=132 => {
+                let i = (n - 130) as usize;
+                self.cfg.travel_max[i] = self.cfg.travel_min[i] + v;
+            }
+            0..=6 | 13 | 21 | 23..=27 | 30..=32 | 100..=102 => {}
+            _ => return Err(3),
+        }
+        self.planner.limits = self.cfg.limits;
+        Ok(vec![])
+    }
+
+    fn settings_text(&self) -> String {
+        let l = &self.cfg.limits;
+        let t = |i: usize| self.cfg.travel_max[i] - self.cfg.travel_min[i];
+        let rows: Vec<(u32, String)> = vec![
+            (0, "10".into()),
+            (1, "25".into()),
+            (2, "0".into()),
+            (3, "0".into()),
+            (4, "0".into()),
+            (5, "0".into()),
+            (6, "0".into()),
+            (10, self.status_mask.to_string()),
+            (11, format!("{:.3}", l.junction_deviation)),
+            (12, format!("{:.3}", self.cfg.arc_tolerance)),
+            (13, "0".into()),
+            (20, u8::from(self.cfg.soft_limits).to_string()),
+            (21, "0".into()),
+            (22, u8::from(self.cfg.homing).to_string()),
+            (23, "0".into()),
+            (24, "25.000".into()),
+            (25, "500.000".into()),
+            (26, "250".into()),
+            (27, "1.000".into()),
+            (30, "1000".into()),
+            (31, "0".into()),
+            (32, "0".into()),
+            (100, "80.000".into()),
+            (101, "80.000".into()),
+            (102, "80.000".into()),
+            (110, format!("{:.3}", l.max_rate[0])),
+            (111, format!("{:.3}", l.max_rate[1])),
+            (112, format!("{:.3}", l.max_rate[2])),
+            (120, format!("{:.3}", l.accel[0])),
+            (121, format!("{:.3}", l.accel[1])),
+            (122, format!("{:.3}", l.accel[2])),
+            (130, format!("{:.3}", t(0))),
+            (131, format!("{:.3}", t(1))),
+            (132, format!("{:.3}", t(2))),
+        ];
+        rows.iter().map(|(n, v)| format!("${n}={v}\r\n")).collect()
+    }
+}
+
+fn is_realtime(b: u8, dialect: Dialect) -> bool {
+    dialect == Dialect::Grbl
+        && matches!(
+            b,
+            grbl::STATUS_QUERY
+                | grbl::FEED_HOLD
+                | grbl::CYCLE_START
+                | grbl::SOFT_RESET
+                | grbl::JOG_CANCEL
+        )
+}
+
+/// The host's end of a simulator's wire, in virtual time: a [`crate::device::link::Link`]
+/// whose reads advance the simulator's clock. Dropping it leaves the simulator as it is
+/// (so a test can "reconnect" with a new link).
+pub struct SimLink<'a> {
+    sim: &'a mut Sim,
+    disconnect_at: Option<f64>,
+    cut: bool,
+    pending: VecDeque<u8>,
+}
+
+impl<'a> SimLink<'a> {
+    /// Connect to `sim`.
+    pub fn new(sim: &'a mut Sim) -> Self {
+        SimLink {
+            sim,
+            disconnect_at: None,
+            cut: false,
+            pending: VecDeque::new(),
+        }
+    }
+
+    /// Pull the cable at virtual time `t` (reads and writes fail from then on).
+    pub fn disconnect_at(mut self, t: f64) -> Self {
+        self.disconnect_at = Some(t);
+        self
+    }
+
+    /// The simulator behind the link.
+    pub fn sim(&mut self) -> &mut Sim {
+        self.sim
+    }
+
+    fn check_cable(&mut self) -> Result<(), crate::device::DeviceError> {
+        if let Some(t) = self.disconnect_at {
+            if self.sim.now() >= t {
+                if !self.cut {
+                    self.cut = true;
+                    self.sim.disconnect();
+                }
+                return Err(crate::device::DeviceError::Disconnected("simulator".into()));
+            }
+        }
+        Ok(())
+    }
+}
+
+impl crate::device::link::Link for SimLink<'_> {
+    fn write(&mut self, data: &[u8]) -> Result<(), crate::device::DeviceError> {
+        self.check_cable()?;
+        self.sim.host_write(data);
+        Ok(())
+    }
+
+    fn read(
+        &mut self,
+        buf: &mut [u8],
+        timeout: std::time::Duration,
+    ) -> Result<usize, crate::device::DeviceError> {
+        self.check_cable()?;
+        if self.pending.is_empty() {
+            let mut end = self.sim.now() + timeout.as_secs_f64();
+            if let Some(t) = self.disconnect_at {
+                end = end.min(t);
+            }
+            self.sim.advance_to(end, true);
+            self.pending.extend(self.sim.host_read());
+            if self.pending.is_empty() {
+                self.check_cable()?;
+                return Ok(0);
+            }
+        }
+        let n = buf.len().min(self.pending.len());
+        for (i, b) in self.pending.drain(..n).enumerate() {
+            buf[i] = b;
+        }
+        Ok(n)
+    }
+
+    fn now(&self) -> f64 {
+        self.sim.now()
+    }
+
+    fn name(&self) -> String {
+        "simulator".into()
+    }
+}

@@ -1,0 +1,229 @@
+//! A small G-code line parser in the manner of GRBL: whitespace is dropped, letters are
+//! upper-cased, `( … )` and `; …` comments are removed, and the rest must be a sequence of
+//! words, a letter followed by a number. `$` lines (GRBL system commands) are kept whole.
+//!
+//! The parser knows no semantics (modal groups, repeated words): the simulator and checks
+//! apply those on top of the words, each with their own error codes.
+
+use std::fmt;
+
+/// One word: a letter and its number, e.g. `G1`, `X12.5`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Word {
+    /// The upper-case letter.
+    pub letter: char,
+    /// The number after it.
+    pub value: f64,
+}
+
+impl Word {
+    /// The value as a G/M code number times ten (`G38.2` → 382, `G1` → 10), so that
+    /// codes with a decimal part can be matched exactly; `None` when it has more than one
+    /// decimal or is negative.
+    pub fn code10(&self) -> Option<u32> {
+        let v = self.value * 10.0;
+        let r = v.round();
+        ((v - r).abs() < 1e-6 && r >= 0.0).then_some(r as u32)
+    }
+}
+
+impl fmt::Display for Word {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}{}", self.letter, self.value)
+    }
+}
+
+/// A parsed line.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct Line {
+    /// The words in order.
+    pub words: Vec<Word>,
+    /// A `$` system command (`$X`, `$H`, `$J=G91X1F100`, `$$`), upper-cased without
+    /// whitespace, when the line is one.
+    pub system: Option<String>,
+}
+
+impl Line {
+    /// True when the line has no words and no system command (blank or only comments).
+    pub fn is_empty(&self) -> bool {
+        self.words.is_empty() && self.system.is_none()
+    }
+
+    /// The first word with this letter.
+    pub fn get(&self, letter: char) -> Option<f64> {
+        self.words
+            .iter()
+            .find(|w| w.letter == letter)
+            .map(|w| w.value)
+    }
+
+    /// True when some word is the code `letter` `code10 / 10` (e.g. `has('G', 10)` for G1).
+    pub fn has(&self, letter: char, code10: u32) -> bool {
+        self.words
+            .iter()
+            .any(|w| w.letter == letter && w.code10() == Some(code10))
+    }
+}
+
+/// Why a line could not be parsed; each maps to GRBL's error number.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum LineError {
+    /// A character that is not a word letter where a letter was expected (GRBL error 1).
+    #[error("expected a command letter, found {0:?}")]
+    ExpectedLetter(char),
+    /// A letter without a valid number after it (GRBL error 2).
+    #[error("bad or missing number after {0}")]
+    BadNumber(char),
+    /// An unclosed `(` comment (GRBL accepts it silently; checks may flag it).
+    #[error("unclosed ( comment")]
+    UnclosedComment,
+}
+
+impl LineError {
+    /// The GRBL 1.1 error number for this error.
+    pub fn grbl_code(&self) -> u8 {
+        match self {
+            LineError::ExpectedLetter(_) => 1,
+            LineError::BadNumber(_) => 2,
+            LineError::UnclosedComment => 1,
+        }
+    }
+}
+
+/// Strip comments and whitespace and upper-case the rest, as GRBL's line reader does.
+pub fn normalize(text: &str) -> Result<String, LineError> {
+    let mut out = String::with_capacity(text.len());
+    let mut in_paren = false;
+    for c in text.chars() {
+        if in_paren {
+            if c == ')' {
+                in_paren = false;
+            }
+            continue;
+        }
+        match c {
+            '(' => in_paren = true,
+            ';' => break,
+            c if c.is_whitespace() => {}
+            c => out.push(c.to_ascii_uppercase()),
+        }
+    }
+    if in_paren {
+        return Err(LineError::UnclosedComment);
+    }
+    Ok(out)
+}
+
+/// Parse one line of G-code (without its line ending).
+pub fn parse_line(text: &str) -> Result<Line, LineError> {
+    let norm = normalize(text)?;
+    if norm.starts_with('$') {
+        return Ok(Line {
+            words: Vec::new(),
+            system: Some(norm),
+        });
+    }
+    let bytes = norm.as_bytes();
+    let mut words = Vec::new();
+    let mut i = 0;
+    while i < bytes.len() {
+        let c = bytes[i] as char;
+        if !c.is_ascii_uppercase() {
+            return Err(LineError::ExpectedLetter(c));
+        }
+        i += 1;
+        let start = i;
+        if i < bytes.len() && (bytes[i] == b'-' || bytes[i] == b'+') {
+            i += 1;
+        }
+        let mut digits = 0;
+        let mut dots = 0;
+        while i < bytes.len() && (bytes[i].is_ascii_digit() || bytes[i] == b'.') {
+            if bytes[i] == b'.' {
+                dots += 1;
+            } else {
+                digits += 1;
+            }
+            i += 1;
+        }
+        if digits == 0 || dots > 1 {
+            return Err(LineError::BadNumber(c));
+        }
+        let value: f64 = norm[start..i]
+            .parse()
+            .map_err(|_| LineError::BadNumber(c))?;
+        words.push(Word { letter: c, value });
+    }
+    Ok(Line {
+        words,
+        system: None,
+    })
+}
+
+/// A line of a G-code program with its 1-based line number in the file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ProgramLine {
+    /// 1-based line number in the source file.
+    pub number: usize,
+    /// The text as it is sent to the controller (comments and whitespace removed).
+    pub text: String,
+    /// The parsed words.
+    pub parsed: Line,
+}
+
+/// Parse a whole program, dropping blank and comment-only lines; the first bad line gives
+/// an error naming `file` and its line.
+pub fn parse_program(text: &str, file: &std::path::Path) -> crate::Result<Vec<ProgramLine>> {
+    let mut out = Vec::new();
+    for (i, raw) in text.lines().enumerate() {
+        let parsed =
+            parse_line(raw).map_err(|e| crate::Error::parse(file, i + 1, e.to_string()))?;
+        if parsed.is_empty() {
+            continue;
+        }
+        let text = normalize(raw).map_err(|e| crate::Error::parse(file, i + 1, e.to_string()))?;
+        out.push(ProgramLine {
+            number: i + 1,
+            text,
+            parsed,
+        });
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn words_comments_and_case() {
+        let l = parse_line("g1 x1.5 (move) Y-2 ; rest").unwrap();
+        assert_eq!(l.words.len(), 3);
+        assert_eq!(l.words[0].letter, 'G');
+        assert_eq!(l.words[0].code10(), Some(10));
+        assert_eq!(l.get('Y'), Some(-2.0));
+        assert!(l.has('G', 10));
+        assert_eq!(parse_line("G38.2").unwrap().words[0].code10(), Some(382));
+    }
+
+    #[test]
+    fn errors_map_to_grbl_codes() {
+        assert_eq!(parse_line("G1 X").unwrap_err().grbl_code(), 2);
+        assert_eq!(parse_line("G1 X1..2").unwrap_err().grbl_code(), 2);
+        assert_eq!(parse_line("*G1").unwrap_err().grbl_code(), 1);
+        assert_eq!(parse_line("G1 #1").unwrap_err().grbl_code(), 1);
+    }
+
+    #[test]
+    fn system_lines_and_blank() {
+        let l = parse_line("$j = g91 x1 f100").unwrap();
+        assert_eq!(l.system.as_deref(), Some("$J=G91X1F100"));
+        assert!(parse_line("  (only a comment) ").unwrap().is_empty());
+    }
+
+    #[test]
+    fn program_errors_name_the_line() {
+        let e = parse_program("G21\n\nG1 X1 Yq\n", std::path::Path::new("a.gcode")).unwrap_err();
+        assert_eq!(e.to_string(), "a.gcode:3: bad or missing number after Y");
+    }
+}
