@@ -190,15 +190,15 @@ pub fn parse_response(line: &str) -> Response {
     if l == "ok" {
         return Response::Ok;
     }
-    if let Some(n) = l.strip_prefix("error:") {
-        if let Ok(n) = n.trim().parse() {
-            return Response::Error(n);
-        }
+    if let Some(n) = l.strip_prefix("error:")
+        && let Ok(n) = n.trim().parse()
+    {
+        return Response::Error(n);
     }
-    if let Some(n) = l.strip_prefix("ALARM:") {
-        if let Ok(n) = n.trim().parse() {
-            return Response::Alarm(n);
-        }
+    if let Some(n) = l.strip_prefix("ALARM:")
+        && let Ok(n) = n.trim().parse()
+    {
+        return Response::Alarm(n);
     }
     if let Some(body) = l.strip_prefix('<').and_then(|s| s.strip_suffix('>')) {
         return Response::Status(parse_status(body));
@@ -213,12 +213,11 @@ pub fn parse_response(line: &str) -> Response {
         let version = rest.split_whitespace().next().unwrap_or("").to_string();
         return Response::Banner(version);
     }
-    if let Some(rest) = l.strip_prefix('$') {
-        if let Some((n, v)) = rest.split_once('=') {
-            if let Ok(n) = n.parse() {
-                return Response::Setting(n, v.to_string());
-            }
-        }
+    if let Some(rest) = l.strip_prefix('$')
+        && let Some((n, v)) = rest.split_once('=')
+        && let Ok(n) = n.parse()
+    {
+        return Response::Setting(n, v.to_string());
     }
     if l == "start" {
         return Response::MarlinStart;

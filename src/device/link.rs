@@ -75,7 +75,7 @@ impl LineReader {
         let mut buf = [0u8; 256];
         loop {
             let left = end - link.now();
-            if left <= 0.0 {
+            if left <= 1e-6 {
                 return Ok(None);
             }
             let n = link.read(&mut buf, Duration::from_secs_f64(left))?;

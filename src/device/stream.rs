@@ -624,8 +624,8 @@ pub fn stream(
             }
             Response::Status(s) => {
                 if let Some(st) = s.state {
-                    holding = matches!(st, MachineState::Hold(_))
-                        || (holding && st == MachineState::Run && false);
+                    // the controller's word counts: a hold in Idle is ignored by GRBL
+                    holding = matches!(st, MachineState::Hold(_));
                 }
                 report.last_status = Some(s);
             }

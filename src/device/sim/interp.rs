@@ -297,14 +297,14 @@ pub(crate) fn gcode_line(
             }
         }
     }
-    if let Some(s) = line.get('S') {
-        if !line.has('M', 2800) {
-            if s < 0.0 {
-                return Err(4);
-            }
-            spindle_changed |= (s - m.s).abs() > 1e-9 && m.spindle_on;
-            m.s = s;
+    if let Some(s) = line.get('S')
+        && !line.has('M', 2800)
+    {
+        if s < 0.0 {
+            return Err(4);
         }
+        spindle_changed |= (s - m.s).abs() > 1e-9 && m.spindle_on;
+        m.s = s;
     }
     let now_down = m.pen_down(cfg);
     if spindle_changed || now_down != was_down {

@@ -280,10 +280,8 @@ impl Sim {
             if let Some(t) = self.dwell_until {
                 t_next = t_next.min(t);
             }
-            if stop_on_output {
-                if let Some(t) = self.next_host_byte() {
-                    t_next = t_next.min(t);
-                }
+            if stop_on_output && let Some(t) = self.next_host_byte() {
+                t_next = t_next.min(t);
             }
             let t_next = t_next.max(self.now);
             self.run_motion(t_next);
@@ -440,11 +438,9 @@ impl Sim {
                 grbl::FEED_HOLD => self.feed_hold(),
                 grbl::CYCLE_START => self.cycle_start(),
                 grbl::SOFT_RESET => self.soft_reset(),
-                grbl::JOG_CANCEL => {
-                    if self.state() == MachineState::Jog {
-                        self.jog_cancel = true;
-                        self.planner.start_hold();
-                    }
+                grbl::JOG_CANCEL if self.state() == MachineState::Jog => {
+                    self.jog_cancel = true;
+                    self.planner.start_hold();
                 }
                 _ => {}
             }
@@ -573,7 +569,7 @@ impl Sim {
             self.planner.speed() * 60.0,
             self.modal.spindle_speed()
         ));
-        if self.report_count % 10 == 0 {
+        if self.report_count.is_multiple_of(10) {
             let o = self.modal.work_offset();
             s.push_str(&format!("|WCO:{:.3},{:.3},{:.3}", o[0], o[1], o[2]));
         } else if self.report_count % 10 == 1 {
@@ -915,14 +911,14 @@ impl<'a> SimLink<'a> {
     }
 
     fn check_cable(&mut self) -> Result<(), crate::device::DeviceError> {
-        if let Some(t) = self.disconnect_at {
-            if self.sim.now() >= t {
-                if !self.cut {
-                    self.cut = true;
-                    self.sim.disconnect();
-                }
-                return Err(crate::device::DeviceError::Disconnected("simulator".into()));
+        if let Some(t) = self.disconnect_at
+            && self.sim.now() >= t
+        {
+            if !self.cut {
+                self.cut = true;
+                self.sim.disconnect();
             }
+            return Err(crate::device::DeviceError::Disconnected("simulator".into()));
         }
         Ok(())
     }
@@ -942,7 +938,7 @@ impl crate::device::link::Link for SimLink<'_> {
     ) -> Result<usize, crate::device::DeviceError> {
         self.check_cable()?;
         if self.pending.is_empty() {
-            let mut end = self.sim.now() + timeout.as_secs_f64();
+            let mut end = self.sim.now() + timeout.as_secs_f64().max(1e-6);
             if let Some(t) = self.disconnect_at {
                 end = end.min(t);
             }
