@@ -6,6 +6,7 @@ pub mod grbl;
 pub mod journal;
 pub mod link;
 pub mod port;
+pub mod profile;
 pub mod sim;
 pub mod stream;
 

@@ -15,13 +15,14 @@ pub enum Dialect {
 /// How the simulator decides that the pen touches the paper.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum PenModel {
-    /// Servo on the spindle PWM: down while the spindle is on (`M3`/`M4`) with `S` in
-    /// `[min_s, max_s]`; `M5` (or an `S` outside) is up.
+    /// Servo on the spindle PWM: down while the spindle is on (`M3`/`M4`) with an `S`
+    /// nearer `down_s` than `up_s` (any `S` > 0 when there is no `up_s`, i.e. the pen is
+    /// lifted by `M5`); `M5` is always up.
     Spindle {
-        /// Smallest S that means down.
-        min_s: f64,
-        /// Largest S that means down.
-        max_s: f64,
+        /// The S of the pen-down command.
+        down_s: f64,
+        /// The S of a pen-up `M3 S…` command, when the pen is lifted that way.
+        up_s: Option<f64>,
     },
     /// Pen on the Z axis: down while Z ≤ this height (mm).
     ZBelow(f64),
@@ -37,8 +38,8 @@ pub enum PenModel {
 impl Default for PenModel {
     fn default() -> Self {
         PenModel::Spindle {
-            min_s: 1.0,
-            max_s: f64::INFINITY,
+            down_s: 1000.0,
+            up_s: None,
         }
     }
 }

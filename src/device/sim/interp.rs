@@ -143,8 +143,12 @@ impl Modal {
 
     fn pen_down(&self, cfg: &SimConfig) -> bool {
         match cfg.pen {
-            PenModel::Spindle { min_s, max_s } => {
-                self.spindle_on && self.s >= min_s && self.s <= max_s
+            PenModel::Spindle { down_s, up_s } => {
+                self.spindle_on
+                    && match up_s {
+                        Some(up) => (self.s - down_s).abs() < (self.s - up).abs(),
+                        None => self.s > 0.0,
+                    }
             }
             PenModel::ZBelow(_) => true,
             PenModel::Servo { down, up } => self
@@ -335,7 +339,14 @@ pub(crate) fn gcode_line(
     }
     match nonmodal {
         Some(40) => {
-            let p = line.get('P').ok_or(28u8)?;
+            let p = match cfg.dialect {
+                Dialect::Grbl => line.get('P').ok_or(28u8)?,
+                Dialect::Marlin => match (line.get('P'), line.get('S')) {
+                    (Some(ms), _) => ms / 1000.0,
+                    (None, Some(s)) => s,
+                    (None, None) => 0.0,
+                },
+            };
             if p < 0.0 {
                 return Err(4);
             }
@@ -393,7 +404,11 @@ pub(crate) fn gcode_line(
     match m.motion {
         0 => ops.push(Op::Plan {
             target,
-            feed: None,
+            feed: if cfg.dialect == Dialect::Marlin {
+                m.feed
+            } else {
+                None
+            },
             draw,
             jog: false,
         }),

@@ -105,6 +105,9 @@ pub struct Sim {
     status_mask: u32,
     stats: SimStats,
     events: Vec<String>,
+    last_error: Option<u8>,
+    log_lines: bool,
+    executed: Vec<String>,
 }
 
 impl Sim {
@@ -136,6 +139,9 @@ impl Sim {
             status_mask: 1,
             stats: SimStats::default(),
             events: Vec::new(),
+            last_error: None,
+            log_lines: false,
+            executed: Vec::new(),
         };
         if s.cfg.homing {
             s.alarm = Some(0);
@@ -162,6 +168,17 @@ impl Sim {
     /// Notable events (alarms, resets, holds) with their times, for tests and reports.
     pub fn events(&self) -> &[String] {
         &self.events
+    }
+
+    /// Keep every line the controller executes (normalised), to check that none was lost,
+    /// duplicated or reordered on the way.
+    pub fn log_lines(&mut self, on: bool) {
+        self.log_lines = on;
+    }
+
+    /// The lines executed so far (when [`Sim::log_lines`] is on).
+    pub fn executed_lines(&self) -> &[String] {
+        &self.executed
     }
 
     /// The machine state as a status report would give it.
@@ -619,6 +636,7 @@ impl Sim {
 
     fn respond_error(&mut self, code: u8) {
         self.stats.errors += 1;
+        self.last_error = Some(code);
         match self.cfg.dialect {
             Dialect::Grbl => self.emit(&format!("error:{code}\r\n")),
             Dialect::Marlin => {
@@ -638,6 +656,9 @@ impl Sim {
         }
         if norm.is_empty() {
             return self.respond_ok();
+        }
+        if self.log_lines {
+            self.executed.push(norm.clone());
         }
         let result = if self.cfg.dialect == Dialect::Grbl && norm.starts_with('$') {
             self.system_command(&norm)
@@ -962,5 +983,82 @@ impl crate::device::link::Link for SimLink<'_> {
 
     fn name(&self) -> String {
         "simulator".into()
+    }
+}
+
+/// What a program does, found without a device by running it on a simulator with an
+/// ideal link (every line there the moment the controller can take it): the same planner
+/// and time model, so the time is the machine's pure motion time.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Estimate {
+    /// Seconds from the first line to the end of motion.
+    pub time: f64,
+    /// Lines accepted.
+    pub ok: u64,
+    /// Lines the controller would reject: (index in the program, error number).
+    pub errors: Vec<(usize, u8)>,
+    /// Alarm raised, if any (e.g. 2: outside the work area).
+    pub alarm: Option<u8>,
+    /// Pen-down distance, mm.
+    pub draw_mm: f64,
+    /// Pen-up distance, mm.
+    pub travel_mm: f64,
+    /// Pen lifts.
+    pub pen_lifts: u64,
+    /// Bounds of the drawing, machine mm.
+    pub bounds: crate::geom::Rect,
+}
+
+impl Sim {
+    /// Feed a line straight into the main loop (no wire), running the clock while the
+    /// controller cannot take it. Returns the controller's errors for it, if any.
+    fn feed_direct(&mut self, text: &str) -> Option<u8> {
+        while self.main_blocked() && !self.critical {
+            let t = self.dwell_until.unwrap_or(self.now + 3600.0);
+            self.run_motion(t);
+            self.main_loop();
+        }
+        if self.critical {
+            return None;
+        }
+        let errors = self.stats.errors;
+        self.execute_line(text.as_bytes());
+        self.main_loop();
+        // drop what the controller would have sent
+        self.to_host.queue.clear();
+        (self.stats.errors > errors).then(|| self.last_error.unwrap_or(0))
+    }
+
+    /// Run a whole program with an ideal link and report time, counts and bounds.
+    pub fn estimate(cfg: SimConfig, lines: &[String]) -> Estimate {
+        let mut sim = Sim::new(cfg);
+        sim.to_host.queue.clear();
+        let mut errors = Vec::new();
+        for (i, l) in lines.iter().enumerate() {
+            if let Some(code) = sim.feed_direct(l) {
+                errors.push((i, code));
+            }
+            if sim.critical {
+                break;
+            }
+        }
+        while !(sim.critical
+            || sim.planner.is_empty() && sim.ops.is_empty() && sim.dwell_until.is_none())
+        {
+            let t = sim.dwell_until.unwrap_or(sim.now + 3600.0);
+            sim.run_motion(t);
+            sim.main_loop();
+        }
+        let ink = sim.drawing();
+        Estimate {
+            time: sim.now,
+            ok: sim.stats.ok,
+            errors,
+            alarm: sim.alarm.filter(|&a| a != 0),
+            draw_mm: sim.stats.draw_mm,
+            travel_mm: sim.stats.travel_mm,
+            pen_lifts: sim.stats.pen_lifts,
+            bounds: ink.bounds(),
+        }
     }
 }
