@@ -1,6 +1,9 @@
 //! The command line: thin wrappers that parse arguments and call the library.
 
 pub mod import;
+pub mod machine_cmds;
+pub mod plot;
+pub mod sim;
 pub mod train;
 pub mod write;
 
@@ -30,6 +33,22 @@ pub enum Command {
     /// Read handwriting samples (UNIPEN, UJI Pen Characters, autopen-ink JSON) and report or
     /// save them.
     Import(import::ImportArgs),
+    /// Stream a G-code file to the plotter (or --sim, or --dry-run to estimate).
+    Plot(plot::PlotArgs),
+    /// Run the simulated GRBL plotter on a pseudo-terminal (--pty).
+    Sim(sim::SimArgs),
+    /// List serial ports (with USB vendor/product ids).
+    Ports,
+    /// Show the controller's state and position.
+    Status(machine_cmds::ConnArgs),
+    /// Lift or lower the pen.
+    Pen(machine_cmds::PenArgs),
+    /// Move the head: arrow keys (or --x/--y once), GRBL $J= jogging.
+    Jog(machine_cmds::JogArgs),
+    /// Run the homing cycle ($H) on machines that have one.
+    Home(machine_cmds::ConnArgs),
+    /// Make the current position the work origin (G10 L20 P1 X0 Y0).
+    Origin(machine_cmds::ConnArgs),
 }
 
 /// `autopen style …`
@@ -72,5 +91,13 @@ pub fn run(cli: Cli) -> crate::Result<()> {
             };
             crate::render::save(&ink, &a.output, &opts)
         }
+        Command::Plot(a) => plot::run(a),
+        Command::Sim(a) => sim::run(a),
+        Command::Ports => machine_cmds::ports(),
+        Command::Status(a) => machine_cmds::status(a),
+        Command::Pen(a) => machine_cmds::pen(a),
+        Command::Jog(a) => machine_cmds::jog(a),
+        Command::Home(a) => machine_cmds::home(a),
+        Command::Origin(a) => machine_cmds::origin(a),
     }
 }

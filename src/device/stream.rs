@@ -885,3 +885,71 @@ pub fn job_lines(program: &[crate::gcode::parse::ProgramLine]) -> Vec<JobLine> {
         })
         .collect()
 }
+
+/// Connect and stream a whole program: the one call `autopen plot` and `autopen write
+/// --plot` make. With `source` (the G-code file and its text) a journal is kept at
+/// `opts.journal` (or beside the file) from the first line on.
+pub fn run_job(
+    link: &mut dyn Link,
+    program: &[crate::gcode::parse::ProgramLine],
+    opts: &StreamOptions,
+    source: Option<(&std::path::Path, &str)>,
+    progress: &mut dyn Progress,
+) -> Result<(Hello, StreamReport), DeviceError> {
+    let mut reader = LineReader::new();
+    let hello = connect(link, &mut reader, opts)?;
+    for m in &hello.messages {
+        progress.message(m);
+    }
+    let mut opts = opts.clone();
+    let journal = source.map(|(path, text)| {
+        if opts.journal.is_none() {
+            opts.journal = Some(super::journal::path_for(path));
+        }
+        Journal::new(path, text, program.len())
+    });
+    let report = stream(
+        link,
+        &mut reader,
+        &job_lines(program),
+        &opts,
+        journal,
+        progress,
+    )?;
+    Ok((hello, report))
+}
+
+/// Connect and continue an interrupted job from its journal (see [`resume_plan`]).
+pub fn resume_job(
+    link: &mut dyn Link,
+    program: &[crate::gcode::parse::ProgramLine],
+    opts: &StreamOptions,
+    source: (&std::path::Path, &str),
+    progress: &mut dyn Progress,
+) -> Result<(ResumePlan, StreamReport), DeviceError> {
+    let mut opts = opts.clone();
+    let jpath = opts
+        .journal
+        .clone()
+        .unwrap_or_else(|| super::journal::path_for(source.0));
+    opts.journal = Some(jpath.clone());
+    let journal = Journal::read(&jpath, source.1)?;
+    if journal.complete {
+        return Err(DeviceError::Journal {
+            path: jpath,
+            message: "the job already completed; nothing to resume".into(),
+        });
+    }
+    let mut reader = LineReader::new();
+    let hello = connect(link, &mut reader, &opts)?;
+    let pos = hello
+        .status
+        .as_ref()
+        .and_then(|s| s.work_position([0.0; 3]));
+    let texts: Vec<String> = program.iter().map(|l| l.text.clone()).collect();
+    let plan = resume_plan(&texts, &journal, pos, &opts.pen, opts.dialect);
+    progress.message(&format!("resuming {}", plan.how));
+    let lines = resume_lines(program, &plan);
+    let report = stream(link, &mut reader, &lines, &opts, Some(journal), progress)?;
+    Ok((plan, report))
+}
