@@ -31,10 +31,30 @@ fn page(data: &Path, width: f64, height: f64) -> Ink {
     let mut lines: Vec<Ink> = Vec::new();
     for f in files {
         if let Ok(r) = autopen::ink::unipen::read_file(&f, &Default::default()) {
-            lines.extend(r.inks.into_iter().filter(|i| {
-                let b = i.bounds();
-                !b.is_empty() && b.width() <= width && b.height() < 25.0
-            }));
+            // one ink per text line (the tablet files overlay their lines)
+            for ink in r.inks {
+                let parts: Vec<Ink> = if ink.lines.is_empty() {
+                    vec![ink]
+                } else {
+                    ink.lines
+                        .iter()
+                        .map(|span| {
+                            let mut l = Ink::new();
+                            l.strokes = ink
+                                .pieces(&span.ranges)
+                                .into_iter()
+                                .filter(|p| p.len() >= 2)
+                                .map(|p| autopen::ink::Stroke::new(p.to_vec()))
+                                .collect();
+                            l
+                        })
+                        .collect()
+                };
+                lines.extend(parts.into_iter().filter(|i| {
+                    let b = i.bounds();
+                    !b.is_empty() && b.width() <= width && b.height() < 25.0
+                }));
+            }
         }
     }
     assert!(

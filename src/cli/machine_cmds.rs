@@ -104,8 +104,12 @@ pub fn status(a: ConnArgs) -> crate::Result<()> {
     match stream::connect(&mut link, &mut reader, &opts) {
         Ok(h) => {
             println!("{}: Grbl {}", link.name(), h.version);
-            if let Some(s) = &h.status {
-                println!("{}", fmt_status(s));
+            if let Some(mut s) = h.status.clone() {
+                // status reports carry the work offset only now and then: ask for it
+                if s.wco.is_none() && s.wpos.is_none() {
+                    s.wco = work_offset(&mut link, &mut reader).ok().flatten();
+                }
+                println!("{}", fmt_status(&s));
             }
             for msg in &h.messages {
                 println!("[MSG:{msg}]");
@@ -119,6 +123,33 @@ pub fn status(a: ConnArgs) -> crate::Result<()> {
         }
         Err(e) => Err(e.into()),
     }
+}
+
+/// The work coordinate offset (G54 + G92) from `$#`.
+fn work_offset(
+    link: &mut dyn Link,
+    reader: &mut LineReader,
+) -> Result<Option<[f64; 3]>, DeviceError> {
+    link.write(b"$#\n")?;
+    let mut sum = [0.0; 3];
+    let mut seen = false;
+    let end = link.now() + 2.0;
+    while let Some(l) = reader.read_until(link, end)? {
+        match grbl::parse_response(&l) {
+            grbl::Response::Feedback(f) => {
+                if let Some(v) = f.strip_prefix("G54:").or_else(|| f.strip_prefix("G92:")) {
+                    let xyz: Vec<f64> = v.split(',').filter_map(|x| x.parse().ok()).collect();
+                    for (i, x) in xyz.iter().take(3).enumerate() {
+                        sum[i] += x;
+                    }
+                    seen = true;
+                }
+            }
+            grbl::Response::Ok | grbl::Response::Error(_) => break,
+            _ => {}
+        }
+    }
+    Ok(seen.then_some(sum))
 }
 
 /// `autopen pen up|down`.

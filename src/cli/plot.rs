@@ -1,7 +1,6 @@
 //! `autopen plot`: stream a G-code file to a plotter (or the simulator), estimate it
 //! without a device (`--dry-run`), resume an interrupted job (`--resume`).
 
-use crate::device::link::Link;
 use crate::device::sim::{Sim, SimLink};
 use crate::device::stream::{
     self, Control, Flow, OnError, Outcome, Progress, ProgressInfo, StreamOptions, StreamReport,
@@ -233,7 +232,7 @@ fn describe(report: &StreamReport) -> String {
     if let Some(st) = &report.last_status
         && let Some(p) = st.work_position([0.0; 3])
     {
-        s.push_str(&format!("; stopped at X{:.3} Y{:.3}", p[0], p[1]));
+        s.push_str(&format!("; head at X{:.3} Y{:.3}", p[0], p[1]));
     }
     s
 }
@@ -290,7 +289,7 @@ pub fn run(a: PlotArgs) -> crate::Result<()> {
         return dry_run(&a, &m, &program);
     }
     if a.sim {
-        return sim_plot(&a, &m, &program, &text, &opts);
+        return sim_plot(&a, &m, &program, &opts);
     }
     if a.capture.is_some() {
         return Err(crate::Error::Invalid("--capture needs --sim".into()));
@@ -380,27 +379,13 @@ fn sim_plot(
     a: &PlotArgs,
     m: &Machine,
     program: &[crate::gcode::parse::ProgramLine],
-    text: &str,
     opts: &StreamOptions,
 ) -> crate::Result<()> {
     let mut sim = Sim::new(profile::sim_config(m));
     let report = {
         let mut link = SimLink::new(&mut sim);
-        let _ = link.now();
-        let journal =
-            std::env::temp_dir().join(format!("autopen-sim-{}.journal", std::process::id()));
-        let opts = StreamOptions {
-            journal: Some(journal.clone()),
-            ..opts.clone()
-        };
-        let r = stream::run_job(
-            &mut link,
-            program,
-            &opts,
-            Some((&a.input, text)),
-            &mut stream::Quiet,
-        )?;
-        let _ = std::fs::remove_file(journal);
+        // no journal: the simulator cannot be resumed after the process ends
+        let r = stream::run_job(&mut link, program, opts, None, &mut stream::Quiet)?;
         r.1
     };
     outcome(&report, &a.input)?;

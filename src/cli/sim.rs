@@ -30,7 +30,7 @@ pub fn run(a: SimArgs) -> crate::Result<()> {
             "autopen sim serves the simulator on a pseudo-terminal: pass --pty (to plot a file on it, use `autopen plot FILE --sim`)".into(),
         ));
     }
-    if !(a.speedup > 0.0) {
+    if a.speedup.is_nan() || a.speedup <= 0.0 {
         return Err(crate::Error::Invalid(format!(
             "--speedup must be positive, not {}",
             a.speedup

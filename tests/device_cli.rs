@@ -1,0 +1,142 @@
+//! The `autopen plot` command on the simulator and as a dry run, on G-code emitted from
+//! real handwriting.
+
+use autopen::geom::{Affine, Point};
+use std::process::Command;
+
+fn exe() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_autopen"))
+}
+
+fn seconds(out: &str, after: &str) -> f64 {
+    let rest = &out[out
+        .find(after)
+        .unwrap_or_else(|| panic!("{after:?} in {out}"))
+        + after.len()..];
+    let word: String = rest
+        .trim_start()
+        .chars()
+        .take_while(|c| !c.is_whitespace() && *c != '(' && *c != ',')
+        .collect();
+    // 4m25.2s / 12.5s / 1h02m03s
+    let mut total = 0.0;
+    let mut num = String::new();
+    for c in word.chars() {
+        match c {
+            'h' => total += num.parse::<f64>().unwrap() * 3600.0,
+            'm' => total += num.parse::<f64>().unwrap() * 60.0,
+            's' => total += num.parse::<f64>().unwrap(),
+            _ => {
+                num.push(c);
+                continue;
+            }
+        }
+        num.clear();
+    }
+    total
+}
+
+#[test]
+fn dry_run_estimate_matches_the_simulated_plot() {
+    let Some(data) = autopen::data::for_test("dry_run_estimate_matches_the_simulated_plot") else {
+        return;
+    };
+    let read = autopen::ink::unipen::read_file(
+        &data.join("unipen/data/8/ceb/Butsch.dat"),
+        &Default::default(),
+    )
+    .unwrap();
+    let mut ink = read.inks[0].clone();
+    let b = ink.bounds();
+    ink.transform(&Affine::translate(Point::new(-b.min.x, -b.min.y)));
+    let machine = autopen::machine::Machine::load("grbl-servo").unwrap();
+    let opts = autopen::gcode::EmitOptions {
+        offset: Point::new(20.0, 20.0),
+        ..Default::default()
+    };
+    let program = autopen::gcode::emit(&ink, &machine, &opts).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let g = dir.path().join("butsch.gcode");
+    program.write(&g).unwrap();
+    let cap = dir.path().join("cap.json");
+
+    let dry = exe().arg("plot").arg(&g).arg("--dry-run").output().unwrap();
+    assert!(
+        dry.status.success(),
+        "{}",
+        String::from_utf8_lossy(&dry.stderr)
+    );
+    let dry = String::from_utf8_lossy(&dry.stdout).to_string();
+    assert!(
+        dry.contains("pen lifts") && dry.contains("bounds (machine)"),
+        "{dry}"
+    );
+    let est = seconds(&dry, "estimated plot time:");
+
+    let sim = exe()
+        .arg("plot")
+        .arg(&g)
+        .arg("--sim")
+        .arg("--capture")
+        .arg(&cap)
+        .output()
+        .unwrap();
+    assert!(
+        sim.status.success(),
+        "{}",
+        String::from_utf8_lossy(&sim.stderr)
+    );
+    let sim = String::from_utf8_lossy(&sim.stdout).to_string();
+    let t = seconds(&sim, "plot time");
+    assert!(t > 10.0, "{sim}");
+    assert!(
+        (est - t).abs() / t < 0.05,
+        "estimate {est} s vs simulated {t} s"
+    );
+    assert!(
+        sim.contains(&format!("{} pen lifts", program.stats.pen_lifts)),
+        "{sim}"
+    );
+    // the capture is the ink on the bed (page orientation): same size as the ink
+    let drawn = autopen::ink::json::read(&cap).unwrap();
+    let db = drawn.bounds();
+    assert!(
+        (db.width() - b.width()).abs() < 0.2,
+        "{} vs {}",
+        db.width(),
+        b.width()
+    );
+    assert!((db.min.x - 20.0).abs() < 0.2 && (db.min.y - 20.0).abs() < 0.2);
+}
+
+#[test]
+fn bad_gcode_names_file_and_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let g = dir.path().join("bad.gcode");
+    std::fs::write(&g, "G21\nG1 X10 F1000\nG1 X20 Q3\n").unwrap();
+    let out = exe().arg("plot").arg(&g).arg("--dry-run").output().unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("bad.gcode:3:") && err.contains("error:20"),
+        "{err}"
+    );
+    std::fs::write(&g, "G21\nG1 X1000 F1000\n").unwrap();
+    let out = exe().arg("plot").arg(&g).arg("--sim").output().unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("ALARM:2"), "{err}");
+    let out = exe()
+        .arg("plot")
+        .arg(&g)
+        .arg("--port")
+        .arg("/dev/autopen-missing")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(
+        err.contains("/dev/autopen-missing: cannot open serial port"),
+        "{err}"
+    );
+}
