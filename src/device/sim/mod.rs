@@ -143,7 +143,8 @@ impl Sim {
             log_lines: false,
             executed: Vec::new(),
         };
-        if s.cfg.homing {
+        // GRBL with homing enabled starts locked; Marlin has no such lock
+        if s.cfg.homing && s.cfg.dialect == Dialect::Grbl {
             s.alarm = Some(0);
         }
         s.banner();
@@ -787,9 +788,17 @@ impl Sim {
                 }
                 let here = self.position();
                 self.modal.set_position(here);
-                let home = [self.cfg.travel_min[0], self.cfg.travel_min[1], here[2]];
+                // Z first (up, clear of the paper), then X and Y
+                let top = [here[0], here[1], self.cfg.travel_max[2]];
+                let home = [self.cfg.travel_min[0], self.cfg.travel_min[1], top[2]];
                 Ok(vec![
                     Op::HomeStart,
+                    Op::Plan {
+                        target: top,
+                        feed: None,
+                        draw: false,
+                        jog: false,
+                    },
                     Op::Plan {
                         target: home,
                         feed: Some(self.cfg.limits.max_rate[0].min(2000.0)),
