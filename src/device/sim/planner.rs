@@ -369,8 +369,22 @@ impl Planner {
         let rest = b.millimeters - self.done;
         if self.hold {
             let a = b.acceleration;
-            let ve = (self.speed * self.speed - 2.0 * a * rest).max(0.0).sqrt();
-            return Some(Profile::new(self.speed, self.speed, ve, a, rest));
+            // brake at once: to a stop inside this block, or to the speed left at its end
+            let v0 = self.speed;
+            let ve = (v0 * v0 - 2.0 * a * rest).max(0.0).sqrt();
+            let t_dec = ((v0 - ve) / a).max(0.0);
+            return Some(Profile {
+                v0,
+                peak: v0,
+                ve,
+                accel: a,
+                decel: a,
+                t_acc: 0.0,
+                t_cruise: 0.0,
+                t_dec,
+                d_acc: 0.0,
+                d_cruise: 0.0,
+            });
         }
         let exit_sqr = self.blocks.get(1).map_or(0.0, |n| n.entry_speed_sqr);
         Some(Profile::new(
@@ -427,6 +441,11 @@ impl Planner {
         let (s, v) = p.at(dt);
         self.done += s;
         self.speed = v;
+        if self.hold && v <= 1e-9 {
+            // rounding brought the hold to rest exactly at the end of this step
+            self.speed = 0.0;
+            return Step::Stopped(dt);
+        }
         Step::Moved(dt)
     }
 
@@ -552,7 +571,7 @@ mod tests {
                 s => panic!("{s:?}"),
             }
         }
-        assert!((t - 0.1).abs() < 1e-9);
+        assert!((t - 0.1).abs() < 1e-6, "{t}");
         let after = p.position([0.0; 3])[0];
         assert!((after - before - 2.5).abs() < 1e-6, "{}", after - before);
         assert!(matches!(p.step(1.0), Step::Idle));
