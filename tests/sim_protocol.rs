@@ -432,3 +432,39 @@ fn a_port_that_is_not_grbl_gives_a_one_line_error() {
     assert!(e.contains("AT OK"), "{e}");
     assert!(!e.contains('\n'));
 }
+
+#[test]
+fn resume_without_a_known_position_starts_after_the_last_executed_line() {
+    let text = program(2);
+    let prog = parse_program(&text, Path::new("t.gcode")).unwrap();
+    let texts: Vec<String> = prog.iter().map(|l| l.text.clone()).collect();
+    let mut j = autopen::device::journal::Journal::new(Path::new("t.gcode"), &text, prog.len());
+    j.done = Some(30);
+    j.acked = Some(40);
+    j.sent = Some(45);
+    let pen = stream::PenCommands::default();
+    // power loss: position unknown (or not on the path) → after the last line known executed
+    let p = stream::resume_plan(&texts, &j, None, &pen, autopen::device::sim::Dialect::Grbl);
+    assert_eq!(p.start, 31);
+    assert!(p.how.contains("unknown"), "{}", p.how);
+    let p = stream::resume_plan(
+        &texts,
+        &j,
+        Some([999.0, 999.0, 0.0]),
+        &pen,
+        autopen::device::sim::Dialect::Grbl,
+    );
+    assert_eq!(p.start, 31);
+    // the preamble lifts the pen, restores units and mode, travels there, lowers the pen
+    // (line 30 is inside a pen-down stroke) and restores the feed
+    assert_eq!(p.preamble[0], "M5");
+    assert!(p.preamble.contains(&"G21".to_string()));
+    let travel = p
+        .preamble
+        .iter()
+        .position(|l| l.starts_with("G0 X"))
+        .unwrap();
+    let down = p.preamble.iter().position(|l| l.starts_with("M3")).unwrap();
+    assert!(travel < down);
+    assert_eq!(p.preamble.last().unwrap(), "G1 F3000");
+}

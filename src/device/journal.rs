@@ -29,6 +29,10 @@ pub struct Journal {
     pub acked: Option<usize>,
     /// Index of the last line sent (the controller may have executed up to here).
     pub sent: Option<usize>,
+    /// Index of the last line known to be executed: every line acknowledged when a status
+    /// report said Idle (planner empty). The safe resume point after a power loss.
+    #[serde(default)]
+    pub done: Option<usize>,
     /// 1-based line number in the file of the last acknowledged line, for people.
     pub acked_file_line: Option<usize>,
     /// True once every line was acknowledged and motion finished.
@@ -66,6 +70,7 @@ impl Journal {
             lines,
             acked: None,
             sent: None,
+            done: None,
             acked_file_line: None,
             complete: false,
         }

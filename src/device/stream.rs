@@ -623,6 +623,12 @@ pub fn stream(
                 return Ok(report);
             }
             Response::Status(s) => {
+                // Idle: the planner is empty, so every acknowledged line has been executed
+                if s.state == Some(MachineState::Idle)
+                    && let Some(j) = jr.as_mut()
+                {
+                    j.journal.done = j.journal.acked;
+                }
                 if let Some(st) = s.state {
                     // the controller's word counts: a hold in Idle is ignored by GRBL
                     holding = matches!(st, MachineState::Hold(_));
@@ -689,6 +695,9 @@ pub fn stream(
     report.plot_time = link.now() - t0;
     if let Some(j) = jr.as_mut() {
         j.journal.complete = report.outcome == Outcome::Completed;
+        if j.journal.complete {
+            j.journal.done = j.journal.acked;
+        }
         j.save(link.now(), true, 0.0)?;
     }
     Ok(report)
@@ -777,13 +786,19 @@ pub fn resume_plan(
     let tracked = super::sim::interp::track(program, pen.model, dialect);
     let lo = journal.acked;
     let hi = journal.sent.or(lo);
-    let mut done: Option<usize> = lo;
-    let mut how = match lo {
-        Some(i) => format!("after the last acknowledged line (program line {})", i + 1),
-        None => "from the beginning".into(),
+    // without a position: the last line known executed (nothing skipped; at worst a few
+    // moves drawn again)
+    let mut done: Option<usize> = journal.done;
+    let mut how = match journal.done {
+        Some(i) => format!(
+            "after program line {}, the last one known executed (machine position unknown)",
+            i + 1
+        ),
+        None => "from the beginning (machine position unknown)".into(),
     };
     if let (Some(p), Some(hi)) = (work_position, hi) {
-        let from = lo.unwrap_or(0);
+        // executed lines lie between the last known executed and the last sent
+        let from = journal.done.or(lo).unwrap_or(0);
         let near = |w: [f64; 3]| (0..2).all(|k| (w[k] - p[k]).abs() < 0.01);
         let start_matches = lo.is_none() && near([0.0; 3]);
         let mut found = None;
@@ -802,7 +817,7 @@ pub fn resume_plan(
         } else if start_matches {
             done = None;
         } else {
-            how.push_str("; the machine position matched no line sent, check the result");
+            how.push_str("; the machine stands at no line's end point (power loss?)");
         }
     }
     let start = done.map_or(0, |d| d + 1);
