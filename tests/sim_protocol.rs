@@ -84,16 +84,16 @@ struct Script {
 
 impl Progress for Script {
     fn update(&mut self, info: &ProgressInfo) -> Option<Control> {
-        if let Some(s) = &info.status {
-            if matches!(s.state, Some(MachineState::Hold(_))) {
-                self.seen_hold = true;
-            }
+        if let Some(s) = &info.status
+            && matches!(s.state, Some(MachineState::Hold(_)))
+        {
+            self.seen_hold = true;
         }
-        if let Some(&(t, c)) = self.at.first() {
-            if info.elapsed >= t {
-                self.at.remove(0);
-                return Some(c);
-            }
+        if let Some(&(t, c)) = self.at.first()
+            && info.elapsed >= t
+        {
+            self.at.remove(0);
+            return Some(c);
         }
         None
     }
