@@ -266,3 +266,33 @@ fn marlin_and_z_pen_machines_draw_the_square() {
         }
     }
 }
+
+#[test]
+fn arcs_inches_and_offsets() {
+    let g = "G21 G90\nG10 L20 P1 X0 Y0\nG0 X50 Y50\nG92 X0 Y0\nM3 S1000\n\
+             G2 X20 Y0 I10 J0 F1200\nG3 X0 Y0 I-10 J0\nM5\nG20\nG0 X1 Y1\n";
+    let (sim, r) = plot_on("grbl-servo", g);
+    assert_eq!(r.outcome, Outcome::Completed);
+    let ink = sim.drawing();
+    assert_eq!(ink.strokes.len(), 1);
+    let pts = &ink.strokes[0].points;
+    assert!(
+        pts.len() > 50,
+        "arcs are split into short segments: {}",
+        pts.len()
+    );
+    // a full circle of radius 10 around machine (60, 50)
+    for p in pts {
+        let d = ((p.x - 60.0).powi(2) + (p.y - 50.0).powi(2)).sqrt();
+        assert!((d - 10.0).abs() < 0.01, "{p:?} is {d} from the centre");
+    }
+    // clockwise from the leftmost point goes over the top first (machine y up)
+    assert!(pts[pts.len() / 4].y > 59.0, "{:?}", pts[pts.len() / 4]);
+    assert!((sim.stats().draw_mm - 2.0 * std::f64::consts::PI * 10.0).abs() < 0.05);
+    // G20: 1 inch from the G92 origin
+    let p = sim.position();
+    assert!(
+        (p[0] - 75.4).abs() < 1e-6 && (p[1] - 75.4).abs() < 1e-6,
+        "{p:?}"
+    );
+}
