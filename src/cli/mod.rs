@@ -4,6 +4,9 @@ pub mod coverage;
 pub mod import;
 pub mod scan;
 pub mod sheet;
+pub mod machine_cmds;
+pub mod plot;
+pub mod sim;
 pub mod train;
 pub mod write;
 
@@ -39,6 +42,22 @@ pub enum Command {
     Coverage(coverage::CoverageArgs),
     /// Read scanned sample-sheet pages (PNG/JPEG) into ink files.
     Scan(scan::ScanArgs),
+    /// Stream a G-code file to the plotter (or --sim, or --dry-run to estimate).
+    Plot(plot::PlotArgs),
+    /// Run the simulated GRBL plotter on a pseudo-terminal (--pty).
+    Sim(sim::SimArgs),
+    /// List serial ports (with USB vendor/product ids).
+    Ports,
+    /// Show the controller's state and position.
+    Status(machine_cmds::ConnArgs),
+    /// Lift or lower the pen.
+    Pen(machine_cmds::PenArgs),
+    /// Move the head: arrow keys (or --x/--y once), GRBL $J= jogging.
+    Jog(machine_cmds::JogArgs),
+    /// Run the homing cycle ($H) on machines that have one.
+    Home(machine_cmds::ConnArgs),
+    /// Make the current position the work origin (G10 L20 P1 X0 Y0).
+    Origin(machine_cmds::ConnArgs),
 }
 
 /// `autopen style …`
@@ -84,5 +103,13 @@ pub fn run(cli: Cli) -> crate::Result<()> {
         Command::Sheet(a) => sheet::run(&a),
         Command::Coverage(a) => coverage::run(&a),
         Command::Scan(a) => scan::run(&a),
+        Command::Plot(a) => plot::run(a),
+        Command::Sim(a) => sim::run(a),
+        Command::Ports => machine_cmds::ports(),
+        Command::Status(a) => machine_cmds::status(a),
+        Command::Pen(a) => machine_cmds::pen(a),
+        Command::Jog(a) => machine_cmds::jog(a),
+        Command::Home(a) => machine_cmds::home(a),
+        Command::Origin(a) => machine_cmds::origin(a),
     }
 }
