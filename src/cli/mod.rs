@@ -1,5 +1,6 @@
 //! The command line: thin wrappers that parse arguments and call the library.
 
+pub mod gcode;
 pub mod import;
 pub mod train;
 pub mod write;
@@ -30,6 +31,8 @@ pub enum Command {
     /// Read handwriting samples (UNIPEN, UJI Pen Characters, autopen-ink JSON) and report or
     /// save them.
     Import(import::ImportArgs),
+    /// Convert an ink file or a single-line SVG into G-code for a machine profile.
+    Gcode(gcode::GcodeArgs),
 }
 
 /// `autopen style …`
@@ -72,5 +75,6 @@ pub fn run(cli: Cli) -> crate::Result<()> {
             };
             crate::render::save(&ink, &a.output, &opts)
         }
+        Command::Gcode(a) => gcode::run(&a),
     }
 }

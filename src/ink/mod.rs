@@ -7,6 +7,7 @@
 
 pub mod json;
 pub mod read;
+pub mod svg_in;
 pub mod ujipen;
 pub mod unipen;
 

@@ -194,7 +194,12 @@ impl Machine {
     pub fn from_toml(text: &str, file: &Path) -> Result<Machine> {
         let m: Machine = toml::from_str(text).map_err(|e| {
             let line = e.span().map(|s| line_of(text, s.start)).unwrap_or_default();
-            Error::parse(file, line, e.message().trim().to_string())
+            let message = e.message().trim();
+            let message = match key_at(text, line) {
+                Some(key) if !message.contains(&format!("`{key}`")) => format!("{key}: {message}"),
+                _ => message.to_string(),
+            };
+            Error::parse(file, line, message)
         })?;
         m.validate().map_err(|(key, msg)| {
             Error::parse(file, key_line(text, key), format!("{key}: {msg}"))
@@ -370,6 +375,26 @@ fn line_of(text: &str, offset: usize) -> usize {
         + 1
 }
 
+/// The dotted key set on a 1-based line (`motion.draw_feed`), if that line sets one.
+fn key_at(text: &str, line: usize) -> Option<String> {
+    let mut table = String::new();
+    for (i, l) in text.lines().enumerate().take(line) {
+        let l = l.trim();
+        if let Some(h) = l.strip_prefix('[') {
+            table = h.trim_end_matches(']').trim().to_string();
+        } else if i + 1 == line {
+            let (key, _) = l.split_once('=')?;
+            let key = key.trim();
+            return Some(if table.is_empty() {
+                key.to_string()
+            } else {
+                format!("{table}.{key}")
+            });
+        }
+    }
+    None
+}
+
 /// 1-based line where a dotted key (`motion.draw_feed`, `tolerance`) is set, 0 if not found.
 fn key_line(text: &str, dotted: &str) -> usize {
     let (table, key) = match dotted.rsplit_once('.') {
@@ -404,6 +429,9 @@ mod tests {
         assert_eq!(key_line(text, "motion.draw_feed"), 3);
         assert_eq!(key_line(text, "pen.down"), 5);
         assert_eq!(key_line(text, "pen.up"), 0);
+        assert_eq!(key_at(text, 3).as_deref(), Some("motion.draw_feed"));
+        assert_eq!(key_at(text, 1).as_deref(), Some("tolerance"));
+        assert_eq!(key_at(text, 2), None);
     }
 
     #[test]

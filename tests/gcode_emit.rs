@@ -1,0 +1,280 @@
+//! The G-code emitter on a page of real handwriting (kai words of the shared UNIPEN data):
+//! fidelity of the plotted path, pen command discipline, line format, the mapping to each
+//! profile's machine coordinates, and the work-area check.
+
+mod gcode_support;
+
+use autopen::gcode::emit::{EmitOptions, Program, emit};
+use autopen::geom::Point;
+use autopen::ink::{Ink, Page, Stroke};
+use autopen::machine::{Corner, Machine};
+use gcode_support::{SegmentIndex, page_of_handwriting, replay};
+
+const A5: Page = Page {
+    width: 148.0,
+    height: 210.0,
+};
+
+fn page() -> Option<Ink> {
+    let data = autopen::data::for_test("gcode_emit")?;
+    let ink = page_of_handwriting(&data, A5, 0.1);
+    assert!(ink.strokes.len() > 300, "{} strokes", ink.strokes.len());
+    Some(ink)
+}
+
+fn builtin(name: &str) -> Machine {
+    Machine::builtin(name)
+        .expect("profile exists")
+        .expect("profile is valid")
+}
+
+/// Every input point lies within `tol` of the plotted path, every plotted point within
+/// `tol` of the ink, the pen alternates, no move stands still, lines are well formed.
+fn check_program(ink: &Ink, m: &Machine, opts: &EmitOptions, prog: &Program, tol: f64) {
+    let r = replay(&prog.lines, m);
+    // Pen discipline: one lift in the header, then strictly down/up pairs, ending up.
+    assert_eq!(r.pen.first(), Some(&false));
+    for w in r.pen.windows(2) {
+        assert_ne!(w[0], w[1], "redundant pen command");
+    }
+    assert_eq!(r.pen.last(), Some(&false));
+    assert_eq!(r.pen.iter().filter(|&&d| d).count(), prog.stats.pen_lifts);
+    // Lines: short, no trailing blanks, no more decimals than the profile's precision.
+    let mut prev: Option<(String, String)> = None;
+    for l in &prog.lines {
+        assert!(l.len() <= 80, "{l}");
+        assert_eq!(l.trim_end(), l, "trailing blank in {l:?}");
+        assert!(l.is_ascii());
+        for w in l.split_whitespace().skip(1) {
+            if let Some((_, frac)) = w.split_once('.') {
+                assert!(frac.len() <= m.precision as usize, "{l}");
+            }
+        }
+        let xy = |l: &str| {
+            let x = l.split_whitespace().find(|w| w.starts_with('X'))?;
+            let y = l.split_whitespace().find(|w| w.starts_with('Y'))?;
+            Some((x.to_string(), y.to_string()))
+        };
+        if let Some(t) = xy(l) {
+            assert_ne!(prev.as_ref(), Some(&t), "zero-length move {l}");
+            prev = Some(t);
+        }
+    }
+    // Fidelity, both ways, in machine coordinates.
+    let map = m.page_to_machine(opts.offset);
+    let strokes: Vec<Vec<Point>> = ink
+        .strokes
+        .iter()
+        .map(|s| s.points.iter().map(|&p| map.apply(p)).collect())
+        .collect();
+    let drawn = SegmentIndex::new(&r.paths, 1.0);
+    for (si, s) in strokes.iter().enumerate() {
+        for (pi, &p) in s.iter().enumerate() {
+            let d = drawn.distance(p);
+            assert!(
+                d <= tol + 1e-9,
+                "stroke {si} point {pi}: {d} mm from the plotted path"
+            );
+        }
+    }
+    let wanted = SegmentIndex::new(&strokes, 1.0);
+    for path in &r.paths {
+        for &p in path {
+            let d = wanted.distance(p);
+            assert!(
+                d <= tol + 1e-9,
+                "plotted point {p:?} is {d} mm from the ink"
+            );
+        }
+    }
+    let n_drawn: usize = r.paths.iter().map(|p| p.len().saturating_sub(1)).sum();
+    if !opts.arcs {
+        assert_eq!(n_drawn, prog.stats.segments);
+    }
+    // Parked at the end.
+    assert_eq!(r.end, Some(m.park_point()));
+}
+
+#[test]
+fn handwriting_is_plotted_within_tolerance_on_every_profile() {
+    let Some(ink) = page() else { return };
+    for name in Machine::builtin_names() {
+        let m = builtin(name);
+        let opts = EmitOptions {
+            offset: Point::new(20.0, 5.0),
+            ..Default::default()
+        };
+        let prog = emit(&ink, &m, &opts).unwrap();
+        check_program(&ink, &m, &opts, &prog, m.tolerance);
+        // Simplification removes a good part of the tablet's samples.
+        assert!(
+            prog.stats.segments * 10 < ink.point_count() * 7,
+            "{name}: {} segments for {} points",
+            prog.stats.segments,
+            ink.point_count()
+        );
+        // Deterministic.
+        assert_eq!(emit(&ink, &m, &opts).unwrap().to_string(), prog.to_string());
+    }
+}
+
+#[test]
+fn arcs_and_tight_tolerances_keep_fidelity() {
+    let Some(ink) = page() else { return };
+    let m = builtin("grbl-servo");
+    for (tol, arcs) in [(0.1, true), (0.02, true), (0.01, false)] {
+        let opts = EmitOptions {
+            tolerance: Some(tol),
+            arcs,
+            ..Default::default()
+        };
+        let prog = emit(&ink, &m, &opts).unwrap();
+        if arcs {
+            assert!(prog.stats.arcs > 0);
+            assert!(prog.lines.iter().any(|l| l.starts_with("G2 ")));
+            assert!(prog.lines.iter().any(|l| l.starts_with("G3 ")));
+        }
+        check_program(&ink, &m, &opts, &prog, tol);
+    }
+    // Without simplification every sample is written.
+    let raw = EmitOptions {
+        simplify: false,
+        ..Default::default()
+    };
+    let prog = emit(&ink, &m, &raw).unwrap();
+    check_program(&ink, &m, &raw, &prog, m.tolerance);
+    let simplified = emit(&ink, &m, &EmitOptions::default()).unwrap();
+    assert!(simplified.stats.segments * 10 < prog.stats.segments * 7);
+}
+
+fn one_stroke() -> Ink {
+    let mut ink = Ink::new();
+    ink.strokes.push(Stroke::new(vec![
+        Point::new(10.0, 20.0),
+        Point::new(30.0, 20.0),
+    ]));
+    ink
+}
+
+/// The first travel target of a program.
+fn first_travel(p: &Program) -> String {
+    p.lines
+        .iter()
+        .find(|l| l.starts_with("G0 X"))
+        .cloned()
+        .unwrap_or_default()
+}
+
+#[test]
+fn page_maps_to_each_profiles_machine_coordinates() {
+    let ink = one_stroke();
+    let opts = EmitOptions {
+        offset: Point::new(5.0, 7.0),
+        ..Default::default()
+    };
+    // Page (10, 20) is bed (15, 27); (30, 20) is bed (35, 27).
+    let cases = [
+        ("grbl-servo", "G0 X15 Y193", "G1 X35 Y193"),
+        ("grbl-z", "G0 X-405 Y-27", "G1 X-385 Y-27 F2500"),
+        ("marlin-servo", "G0 X15 Y193 F6000", "G1 X35 Y193 F3000"),
+    ];
+    for (name, travel, draw) in cases {
+        let p = emit(&ink, &builtin(name), &opts).unwrap();
+        assert_eq!(first_travel(&p), travel, "{name}");
+        assert!(p.lines.iter().any(|l| l == draw), "{name}: {p}");
+    }
+    let mut m = builtin("grbl-servo");
+    let (w, h) = (m.area.width, m.area.height);
+    for (origin, ix, iy, x, y) in [
+        (Corner::TopLeft, false, false, 15.0, 27.0),
+        (Corner::TopLeft, false, true, 15.0, -27.0),
+        (Corner::BottomRight, false, false, w - 15.0, h - 27.0),
+        (Corner::BottomRight, true, false, 15.0 - w, h - 27.0),
+        (Corner::TopRight, false, false, w - 15.0, 27.0),
+    ] {
+        m.area.origin = origin;
+        m.area.invert_x = ix;
+        m.area.invert_y = iy;
+        let p = emit(&ink, &m, &opts).unwrap();
+        assert_eq!(
+            first_travel(&p),
+            format!("G0 X{x} Y{y}"),
+            "{origin:?} {ix} {iy}"
+        );
+    }
+}
+
+#[test]
+fn dwell_and_feed_follow_the_dialect() {
+    let ink = one_stroke();
+    let grbl = emit(&ink, &builtin("grbl-servo"), &EmitOptions::default()).unwrap();
+    assert!(grbl.lines.iter().any(|l| l == "G4 P0.15"));
+    let marlin = emit(&ink, &builtin("marlin-servo"), &EmitOptions::default()).unwrap();
+    assert!(marlin.lines.iter().any(|l| l == "G4 P200"), "{marlin}");
+    assert!(marlin.lines.iter().any(|l| l == "M280 P0 S40"));
+    // A Z-lift machine: no dwell lines, and the pen's F word is accounted for.
+    let z = emit(&ink, &builtin("grbl-z"), &EmitOptions::default()).unwrap();
+    assert!(!z.lines.iter().any(|l| l.starts_with("G4")));
+    let down = z.lines.iter().position(|l| l == "G1 Z0 F1000").unwrap();
+    assert!(z.lines[down + 1].ends_with(" F2500"), "{z}");
+}
+
+#[test]
+fn points_outside_the_work_area_are_an_error_naming_the_first() {
+    let mut ink = one_stroke();
+    ink.strokes.push(Stroke::new(vec![
+        Point::new(10.0, 10.0),
+        Point::new(290.0, 10.0),
+        Point::new(400.0, 10.0),
+    ]));
+    let m = builtin("grbl-servo");
+    let e = emit(&ink, &m, &EmitOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("stroke 1, point 2 at (400.000, 10.000)"), "{e}");
+    // The offset counts: the second point is out once the page moves right.
+    let opts = EmitOptions {
+        offset: Point::new(20.0, 0.0),
+        ..Default::default()
+    };
+    ink.strokes[1].points.pop();
+    let e = emit(&ink, &m, &opts).unwrap_err().to_string();
+    assert!(e.contains("stroke 1, point 1"), "{e}");
+    let opts = EmitOptions {
+        offset: Point::new(0.0, -25.0),
+        ..Default::default()
+    };
+    let e = emit(&one_stroke(), &m, &opts).unwrap_err().to_string();
+    assert!(e.contains("stroke 0, point 0"), "{e}");
+    // Non-finite input and bad tolerances are errors, not panics.
+    let mut bad = one_stroke();
+    bad.strokes[0].points[1].x = f64::NAN;
+    assert!(emit(&bad, &m, &EmitOptions::default()).is_err());
+    for tol in [0.0, -1.0, f64::NAN, 0.0005] {
+        let opts = EmitOptions {
+            tolerance: Some(tol),
+            ..Default::default()
+        };
+        assert!(emit(&one_stroke(), &m, &opts).is_err(), "{tol}");
+    }
+}
+
+#[test]
+fn dots_and_empty_ink() {
+    let mut ink = Ink::new();
+    ink.strokes.push(Stroke::new(vec![Point::new(5.0, 5.0)]));
+    ink.strokes.push(Stroke::new(vec![]));
+    ink.strokes.push(Stroke::new(vec![
+        Point::new(8.0, 5.0),
+        Point::new(8.0, 5.0),
+    ]));
+    let m = builtin("grbl-servo");
+    let p = emit(&ink, &m, &EmitOptions::default()).unwrap();
+    assert_eq!(p.stats.pen_lifts, 2, "{p}");
+    assert_eq!(p.stats.segments, 0);
+    let r = replay(&p.lines, &m);
+    assert_eq!(r.pen, vec![false, true, false, true, false]);
+    let empty = emit(&Ink::new(), &m, &EmitOptions::default()).unwrap();
+    assert_eq!(empty.stats.pen_lifts, 0);
+    assert_eq!(replay(&empty.lines, &m).pen, vec![false]);
+}
