@@ -122,14 +122,23 @@ fn handwriting_is_plotted_within_tolerance_on_every_profile() {
 fn arcs_and_tight_tolerances_keep_fidelity() {
     let Some(ink) = page() else { return };
     let m = builtin("grbl-servo");
-    for (tol, arcs) in [(0.1, true), (0.02, true), (0.01, false)] {
+    for (tol, arcs, smooth) in [
+        (0.1, true, 0.0),
+        (0.02, true, 0.0),
+        (0.01, false, 0.0),
+        (0.1, false, 0.5),
+        (0.05, true, 0.5),
+        (0.1, false, 0.9),
+    ] {
         let opts = EmitOptions {
             tolerance: Some(tol),
             arcs,
+            smooth,
+            simplify: smooth < 0.9,
             ..Default::default()
         };
         let prog = emit(&ink, &m, &opts).unwrap();
-        if arcs {
+        if arcs && smooth == 0.0 {
             assert!(prog.stats.arcs > 0);
             assert!(prog.lines.iter().any(|l| l.starts_with("G2 ")));
             assert!(prog.lines.iter().any(|l| l.starts_with("G3 ")));
@@ -250,6 +259,13 @@ fn points_outside_the_work_area_are_an_error_naming_the_first() {
     let mut bad = one_stroke();
     bad.strokes[0].points[1].x = f64::NAN;
     assert!(emit(&bad, &m, &EmitOptions::default()).is_err());
+    for smooth in [-0.1, 1.0, f64::NAN] {
+        let opts = EmitOptions {
+            smooth,
+            ..Default::default()
+        };
+        assert!(emit(&one_stroke(), &m, &opts).is_err(), "{smooth}");
+    }
     for tol in [0.0, -1.0, f64::NAN, 0.0005] {
         let opts = EmitOptions {
             tolerance: Some(tol),

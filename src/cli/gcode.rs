@@ -33,6 +33,10 @@ pub struct GcodeArgs {
     /// Write every input point (no simplification).
     #[arg(long)]
     pub no_simplify: bool,
+    /// Share of the tolerance (0 to <1) spent smoothing each path first: gentler junctions
+    /// plot faster on GRBL (0.5 measured about 4% faster on the simulator).
+    #[arg(long, default_value_t = 0.0)]
+    pub smooth: f64,
 }
 
 /// Parse `X,Y` (mm).
@@ -84,6 +88,7 @@ pub fn run(a: &GcodeArgs) -> Result<()> {
         simplify: !a.no_simplify,
         arcs: a.arcs,
         merge: true,
+        smooth: a.smooth,
     };
     let program = emit(&ink, &machine, &opts)?;
     program.write(&a.output)?;

@@ -5,8 +5,9 @@
 //! its dwell, the drawing moves (`G1`, or `G2`/`G3` arcs when asked, `F` only when the feed
 //! changes), the pen-up command and its dwell; and a footer that parks the pen. Strokes keep
 //! their writing order (it shows in the ink), but a stroke that starts within tolerance of
-//! where the previous one ended is drawn without lifting the pen. Each path is simplified
-//! within the tolerance, less the rounding of the written coordinates, so that every input
+//! where the previous one ended is drawn without lifting the pen. Each path is optionally
+//! smoothed within a share of the tolerance ([`super::smooth`]: gentler junctions plot faster),
+//! then simplified within the rest of the tolerance, less the rounding of the written coordinates, so that every input
 //! point lies within the tolerance of the plotted path. Points outside the work area are an
 //! error before any line is produced. The output is deterministic: the same ink, profile and
 //! options give the same bytes.
@@ -34,6 +35,10 @@ pub struct EmitOptions {
     pub arcs: bool,
     /// Draw a stroke that starts within tolerance of the previous one's end without a lift.
     pub merge: bool,
+    /// Share of the tolerance (0 to 1) spent on smoothing each path before simplification
+    /// or arc fitting: smoother paths have gentler junctions, which GRBL's planner takes
+    /// faster. 0 turns smoothing off.
+    pub smooth: f64,
 }
 
 impl Default for EmitOptions {
@@ -44,6 +49,7 @@ impl Default for EmitOptions {
             simplify: true,
             arcs: false,
             merge: true,
+            smooth: 0.0,
         }
     }
 }
@@ -420,6 +426,12 @@ pub fn emit(ink: &Ink, machine: &Machine, opts: &EmitOptions) -> Result<Program>
             "tolerance {tol} mm: must be a number larger than the coordinate rounding ({slack:.4} mm)"
         )));
     }
+    if !(0.0..1.0).contains(&opts.smooth) {
+        return Err(Error::Invalid(format!(
+            "smoothing share {} must be at least 0 and below 1",
+            opts.smooth
+        )));
+    }
     if !opts.offset.is_finite() {
         return Err(Error::Invalid("offset must be finite".into()));
     }
@@ -464,7 +476,16 @@ pub fn emit(ink: &Ink, machine: &Machine, opts: &EmitOptions) -> Result<Program>
     w.feed_word(machine.motion.draw_feed, &mut header_feed);
     w.push(header_feed)?;
 
+    let budget = inner * opts.smooth;
+    let inner = inner - budget;
     for path in &paths {
+        let smoothed;
+        let path = if budget > 0.0 {
+            smoothed = super::smooth::smooth(path, budget, 40);
+            &smoothed
+        } else {
+            path
+        };
         w.travel(path[0])?;
         w.pen(true)?;
         w.stats.bounds.include(w.fmt.point(w.fmt.grid(path[0])));

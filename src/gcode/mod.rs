@@ -1,7 +1,8 @@
 //! G-code: turning ink on a page into a plotter program ([`emit`]), with arc fitting
-//! ([`arc`]). The parser the simulator uses lives beside them (`parse`, device side).
+//! ([`arc`]), after constrained smoothing ([`smooth`]). The parser the simulator uses lives beside them (`parse`, device side).
 
 pub mod arc;
 pub mod emit;
+pub mod smooth;
 
 pub use emit::{EmitOptions, Program, Stats, emit};

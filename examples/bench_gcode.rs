@@ -1,0 +1,74 @@
+//! Bench of the G-code emitter on a page of real handwriting (A5, kai words at ~3 mm
+//! x-height from the shared UNIPEN data): program size (lines, bytes), drawing moves and
+//! emit time (median of repeated runs) without simplification, with simplification, and
+//! with arc fitting, at two tolerances. Run with `cargo run --release --example bench_gcode`.
+
+#[path = "../tests/gcode_support/mod.rs"]
+mod gcode_support;
+
+use autopen::gcode::emit::{EmitOptions, emit};
+use autopen::ink::Page;
+use autopen::machine::Machine;
+use std::time::Instant;
+
+fn main() -> autopen::Result<()> {
+    let Some(data) = autopen::data::shared_data_dir() else {
+        eprintln!("bench_gcode: the shared data folder is missing (set AUTOPEN_DATA)");
+        std::process::exit(2);
+    };
+    let page = Page {
+        width: 148.0,
+        height: 210.0,
+    };
+    let ink = gcode_support::page_of_handwriting(&data, page, 0.1);
+    let machine = Machine::load("grbl-servo")?;
+    println!(
+        "page: A5, {} strokes, {} points, machine {}",
+        ink.strokes.len(),
+        ink.point_count(),
+        machine.name
+    );
+    println!(
+        "{:<28} {:>7} {:>8} {:>9} {:>6} {:>6} {:>10}",
+        "setting", "lines", "bytes", "segments", "arcs", "lifts", "emit ms"
+    );
+    let configs = [
+        ("raw (no simplification)", false, false, 0.0, 0.05),
+        ("simplify tol 0.05", true, false, 0.0, 0.05),
+        ("simplify+arcs tol 0.05", true, true, 0.0, 0.05),
+        ("smooth+simplify tol 0.05", true, false, 0.5, 0.05),
+        ("smooth+arcs tol 0.05", true, true, 0.5, 0.05),
+        ("simplify tol 0.1", true, false, 0.0, 0.1),
+        ("simplify+arcs tol 0.1", true, true, 0.0, 0.1),
+        ("smooth+arcs tol 0.1", true, true, 0.5, 0.1),
+    ];
+    for (name, simplify, arcs, smooth, tol) in configs {
+        let opts = EmitOptions {
+            tolerance: Some(tol),
+            simplify,
+            arcs,
+            smooth,
+            ..Default::default()
+        };
+        let mut times = Vec::new();
+        let mut prog = emit(&ink, &machine, &opts)?;
+        for _ in 0..15 {
+            let t = Instant::now();
+            prog = emit(&ink, &machine, &opts)?;
+            times.push(t.elapsed().as_secs_f64() * 1e3);
+        }
+        times.sort_by(f64::total_cmp);
+        let s = &prog.stats;
+        println!(
+            "{:<28} {:>7} {:>8} {:>9} {:>6} {:>6} {:>10.2}",
+            name,
+            s.lines,
+            s.bytes,
+            s.segments,
+            s.arcs,
+            s.pen_lifts,
+            times[times.len() / 2]
+        );
+    }
+    Ok(())
+}
