@@ -20,7 +20,7 @@ fn main() -> autopen::Result<()> {
         width: 148.0,
         height: 210.0,
     };
-    let ink = gcode_support::page_of_handwriting(&data, page, 0.1);
+    let ink = gcode_support::page_of_handwriting(&data, page, 2.0);
     let machine = Machine::load("grbl-servo")?;
     println!(
         "page: A5, {} strokes, {} points, machine {}",

@@ -18,6 +18,6 @@ fn main() -> autopen::Result<()> {
         width: 148.0,
         height: 210.0,
     };
-    let ink = gcode_support::page_of_handwriting(&data, page, 0.1);
+    let ink = gcode_support::page_of_handwriting(&data, page, 2.0);
     autopen::render::save(&ink, std::path::Path::new(&out), &Default::default())
 }

@@ -25,7 +25,7 @@ fn rendered_handwriting_reads_back_as_the_same_strokes() {
     let Some(data) = autopen::data::for_test("gcode_svg round trip") else {
         return;
     };
-    let ink = page_of_handwriting(&data, A5, 0.1);
+    let ink = page_of_handwriting(&data, A5, 2.0);
     let text = autopen::render::svg::to_string(&ink, &RenderOptions::default());
     let back = svg_in::from_str(&text, Path::new("page.svg"), 0.01).unwrap();
     assert_eq!(back.page, Some(A5));
@@ -43,7 +43,7 @@ fn the_gcode_command_converts_json_and_svg() {
     let Some(data) = autopen::data::for_test("gcode command") else {
         return;
     };
-    let ink = page_of_handwriting(&data, A5, 0.1);
+    let ink = page_of_handwriting(&data, A5, 2.0);
     let json = temp("page.json");
     let svg = temp("page.svg");
     autopen::ink::json::write(&ink, &json).unwrap();

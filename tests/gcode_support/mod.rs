@@ -1,7 +1,7 @@
-//! Test and bench support for the G-code emitter: a minimal reader of the kai word sessions
-//! of the shared UNIPEN data (word boxes only; the full UNIPEN reader lives in `ink`'s
-//! readers), a page layout of those words, and a small G-code replayer that turns a program
-//! back into pen-down paths.
+//! Test and bench support for the G-code emitter: a page of real handwriting laid out from
+//! the kai word sessions of the shared UNIPEN data (read with `ink::unipen`), a small G-code
+//! replayer that turns a program back into pen-down paths, and a segment index for fast
+//! distance checks.
 
 #![allow(dead_code)]
 
@@ -10,75 +10,30 @@ use autopen::ink::{Ink, Page, Stroke};
 use autopen::machine::Machine;
 use std::path::Path;
 
-/// The words of one kai word session (`writer` like `hykim4`, `subset` `kai1` or `kai2`):
-/// per word, its strokes in tablet units with y pointing down (placeholders dropped).
+/// The words of one kai word session (`writer` like `hykim4`, `subset` `kai1` or `kai2`),
+/// read with the UNIPEN reader: per word, its strokes in millimetres (y down).
 pub fn kai_words(data: &Path, subset: &str, writer: &str) -> Vec<Vec<Vec<Point>>> {
-    let base = data.join("unipen");
-    let ink_file = base.join(format!("include/kai/data/{subset}/{writer}.dat"));
-    let seg_file = base.join(format!("data/7/kai/{subset}/{writer}.dat"));
-    let ink = std::fs::read_to_string(&ink_file).expect("kai ink file");
-    let segs = std::fs::read_to_string(&seg_file).expect("kai word file");
-    // Components in order, counting non-empty ones only.
-    let mut comps: Vec<Vec<Point>> = Vec::new();
-    let mut cur: Option<Vec<Point>> = None;
-    for line in ink.lines() {
-        if line.starts_with('.') {
-            if let Some(c) = cur.take()
-                && !c.is_empty()
-            {
-                comps.push(c);
-            }
-            if line.starts_with(".PEN_DOWN") || line.starts_with(".PEN_UP") {
-                cur = Some(Vec::new());
-            }
-            continue;
-        }
-        if let Some(c) = cur.as_mut() {
-            let v: Vec<f64> = line
-                .split_whitespace()
-                .filter_map(|t| t.parse().ok())
-                .collect();
-            if v.len() >= 2 {
-                c.push(Point::new(v[0], -v[1]));
-            }
-        }
-    }
-    if let Some(c) = cur.take()
-        && !c.is_empty()
-    {
-        comps.push(c);
-    }
+    let file = data.join(format!("unipen/data/7/kai/{subset}/{writer}.dat"));
+    let read = autopen::ink::unipen::read_file(&file, &Default::default()).expect("kai words");
     let mut words = Vec::new();
-    for line in segs.lines() {
-        let Some(rest) = line.strip_prefix(".SEGMENT WORD") else {
-            continue;
-        };
-        let Some(del) = rest.split_whitespace().next() else {
-            continue;
-        };
-        let mut strokes = Vec::new();
-        for part in del.split(',') {
-            let (a, b) = part.split_once('-').unwrap_or((part, part));
-            let (Ok(a), Ok(b)) = (a.parse::<usize>(), b.parse::<usize>()) else {
-                continue;
-            };
-            for c in comps.iter().take(b + 1).skip(a) {
-                // kai placeholders: a single point at (0, 0).
-                if c.len() == 1 && c[0] == Point::new(0.0, 0.0) {
-                    continue;
-                }
-                strokes.push(c.clone());
+    for ink in &read.inks {
+        for w in &ink.words {
+            let strokes: Vec<Vec<Point>> = ink
+                .pieces(&w.ranges)
+                .into_iter()
+                .map(<[Point]>::to_vec)
+                .collect();
+            if !strokes.is_empty() {
+                words.push(strokes);
             }
-        }
-        if !strokes.is_empty() {
-            words.push(strokes);
         }
     }
     words
 }
 
-/// A page of real handwriting: kai words at `scale` mm per tablet unit (0.1 gives an
-/// x-height of about 3 mm), set in lines from the top-left margin until the page is full.
+/// A page of real handwriting: kai words enlarged by `scale` (2 gives an x-height of
+/// about 3 mm; the tablet's own scale is about 1.5 mm), set in lines from the top-left
+/// margin until the page is full.
 pub fn page_of_handwriting(data: &Path, page: Page, scale: f64) -> Ink {
     let sessions = [
         ("kai1", "hykim4"),
