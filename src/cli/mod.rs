@@ -1,11 +1,12 @@
 //! The command line: thin wrappers that parse arguments and call the library.
 
 pub mod coverage;
+pub mod gcode;
 pub mod import;
-pub mod scan;
-pub mod sheet;
 pub mod machine_cmds;
 pub mod plot;
+pub mod scan;
+pub mod sheet;
 pub mod sim;
 pub mod train;
 pub mod write;
@@ -58,6 +59,8 @@ pub enum Command {
     Home(machine_cmds::ConnArgs),
     /// Make the current position the work origin (G10 L20 P1 X0 Y0).
     Origin(machine_cmds::ConnArgs),
+    /// Convert an ink file or a single-line SVG into G-code for a machine profile.
+    Gcode(gcode::GcodeArgs),
 }
 
 /// `autopen style …`
@@ -111,5 +114,6 @@ pub fn run(cli: Cli) -> crate::Result<()> {
         Command::Jog(a) => machine_cmds::jog(a),
         Command::Home(a) => machine_cmds::home(a),
         Command::Origin(a) => machine_cmds::origin(a),
+        Command::Gcode(a) => gcode::run(&a),
     }
 }
