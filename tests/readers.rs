@@ -325,10 +325,9 @@ fn kai_writers_match_the_readme_table() {
     // lying right between two letters inside one stroke; the README counts 265 for jhkim,
     // 235 for scoh and 23 for yslee with its own rule (neighbours in file order): they
     // differ where the file lists letters out of writing order (jhkim5 `s 1:20-1:42` before
-    // `i 1:0-1:16`) or a letter's tail before a pen lift. `pairs`: the adjacent pairs match
-    // the README exactly; the joined ones ("b starts in the stroke where a ends") differ by
-    // one or two for jhjung (451), jhkim (322), scoh (335) and yslee (28) for the same
-    // reasons.
+    // `i 1:0-1:16`) or a letter's tail before a pen lift. `pairs` (adjacent, and joined: "b
+    // starts in the stroke where a ends", each piece of a multi-stroke `\@` judged on its own)
+    // match the README exactly.
     let table = [
         Row {
             writer: "hykim",
@@ -346,7 +345,7 @@ fn kai_writers_match_the_readme_table() {
             words: 126,
             letters: (539, 39),
             joining: 208,
-            pairs: (452, 452),
+            pairs: (451, 452),
         },
         Row {
             writer: "jhkim",
@@ -355,7 +354,7 @@ fn kai_writers_match_the_readme_table() {
             words: 127,
             letters: (553, 0),
             joining: 264,
-            pairs: (323, 428),
+            pairs: (322, 428),
         },
         Row {
             writer: "ktum",
@@ -400,7 +399,7 @@ fn kai_writers_match_the_readme_table() {
             words: 172,
             letters: (772, 38),
             joining: 21,
-            pairs: (30, 638),
+            pairs: (28, 638),
         },
         Row {
             writer: "jspark",

@@ -244,7 +244,14 @@ pub fn extract(inks: &[Ink]) -> Samples {
                 let mut b: Vec<f64> = letters.iter().map(|l| l.bbox.max.y).collect();
                 (0.0, median(&mut b).unwrap_or(0.0))
             });
-            let k = k.clamp(-MAX_SLOPE, MAX_SLOPE);
+            // A slope steeper than any plausible baseline is a bad fit of two or three
+            // points: write the word level, through the median bottom.
+            let (k, c) = if k.abs() > MAX_SLOPE {
+                let mut ys: Vec<f64> = base_pts.iter().map(|p| p.1).collect();
+                (0.0, median(&mut ys).unwrap_or(c))
+            } else {
+                (k, c)
+            };
             let x0 = letters
                 .iter()
                 .map(|l| l.bbox.min.x)

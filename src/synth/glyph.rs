@@ -1,6 +1,7 @@
 //! One new character shape from its morphable model (Chen et al. 2015, Eq. 6):
 //! `ĉ = c_ref + μ + Φ_r α̂`, `α̂ = α + δ`, `δ_j ~ N(0, √λ_j / 3)`, where `α` is the shape
-//! parameter vector of one of the writer's own instances (chosen at random) — so the new
+//! parameter vector of one of the writer's own instances (chosen at random, drawn half-way to
+//! the mean) — so the new
 //! shape stays inside the writer's variation without ever copying a sample.
 
 use crate::geom::{BSpline, Point};
@@ -57,12 +58,22 @@ pub fn choose_variant<R: Rng + ?Sized>(model: &CharModel, usage: Use, rng: &mut 
     pool.first().copied().unwrap_or(0)
 }
 
+/// How much of a chosen instance's deviation from the mean a new shape keeps.
+pub const INSTANCE_WEIGHT: f64 = 0.5;
+
 /// Sample shape parameters for a variant: a random instance's α plus δ ~ N(0, √λ/3).
 pub fn sample_alpha<R: Rng + ?Sized>(v: &Variant, rng: &mut R) -> Vec<f64> {
     let base: Vec<f64> = if v.coords.is_empty() {
         vec![0.0; v.modes.len()]
     } else {
-        v.coords[rng.random_range(0..v.coords.len())].clone()
+        // The α of Eq. 6 (ours): a random instance's parameters, drawn half-way towards the
+        // model mean. The mean alone would write one shape again and again; a full instance
+        // carries that sample's accidents (and the baseline errors of its word) into every
+        // copy.
+        v.coords[rng.random_range(0..v.coords.len())]
+            .iter()
+            .map(|a| INSTANCE_WEIGHT * a)
+            .collect()
     };
     base.iter()
         .zip(&v.variances)

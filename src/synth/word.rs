@@ -237,7 +237,9 @@ pub fn compose_with<R: Rng + ?Sized>(
         .first()
         .map(|l| l.style.layout.letter_gap)
         .unwrap_or(crate::style::layout::Stat::default_value(0.25, 0.1));
-    let gap_dist = Normal::new(gap.mean, gap.sd.max(1e-6)).ok();
+    // Gaps vary around the writer's mean by half their measured deviation: the measured one
+    // includes the segmentation's own noise.
+    let gap_dist = Normal::new(gap.mean, (0.5 * gap.sd).max(1e-6)).ok();
     let mut offsets = vec![0.0; n];
     let mut prev: Option<usize> = None;
     for i in 0..n {
