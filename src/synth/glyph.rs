@@ -1,7 +1,7 @@
 //! One new character shape from its morphable model (Chen et al. 2015, Eq. 6):
 //! `ĉ = c_ref + μ + Φ_r α̂`, `α̂ = α + δ`, `δ_j ~ N(0, √λ_j / 3)`, where `α` is the shape
-//! parameter vector of one of the writer's own instances (chosen at random, drawn half-way to
-//! the mean) — so the new
+//! parameter vector of one of the writer's own instances (chosen at random, drawn most of the
+//! way to the mean) — so the new
 //! shape stays inside the writer's variation without ever copying a sample.
 
 use crate::geom::{BSpline, Point};
@@ -59,17 +59,18 @@ pub fn choose_variant<R: Rng + ?Sized>(model: &CharModel, usage: Use, rng: &mut 
 }
 
 /// How much of a chosen instance's deviation from the mean a new shape keeps.
-pub const INSTANCE_WEIGHT: f64 = 0.5;
+pub const INSTANCE_WEIGHT: f64 = 0.2;
 
 /// Sample shape parameters for a variant: a random instance's α plus δ ~ N(0, √λ/3).
 pub fn sample_alpha<R: Rng + ?Sized>(v: &Variant, rng: &mut R) -> Vec<f64> {
     let base: Vec<f64> = if v.coords.is_empty() {
         vec![0.0; v.modes.len()]
     } else {
-        // The α of Eq. 6 (ours): a random instance's parameters, drawn half-way towards the
-        // model mean. The mean alone would write one shape again and again; a full instance
-        // carries that sample's accidents (and the baseline errors of its word) into every
-        // copy.
+        // The α of Eq. 6 (ours): a random instance's parameters, drawn most of the way towards
+        // the model mean. The mean alone would write one shape again and again; a full
+        // instance carries that sample's accidents (and the baseline errors of its word) into
+        // every copy. 0.2 measured closest to the writers' held-out words (examples/
+        // faithfulness.rs; 0.5 and 1.0 were further).
         v.coords[rng.random_range(0..v.coords.len())]
             .iter()
             .map(|a| INSTANCE_WEIGHT * a)
