@@ -239,3 +239,30 @@ fn joins_are_continuous_and_smoother_than_naive_concatenation() {
     assert!(naive_p75 > 40.0, "naive: {naive_p75}");
     assert!(ours_med < 0.5 * naive_med, "{ours_med} vs {naive_med}");
 }
+
+#[test]
+fn write_plot_streams_the_page_to_the_simulated_plotter() {
+    let exe = env!("CARGO_BIN_EXE_autopen");
+    let out = std::env::temp_dir().join(format!("autopen-card-{}.gcode", std::process::id()));
+    let run = std::process::Command::new(exe)
+        .args([
+            "write",
+            "Dear Ada, thank you.",
+            "-o",
+            out.to_str().unwrap(),
+            "--plot",
+            "--sim",
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(run.status.success(), "{err}");
+    let report = format!("{}{err}", String::from_utf8_lossy(&run.stdout));
+    assert!(
+        report.contains("pen lifts") && report.contains("plot time"),
+        "{report}"
+    );
+    let gcode = std::fs::read_to_string(&out).unwrap();
+    assert!(gcode.lines().any(|l| l.starts_with("G1 ")));
+    std::fs::remove_file(&out).ok();
+}

@@ -56,9 +56,16 @@ pub struct WriteArgs {
     /// PNG resolution.
     #[arg(long, default_value_t = 200.0)]
     pub dpi: f64,
-    /// Machine profile for .gcode output: a built-in name or a TOML file.
-    #[arg(long, default_value = "grbl-servo", value_name = "NAME|PATH")]
-    pub machine: String,
+    /// Machine (for .gcode output and --plot), port, baud, unlock.
+    #[command(flatten)]
+    pub port: crate::cli::plot::PortArgs,
+    /// After writing the .gcode file(s), stream them to the plotter on --port, page by page
+    /// (asking for the next sheet of paper in between).
+    #[arg(long, requires = "output")]
+    pub plot: bool,
+    /// With --plot: rehearse on the simulated plotter instead of a real one.
+    #[arg(long, requires = "plot")]
+    pub sim: bool,
 }
 
 /// Load a style by name or path.
@@ -145,21 +152,55 @@ pub fn run(a: WriteArgs) -> Result<()> {
         return Ok(());
     }
     let n = pages.len();
+    let mut written = Vec::with_capacity(n);
     for (k, p) in pages.iter().enumerate() {
         let path = page_path(&a.output, k, n);
         save_page(p, &path, &a, &render)?;
         eprintln!("wrote {}", path.display());
+        written.push(path);
+    }
+    if a.plot {
+        if !is_gcode(&a.output) {
+            return Err(Error::Invalid(
+                "--plot streams G-code: give an output file ending in .gcode".into(),
+            ));
+        }
+        for (k, path) in written.iter().enumerate() {
+            if k > 0 && !a.sim {
+                eprintln!(
+                    "page {} of {n}: put in a fresh sheet and press Enter",
+                    k + 1
+                );
+                let mut line = String::new();
+                std::io::stdin()
+                    .read_line(&mut line)
+                    .map_err(|e| Error::io("<stdin>", e))?;
+            }
+            crate::cli::plot::run(crate::cli::plot::PlotArgs {
+                input: path.clone(),
+                port: a.port.clone(),
+                send_wait: false,
+                on_error: crate::cli::plot::OnErrorArg::Stop,
+                resume: false,
+                sim: a.sim,
+                capture: None,
+                dry_run: false,
+            })?;
+        }
     }
     Ok(())
 }
 
-fn save_page(p: &Ink, path: &Path, a: &WriteArgs, render: &RenderOptions) -> Result<()> {
-    let is_gcode = path
-        .extension()
+/// True when the file name asks for G-code.
+fn is_gcode(path: &Path) -> bool {
+    path.extension()
         .and_then(|e| e.to_str())
-        .is_some_and(|e| e.eq_ignore_ascii_case("gcode") || e.eq_ignore_ascii_case("nc"));
-    if is_gcode {
-        let machine = crate::machine::Machine::load(&a.machine)?;
+        .is_some_and(|e| e.eq_ignore_ascii_case("gcode") || e.eq_ignore_ascii_case("nc"))
+}
+
+fn save_page(p: &Ink, path: &Path, a: &WriteArgs, render: &RenderOptions) -> Result<()> {
+    if is_gcode(path) {
+        let machine = crate::machine::Machine::load(&a.port.machine)?;
         let program =
             crate::gcode::emit::emit(p, &machine, &crate::gcode::emit::EmitOptions::default())?;
         return crate::error::write_file(path, program.to_string());
