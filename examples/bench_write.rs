@@ -4,7 +4,6 @@
 
 use autopen::style::builtin;
 use autopen::synth::page::{Margins, MissingPolicy, PageOptions};
-use autopen::synth::word::CursiveMode;
 use autopen::synth::{WriteOptions, write};
 use std::time::Instant;
 
@@ -29,10 +28,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         page: PageOptions {
             paper: autopen::machine::paper::parse("a4")?,
             margins: Margins::uniform(20.0),
-            size_mm: 3.0,
-            line_spacing_mm: None,
-            cursive: CursiveMode::Auto,
             missing: MissingPolicy::Skip,
+            ..PageOptions::default()
         },
     };
     let mut times = Vec::new();

@@ -4,8 +4,7 @@
 
 use autopen::render::{RenderOptions, save};
 use autopen::style::{Style, builtin};
-use autopen::synth::page::{Margins, MissingPolicy, PageOptions};
-use autopen::synth::word::CursiveMode;
+use autopen::synth::page::{MissingPolicy, PageOptions};
 use autopen::synth::{WriteOptions, write};
 use std::path::{Path, PathBuf};
 
@@ -22,12 +21,8 @@ pub fn write_letter(out: &Path, style: Option<&Path>) -> autopen::Result<usize> 
     let options = WriteOptions {
         seed: 2015,
         page: PageOptions {
-            paper: autopen::machine::paper::parse("a5")?,
-            margins: Margins::uniform(15.0),
-            size_mm: 3.0,
-            line_spacing_mm: None,
-            cursive: CursiveMode::Auto,
             missing: MissingPolicy::Skip,
+            ..PageOptions::default()
         },
     };
     let pages = write(LETTER, &style, None, &options)?;

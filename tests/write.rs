@@ -4,33 +4,19 @@
 use autopen::geom::Point;
 use autopen::ink::{Ink, SegmentKind};
 use autopen::style::{Style, builtin};
-use autopen::synth::page::{Margins, MissingPolicy, PageOptions};
+use autopen::synth::page::{MissingPolicy, PageOptions};
 use autopen::synth::word::CursiveMode;
 use autopen::synth::{WriteOptions, write};
 
 fn options(seed: u64) -> WriteOptions {
     WriteOptions {
         seed,
-        page: PageOptions {
-            paper: autopen::machine::paper::parse("a5").unwrap(),
-            margins: Margins::uniform(15.0),
-            size_mm: 3.0,
-            line_spacing_mm: None,
-            cursive: CursiveMode::Auto,
-            missing: MissingPolicy::Error,
-        },
+        page: PageOptions::default(),
     }
 }
 
-fn builtin_style() -> Style {
-    builtin::style().expect("the committed built-in style loads")
-}
-
-#[test]
-fn builtin_style_writes_the_whole_alphabet() {
-    let style = builtin_style();
-    let text = "abcdefghijklmnopqrstuvwxyz\nABCDEFGHIJKLMNOPQRSTUVWXYZ\n0123456789 . , ; : ! ? ' \" - ( ) / @";
-    let pages = write(text, &style, None, &options(3)).unwrap();
+/// Every non-space character of the text has exactly as many char segments over all pages.
+fn assert_every_character_labelled(pages: &[Ink], text: &str) {
     let labelled: usize = pages
         .iter()
         .map(|p| {
@@ -44,6 +30,18 @@ fn builtin_style_writes_the_whole_alphabet() {
         labelled,
         text.chars().filter(|c| !c.is_whitespace()).count()
     );
+}
+
+fn builtin_style() -> Style {
+    builtin::style().expect("the committed built-in style loads")
+}
+
+#[test]
+fn builtin_style_writes_the_whole_alphabet() {
+    let style = builtin_style();
+    let text = "abcdefghijklmnopqrstuvwxyz\nABCDEFGHIJKLMNOPQRSTUVWXYZ\n0123456789 . , ; : ! ? ' \" - ( ) / @";
+    let pages = write(text, &style, None, &options(3)).unwrap();
+    assert_every_character_labelled(&pages, &text);
     // Provenance: every character's source is recorded.
     for (c, m) in &style.chars {
         assert!(!m.source.is_empty(), "{c} has no source");
@@ -145,19 +143,7 @@ fn a_thousand_words_stay_inside_the_margins_in_order() {
         }
     }
     assert_eq!(words_seen, 1000);
-    let labelled: usize = pages
-        .iter()
-        .map(|p| {
-            p.segments
-                .iter()
-                .filter(|s| s.kind == SegmentKind::Char)
-                .count()
-        })
-        .sum();
-    assert_eq!(
-        labelled,
-        text.chars().filter(|c| !c.is_whitespace()).count()
-    );
+    assert_every_character_labelled(&pages, &text);
 }
 
 #[test]

@@ -99,6 +99,24 @@ pub struct PageOptions {
     pub missing: MissingPolicy,
 }
 
+impl Default for PageOptions {
+    /// The command line's defaults: A5, 15 mm margins, 3 mm x-height, the writer's line
+    /// spacing and joins, missing characters an error.
+    fn default() -> Self {
+        PageOptions {
+            paper: Page {
+                width: 148.0,
+                height: 210.0,
+            },
+            margins: Margins::uniform(15.0),
+            size_mm: 3.0,
+            line_spacing_mm: None,
+            cursive: CursiveMode::Auto,
+            missing: MissingPolicy::Error,
+        }
+    }
+}
+
 /// Standard deviation of word-to-word size change, as a fraction of the x-height (the
 /// paper's σ_h = 3 px at their scan resolution, ~40 px x-height).
 const SIGMA_HEIGHT: f64 = 0.06;
