@@ -601,6 +601,34 @@ fn nearest_writer(
     best
 }
 
+/// Word-level figures (a) of one `style` against `words` (real words as from
+/// [`real_words`]): each word's text is synthesized by `style` and written by the pasted
+/// baseline ([`pasted_word`]), and both are scored by their chamfer distance to the real word.
+/// Words that either method cannot write are left out. Any style can be scored this way,
+/// whatever ink it was trained from (tablet or scanned sheets).
+pub fn word_figures<R: Rng + ?Sized>(
+    style: &Style,
+    words: &[(String, Vec<Point>)],
+    rng: &mut R,
+) -> WordFigures {
+    let gap = style.layout.letter_gap.mean;
+    let mut wf = WordFigures::default();
+    for (text, real) in words {
+        let (shape, _) = synthesized_word(style, text, rng);
+        let ours = left_align(&pooled(&shape.strokes));
+        let base = left_align(&pooled(&pasted_word(style, text, gap)));
+        if ours.is_empty() || base.is_empty() {
+            continue;
+        }
+        if bounds(&ours).width() > TOO_WIDE * bounds(real).width() {
+            wf.ours_too_wide += 1;
+        }
+        wf.ours.push(chamfer(&ours, real));
+        wf.baseline.push(chamfer(&base, real));
+    }
+    wf
+}
+
 /// Run the evaluation of issue 3 on `inks` (every writer's ink, as read) for `writers`:
 /// split each writer ([`split_writer`]), train a style on the training part, then
 /// (a) synthesize each held-out word's text and measure its chamfer distance to the real
@@ -642,20 +670,7 @@ pub fn evaluate<R: Rng + ?Sized>(
         let gap = style.layout.letter_gap.mean;
         // (a) Word level.
         let t = Instant::now();
-        let mut wf = WordFigures::default();
-        for (text, real) in &words[wi] {
-            let (shape, _) = synthesized_word(style, text, rng);
-            let ours = left_align(&pooled(&shape.strokes));
-            let base = left_align(&pooled(&pasted_word(style, text, gap)));
-            if ours.is_empty() || base.is_empty() {
-                continue;
-            }
-            if bounds(&ours).width() > TOO_WIDE * bounds(real).width() {
-                wf.ours_too_wide += 1;
-            }
-            wf.ours.push(chamfer(&ours, real));
-            wf.baseline.push(chamfer(&base, real));
-        }
+        let wf = word_figures(style, &words[wi], rng);
         timing.words += t.elapsed().as_secs_f64();
         // (b) Writer identity.
         let t = Instant::now();
