@@ -1,7 +1,7 @@
 //! Issue 3's faithfulness figures on the real kai writers (half of each writer's words held
 //! out of training): (b) the writer's own real letters win the identity vote of its
 //! synthesized letters, for every writer; (a) synthesized held-out words are closer to the
-//! real ones than pasted glyphs are — which holds today only for some writers: the
+//! real ones than pasted glyphs are — which holds today for 5 of the 10 writers: the
 //! every-writer assertion is the ignored test below, run it with `--ignored`.
 
 use autopen::eval::{IDENTITY_LETTERS, KAI_WRITERS, Report, evaluate};
@@ -50,9 +50,9 @@ fn synthesized_letters_are_recognized_as_their_writers() {
             w.ours.votes
         );
         assert!(w.ours.share(i) > 0.2, "{}: {:?}", w.writer, w.ours.votes);
-        // The fully joined writers' words are closer than pasted glyphs (the part of (a)
-        // that holds; see the ignored test for the rest).
-        if ["jhjung", "scoh"].contains(&w.writer.as_str()) {
+        // The writers whose words are clearly closer than pasted glyphs, in mean and median
+        // (the part of (a) that holds; see the ignored test for the rest).
+        if ["jhjung", "scoh", "ktum", "yklyu"].contains(&w.writer.as_str()) {
             assert!(
                 w.words.ours_mean() < w.words.baseline_mean()
                     && w.words.ours_median() < w.words.baseline_median(),
@@ -66,7 +66,7 @@ fn synthesized_letters_are_recognized_as_their_writers() {
 }
 
 #[test]
-#[ignore = "fails for 6 of 10 writers (mean chamfer of ours above the pasted baseline): see the eval branch report"]
+#[ignore = "fails for 5 of 10 writers who mostly print (hykim, jhkim, ykryu, jspark, kclee): ours is within 0.03 x-height of the pasted baseline but above it"]
 fn synthesized_words_are_closer_than_pasted_glyphs_for_every_writer() {
     let Some(report) = report("synthesized_words_are_closer_than_pasted_glyphs_for_every_writer")
     else {

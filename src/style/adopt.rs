@@ -137,6 +137,7 @@ pub fn derive(style: &mut Style, c: char, parts: &[Part], source: &str) -> bool 
             Vec::new()
         },
         fit_rms: pieces[0].1.fit_rms,
+        padding: pieces[0].1.padding,
     };
     for (part, v, comps) in &pieces {
         for &k in comps {

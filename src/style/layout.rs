@@ -6,6 +6,7 @@
 use super::letters::{Vertical, vertical};
 use super::samples::{Instance, Samples, median_of};
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 
 /// A mean and a standard deviation, with the number of observations (0 = a default).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -59,6 +60,9 @@ pub struct Layout {
     pub capital: f64,
     /// Gap between the boxes of unjoined neighbours in a word, x-heights.
     pub letter_gap: Stat,
+    /// How the gap depends on the letters on either side of it.
+    #[serde(default)]
+    pub bearings: Bearings,
     /// Space between words, x-heights (between the boxes of the last and first letters).
     pub word_space: Stat,
     /// Baseline slope of words, degrees (positive rises to the right).
@@ -71,6 +75,72 @@ pub struct Layout {
     pub line_spacing: Stat,
     /// Slant of ascender strokes from the vertical, degrees (positive leans right).
     pub slant_deg: f64,
+}
+
+/// Per-letter corrections of the gap between unjoined neighbours: the gap after `a` and
+/// before `b` is `letter_gap.mean + right[a] + left[b]`. A writer leaves more room after some
+/// letters than after others (a t's bar or an r's arm reaches over to its neighbour), and
+/// the boxes of letters with overhangs overlap; one mean gap for all pairs spreads that
+/// systematic part into noise. On the kai writers' held-out words the two corrections
+/// explain 9–30% of the gaps' variance.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Bearings {
+    /// Correction of the gap after each letter, x-heights.
+    pub right: BTreeMap<String, f64>,
+    /// Correction of the gap before each letter, x-heights.
+    pub left: BTreeMap<String, f64>,
+}
+
+/// Shrinkage of a bearing towards zero, in observations: a letter seen `n` times keeps
+/// `n / (n + BEARING_SHRINK)` of its mean residual (3 was best on held-out gaps).
+const BEARING_SHRINK: f64 = 3.0;
+/// Rounds of alternating least squares of the bearings.
+const BEARING_ROUNDS: usize = 20;
+
+impl Bearings {
+    /// The gap correction between `a` and `b` (zero for letters never seen in words).
+    pub fn between(&self, a: char, b: char) -> f64 {
+        let mut buf = [0u8; 4];
+        let get = |m: &BTreeMap<String, f64>, c: char, buf: &mut [u8; 4]| {
+            m.get(&*c.encode_utf8(buf)).copied().unwrap_or(0.0)
+        };
+        get(&self.right, a, &mut buf) + get(&self.left, b, &mut buf)
+    }
+
+    /// Fit the corrections to observed `(a, b, gap)` triples around the mean gap `mean`, by
+    /// alternating shrunken least squares: each letter's right correction is the shrunken
+    /// mean residual of the gaps after it, given the left corrections, and vice versa.
+    pub fn fit(gaps: &[(char, char, f64)], mean: f64) -> Bearings {
+        let mut right: BTreeMap<char, f64> = BTreeMap::new();
+        let mut left: BTreeMap<char, f64> = BTreeMap::new();
+        let shrunk_means = |acc: BTreeMap<char, (f64, f64)>| -> BTreeMap<char, f64> {
+            acc.into_iter()
+                .map(|(c, (sum, n))| (c, sum / (n + BEARING_SHRINK)))
+                .collect()
+        };
+        for _ in 0..BEARING_ROUNDS {
+            let mut acc: BTreeMap<char, (f64, f64)> = BTreeMap::new();
+            for &(a, b, g) in gaps {
+                let e = acc.entry(a).or_default();
+                e.0 += g - mean - left.get(&b).copied().unwrap_or(0.0);
+                e.1 += 1.0;
+            }
+            right = shrunk_means(acc);
+            let mut acc: BTreeMap<char, (f64, f64)> = BTreeMap::new();
+            for &(a, b, g) in gaps {
+                let e = acc.entry(b).or_default();
+                e.0 += g - mean - right.get(&a).copied().unwrap_or(0.0);
+                e.1 += 1.0;
+            }
+            left = shrunk_means(acc);
+        }
+        let named =
+            |m: BTreeMap<char, f64>| m.into_iter().map(|(c, v)| (c.to_string(), v)).collect();
+        Bearings {
+            right: named(right),
+            left: named(left),
+        }
+    }
 }
 
 /// Defaults for what samples of isolated words cannot show.
@@ -98,11 +168,23 @@ pub fn measure(samples: &Samples) -> Layout {
     let ascender = heights(&|c| matches!(c, 'b' | 'd' | 'h' | 'k' | 'l'), true);
     let descender = heights(&|c| vertical(c) == Vertical::Descender, false);
     let capital = heights(&|c| c.is_ascii_uppercase(), true);
-    let gaps: Vec<f64> = samples
+    let pair_gaps: Vec<(char, char, f64)> = samples
         .words
         .iter()
-        .flat_map(|w| w.gaps.iter().flatten().copied())
+        .flat_map(|w| {
+            w.gaps.iter().enumerate().filter_map(move |(k, g)| {
+                let ch = |i: usize| Some(insts.get((*w.letters.get(i)?)?)?.ch);
+                Some((ch(k)?, ch(k + 1)?, (*g)?))
+            })
+        })
         .collect();
+    let gaps: Vec<f64> = pair_gaps.iter().map(|g| g.2).collect();
+    let letter_gap = Stat::of(&gaps, 5, LETTER_GAP_DEFAULT);
+    let bearings = if letter_gap.n > 0 {
+        Bearings::fit(&pair_gaps, letter_gap.mean)
+    } else {
+        Bearings::default()
+    };
     let slopes: Vec<f64> = samples.words.iter().map(|w| w.slope.to_degrees()).collect();
     let xh: Vec<f64> = samples.words.iter().map(|w| w.x_height_mm).collect();
     let xh_mean = xh.iter().sum::<f64>() / xh.len().max(1) as f64;
@@ -118,7 +200,8 @@ pub fn measure(samples: &Samples) -> Layout {
         ascender: if ascender > 0.0 { ascender } else { 2.0 },
         descender: if descender > 0.0 { descender } else { 0.7 },
         capital: if capital > 0.0 { capital } else { 1.8 },
-        letter_gap: Stat::of(&gaps, 5, LETTER_GAP_DEFAULT),
+        letter_gap,
+        bearings,
         word_space: WORD_SPACE_DEFAULT,
         word_slope_deg: Stat::of(&slopes, 5, SLOPE_DEFAULT),
         size_variation,
@@ -155,4 +238,48 @@ pub fn slant(insts: &[Instance]) -> f64 {
         }
     }
     median_of(angles)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bearings_recover_letters_that_leave_more_or_less_room() {
+        // 'r' leaves 0.2 less room after it, 'o' wants 0.1 more before it; the rest is
+        // deterministic scatter of ±0.05 around 0.25.
+        let letters = ['a', 'e', 'n', 'o', 'r', 's'];
+        let mut gaps = Vec::new();
+        for (k, &a) in letters.iter().cycle().take(240).enumerate() {
+            let b = letters[(k + k / letters.len()) % letters.len()];
+            let truth = 0.25 + if a == 'r' { -0.2 } else { 0.0 } + if b == 'o' { 0.1 } else { 0.0 };
+            let noise = ((k * 7919) % 13) as f64 / 120.0 - 0.05;
+            gaps.push((a, b, truth + noise));
+        }
+        let mean = gaps.iter().map(|g| g.2).sum::<f64>() / gaps.len() as f64;
+        let fit = Bearings::fit(&gaps, mean);
+        let predicted = |a: char, b: char| mean + fit.between(a, b);
+        assert!(
+            (predicted('r', 'a') - 0.05).abs() < 0.04,
+            "{}",
+            predicted('r', 'a')
+        );
+        assert!(
+            (predicted('a', 'o') - 0.35).abs() < 0.04,
+            "{}",
+            predicted('a', 'o')
+        );
+        assert!(
+            (predicted('e', 'n') - 0.25).abs() < 0.04,
+            "{}",
+            predicted('e', 'n')
+        );
+        // The fitted corrections predict the gaps better than the mean alone.
+        let sse = |f: &dyn Fn(char, char) -> f64| -> f64 {
+            gaps.iter().map(|&(a, b, g)| (g - f(a, b)).powi(2)).sum()
+        };
+        assert!(sse(&|a, b| predicted(a, b)) < 0.2 * sse(&|_, _| mean));
+        // Letters never seen get no correction.
+        assert_eq!(fit.between('x', 'y'), 0.0);
+    }
 }

@@ -67,6 +67,13 @@ pub struct Variant {
     pub coords: Vec<Vec<f64>>,
     /// Median RMS distance of the instances' ink to their fitted splines (style units).
     pub fit_rms: f64,
+    /// How much wider the instances' boxes are on average than the box of the mean shape
+    /// (style units). A mean shape is narrower than the mean of its instances (their
+    /// extremes do not line up), while the writer's gaps were measured between real boxes:
+    /// words spaced by those gaps come out too narrow unless letters are placed as if they
+    /// had their instances' width.
+    #[serde(default)]
+    pub padding: f64,
 }
 
 impl Variant {
@@ -103,11 +110,25 @@ impl Variant {
         self.modes.len()
     }
 
+    /// Width of the box of the mean shape (α = 0), sampled as synthesis samples it.
+    pub fn mean_shape_width(&self) -> f64 {
+        let ctrl = self.control_points(&vec![0.0; self.modes.len()]);
+        let curves: Vec<Vec<Point>> = self
+            .splines(&ctrl)
+            .iter()
+            .map(|s| s.sample_step(WIDTH_STEP))
+            .collect();
+        crate::geom::polyline::bounds(curves.iter().flatten()).width()
+    }
+
     /// Total number of control points.
     pub fn ctrl_total(&self) -> usize {
         self.ctrl_counts.iter().sum()
     }
 }
+
+/// Sampling step of the mean shape when its width is measured, x-heights.
+const WIDTH_STEP: f64 = 0.02;
 
 /// Settings of the model building.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -247,7 +268,9 @@ pub fn build_variant(instances: &[&Instance], opts: &ModelOptions) -> Variant {
         .collect();
     let p = pca(&displacements, opts.variance_share, opts.max_modes);
     let mut rms_sorted = rms;
-    Variant {
+    let mean_width =
+        instances.iter().map(|i| i.bounds().width()).sum::<f64>() / instances.len() as f64;
+    let mut variant = Variant {
         origin: Origin::of(first.context),
         count: instances.len(),
         ctrl_counts,
@@ -259,7 +282,10 @@ pub fn build_variant(instances: &[&Instance], opts: &ModelOptions) -> Variant {
         explained: p.explained,
         coords: p.coords,
         fit_rms: super::samples::median_of(std::mem::take(&mut rms_sorted)),
-    }
+        padding: 0.0,
+    };
+    variant.padding = mean_width - variant.mean_shape_width();
+    variant
 }
 
 /// The instance's components resampled to about [`EDGE_POINTS`] points in all, in
@@ -314,6 +340,10 @@ mod tests {
         // One mode (the width) explains almost everything.
         assert!(!v.modes.is_empty() && v.explained >= 0.95);
         assert!(v.variances[0] > 10.0 * v.variances.get(1).copied().unwrap_or(0.0));
+        // The padding brings the mean shape's width to the instances' mean width.
+        let mean_width = insts.iter().map(|i| i.bounds().width()).sum::<f64>() / 8.0;
+        assert!((v.mean_shape_width() + v.padding - mean_width).abs() < 1e-9);
+        assert!(v.padding.abs() < 0.05, "{}", v.padding);
         // The model shape at an instance's own coordinates is close to that instance.
         for (k, inst) in insts.iter().enumerate() {
             let ctrl = v.control_points(&v.coords[k]);

@@ -25,6 +25,10 @@ pub enum CursiveMode {
 /// Spacing of the sampled curves, in x-heights.
 const CURVE_STEP: f64 = 0.04;
 
+/// The smallest gap between the boxes of unjoined neighbours, x-heights: boxes may overlap
+/// (a t's bar over its neighbour), letters may not run into each other.
+const MIN_GAP: f64 = -0.15;
+
 /// A run of points of one stroke: `(stroke, first, last)`, inclusive.
 pub type Piece = (usize, usize, usize);
 
@@ -239,7 +243,7 @@ pub fn compose_with<R: Rng + ?Sized>(
         .unwrap_or(crate::style::layout::Stat::default_value(0.25, 0.1));
     // Gaps vary around the writer's mean by half their measured deviation: the measured one
     // includes the segmentation's own noise.
-    let gap_dist = Normal::new(gap.mean, (0.5 * gap.sd).max(1e-6)).ok();
+    let gap_dist = Normal::new(0.0, (0.5 * gap.sd).max(1e-6)).ok();
     let mut offsets = vec![0.0; n];
     let mut prev: Option<usize> = None;
     for i in 0..n {
@@ -260,11 +264,17 @@ pub fn compose_with<R: Rng + ?Sized>(
                     let lig_end = ligature[pi].last().copied().unwrap_or_default();
                     offsets[pi] + finish.x + lig_end.x - start.x
                 } else {
-                    let g = gap_dist
-                        .as_ref()
-                        .map_or(gap.mean, |d| d.sample(rng))
-                        .max(0.02);
-                    offsets[pi] + pp.max.x + g - b.min.x
+                    let bearing = letters[pi]
+                        .style
+                        .layout
+                        .bearings
+                        .between(letters[pi].ch, letters[i].ch);
+                    let noise = gap_dist.as_ref().map_or(0.0, |d| d.sample(rng));
+                    let padding = 0.5
+                        * (padding_of(letters[pi], &glyphs[pi])
+                            + padding_of(letters[i], &glyphs[i]));
+                    let g = (gap.mean + bearing + noise).max(MIN_GAP);
+                    offsets[pi] + pp.max.x + padding + g - b.min.x
                 }
             }
         };
@@ -330,6 +340,16 @@ pub fn compose_with<R: Rng + ?Sized>(
     }
     shape.bounds = crate::geom::polyline::bounds(shape.strokes.iter().flatten());
     shape
+}
+
+/// The variant's padding ([`crate::style::model::Variant::padding`]) of a sampled glyph: half
+/// of it on each side brings the shape's box to the width of the writer's real letters,
+/// between whose boxes the gaps were measured.
+fn padding_of(letter: Letter<'_>, glyph: &Option<Glyph>) -> f64 {
+    glyph
+        .as_ref()
+        .and_then(|g| letter.style.char_model(g.ch)?.variants.get(g.variant))
+        .map_or(0.0, |v| v.padding.max(0.0))
 }
 
 /// Arc length over which a stroke's direction at its end is judged, x-heights.
