@@ -111,28 +111,25 @@ impl Bearings {
     /// alternating shrunken least squares: each letter's right correction is the shrunken
     /// mean residual of the gaps after it, given the left corrections, and vice versa.
     pub fn fit(gaps: &[(char, char, f64)], mean: f64) -> Bearings {
-        let mut right: BTreeMap<char, f64> = BTreeMap::new();
-        let mut left: BTreeMap<char, f64> = BTreeMap::new();
-        let shrunk_means = |acc: BTreeMap<char, (f64, f64)>| -> BTreeMap<char, f64> {
+        // One side's corrections given the other's: the shrunken mean residual per letter.
+        // `side` picks (this side's letter, the other side's letter) from a pair.
+        let solve = |side: fn(char, char) -> (char, char), other: &BTreeMap<char, f64>| {
+            let mut acc: BTreeMap<char, (f64, f64)> = BTreeMap::new();
+            for &(a, b, g) in gaps {
+                let (this, that) = side(a, b);
+                let e = acc.entry(this).or_default();
+                e.0 += g - mean - other.get(&that).copied().unwrap_or(0.0);
+                e.1 += 1.0;
+            }
             acc.into_iter()
                 .map(|(c, (sum, n))| (c, sum / (n + BEARING_SHRINK)))
-                .collect()
+                .collect::<BTreeMap<char, f64>>()
         };
+        let mut right = BTreeMap::new();
+        let mut left = BTreeMap::new();
         for _ in 0..BEARING_ROUNDS {
-            let mut acc: BTreeMap<char, (f64, f64)> = BTreeMap::new();
-            for &(a, b, g) in gaps {
-                let e = acc.entry(a).or_default();
-                e.0 += g - mean - left.get(&b).copied().unwrap_or(0.0);
-                e.1 += 1.0;
-            }
-            right = shrunk_means(acc);
-            let mut acc: BTreeMap<char, (f64, f64)> = BTreeMap::new();
-            for &(a, b, g) in gaps {
-                let e = acc.entry(b).or_default();
-                e.0 += g - mean - right.get(&a).copied().unwrap_or(0.0);
-                e.1 += 1.0;
-            }
-            left = shrunk_means(acc);
+            right = solve(|a, b| (a, b), &left);
+            left = solve(|a, b| (b, a), &right);
         }
         let named =
             |m: BTreeMap<char, f64>| m.into_iter().map(|(c, v)| (c.to_string(), v)).collect();
