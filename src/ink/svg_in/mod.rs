@@ -1,0 +1,351 @@
+//! Reading single-line SVG (plotter art: strokes, not filled shapes) into an [`Ink`], so
+//! that drawings made elsewhere (Inkscape, vpype, autopen's own SVG output) can be plotted.
+//!
+//! Supported: `<path>` (`M L H V C S Q T A Z`, absolute and relative), `<polyline>`,
+//! `<polygon>`, `<line>`; `transform` on any element (`matrix translate scale rotate skewX
+//! skewY`); the document size in physical units (`mm cm in pt pc px`, px = 1/96 in) with
+//! `viewBox` and `preserveAspectRatio`. Curves are flattened within a tolerance in page mm.
+//! Each subpath becomes one stroke, in document order. Definitions and invisible content
+//! (`defs`, `clipPath`, `mask`, `symbol`, `marker`, `pattern`, `metadata`, `style`, ...) are
+//! skipped. Errors name the file and the line of the offending element.
+
+use super::{Ink, Page, Stroke};
+use crate::error::{Error, Result};
+use crate::geom::polyline::dedup;
+use crate::geom::{Affine, Point};
+use std::path::Path;
+
+mod attr;
+mod path;
+mod xml;
+
+use attr::{numbers, parse_transform};
+use path::parse_path;
+use xml::{Tag, Tags};
+
+/// Millimetres per CSS pixel (SVG user unit without a viewBox).
+const MM_PER_PX: f64 = 25.4 / 96.0;
+
+/// Read an SVG file, flattening curves within `tolerance` mm.
+pub fn read(path: &Path, tolerance: f64) -> Result<Ink> {
+    let text = crate::error::read_text(path)?;
+    from_str(&text, path, tolerance)
+}
+
+/// True when the text looks like an SVG document (used for format detection).
+pub fn looks_like(text: &str) -> bool {
+    let head: String = text.chars().take(4096).collect();
+    head.contains("<svg")
+}
+
+/// Parse SVG text; `file` names it in errors.
+pub fn from_str(text: &str, file: &Path, tolerance: f64) -> Result<Ink> {
+    if !(tolerance.is_finite() && tolerance > 0.0) {
+        return Err(Error::Invalid(format!(
+            "SVG flattening tolerance must be positive (got {tolerance})"
+        )));
+    }
+    let mut ink = Ink::new();
+    ink.source = Some(file.display().to_string());
+    let mut stack: Vec<(String, Affine)> = Vec::new();
+    let mut skip_depth: Option<usize> = None;
+    let mut seen_svg = false;
+    for tag in Tags::new(text) {
+        let tag = tag.map_err(|(line, m)| Error::parse(file, line, m))?;
+        let err = |m: String| Error::parse(file, tag.line, m);
+        if tag.closing {
+            if let Some(pos) = stack.iter().rposition(|(n, _)| *n == tag.name) {
+                stack.truncate(pos);
+            }
+            if skip_depth.is_some_and(|d| stack.len() < d) {
+                skip_depth = None;
+            }
+            continue;
+        }
+        let parent = stack.last().map_or(Affine::IDENTITY, |(_, m)| *m);
+        let mut ctm = parent;
+        if tag.name == "svg" && !seen_svg {
+            seen_svg = true;
+            let (view, page) = viewport(&tag).map_err(err)?;
+            ink.page = page;
+            ctm = view;
+        }
+        if let Some(t) = tag.attr("transform") {
+            // The element's own transform applies first, then its parents'.
+            ctm = parse_transform(t)
+                .map_err(|m| err(format!("transform: {m}")))?
+                .then(&ctm);
+        }
+        let hidden = tag.attr("display") == Some("none")
+            || matches!(
+                tag.name.as_str(),
+                "defs"
+                    | "clipPath"
+                    | "mask"
+                    | "symbol"
+                    | "marker"
+                    | "pattern"
+                    | "metadata"
+                    | "style"
+                    | "script"
+                    | "title"
+                    | "desc"
+                    | "linearGradient"
+                    | "radialGradient"
+                    | "filter"
+            );
+        if !tag.self_closing {
+            stack.push((tag.name.clone(), ctm));
+            if hidden && skip_depth.is_none() {
+                skip_depth = Some(stack.len());
+            }
+        }
+        if skip_depth.is_some() || hidden {
+            continue;
+        }
+        // Flatten in user units so that the tolerance holds after the largest stretch.
+        let tol = tolerance / max_scale(&ctm).max(1e-12);
+        let subpaths: Vec<Vec<Point>> = match tag.name.as_str() {
+            "path" => match tag.attr("d") {
+                Some(d) => parse_path(d, tol).map_err(|m| err(format!("path data: {m}")))?,
+                None => Vec::new(),
+            },
+            "polyline" | "polygon" => {
+                let nums = numbers(tag.attr("points").unwrap_or(""))
+                    .map_err(|m| err(format!("points: {m}")))?;
+                if nums.len() % 2 != 0 {
+                    return Err(err("points: an odd number of coordinates".into()));
+                }
+                let mut pts: Vec<Point> = nums.chunks(2).map(|c| Point::new(c[0], c[1])).collect();
+                if tag.name == "polygon" && pts.len() > 1 {
+                    pts.push(pts[0]);
+                }
+                vec![pts]
+            }
+            "line" => {
+                let mut v = [0.0; 4];
+                for (slot, key) in v.iter_mut().zip(["x1", "y1", "x2", "y2"]) {
+                    if let Some(s) = tag.attr(key) {
+                        *slot = length(s).map_err(|m| err(format!("{key}: {m}")))?;
+                    }
+                }
+                vec![vec![Point::new(v[0], v[1]), Point::new(v[2], v[3])]]
+            }
+            _ => Vec::new(),
+        };
+        for sp in subpaths {
+            let pts: Vec<Point> = sp.iter().map(|&p| ctm.apply(p)).collect();
+            let pts = dedup(&pts, 0.0);
+            if !pts.is_empty() {
+                ink.strokes.push(Stroke::new(pts));
+            }
+        }
+    }
+    if !seen_svg {
+        return Err(Error::parse(file, 1, "no <svg> element"));
+    }
+    Ok(ink)
+}
+
+/// The map from the root element's user units to page millimetres, and the page size.
+fn viewport(tag: &Tag) -> Result<(Affine, Option<Page>), String> {
+    let size = |key: &str| -> Result<Option<f64>, String> {
+        match tag.attr(key) {
+            None => Ok(None),
+            Some(s) if s.trim().ends_with('%') => Ok(None),
+            Some(s) => physical(s).map(Some).map_err(|m| format!("{key}: {m}")),
+        }
+    };
+    let (w, h) = (size("width")?, size("height")?);
+    let vb = match tag.attr("viewBox") {
+        Some(s) => {
+            let n = numbers(s).map_err(|m| format!("viewBox: {m}"))?;
+            if n.len() != 4 || n[2] <= 0.0 || n[3] <= 0.0 {
+                return Err(format!("viewBox \"{s}\": expected x y width height"));
+            }
+            Some([n[0], n[1], n[2], n[3]])
+        }
+        None => None,
+    };
+    let Some([vx, vy, vw, vh]) = vb else {
+        let page = w.zip(h).map(|(width, height)| Page { width, height });
+        return Ok((Affine::scale(MM_PER_PX, MM_PER_PX), page));
+    };
+    let width = w.unwrap_or_else(|| h.map_or(vw * MM_PER_PX, |h| h * vw / vh));
+    let height = h.unwrap_or(width * vh / vw);
+    let (mut sx, mut sy) = (width / vw, height / vh);
+    let (mut tx, mut ty) = (0.0, 0.0);
+    let par = tag.attr("preserveAspectRatio").unwrap_or("xMidYMid meet");
+    let mut words = par.split_whitespace();
+    let align = words.next().unwrap_or("xMidYMid");
+    let slice = words.next() == Some("slice");
+    if align != "none" {
+        let s = if slice { sx.max(sy) } else { sx.min(sy) };
+        let (fx, fy) = match align.get(..4).zip(align.get(4..)) {
+            Some((x, y)) => (
+                match x {
+                    "xMin" => 0.0,
+                    "xMax" => 1.0,
+                    _ => 0.5,
+                },
+                match y {
+                    "YMin" => 0.0,
+                    "YMax" => 1.0,
+                    _ => 0.5,
+                },
+            ),
+            None => (0.5, 0.5),
+        };
+        tx = (width - vw * s) * fx;
+        ty = (height - vh * s) * fy;
+        sx = s;
+        sy = s;
+    }
+    let m = Affine::translate(Point::new(-vx, -vy))
+        .then(&Affine::scale(sx, sy))
+        .then(&Affine::translate(Point::new(tx, ty)));
+    Ok((m, Some(Page { width, height })))
+}
+
+/// A length with a physical unit, in mm (a bare number is CSS pixels).
+fn physical(s: &str) -> Result<f64, String> {
+    let t = s.trim();
+    let split = t
+        .find(|c: char| c.is_ascii_alphabetic() && c != 'e' && c != 'E')
+        .unwrap_or(t.len());
+    let (num, unit) = t.split_at(split);
+    let v: f64 = num
+        .trim()
+        .parse()
+        .map_err(|_| format!("\"{s}\" is not a length"))?;
+    let k = match unit.trim() {
+        "mm" => 1.0,
+        "cm" => 10.0,
+        "in" => 25.4,
+        "pt" => 25.4 / 72.0,
+        "pc" => 25.4 / 6.0,
+        "px" | "" => MM_PER_PX,
+        u => return Err(format!("unknown unit \"{u}\" in \"{s}\"")),
+    };
+    if !(v.is_finite() && v > 0.0) {
+        return Err(format!("\"{s}\" must be a positive length"));
+    }
+    Ok(v * k)
+}
+
+/// A coordinate attribute in user units (`px` suffix allowed).
+fn length(s: &str) -> Result<f64, String> {
+    let t = s.trim().trim_end_matches("px");
+    t.parse()
+        .ok()
+        .filter(|v: &f64| v.is_finite())
+        .ok_or_else(|| format!("\"{s}\" is not a number in user units"))
+}
+
+/// The largest factor by which the map stretches any direction (its top singular value).
+fn max_scale(m: &Affine) -> f64 {
+    let (a, b, c, d) = (m.a, m.b, m.c, m.d);
+    let s1 = a * a + b * b + c * c + d * d;
+    let det = a * d - b * c;
+    let disc = (s1 * s1 - 4.0 * det * det).max(0.0).sqrt();
+    ((s1 + disc) / 2.0).sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(text: &str) -> Result<Ink> {
+        from_str(text, Path::new("t.svg"), 0.01)
+    }
+
+    #[test]
+    fn units_viewbox_and_commands() {
+        let ink = parse(
+            r#"<?xml version="1.0"?>
+<!-- a comment with <path d="M0 0"/> inside -->
+<svg xmlns="http://www.w3.org/2000/svg" width="20mm" height="10mm" viewBox="0 0 200 100">
+  <defs><path d="M 1 1 L 2 2"/></defs>
+  <g transform="translate(10,0)">
+    <path d="M0 0 H10 V10 h-10 z m 20 0 l5 5 5-5"/>
+  </g>
+  <polyline points="0,0 10,10"/>
+  <line x1="0" y1="100" x2="200" y2="100"/>
+</svg>"#,
+        )
+        .unwrap();
+        assert_eq!(
+            ink.page,
+            Some(Page {
+                width: 20.0,
+                height: 10.0
+            })
+        );
+        assert_eq!(ink.strokes.len(), 4);
+        let p = |x: f64, y: f64| Point::new(x, y);
+        assert_eq!(
+            ink.strokes[0].points,
+            vec![
+                p(1.0, 0.0),
+                p(2.0, 0.0),
+                p(2.0, 1.0),
+                p(1.0, 1.0),
+                p(1.0, 0.0)
+            ]
+        );
+        assert_eq!(
+            ink.strokes[1].points,
+            vec![p(3.0, 0.0), p(3.5, 0.5), p(4.0, 0.0)]
+        );
+        assert_eq!(ink.strokes[2].points, vec![p(0.0, 0.0), p(1.0, 1.0)]);
+        assert_eq!(ink.strokes[3].points, vec![p(0.0, 10.0), p(20.0, 10.0)]);
+    }
+
+    #[test]
+    fn curves_are_flattened_within_tolerance() {
+        // A quarter circle of radius 10 as an SVG arc and as its usual cubic approximation.
+        let ink = parse(
+            r#"<svg width="50mm" height="50mm" viewBox="0 0 50 50">
+<path d="M 10 0 A 10 10 0 0 1 0 10"/>
+<path d="M10,0C10,5.5228 5.5228,10 0,10"/>
+<path d="M0 0Q5 10 10 0T20 0"/></svg>"#,
+        )
+        .unwrap();
+        for s in &ink.strokes[..2] {
+            assert!(s.points.len() > 5);
+            for q in &s.points {
+                assert!((q.norm() - 10.0).abs() < 0.011, "{q:?}");
+            }
+            assert_eq!(*s.points.last().unwrap(), Point::new(0.0, 10.0));
+        }
+        let t = &ink.strokes[2].points;
+        assert_eq!(*t.last().unwrap(), Point::new(20.0, 0.0));
+        // The smooth continuation mirrors the control point: the second hump goes down.
+        assert!(t.iter().any(|p| p.x > 10.0 && p.y < -4.0));
+    }
+
+    #[test]
+    fn errors_name_the_line() {
+        let e = parse("<svg width=\"10mm\" height=\"10mm\">\n\n<path d=\"M 0 0 L x\"/>\n</svg>")
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("t.svg:3:"), "{e}");
+        let e = parse("<svg width=\"10furlong\">").unwrap_err().to_string();
+        assert!(e.contains("t.svg:1:") && e.contains("furlong"), "{e}");
+        let e = parse("<svg>\n<g transform=\"spin(3)\"></g></svg>")
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("t.svg:2:"), "{e}");
+        assert!(parse("<html></html>").is_err());
+    }
+
+    #[test]
+    fn transforms_compose_like_svg() {
+        let t = parse_transform("translate(10 20) scale(2) rotate(90)").unwrap();
+        let p = t.apply(Point::new(1.0, 0.0));
+        assert!((p - Point::new(10.0, 22.0)).norm() < 1e-12, "{p:?}");
+        let m = parse_transform("matrix(1 0 0 1 5 6)").unwrap();
+        assert_eq!(m.apply(Point::ZERO), Point::new(5.0, 6.0));
+        assert_eq!(numbers("1-2.5.5e1,3").unwrap(), vec![1.0, -2.5, 5.0, 3.0]);
+    }
+}
