@@ -33,19 +33,31 @@ pub enum Use {
     Alone,
 }
 
-/// Pick a variant with the writer's own frequency, among those that suit the use.
+/// Fewest training instances that make a variant a model of its own: a variant of one or
+/// two instances has no variation to learn from, and would write that sample again.
+pub const MIN_VARIANT_COUNT: usize = 3;
+
+/// Pick a variant with the writer's own frequency, among those that suit the use and are
+/// built from at least [`MIN_VARIANT_COUNT`] instances; dropping first the count (a letter
+/// as the writer writes it inside words, even from few samples, is closer to their words
+/// than an isolated one) and then the use when no variant meets both.
 pub fn choose_variant<R: Rng + ?Sized>(model: &CharModel, usage: Use, rng: &mut R) -> usize {
     let suits = |v: &Variant| match usage {
         Use::InWord => v.origin == Origin::Word,
         Use::Alone => true,
     };
-    let pool: Vec<usize> = if model.variants.iter().any(suits) {
-        (0..model.variants.len())
-            .filter(|&i| suits(&model.variants[i]))
-            .collect()
-    } else {
-        (0..model.variants.len()).collect()
-    };
+    let modelled = |v: &Variant| v.count >= MIN_VARIANT_COUNT;
+    let tests: [&dyn Fn(&Variant) -> bool; 4] =
+        [&|v| suits(v) && modelled(v), &suits, &modelled, &|_| true];
+    let pool: Vec<usize> = tests
+        .iter()
+        .map(|t| {
+            (0..model.variants.len())
+                .filter(|&i| t(&model.variants[i]))
+                .collect::<Vec<_>>()
+        })
+        .find(|p| !p.is_empty())
+        .unwrap_or_default();
     let total: usize = pool.iter().map(|&i| model.variants[i].count.max(1)).sum();
     let mut pick = rng.random_range(0..total.max(1));
     for &i in &pool {
