@@ -100,41 +100,81 @@ fn handwriting_is_plotted_within_tolerance_on_every_profile() {
     let Some(ink) = page() else { return };
     for name in Machine::builtin_names() {
         let m = builtin(name);
+        // Faired (the default) and as the ink is.
+        for fair in [true, false] {
+            let opts = EmitOptions {
+                offset: Point::new(20.0, 5.0),
+                fair,
+                ..Default::default()
+            };
+            let prog = emit(&ink, &m, &opts).unwrap();
+            check_program(&ink, &m, &opts, &prog, m.tolerance);
+            let (segments, points) = (prog.stats.segments, ink.point_count());
+            if fair {
+                // Curves become short moves, but not without bound: a few per sample.
+                assert!(
+                    segments < 3 * points,
+                    "{name}: {segments} for {points} points"
+                );
+            } else {
+                // Simplification removes a good part of the tablet's samples.
+                assert!(
+                    segments * 10 < points * 7,
+                    "{name}: {segments} segments for {points} points"
+                );
+            }
+            // Deterministic.
+            assert_eq!(emit(&ink, &m, &opts).unwrap().to_string(), prog.to_string());
+        }
+    }
+}
+
+#[test]
+fn fairing_makes_handwriting_plot_faster() {
+    use autopen::device::{profile, sim::Sim};
+    let Some(ink) = page() else { return };
+    let m = builtin("grbl-servo");
+    let time = |fair: bool| {
         let opts = EmitOptions {
-            offset: Point::new(20.0, 5.0),
+            fair,
             ..Default::default()
         };
         let prog = emit(&ink, &m, &opts).unwrap();
-        check_program(&ink, &m, &opts, &prog, m.tolerance);
-        // Simplification removes a good part of the tablet's samples.
-        assert!(
-            prog.stats.segments * 10 < ink.point_count() * 7,
-            "{name}: {} segments for {} points",
-            prog.stats.segments,
-            ink.point_count()
-        );
-        // Deterministic.
-        assert_eq!(emit(&ink, &m, &opts).unwrap().to_string(), prog.to_string());
-    }
+        let e = Sim::estimate(profile::sim_config(&m), &prog.lines);
+        assert!(e.errors.is_empty() && e.alarm.is_none());
+        (e.time, prog.stats.pen_lifts)
+    };
+    let (faired, lifts) = time(true);
+    let (plain, plain_lifts) = time(false);
+    // The same strokes in the same order, in simulated (not wall-clock) time: on the
+    // bench page (examples/bench_vpype.rs) fairing saves about a quarter.
+    assert_eq!(lifts, plain_lifts);
+    assert!(
+        faired < 0.85 * plain,
+        "faired {faired:.1} s, simplified {plain:.1} s"
+    );
 }
 
 #[test]
 fn arcs_and_tight_tolerances_keep_fidelity() {
     let Some(ink) = page() else { return };
     let m = builtin("grbl-servo");
-    for (tol, arcs, smooth) in [
-        (0.1, true, 0.0),
-        (0.02, true, 0.0),
-        (0.01, false, 0.0),
-        (0.1, false, 0.5),
-        (0.05, true, 0.5),
-        (0.1, false, 0.9),
+    for (tol, arcs, smooth, fair) in [
+        (0.1, true, 0.0, false),
+        (0.02, true, 0.0, false),
+        (0.01, false, 0.0, false),
+        (0.1, false, 0.5, false),
+        (0.05, true, 0.5, false),
+        (0.1, false, 0.9, false),
+        (0.1, true, 0.0, true),
+        (0.01, false, 0.0, true),
     ] {
         let opts = EmitOptions {
             tolerance: Some(tol),
             arcs,
             smooth,
             simplify: smooth < 0.9,
+            fair,
             ..Default::default()
         };
         let prog = emit(&ink, &m, &opts).unwrap();
@@ -148,11 +188,16 @@ fn arcs_and_tight_tolerances_keep_fidelity() {
     // Without simplification every sample is written.
     let raw = EmitOptions {
         simplify: false,
+        fair: false,
         ..Default::default()
     };
     let prog = emit(&ink, &m, &raw).unwrap();
     check_program(&ink, &m, &raw, &prog, m.tolerance);
-    let simplified = emit(&ink, &m, &EmitOptions::default()).unwrap();
+    let plain = EmitOptions {
+        fair: false,
+        ..Default::default()
+    };
+    let simplified = emit(&ink, &m, &plain).unwrap();
     assert!(simplified.stats.segments * 10 < prog.stats.segments * 7);
 }
 

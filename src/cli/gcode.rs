@@ -33,9 +33,13 @@ pub struct GcodeArgs {
     /// Write every input point (no simplification).
     #[arg(long)]
     pub no_simplify: bool,
-    /// Share of the tolerance (0 to <1) spent smoothing each path first: gentler junctions
-    /// plot faster on GRBL (0.5 measured about 4% faster on the simulator).
-    #[arg(long, default_value_t = 0.0)]
+    /// Do not fair the strokes for speed: simplify the ink as it is (corners and tablet
+    /// jitter kept), optionally after --smooth.
+    #[arg(long)]
+    pub no_fair: bool,
+    /// With --no-fair: share of the tolerance (0 to <1) spent smoothing each path first
+    /// (gentler junctions plot faster on GRBL).
+    #[arg(long, default_value_t = 0.0, requires = "no_fair")]
     pub smooth: f64,
 }
 
@@ -89,6 +93,7 @@ pub fn run(a: &GcodeArgs) -> Result<()> {
         arcs: a.arcs,
         merge: true,
         smooth: a.smooth,
+        fair: !a.no_fair,
     };
     let program = emit(&ink, &machine, &opts)?;
     program.write(&a.output)?;

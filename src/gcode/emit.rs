@@ -5,10 +5,12 @@
 //! its dwell, the drawing moves (`G1`, or `G2`/`G3` arcs when asked, `F` only when the feed
 //! changes), the pen-up command and its dwell; and a footer that parks the pen. Strokes keep
 //! their writing order (it shows in the ink), but a stroke that starts within tolerance of
-//! where the previous one ended is drawn without lifting the pen. Each path is optionally
-//! smoothed within a share of the tolerance ([`super::smooth`]: gentler junctions plot faster),
-//! then simplified within the rest of the tolerance, less the rounding of the written coordinates, so that every input
-//! point lies within the tolerance of the plotted path. Points outside the work area are an
+//! where the previous one ended is drawn without lifting the pen. Each path is faired for
+//! speed by default ([`super::fair`]: the smoothest curve within the tolerance, cusps kept,
+//! as short moves with small turns), or optionally smoothed within a share of the tolerance
+//! ([`super::smooth`]), then simplified within the rest of the tolerance, less the
+//! rounding of the written coordinates, so that every input point lies within the
+//! tolerance of the plotted path. Points outside the work area are an
 //! error before any line is produced. The output is deterministic: the same ink, profile and
 //! options give the same bytes.
 
@@ -37,9 +39,20 @@ pub struct EmitOptions {
     pub merge: bool,
     /// Share of the tolerance (0 to 1) spent on smoothing each path before simplification
     /// or arc fitting: smoother paths have gentler junctions, which GRBL's planner takes
-    /// faster. 0 turns smoothing off.
+    /// faster. 0 turns smoothing off. Used only without [`EmitOptions::fair`].
     pub smooth: f64,
+    /// Fair each path for speed ([`super::fair`]): the smoothest curve within the
+    /// tolerance (less a small simplification tolerance, [`FAIR_SIMPLIFY`]), its real
+    /// cusps kept, written as short moves with small turns that GRBL plans at nearly the
+    /// full feed. On by default: on a page of tablet handwriting it plots about a quarter
+    /// faster than simplification alone (examples/bench_vpype.rs).
+    pub fair: bool,
 }
+
+/// Simplification tolerance (mm) after fairing: small, so that curves become many short
+/// moves with small turns (a few times GRBL's arc tolerance of 0.002 mm); the rest of the
+/// tolerance goes to fairing.
+pub const FAIR_SIMPLIFY: f64 = 0.003;
 
 impl Default for EmitOptions {
     fn default() -> Self {
@@ -50,6 +63,7 @@ impl Default for EmitOptions {
             arcs: false,
             merge: true,
             smooth: 0.0,
+            fair: true,
         }
     }
 }
@@ -476,11 +490,21 @@ pub fn emit(ink: &Ink, machine: &Machine, opts: &EmitOptions) -> Result<Program>
     w.feed_word(machine.motion.draw_feed, &mut header_feed);
     w.push(header_feed)?;
 
-    let budget = inner * opts.smooth;
-    let inner = inner - budget;
+    // the tolerance left after rounding goes to smoothing (or fairing), and the rest to
+    // simplification or arc fitting
+    let (budget, inner) = if opts.fair {
+        let simplify_tol = FAIR_SIMPLIFY.min(inner / 4.0);
+        (inner - simplify_tol, simplify_tol)
+    } else {
+        (inner * opts.smooth, inner * (1.0 - opts.smooth))
+    };
+    let fair_opts = super::fair::FairOptions::default();
     for path in &paths {
         let smoothed;
-        let path = if budget > 0.0 {
+        let path = if opts.fair {
+            smoothed = super::fair::fair(path, budget, &fair_opts);
+            &smoothed
+        } else if budget > 0.0 {
             smoothed = super::smooth::smooth(path, budget, 40);
             &smoothed
         } else {
@@ -560,7 +584,12 @@ mod tests {
             Point::new(10.0, 20.0),
             Point::new(10.0, 10.0),
         ]));
-        let p = emit(&ink, &grbl(), &EmitOptions::default()).unwrap();
+        // without fairing the corners are written as they are
+        let exact = EmitOptions {
+            fair: false,
+            ..Default::default()
+        };
+        let p = emit(&ink, &grbl(), &exact).unwrap();
         let text = p.to_string();
         let h = 220.0;
         let expected = format!(
@@ -576,6 +605,48 @@ mod tests {
         let back = (10f64.powi(2) + 210f64.powi(2)).sqrt();
         assert!((p.stats.travel_mm - 2.0 * back).abs() < 1e-9);
         assert_eq!(p.stats.bounds.min, Point::new(10.0, 200.0));
+    }
+
+    #[test]
+    fn fairing_rounds_corners_within_tolerance() {
+        let corners = [
+            Point::new(10.0, 10.0),
+            Point::new(20.0, 10.0),
+            Point::new(20.0, 20.0),
+            Point::new(10.0, 20.0),
+            Point::new(10.0, 10.0),
+        ];
+        let mut ink = Ink::new();
+        ink.strokes.push(Stroke::new(corners.to_vec()));
+        let m = grbl();
+        let p = emit(&ink, &m, &EmitOptions::default()).unwrap();
+        assert_eq!(p.stats.pen_lifts, 1);
+        // the 90° corners become short curves: more moves, none further than the
+        // tolerance from the square, and the path still passes within it of each corner
+        assert!(p.stats.segments > 4, "{p}");
+        let to_page = |l: &str| -> Option<Point> {
+            let w = |c: char| -> Option<f64> {
+                l.split_whitespace()
+                    .find_map(|t| t.strip_prefix(c))?
+                    .parse()
+                    .ok()
+            };
+            if l.starts_with("G1 X") || l.starts_with("G0 X") {
+                Some(Point::new(w('X')?, 220.0 - w('Y')?))
+            } else {
+                None
+            }
+        };
+        let mut drawn: Vec<Point> = p.lines.iter().filter_map(|l| to_page(l)).collect();
+        drawn.pop(); // the park move
+        for q in &drawn {
+            let d = crate::geom::polyline::point_polyline_distance(*q, &corners);
+            assert!(d <= m.tolerance, "{q:?} is {d} mm off");
+        }
+        for c in &corners[1..] {
+            let d = crate::geom::polyline::point_polyline_distance(*c, &drawn);
+            assert!(d <= m.tolerance, "corner {c:?} missed by {d} mm");
+        }
     }
 
     #[test]

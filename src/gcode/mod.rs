@@ -1,9 +1,11 @@
 //! G-code: turning ink on a page into a plotter program ([`emit`]), with arc fitting
-//! ([`arc`]), after constrained smoothing ([`smooth`]). The parser the simulator uses lives
+//! ([`arc`]), after fairing for speed ([`fair`], the default) or constrained smoothing
+//! ([`smooth`]). The parser the simulator uses lives
 //! beside them ([`parse`], device side).
 
 pub mod arc;
 pub mod emit;
+pub mod fair;
 pub mod parse;
 pub mod smooth;
 

@@ -43,6 +43,18 @@ pub fn page_of_handwriting(data: &Path, page: Page, scale: f64) -> Ink {
         ("kai1", "kclee4"),
         ("kai2", "yslee4"),
     ];
+    page_of_sessions(data, page, scale, &sessions)
+}
+
+/// A page of one writer's own words: scoh's two kai word sessions (`scoh4`, `scoh5`),
+/// enlarged by `scale` and set like [`page_of_handwriting`] (the page of the vpype bench).
+pub fn page_of_writer(data: &Path, page: Page, scale: f64) -> Ink {
+    page_of_sessions(data, page, scale, &[("kai2", "scoh4"), ("kai2", "scoh5")])
+}
+
+/// Words of the given kai sessions (subset, session file), in order, enlarged by `scale`
+/// and set in lines from the top-left margin until the page is full.
+pub fn page_of_sessions(data: &Path, page: Page, scale: f64, sessions: &[(&str, &str)]) -> Ink {
     let margin = 10.0;
     let line_gap = 9.0;
     let word_gap = 2.5;
@@ -50,7 +62,7 @@ pub fn page_of_handwriting(data: &Path, page: Page, scale: f64) -> Ink {
     ink.page = Some(page);
     ink.source = Some("UNIPEN train_r01_v07, KAIST words (CC BY 4.0)".into());
     let (mut x, mut y) = (margin, margin + line_gap);
-    'outer: for (subset, writer) in sessions {
+    'outer: for &(subset, writer) in sessions {
         for word in kai_words(data, subset, writer) {
             let b = autopen::geom::polyline::bounds(word.iter().flatten());
             let (w, h) = (b.width() * scale, b.height() * scale);

@@ -48,6 +48,8 @@ pub struct SimStats {
     pub pen_lifts: u64,
     /// Seconds during which motion was executing.
     pub motion_time: f64,
+    /// Of those, the seconds of pen-down (drawing) motion; the rest is pen-up travel.
+    pub draw_time: f64,
     /// Virtual time of the last motion end, seconds.
     pub last_motion_end: f64,
     /// Virtual time of the first motion start, seconds.
@@ -329,16 +331,19 @@ impl Sim {
                     self.now = t;
                 }
                 Step::Moved(dt) => {
-                    self.mark_motion(dt);
+                    let draw = self.front_draws();
+                    self.mark_motion(dt, draw);
                     self.now += dt;
                 }
                 Step::Stopped(dt) => {
-                    self.mark_motion(dt);
+                    let draw = self.front_draws();
+                    self.mark_motion(dt, draw);
                     self.now += dt;
                     self.on_hold_stopped();
                 }
                 Step::Finished(dt, b) => {
-                    self.mark_motion(dt);
+                    let draw = b.draw && self.pen_draws_at(b.start) && self.pen_draws_at(b.target);
+                    self.mark_motion(dt, draw);
                     self.now += dt;
                     self.idle_pos = b.target;
                     self.record_segment(b.start, b.target, b.draw);
@@ -357,13 +362,23 @@ impl Sim {
         }
     }
 
-    fn mark_motion(&mut self, dt: f64) {
+    fn mark_motion(&mut self, dt: f64, draw: bool) {
         if dt > 0.0 {
             if self.stats.first_motion_start.is_none() {
                 self.stats.first_motion_start = Some(self.now);
             }
             self.stats.motion_time += dt;
+            if draw {
+                self.stats.draw_time += dt;
+            }
         }
+    }
+
+    /// Whether the executing block draws (pen down at its start and its end).
+    fn front_draws(&self) -> bool {
+        self.planner
+            .front()
+            .is_some_and(|b| b.draw && self.pen_draws_at(b.start) && self.pen_draws_at(b.target))
     }
 
     fn record_segment(&mut self, from: [f64; 3], to: [f64; 3], draw: bool) {

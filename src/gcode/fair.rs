@@ -1,0 +1,364 @@
+//! Fairing pen paths for speed: a smooth curve within a budget of the ink.
+//!
+//! GRBL slows down at every junction between two moves, the more the sharper the turn
+//! (junction deviation: about 15 mm/s at a 30° turn, over 50 mm/s below 9° with the usual
+//! 0.01 mm and 800 mm/s²). Tablet ink sits on the tablet's grid, so a stroke is a staircase
+//! of small turns, and simplifying it within tolerance (RDP) keeps, or enlarges, those
+//! turns. Fairing replaces the path by the smoothest curve that stays within `budget` of
+//! it: the path is sampled every [`FairOptions::step`] along its length (its own points
+//! kept), and the samples are moved to minimise the squared second differences (bending)
+//! plus a weighted squared distance to where they were, a pentadiagonal linear system
+//! solved exactly. Samples that end up too far get a larger weight and the system is solved
+//! again, until every sample lies within the budget (a last clamp makes sure). The ends of
+//! the path and its real cusps (turns sharper than [`FairOptions::cusp_angle`] over
+//! [`FairOptions::cusp_window`] of length on each side) stay where they are, so letters
+//! keep their corners. The result, sampled densely, then needs only a small simplification
+//! tolerance: short moves with small, evenly spread turns, which GRBL plans at nearly the
+//! full feed.
+//!
+//! Fidelity: every sample stays within `budget` of its place on the ink, and the moves
+//! between samples stay within `budget` of the ink segment between those places (a
+//! segment between two points within `budget` of the ends of another segment lies within
+//! `budget` of it), so the faired path and the ink are within `budget` of each other.
+
+use crate::geom::Point;
+
+/// How to fair a path.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FairOptions {
+    /// Spacing of the samples along the path, mm.
+    pub step: f64,
+    /// Turn (degrees) above which a point is a cusp that stays sharp: the pen reverses
+    /// there (the tops of `n`, `m`, `i`, retraced strokes). Gentler corners are rounded
+    /// within the budget, which GRBL takes much faster than a corner.
+    pub cusp_angle: f64,
+    /// Length (mm) on each side of a point over which its turn is measured.
+    pub cusp_window: f64,
+    /// Weight of bending against closeness to the ink, in samples⁴: larger gives smoother,
+    /// looser curves before the budget pulls them in.
+    pub stiffness: f64,
+    /// Most re-weighting rounds.
+    pub rounds: usize,
+}
+
+impl Default for FairOptions {
+    fn default() -> Self {
+        FairOptions {
+            step: 0.05,
+            cusp_angle: 120.0,
+            cusp_window: 0.5,
+            stiffness: 1e4,
+            rounds: 30,
+        }
+    }
+}
+
+/// The path faired within `budget` mm (see the module documentation). Paths of fewer than
+/// three points, and a budget of zero, give the path back as it is.
+pub fn fair(points: &[Point], budget: f64, opts: &FairOptions) -> Vec<Point> {
+    if points.len() < 3 || budget <= 0.0 || opts.step <= 0.0 {
+        return points.to_vec();
+    }
+    let anchors = densify(points, opts.step);
+    let n = anchors.len();
+    if n < 5 {
+        return anchors;
+    }
+    // Pinned points: the ends and the cusps.
+    const PIN: f64 = 1e12;
+    let mut w = vec![1.0; n];
+    w[0] = PIN;
+    w[n - 1] = PIN;
+    // no bending is measured across a cusp: each side is faired on its own
+    let mut bend = vec![true; n];
+    for i in cusps(&anchors, opts.cusp_angle.to_radians(), opts.cusp_window) {
+        w[i] = PIN;
+        bend[i] = false;
+    }
+    let lam = opts.stiffness.max(0.0);
+    let solve = |w: &[f64]| solve(&anchors, w, &bend, lam);
+    let mut x = solve(&w);
+    for _ in 0..opts.rounds {
+        let mut over = false;
+        for i in 0..n {
+            let d = x[i].dist(anchors[i]);
+            // aim a little inside the budget so the last clamp rarely acts
+            if d > 0.9 * budget {
+                w[i] *= 3.0 * (d / budget).powi(2);
+                over = true;
+            }
+        }
+        if !over {
+            break;
+        }
+        x = solve(&w);
+    }
+    for ((p, &a), &wi) in x.iter_mut().zip(&anchors).zip(&w) {
+        *p = if wi >= PIN {
+            a
+        } else {
+            clamp_to(a, *p, budget)
+        };
+    }
+    x
+}
+
+/// The path with every segment cut into equal pieces no longer than `step`; its own
+/// points are kept.
+fn densify(points: &[Point], step: f64) -> Vec<Point> {
+    let mut out = Vec::with_capacity(points.len() * 4);
+    for w in points.windows(2) {
+        let n = (w[0].dist(w[1]) / step).ceil().max(1.0) as usize;
+        for k in 0..n {
+            out.push(w[0].lerp(w[1], k as f64 / n as f64));
+        }
+    }
+    out.extend(points.last());
+    out
+}
+
+/// The turn at each point between the directions to the points `window` mm before and
+/// after it (0 within `window` of the ends), radians.
+fn turns(p: &[Point], s: &[f64], window: f64) -> Vec<f64> {
+    let n = p.len();
+    let total = s[n - 1];
+    let mut turn = vec![0.0; n];
+    let (mut lo, mut hi) = (0, 0);
+    for i in 0..n {
+        if s[i] < window || total - s[i] < window {
+            continue;
+        }
+        while s[i] - s[lo + 1] >= window {
+            lo += 1;
+        }
+        while hi < n - 1 && s[hi] - s[i] < window {
+            hi += 1;
+        }
+        let (a, b) = (p[i] - p[lo], p[hi] - p[i]);
+        turn[i] = a.cross(b).atan2(a.dot(b)).abs();
+    }
+    turn
+}
+
+/// Indices of the cusps: points where the path turns by more than `limit` radians between
+/// the directions `window` mm before and after, and where that turn is concentrated (over
+/// half the window it is at least three quarters as large: a round loop turns only half
+/// as much over half the length), each the largest such turn within the window.
+fn cusps(p: &[Point], limit: f64, window: f64) -> Vec<usize> {
+    let n = p.len();
+    let s = crate::geom::polyline::arc_lengths(p);
+    let turn = turns(p, &s, window);
+    let half = turns(p, &s, window / 2.0);
+    let sharp = |i: usize| turn[i] > limit && half[i] >= 0.75 * turn[i];
+    let mut out = Vec::new();
+    let mut j0 = 0;
+    for i in 0..n {
+        if !sharp(i) {
+            continue;
+        }
+        while s[i] - s[j0] > window {
+            j0 += 1;
+        }
+        let mut is_max = true;
+        let mut j = j0;
+        while j < n && s[j] - s[i] <= window {
+            if turn[j] > turn[i] || (turn[j] == turn[i] && j < i) {
+                is_max = false;
+                break;
+            }
+            j += 1;
+        }
+        if is_max {
+            out.push(i);
+        }
+    }
+    out
+}
+
+/// Solve `(diag(w) + lam DᵀD) x = diag(w) a` for both coordinates, `D` the second
+/// differences centred on the points where `bend` is true: a symmetric positive definite
+/// pentadiagonal system, factored once (LDLᵀ) and solved per coordinate.
+fn solve(a: &[Point], w: &[f64], bend: &[bool], lam: f64) -> Vec<Point> {
+    let n = a.len();
+    // the bands of the matrix: m0[i] = M[i][i], m1[i] = M[i][i+1], m2[i] = M[i][i+2]
+    let mut m0 = w.to_vec();
+    let mut m1 = vec![0.0; n];
+    let mut m2 = vec![0.0; n];
+    // each second difference x[r] - 2 x[r+1] + x[r+2] adds lam * c cᵀ, c = (1, -2, 1)
+    for r in 0..n.saturating_sub(2) {
+        if !bend[r + 1] {
+            continue;
+        }
+        m0[r] += lam;
+        m0[r + 1] += 4.0 * lam;
+        m0[r + 2] += lam;
+        m1[r] -= 2.0 * lam;
+        m1[r + 1] -= 2.0 * lam;
+        m2[r] += lam;
+    }
+    // LDLᵀ, L unit lower with bands l1[i] = L[i+1][i], l2[i] = L[i+2][i]
+    let mut d = vec![0.0; n];
+    let mut l1 = vec![0.0; n];
+    let mut l2 = vec![0.0; n];
+    for i in 0..n {
+        let mut v = m0[i];
+        if i >= 1 {
+            v -= l1[i - 1] * l1[i - 1] * d[i - 1];
+        }
+        if i >= 2 {
+            v -= l2[i - 2] * l2[i - 2] * d[i - 2];
+        }
+        d[i] = v;
+        if i + 1 < n {
+            let mut u = m1[i];
+            if i >= 1 {
+                u -= l2[i - 1] * l1[i - 1] * d[i - 1];
+            }
+            l1[i] = u / v;
+        }
+        if i + 2 < n {
+            l2[i] = m2[i] / v;
+        }
+    }
+    let back = |rhs: Vec<f64>| -> Vec<f64> {
+        let mut z = rhs;
+        for i in 0..n {
+            if i >= 1 {
+                z[i] -= l1[i - 1] * z[i - 1];
+            }
+            if i >= 2 {
+                z[i] -= l2[i - 2] * z[i - 2];
+            }
+        }
+        for (zi, di) in z.iter_mut().zip(&d) {
+            *zi /= di;
+        }
+        for i in (0..n).rev() {
+            if i + 1 < n {
+                z[i] -= l1[i] * z[i + 1];
+            }
+            if i + 2 < n {
+                z[i] -= l2[i] * z[i + 2];
+            }
+        }
+        z
+    };
+    let xs = back(a.iter().zip(w).map(|(p, w)| w * p.x).collect());
+    let ys = back(a.iter().zip(w).map(|(p, w)| w * p.y).collect());
+    xs.into_iter()
+        .zip(ys)
+        .map(|(x, y)| Point::new(x, y))
+        .collect()
+}
+
+/// `p` moved back onto the disc of radius `r` around `centre` when it lies outside.
+fn clamp_to(centre: Point, p: Point, r: f64) -> Point {
+    let d = p - centre;
+    let len = d.norm();
+    if len <= r { p } else { centre + d * (r / len) }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geom::polyline::point_polyline_distance;
+
+    /// Largest turn between consecutive segments, radians.
+    fn max_turn(p: &[Point]) -> f64 {
+        p.windows(3)
+            .map(|w| {
+                let (a, b) = (w[1] - w[0], w[2] - w[1]);
+                a.cross(b).atan2(a.dot(b)).abs()
+            })
+            .fold(0.0, f64::max)
+    }
+
+    /// A quarter circle of radius 3 mm on a 0.2 mm grid: a staircase.
+    fn staircase() -> Vec<Point> {
+        let q = |v: f64| (v / 0.2).round() * 0.2;
+        let mut pts: Vec<Point> = (0..=60)
+            .map(|k| {
+                let a = std::f64::consts::FRAC_PI_2 * k as f64 / 60.0;
+                Point::new(q(3.0 * a.cos()), q(3.0 * a.sin()))
+            })
+            .collect();
+        pts.dedup();
+        pts
+    }
+
+    #[test]
+    fn a_staircase_becomes_a_smooth_curve_within_budget() {
+        let ink = staircase();
+        assert!(max_turn(&ink) > 1.0);
+        // the grid puts samples up to 0.14 mm off the circle: a budget above that lets the
+        // curve be round
+        let budget = 0.15;
+        let f = fair(&ink, budget, &FairOptions::default());
+        assert_eq!(f[0], ink[0]);
+        assert_eq!(*f.last().unwrap(), *ink.last().unwrap());
+        for p in &f {
+            assert!(point_polyline_distance(*p, &ink) <= budget + 1e-9);
+        }
+        for p in &ink {
+            assert!(point_polyline_distance(*p, &f) <= budget + 1e-9);
+        }
+        // the staircase turns by 90° at its steps; the faired curve, sampled every
+        // 0.05 mm, by a few degrees per sample at most (a 3 mm circle: 1°)
+        let mean = |p: &[Point]| {
+            p.windows(3)
+                .map(|w| {
+                    let (a, b) = (w[1] - w[0], w[2] - w[1]);
+                    a.cross(b).atan2(a.dot(b)).abs()
+                })
+                .sum::<f64>()
+                / crate::geom::polyline::length(p)
+        };
+        assert!(
+            max_turn(&f) < 3f64.to_radians(),
+            "{}",
+            max_turn(&f).to_degrees()
+        );
+        // total turning per mm: the staircase's 3.7 rad, a 3 mm circle's 0.33
+        assert!(mean(&ink) > 3.0);
+        assert!(mean(&f) < 0.5, "{}", mean(&f));
+    }
+
+    #[test]
+    fn a_cusp_stays_sharp() {
+        // a "v": down 3 mm and up again, sampled every 0.2 mm
+        let mut ink: Vec<Point> = (0..=15)
+            .map(|k| Point::new(k as f64 * 0.1, k as f64 * 0.2))
+            .collect();
+        ink.extend((1..=15).map(|k| Point::new(1.5 + k as f64 * 0.1, 3.0 - k as f64 * 0.2)));
+        let f = fair(&ink, 0.08, &FairOptions::default());
+        let tip = Point::new(1.5, 3.0);
+        assert!(f.contains(&tip), "the tip moved");
+        assert!(max_turn(&f) > 2.0, "{}", max_turn(&f));
+    }
+
+    #[test]
+    fn short_paths_and_zero_budget_are_kept() {
+        let p = vec![Point::new(0.0, 0.0), Point::new(1.0, 1.0)];
+        assert_eq!(fair(&p, 0.1, &FairOptions::default()), p);
+        let s = staircase();
+        assert_eq!(fair(&s, 0.0, &FairOptions::default()), s);
+    }
+
+    #[test]
+    fn the_solver_solves() {
+        // with no bending weight the solution is the data; with bending, a straight line
+        // stays straight
+        let a: Vec<Point> = (0..20)
+            .map(|k| Point::new(k as f64, (k * k) as f64))
+            .collect();
+        let w = vec![1.0; 20];
+        let bend = vec![true; 20];
+        for (p, q) in solve(&a, &w, &bend, 0.0).iter().zip(&a) {
+            assert!(p.dist(*q) < 1e-9);
+        }
+        let line: Vec<Point> = (0..20).map(|k| Point::new(k as f64, 2.0)).collect();
+        for (p, q) in solve(&line, &w, &bend, 1e3).iter().zip(&line) {
+            assert!(p.dist(*q) < 1e-6);
+        }
+    }
+}
