@@ -58,24 +58,60 @@ pub struct SimStats {
     pub resets: u64,
 }
 
-/// One direction of the serial link: bytes with their arrival times.
+/// One direction of the serial link: bytes with their arrival times, and the arrival
+/// times of the bytes that matter to the controller's main loop (real-time commands and
+/// line ends), so that the next event is found without scanning the whole wire (a host
+/// may put a whole program on it at once).
 #[derive(Clone, Debug, Default)]
 struct Wire {
     queue: VecDeque<(f64, u8)>,
     last: f64,
+    realtime: VecDeque<f64>,
+    line_ends: VecDeque<f64>,
 }
 
 impl Wire {
-    fn send(&mut self, now: f64, one_way: f64, byte_time: f64, data: &[u8]) {
+    /// Put `data` on the wire now; with the controller's `dialect` (towards the
+    /// controller) its real-time bytes and line ends are marked.
+    fn send(
+        &mut self,
+        now: f64,
+        one_way: f64,
+        byte_time: f64,
+        data: &[u8],
+        dialect: Option<Dialect>,
+    ) {
         for &b in data {
             let t = (now + one_way).max(self.last) + byte_time;
             self.last = t;
             self.queue.push_back((t, b));
+            match dialect {
+                Some(d) if is_realtime(b, d) => self.realtime.push_back(t),
+                Some(_) if b == b'\n' || b == b'\r' => self.line_ends.push_back(t),
+                _ => {}
+            }
         }
+    }
+
+    /// The next byte that has arrived by `now`, if any.
+    fn take(&mut self, now: f64, dialect: Dialect) -> Option<u8> {
+        let &(t, b) = self.queue.front()?;
+        if t > now {
+            return None;
+        }
+        self.queue.pop_front();
+        if is_realtime(b, dialect) {
+            self.realtime.pop_front();
+        } else if b == b'\n' || b == b'\r' {
+            self.line_ends.pop_front();
+        }
+        Some(b)
     }
 
     fn cut_after(&mut self, t: f64) {
         self.queue.retain(|&(a, _)| a <= t);
+        self.realtime.retain(|&a| a <= t);
+        self.line_ends.retain(|&a| a <= t);
         self.last = self.last.min(t);
     }
 }
@@ -249,7 +285,8 @@ impl Sim {
     pub fn host_write(&mut self, data: &[u8]) {
         let one_way = self.cfg.latency / 2.0;
         let bt = self.cfg.byte_time();
-        self.to_dev.send(self.now, one_way, bt, data);
+        self.to_dev
+            .send(self.now, one_way, bt, data, Some(self.cfg.dialect));
     }
 
     /// Bytes that have reached the host by now.
@@ -281,13 +318,27 @@ impl Sim {
 
     // ---- the clock ----
 
-    /// Run the controller until virtual time `t`, or until a byte reaches the host when
-    /// `stop_on_output` (then the time of that byte). Returns the time reached.
+    /// Run the controller until virtual time `t_end`, or, when `stop_on_output`, until a
+    /// new byte reaches the host (then the time of that byte). Bytes that had reached the
+    /// host before the call do not stop it, so a caller that does not read them still
+    /// moves the clock on; read them with [`Sim::host_read`]. A `t_end` in the past (or
+    /// not a number) runs nothing. Returns the time reached.
     pub fn advance_to(&mut self, t_end: f64, stop_on_output: bool) -> f64 {
+        if t_end.is_nan() {
+            return self.now;
+        }
+        let start = self.now;
         loop {
             self.deliver();
             self.main_loop();
-            if stop_on_output && self.next_host_byte().is_some_and(|t| t <= self.now) {
+            let new_output = if stop_on_output {
+                let q = &self.to_host.queue;
+                q.get(q.partition_point(|&(t, _)| t <= start))
+                    .map(|&(t, _)| t)
+            } else {
+                None
+            };
+            if new_output.is_some_and(|t| t <= self.now) {
                 return self.now;
             }
             if self.now >= t_end {
@@ -300,7 +351,7 @@ impl Sim {
             if let Some(t) = self.dwell_until {
                 t_next = t_next.min(t);
             }
-            if stop_on_output && let Some(t) = self.next_host_byte() {
+            if let Some(t) = new_output {
                 t_next = t_next.min(t);
             }
             let t_next = t_next.max(self.now);
@@ -430,19 +481,22 @@ impl Sim {
     // ---- input ----
 
     fn next_input_event(&self) -> Option<f64> {
-        // ordinary bytes only matter when they complete a line the main loop can take;
-        // real-time bytes always matter
-        let blocked = self.main_blocked();
-        for &(t, b) in &self.to_dev.queue {
-            let rt = is_realtime(b, self.cfg.dialect);
-            if rt || (!blocked && (b == b'\n' || b == b'\r')) {
-                return Some(t);
-            }
-            if !blocked && self.rx.len() + 1 >= self.cfg.rx_buffer {
-                return Some(t);
-            }
+        // ordinary bytes only matter when they complete a line the main loop can take, or
+        // when the buffer is full (they are lost); real-time bytes always matter
+        let w = &self.to_dev;
+        let mut next = w.realtime.front().copied();
+        if !self.main_blocked() {
+            let first = if self.rx.len() + 1 >= self.cfg.rx_buffer {
+                w.queue.front().map(|&(t, _)| t)
+            } else {
+                w.line_ends.front().copied()
+            };
+            next = match (next, first) {
+                (Some(a), Some(b)) => Some(a.min(b)),
+                (a, b) => a.or(b),
+            };
         }
-        None
+        next
     }
 
     fn main_blocked(&self) -> bool {
@@ -450,11 +504,7 @@ impl Sim {
     }
 
     fn deliver(&mut self) {
-        while let Some(&(t, b)) = self.to_dev.queue.front() {
-            if t > self.now {
-                break;
-            }
-            self.to_dev.queue.pop_front();
+        while let Some(b) = self.to_dev.take(self.now, self.cfg.dialect) {
             self.isr(b);
             if !self.main_blocked() {
                 self.main_loop();
@@ -490,7 +540,8 @@ impl Sim {
     fn emit(&mut self, text: &str) {
         let one_way = self.cfg.latency / 2.0;
         let bt = self.cfg.byte_time();
-        self.to_host.send(self.now, one_way, bt, text.as_bytes());
+        self.to_host
+            .send(self.now, one_way, bt, text.as_bytes(), None);
     }
 
     fn banner(&mut self) {
@@ -987,7 +1038,10 @@ impl crate::device::link::Link for SimLink<'_> {
             if let Some(t) = self.disconnect_at {
                 end = end.min(t);
             }
-            self.sim.advance_to(end, true);
+            // what has already arrived is read at once; otherwise run until more arrives
+            if self.sim.next_host_byte().is_none_or(|t| t > self.sim.now()) {
+                self.sim.advance_to(end, true);
+            }
             self.pending.extend(self.sim.host_read());
             if self.pending.is_empty() {
                 self.check_cable()?;
