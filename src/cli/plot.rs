@@ -1,6 +1,7 @@
 //! `autopen plot`: stream a G-code file to a plotter (or the simulator), estimate it
 //! without a device (`--dry-run`), resume an interrupted job (`--resume`).
 
+use crate::device::keys::{self, Key, KeySource};
 use crate::device::sim::{Sim, SimLink};
 use crate::device::stream::{
     self, Control, Flow, OnError, Outcome, Progress, ProgressInfo, StreamOptions, StreamReport,
@@ -61,6 +62,10 @@ pub struct PlotArgs {
     /// With --sim: save the drawing (SVG, PNG or JSON by extension).
     #[arg(long)]
     pub capture: Option<PathBuf>,
+    /// With --sim: play the plot at this many times real time, so that it can be watched
+    /// and steered with the keys (default: as fast as the computer goes).
+    #[arg(long, requires = "sim")]
+    pub sim_speed: Option<f64>,
     /// Validate and estimate without any device: bounds, counts, time.
     #[arg(long, conflicts_with_all = ["sim", "resume"])]
     pub dry_run: bool,
@@ -129,11 +134,72 @@ fn ask_port(candidates: &[port::PortInfo]) -> crate::Result<String> {
         .ok_or_else(|| crate::Error::Invalid(format!("no port number {n}")))
 }
 
-/// A progress bar with keys: space holds/resumes, `q` or Ctrl-C stops the job.
+/// The terminal as a key source: keys read with crossterm in raw mode.
+pub struct TermKeys {
+    raw: bool,
+}
+
+impl TermKeys {
+    /// Put the terminal in raw mode when stdin is one (otherwise no key ever comes).
+    pub fn new() -> Self {
+        let raw = std::io::stdin().is_terminal() && crossterm::terminal::enable_raw_mode().is_ok();
+        TermKeys { raw }
+    }
+
+    /// Whether keys can come (stdin is a terminal in raw mode).
+    pub fn active(&self) -> bool {
+        self.raw
+    }
+
+    /// Restore the terminal.
+    pub fn finish(&mut self) {
+        if self.raw {
+            let _ = crossterm::terminal::disable_raw_mode();
+            self.raw = false;
+        }
+    }
+}
+
+impl Default for TermKeys {
+    fn default() -> Self {
+        TermKeys::new()
+    }
+}
+
+impl Drop for TermKeys {
+    fn drop(&mut self) {
+        self.finish();
+    }
+}
+
+impl KeySource for TermKeys {
+    fn poll(&mut self, _info: &ProgressInfo) -> Option<Key> {
+        use crossterm::event::{self, Event, KeyCode, KeyEventKind, KeyModifiers};
+        if !self.raw {
+            return None;
+        }
+        while event::poll(Duration::ZERO).unwrap_or(false) {
+            let Ok(Event::Key(k)) = event::read() else {
+                continue;
+            };
+            if k.kind != KeyEventKind::Press {
+                continue;
+            }
+            return Some(match k.code {
+                KeyCode::Char('c') if k.modifiers.contains(KeyModifiers::CONTROL) => Key::CtrlC,
+                KeyCode::Char(c) => Key::Char(c),
+                _ => continue,
+            });
+        }
+        None
+    }
+}
+
+/// A progress bar with keys (from the terminal, [`TermKeys`]): space holds/resumes, `q`
+/// or Ctrl-C stops the job ([`crate::device::keys::request`]).
 pub struct TermProgress {
     bar: indicatif::ProgressBar,
-    raw: bool,
-    held: bool,
+    keys: TermKeys,
 }
 
 impl TermProgress {
@@ -146,55 +212,17 @@ impl TermProgress {
             )
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
         );
-        let raw = std::io::stdin().is_terminal() && crossterm::terminal::enable_raw_mode().is_ok();
-        if raw {
+        let keys = TermKeys::new();
+        if keys.active() {
             bar.println("keys: space = hold/resume, q or Ctrl-C = stop");
         }
-        TermProgress {
-            bar,
-            raw,
-            held: false,
-        }
-    }
-
-    fn key(&mut self) -> Option<Control> {
-        use crossterm::event::{self, Event, KeyCode, KeyEventKind, KeyModifiers};
-        if !self.raw {
-            return None;
-        }
-        while event::poll(Duration::ZERO).unwrap_or(false) {
-            let Ok(Event::Key(k)) = event::read() else {
-                continue;
-            };
-            if k.kind != KeyEventKind::Press {
-                continue;
-            }
-            match k.code {
-                KeyCode::Char(' ') => {
-                    self.held = !self.held;
-                    return Some(if self.held {
-                        Control::Hold
-                    } else {
-                        Control::Resume
-                    });
-                }
-                KeyCode::Char('q') => return Some(Control::Abort),
-                KeyCode::Char('c') if k.modifiers.contains(KeyModifiers::CONTROL) => {
-                    return Some(Control::Abort);
-                }
-                _ => {}
-            }
-        }
-        None
+        TermProgress { bar, keys }
     }
 
     /// Remove the bar and restore the terminal.
     pub fn finish(&mut self) {
         self.bar.finish_and_clear();
-        if self.raw {
-            let _ = crossterm::terminal::disable_raw_mode();
-            self.raw = false;
-        }
+        self.keys.finish();
     }
 }
 
@@ -216,7 +244,7 @@ impl Progress for TermProgress {
                 .unwrap_or_default();
             self.bar.set_message(format!("{state}{pos}"));
         }
-        self.key()
+        keys::next_request(&mut self.keys, info)
     }
 
     fn message(&mut self, text: &str) {
@@ -381,11 +409,23 @@ fn sim_plot(
     program: &[crate::gcode::parse::ProgramLine],
     opts: &StreamOptions,
 ) -> crate::Result<()> {
+    if let Some(s) = a.sim_speed
+        && !(s.is_finite() && s > 0.0)
+    {
+        return Err(crate::Error::Invalid(format!(
+            "--sim-speed {s}: must be a positive number"
+        )));
+    }
     let mut sim = Sim::new(profile::sim_config(m));
     let report = {
         let mut link = SimLink::new(&mut sim);
+        if let Some(s) = a.sim_speed {
+            link = link.paced(s);
+        }
+        let mut progress = TermProgress::new(program.len());
         // no journal: the simulator cannot be resumed after the process ends
-        let r = stream::run_job(&mut link, program, opts, None, &mut stream::Quiet)?;
+        let r = stream::run_job(&mut link, program, opts, None, &mut progress)?;
+        progress.finish();
         r.1
     };
     outcome(&report, &a.input)?;

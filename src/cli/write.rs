@@ -184,6 +184,7 @@ pub fn run(a: WriteArgs) -> Result<()> {
                 resume: false,
                 sim: a.sim,
                 capture: None,
+                sim_speed: None,
                 dry_run: false,
             })?;
         }

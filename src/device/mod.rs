@@ -1,9 +1,11 @@
 //! Talking to a plotter controller: serial ports ([`port`]), the GRBL protocol and its
 //! responses ([`grbl`]), the streamer with flow control ([`stream`]), the job journal for
-//! resuming ([`journal`]), and a simulated GRBL plotter ([`sim`]).
+//! resuming ([`journal`]), keyboard control of a job ([`keys`]), and a simulated GRBL
+//! plotter ([`sim`]).
 
 pub mod grbl;
 pub mod journal;
+pub mod keys;
 pub mod link;
 pub mod port;
 pub mod profile;

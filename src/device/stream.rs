@@ -124,6 +124,9 @@ pub struct ProgressInfo {
     pub elapsed: f64,
     /// The last status report.
     pub status: Option<Status>,
+    /// Whether the streamer holds the job (it sent a feed hold, or the controller reports
+    /// one, and no resume since): a key that toggles hold and resume goes by this.
+    pub holding: bool,
 }
 
 /// Receives progress and may ask for hold/resume/abort.
@@ -552,6 +555,7 @@ pub fn stream(
                 total: lines.len(),
                 elapsed: link.now() - t0,
                 status: report.last_status.clone(),
+                holding,
             });
             continue;
         };
@@ -654,6 +658,7 @@ pub fn stream(
             total: lines.len(),
             elapsed: link.now() - t0,
             status: report.last_status.clone(),
+            holding,
         });
     }
     // everything acknowledged: wait for the motion to finish
@@ -662,6 +667,9 @@ pub fn stream(
             let s = disconnected!(query_status(link, reader, 1.0));
             if let Some(s) = s {
                 let idle = s.state == Some(MachineState::Idle);
+                if let Some(st) = s.state {
+                    holding = matches!(st, MachineState::Hold(_));
+                }
                 report.last_status = Some(s);
                 if idle {
                     break;
@@ -672,16 +680,28 @@ pub fn stream(
                 total: lines.len(),
                 elapsed: link.now() - t0,
                 status: report.last_status.clone(),
+                holding,
             });
             match c {
                 Some(Control::Abort) => {
                     disconnected!(stop_job(link, reader, opts, &mut report));
                     report.outcome = Outcome::Aborted;
+                    if let Some(j) = jr.as_mut() {
+                        j.save(link.now(), true, 0.0)?;
+                    }
                     report.plot_time = link.now() - t0;
                     return Ok(report);
                 }
-                Some(Control::Hold) => disconnected!(link.write(&[grbl::FEED_HOLD])),
-                Some(Control::Resume) => disconnected!(link.write(&[grbl::CYCLE_START])),
+                Some(Control::Hold) => {
+                    disconnected!(link.write(&[grbl::FEED_HOLD]));
+                    holding = true;
+                    progress.message("feed hold");
+                }
+                Some(Control::Resume) => {
+                    disconnected!(link.write(&[grbl::CYCLE_START]));
+                    holding = false;
+                    progress.message("resumed");
+                }
                 None => {}
             }
             let wait_until = link.now() + opts.status_interval;

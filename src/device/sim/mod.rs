@@ -982,6 +982,8 @@ pub struct SimLink<'a> {
     disconnect_at: Option<f64>,
     cut: bool,
     pending: VecDeque<u8>,
+    /// Real-time pacing: speed-up over the wall clock, wall and virtual start.
+    pace: Option<(f64, std::time::Instant, f64)>,
 }
 
 impl<'a> SimLink<'a> {
@@ -992,7 +994,17 @@ impl<'a> SimLink<'a> {
             disconnect_at: None,
             cut: false,
             pending: VecDeque::new(),
+            pace: None,
         }
+    }
+
+    /// Keep virtual time from running ahead of `speedup` times the wall clock (reads
+    /// sleep), so that a person (or a test typing keys) can follow and steer the plot.
+    pub fn paced(mut self, speedup: f64) -> Self {
+        if speedup.is_finite() && speedup > 0.0 {
+            self.pace = Some((speedup, std::time::Instant::now(), self.sim.now()));
+        }
+        self
     }
 
     /// Pull the cable at virtual time `t` (reads and writes fail from then on).
@@ -1041,6 +1053,12 @@ impl crate::device::link::Link for SimLink<'_> {
             // what has already arrived is read at once; otherwise run until more arrives
             if self.sim.next_host_byte().is_none_or(|t| t > self.sim.now()) {
                 self.sim.advance_to(end, true);
+            }
+            if let Some((speedup, wall, v0)) = self.pace {
+                let ahead = self.sim.now() - v0 - wall.elapsed().as_secs_f64() * speedup;
+                if ahead > 0.0 {
+                    std::thread::sleep(std::time::Duration::from_secs_f64(ahead / speedup));
+                }
             }
             self.pending.extend(self.sim.host_read());
             if self.pending.is_empty() {
