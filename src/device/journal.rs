@@ -1,6 +1,15 @@
 //! The job journal: a small JSON file beside the G-code (`FILE.gcode.journal`) that records
 //! how far a plot got, so `autopen plot --resume` can go on after a disconnect or power
-//! loss without drawing anything twice or skipping anything.
+//! loss without skipping anything.
+//!
+//! After a disconnect the controller keeps its state and executes what it received; the
+//! resume waits until it stands still and goes on after the line whose end point it
+//! stands at, so nothing is drawn twice. After a power loss the controller's position and
+//! buffers are gone (home the machine, or set the same page origin again, first): the
+//! resume goes on from where the last status report saw the head, on the move passing
+//! there, so only the motion after that report (status reports come five times a second:
+//! at most some 10 mm of drawing, 8 mm measured on real handwriting) is drawn again;
+//! without such a report, from the last line known executed.
 
 use super::DeviceError;
 use serde::{Deserialize, Serialize};
@@ -33,6 +42,11 @@ pub struct Journal {
     /// report said Idle (planner empty). The safe resume point after a power loss.
     #[serde(default)]
     pub done: Option<usize>,
+    /// Where the last status report put the head (work coordinates, mm): after a power
+    /// loss the resume goes on from there, on the line whose move passes through it, so
+    /// that only the motion after that report (a fraction of a second) is drawn again.
+    #[serde(default)]
+    pub seen: Option<[f64; 3]>,
     /// 1-based line number in the file of the last acknowledged line, for people.
     pub acked_file_line: Option<usize>,
     /// True once every line was acknowledged and motion finished.
@@ -71,6 +85,7 @@ impl Journal {
             acked: None,
             sent: None,
             done: None,
+            seen: None,
             acked_file_line: None,
             complete: false,
         }

@@ -240,7 +240,13 @@ pub fn connect(
         if attempt == 1 {
             reset = true;
             match opts.dialect {
-                Dialect::Grbl => link.write(&[grbl::SOFT_RESET])?,
+                Dialect::Grbl => {
+                    // a controller that kept the state of an interrupted job may still be
+                    // moving: a reset now would stop it dead (ALARM:3, position lost), so
+                    // let it finish what it has first
+                    wait_until_stopped(link, reader, opts.ack_timeout)?;
+                    link.write(&[grbl::SOFT_RESET])?
+                }
                 Dialect::Marlin => link.write(b"M115\n")?,
             }
         }
@@ -322,6 +328,40 @@ pub fn connect(
         status,
         messages,
     })
+}
+
+/// Poll status reports until the machine is not moving (or nothing answers, or
+/// `timeout` seconds pass).
+fn wait_until_stopped(
+    link: &mut dyn Link,
+    reader: &mut LineReader,
+    timeout: f64,
+) -> Result<(), DeviceError> {
+    let end = link.now() + timeout;
+    while link.now() < end {
+        let Some(s) = query_status(link, reader, 0.5)? else {
+            return Ok(());
+        };
+        let moving = matches!(
+            s.state,
+            Some(
+                MachineState::Run
+                    | MachineState::Jog
+                    | MachineState::Home
+                    | MachineState::Hold(true)
+            )
+        );
+        if !moving {
+            return Ok(());
+        }
+        let pause = link.now() + 0.2;
+        while link.now() < pause {
+            if reader.read_until(link, pause)?.is_none() {
+                break;
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Ask for a status report and wait up to `timeout` seconds for it.
@@ -459,6 +499,8 @@ pub fn stream(
     let mut last_progress = t0;
     let mut control: Option<Control> = None;
     let mut holding = false;
+    // the work coordinate offset, which GRBL reports only every few status reports
+    let mut wco = [0.0; 3];
 
     macro_rules! disconnected {
         ($e:expr) => {
@@ -627,11 +669,17 @@ pub fn stream(
                 return Ok(report);
             }
             Response::Status(s) => {
-                // Idle: the planner is empty, so every acknowledged line has been executed
-                if s.state == Some(MachineState::Idle)
-                    && let Some(j) = jr.as_mut()
-                {
-                    j.journal.done = j.journal.acked;
+                if let Some(o) = s.wco {
+                    wco = o;
+                }
+                if let Some(j) = jr.as_mut() {
+                    // Idle: the planner is empty, so every acknowledged line has been executed
+                    if s.state == Some(MachineState::Idle) {
+                        j.journal.done = j.journal.acked;
+                    }
+                    if let Some(p) = s.work_position(wco) {
+                        j.journal.seen = Some(p);
+                    }
                 }
                 if let Some(st) = s.state {
                     // the controller's word counts: a hold in Idle is ignored by GRBL
@@ -809,6 +857,7 @@ pub fn resume_plan(
     // without a position: the last line known executed (nothing skipped; at worst a few
     // moves drawn again)
     let mut done: Option<usize> = journal.done;
+    let mut position_known = false;
     let mut how = match journal.done {
         Some(i) => format!(
             "after program line {}, the last one known executed (machine position unknown)",
@@ -834,14 +883,41 @@ pub fn resume_plan(
                 "after program line {} (the machine stands at its end point)",
                 i + 1
             );
+            position_known = true;
         } else if start_matches {
             done = None;
+            position_known = true;
         } else {
             how.push_str("; the machine stands at no line's end point (power loss?)");
         }
     }
+    // Position unknown (power loss): go on from where the last status report saw the
+    // head, on the first line after the last one known executed whose move passes there.
+    if !position_known && let (Some(seen), Some(hi)) = (journal.seen, hi) {
+        let first = done.map_or(1, |d| d + 1).max(1);
+        let last = hi.min(tracked.len().saturating_sub(1));
+        let on_move = |i: usize| {
+            let (a, b) = (tracked[i - 1].work, tracked[i].work);
+            // mid-move only for absolute straight moves (a relative move from elsewhere
+            // would end elsewhere)
+            let linear = matches!(tracked[i].modal.motion, 0 | 1) && tracked[i].modal.absolute;
+            let d = point_segment_distance_3(seen, a, b);
+            (linear && d < 0.01) || dist3(seen, a) < 0.01
+        };
+        if let Some(i) = (first..=last).find(|&i| on_move(i)) {
+            let mut plan = preamble_at(&tracked[i - 1], seen, pen);
+            plan.start = i;
+            plan.how = format!(
+                "at program line {}, from X{} Y{} where the last status report saw the head \
+                 (machine position unknown: the motion since that report is drawn again)",
+                i + 1,
+                fmt_num(seen[0]),
+                fmt_num(seen[1])
+            );
+            return plan;
+        }
+    }
     let start = done.map_or(0, |d| d + 1);
-    let mut pre: Vec<String> = pen.up.clone();
     let Some(d) = done else {
         return ResumePlan {
             start,
@@ -849,14 +925,42 @@ pub fn resume_plan(
             how,
         };
     };
-    let st = &tracked[d];
+    let mut plan = preamble_at(&tracked[d], tracked[d].work, pen);
+    plan.start = start;
+    plan.how = how;
+    plan
+}
+
+/// Distance between two points, mm.
+fn dist3(a: [f64; 3], b: [f64; 3]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+}
+
+/// Distance from `p` to the segment from `a` to `b`, mm.
+fn point_segment_distance_3(p: [f64; 3], a: [f64; 3], b: [f64; 3]) -> f64 {
+    let ab = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+    let ap = [p[0] - a[0], p[1] - a[1], p[2] - a[2]];
+    let len2 = ab[0] * ab[0] + ab[1] * ab[1] + ab[2] * ab[2];
+    let t = if len2 > 0.0 {
+        ((ap[0] * ab[0] + ap[1] * ab[1] + ap[2] * ab[2]) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    dist3(p, [a[0] + t * ab[0], a[1] + t * ab[1], a[2] + t * ab[2]])
+}
+
+/// The lines that restore the state `st` (after some program line) with the head at
+/// `at` (work coordinates): pen up, units, absolute mode, travel, the pen as it was, the
+/// motion mode and feed, relative mode if it was on. `start` and `how` are left empty.
+fn preamble_at(st: &super::sim::interp::Tracked, at: [f64; 3], pen: &PenCommands) -> ResumePlan {
+    let mut pre: Vec<String> = pen.up.clone();
     let u = if st.modal.metric { 1.0 } else { 25.4 };
     pre.push(if st.modal.metric { "G21" } else { "G20" }.into());
     pre.push("G90".into());
     pre.push(format!(
         "G0 X{} Y{}",
-        fmt_num(st.work[0] / u),
-        fmt_num(st.work[1] / u)
+        fmt_num(at[0] / u),
+        fmt_num(at[1] / u)
     ));
     if st.pen_down {
         pre.extend(pen.down.iter().cloned());
@@ -876,9 +980,9 @@ pub fn resume_plan(
         pre.push("G91".into());
     }
     ResumePlan {
-        start,
+        start: 0,
         preamble: pre,
-        how,
+        how: String::new(),
     }
 }
 
