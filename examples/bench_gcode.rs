@@ -1,7 +1,7 @@
 //! Bench of the G-code emitter on a page of real handwriting (A5, kai words at ~3 mm
 //! x-height from the shared UNIPEN data): program size (lines, bytes), drawing moves and
-//! emit time (median of repeated runs) without simplification, with simplification, and
-//! with arc fitting, at two tolerances. Run with `cargo run --release --example bench_gcode`.
+//! emit time (median of repeated runs) faired for speed (the default), without
+//! simplification, with simplification, and with arc fitting, at two tolerances. Run with `cargo run --release --example bench_gcode`.
 
 #[path = "../tests/gcode_support/mod.rs"]
 mod gcode_support;
@@ -32,22 +32,26 @@ fn main() -> autopen::Result<()> {
         "{:<28} {:>7} {:>8} {:>9} {:>6} {:>6} {:>10}",
         "setting", "lines", "bytes", "segments", "arcs", "lifts", "emit ms"
     );
+    // (name, simplify, arcs, smoothing share, tolerance, fair)
     let configs = [
-        ("raw (no simplification)", false, false, 0.0, 0.05),
-        ("simplify tol 0.05", true, false, 0.0, 0.05),
-        ("simplify+arcs tol 0.05", true, true, 0.0, 0.05),
-        ("smooth+simplify tol 0.05", true, false, 0.5, 0.05),
-        ("smooth+arcs tol 0.05", true, true, 0.5, 0.05),
-        ("simplify tol 0.1", true, false, 0.0, 0.1),
-        ("simplify+arcs tol 0.1", true, true, 0.0, 0.1),
-        ("smooth+arcs tol 0.1", true, true, 0.5, 0.1),
+        ("fair (default) tol 0.05", true, false, 0.0, 0.05, true),
+        ("fair tol 0.1", true, false, 0.0, 0.1, true),
+        ("raw (no simplification)", false, false, 0.0, 0.05, false),
+        ("simplify tol 0.05", true, false, 0.0, 0.05, false),
+        ("simplify+arcs tol 0.05", true, true, 0.0, 0.05, false),
+        ("smooth+simplify tol 0.05", true, false, 0.5, 0.05, false),
+        ("smooth+arcs tol 0.05", true, true, 0.5, 0.05, false),
+        ("simplify tol 0.1", true, false, 0.0, 0.1, false),
+        ("simplify+arcs tol 0.1", true, true, 0.0, 0.1, false),
+        ("smooth+arcs tol 0.1", true, true, 0.5, 0.1, false),
     ];
-    for (name, simplify, arcs, smooth, tol) in configs {
+    for (name, simplify, arcs, smooth, tol, fair) in configs {
         let opts = EmitOptions {
             tolerance: Some(tol),
             simplify,
             arcs,
             smooth,
+            fair,
             ..Default::default()
         };
         let mut times = Vec::new();
