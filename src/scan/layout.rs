@@ -280,11 +280,25 @@ impl SheetLayout {
 
     /// A form with the standard boxes and the given word lines and paragraph lines.
     pub fn with_texts(paper: Paper, word_lines: &[String], paragraph: &[String]) -> Self {
-        let (w, h) = paper.size();
-        let per_row = ((w - 2.0 * SIDE + (BOX_PITCH - BOX_W)) / BOX_PITCH).floor() as usize;
         let chars: Vec<char> = (0..REPEATS).flat_map(|_| CHARACTERS.chars()).collect();
+        Self::custom(paper, &chars, word_lines, paragraph)
+    }
+
+    /// A form of this layout version with any boxes (one per character of `boxes`, in
+    /// order), word lines and paragraph lines: the same geometry as the default form, only
+    /// the texts differ. A form printed this way is read back by passing it as
+    /// [`super::read::ScanOptions::form`] (its page ids are those of the default form).
+    pub fn custom(
+        paper: Paper,
+        boxes: &[char],
+        word_lines: &[String],
+        paragraph: &[String],
+    ) -> Self {
+        let (w, h) = paper.size();
+        let per_row = Self::boxes_per_row(paper);
+        let chars = boxes;
         let mut blocks: Vec<Block> = chars
-            .chunks(per_row.max(1))
+            .chunks(per_row)
             .map(|c| Block::Boxes(c.to_vec()))
             .collect();
         blocks.extend(
@@ -356,6 +370,17 @@ impl SheetLayout {
                 })
                 .collect(),
         }
+    }
+
+    /// How many character boxes fit in one row on `paper`.
+    pub fn boxes_per_row(paper: Paper) -> usize {
+        let w = paper.size().0;
+        (((w - 2.0 * SIDE + (BOX_PITCH - BOX_W)) / BOX_PITCH).floor() as usize).max(1)
+    }
+
+    /// Length of a word or paragraph line on `paper`, mm.
+    pub fn line_length(paper: Paper) -> f64 {
+        paper.size().0 - 2.0 * SIDE
     }
 
     /// The page with a given 1-based number.

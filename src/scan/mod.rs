@@ -2,8 +2,9 @@
 //! coverage that chooses its texts ([`pairs`]), and reading filled-in scans back into
 //! [`crate::ink::Ink`] ([`read`]: marks and [`homography`], binarization on [`raster`]
 //! integral images, [`skeleton`] thinning, stroke-graph [`trace`]-ing, text [`align`]-ment).
-//! [`simulate`] makes synthetic scans for tests, benchmarks and the scan-versus-tablet
-//! comparison. See `docs/scanning.md`.
+//! [`simulate`] makes synthetic scans for tests and benchmarks; [`roundtrip`] runs the
+//! scan-versus-tablet comparison (a style learned from scanned sheets against one learned
+//! from the same writer's tablet ink). See `docs/scanning.md`.
 
 pub mod align;
 pub mod homography;
@@ -11,6 +12,7 @@ pub mod layout;
 pub mod pairs;
 pub mod raster;
 pub mod read;
+pub mod roundtrip;
 pub mod sheet;
 pub mod simulate;
 pub mod skeleton;

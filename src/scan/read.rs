@@ -43,6 +43,10 @@ pub struct ScanOptions {
     pub writer: Option<String>,
     /// Write images of each stage here.
     pub debug: Option<PathBuf>,
+    /// The form the scans were printed from, when it is not the default form of the paper
+    /// their id names (a form with the writer's own texts, see
+    /// [`SheetLayout::custom`]). Its paper must be the one the id says.
+    pub form: Option<SheetLayout>,
 }
 
 impl Default for ScanOptions {
@@ -60,6 +64,7 @@ impl Default for ScanOptions {
             step_mm: 0.25,
             writer: None,
             debug: None,
+            form: None,
         }
     }
 }
@@ -499,7 +504,24 @@ fn read_cell(
 /// Read one page image into an `Ink` (sheet millimetres) and warnings for what was skipped.
 pub fn read_page(img: &Gray, file: &Path, opts: &ScanOptions) -> Result<(Ink, Vec<String>)> {
     let loc = locate(img, file)?;
-    let sheet = SheetLayout::new(loc.id.paper);
+    let default_form;
+    let sheet: &SheetLayout = match &opts.form {
+        Some(form) if form.paper != loc.id.paper => {
+            return Err(Error::parse(
+                file,
+                0,
+                format!(
+                    "wrong sheet id: the page is on {:?} paper, the form given is for {:?}",
+                    loc.id.paper, form.paper
+                ),
+            ));
+        }
+        Some(form) => form,
+        None => {
+            default_form = SheetLayout::new(loc.id.paper);
+            &default_form
+        }
+    };
     let page: &PageLayout = sheet.page(loc.id.page).ok_or_else(|| {
         Error::parse(
             file,

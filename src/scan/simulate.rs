@@ -4,7 +4,7 @@
 //! with the ink that went in.
 
 use super::homography::Homography;
-use super::layout::PageLayout;
+use super::layout::{Cell, PageLayout};
 use super::raster::Gray;
 use super::sheet::{Shape, page_shapes};
 use crate::geom::Point;
@@ -289,21 +289,52 @@ pub fn scan_page(
     degrade(&flat, sim, rng)
 }
 
+/// Place an isolated character's pen-down pieces (tablet units, y down) in a box the way a
+/// writer fills it: scaled by `scale` (shrunk further when it would not fit), centred,
+/// standing on the printed baseline, descenders (g j p q y) below it.
+pub fn place_in_box(pieces: &[&[Point]], ch: char, cell: &Cell, scale: f64) -> Vec<Vec<Point>> {
+    let b = crate::geom::polyline::bounds(pieces.iter().flat_map(|p| p.iter()));
+    let r = cell.rect;
+    let fit = ((r.width() - 2.0) / (b.width() * scale).max(1e-9))
+        .min((r.height() - 2.5) / (b.height() * scale).max(1e-9))
+        .min(1.0);
+    let s = scale * fit;
+    let drop = if "gjpqy".contains(ch) {
+        0.35 * b.height() * s
+    } else {
+        0.0
+    };
+    let bottom = (cell.baseline + drop).min(r.max.y - 1.0);
+    let cx = r.center().x;
+    pieces
+        .iter()
+        .map(|piece| {
+            piece
+                .iter()
+                .map(|p| Point::new(cx + (p.x - b.center().x) * s, bottom - (b.max.y - p.y) * s))
+                .collect()
+        })
+        .collect()
+}
+
 /// Fill the character boxes of a page with tablet handwriting, as the writer would have:
-/// the n-th box of a character gets the n-th sample of it from `inks` (their `Char`
-/// segments of one character), scaled by `scale` (shrunk further when a sample would not
-/// fit), centred, standing on the printed baseline (descenders of g j p q y below it).
+/// the n-th box of a character gets the n-th isolated sample of it from `inks` (their
+/// `Char` segments of one character outside words), placed by [`place_in_box`].
 /// Returns the filled page as an `Ink` in sheet mm with one `Char` segment per filled box
 /// (index = the box's position in the page). Boxes without a sample stay empty.
 ///
-/// This is the hook for the scan-versus-tablet comparison: fill pages from a writer's
-/// tablet samples, [`scan_page`] them, read them back with [`super::read::read_page`], and
-/// train once from each.
+/// This is the hook for the scan-versus-tablet comparison ([`super::roundtrip`]): fill
+/// pages from a writer's tablet samples, [`scan_page`] them, read them back with
+/// [`super::read::read_page`], and train once from each.
 pub fn fill_page(page: &PageLayout, inks: &[Ink], scale: f64) -> Ink {
     use crate::ink::{Range, Segment, SegmentKind, Stroke};
     let mut pool: std::collections::HashMap<&str, Vec<Vec<&[Point]>>> = Default::default();
     for ink in inks {
-        for s in ink.segments.iter().filter(|s| s.kind == SegmentKind::Char) {
+        for s in ink
+            .segments
+            .iter()
+            .filter(|s| s.kind == SegmentKind::Char && s.word.is_none())
+        {
             let pieces: Vec<&[Point]> = ink
                 .pieces(&s.ranges)
                 .into_iter()
@@ -326,39 +357,14 @@ pub fn fill_page(page: &PageLayout, inks: &[Ink], scale: f64) -> Ink {
             continue;
         }
         let n = used.entry(cell.text.as_str()).or_insert(0);
-        let Some(sample) = pool.get(cell.text.as_str()).and_then(|v| v.get(*n)) else {
-            *n += 1;
+        let sample = pool.get(cell.text.as_str()).and_then(|v| v.get(*n));
+        *n += 1;
+        let (Some(sample), Some(ch)) = (sample, cell.text.chars().next()) else {
             continue;
         };
-        *n += 1;
-        let b = crate::geom::polyline::bounds(sample.iter().flat_map(|p| p.iter()));
-        let r = cell.rect;
-        let fit = ((r.width() - 2.0) / (b.width() * scale).max(1e-9))
-            .min((r.height() - 2.5) / (b.height() * scale).max(1e-9))
-            .min(1.0);
-        let s = scale * fit;
-        let descender = cell
-            .text
-            .chars()
-            .next()
-            .is_some_and(|c| "gjpqy".contains(c));
-        let drop = if descender {
-            0.35 * b.height() * s
-        } else {
-            0.0
-        };
-        let bottom = (cell.baseline + drop).min(r.max.y - 1.0);
-        let cx = r.center().x;
         let first = out.strokes.len();
-        for piece in sample {
-            out.strokes.push(Stroke::new(
-                piece
-                    .iter()
-                    .map(|p| {
-                        Point::new(cx + (p.x - b.center().x) * s, bottom - (b.max.y - p.y) * s)
-                    })
-                    .collect(),
-            ));
+        for piece in place_in_box(sample, ch, cell, scale) {
+            out.strokes.push(Stroke::new(piece));
         }
         out.segments.push(Segment {
             kind: SegmentKind::Char,

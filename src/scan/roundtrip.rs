@@ -1,0 +1,498 @@
+//! The scan-versus-tablet comparison of issue 5: does a style learned from paper write as
+//! faithfully as one learned from a pen tablet?
+//!
+//! For one writer, the ink is split as in issue 3's evaluation ([`eval::split_writer`]: every
+//! odd word held out, never trained on by either style). The training ink is written onto a
+//! sample sheet the way the writer would have filled it in: every isolated character in a
+//! box of its own, every training word on the word lines, as written (the sheet's lines carry
+//! these words' texts: a [`SheetLayout::custom`] form). The pages are rendered as degraded
+//! scans ([`simulate::scan_page`]) and read back by the ordinary sheet reader
+//! ([`read::read_page`] with [`ScanOptions::form`]: marks, id, homography, binarization,
+//! thinning, tracing, text alignment — nothing is taken from the true ink). One style is
+//! trained from the tablet ink and one from the scans, with the same options, and both
+//! write the held-out words' texts, scored by [`eval::word_figures`] against the real words.
+
+use super::layout::{CUT_MARGIN, Cell, CellKind, Paper, SheetLayout};
+use super::read::{ScanOptions, read_page};
+use super::simulate::{ScanSim, place_in_box, scan_page};
+use crate::eval::{self, WordFigures};
+use crate::geom::Point;
+use crate::geom::polyline::bounds;
+use crate::ink::{Ink, Range, Segment, SegmentKind, Stroke};
+use crate::style::Style;
+use crate::style::letters::rests_on_baseline;
+use crate::style::train::{TrainOptions, train};
+use crate::{Error, Result};
+use rand::{Rng, RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// Largest number of pages a form can have (the sheet id codes the page in 4 bits).
+pub const MAX_PAGES: usize = 15;
+
+/// Space between two words on a word line, mm (about two x-heights at the default scale,
+/// clearly wider than the gaps between a printing writer's letters).
+pub const WORD_GAP: f64 = 8.0;
+
+/// Room left free at each end of a line and inside the cut margin, mm.
+const LINE_PAD: f64 = 2.0;
+const EDGE_PAD: f64 = 0.6;
+
+/// How the round trip is run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RoundTripOptions {
+    /// Paper of the form.
+    pub paper: Paper,
+    /// Tablet units (mm as read) to sheet mm. The kai tablet ink has an x-height of about
+    /// 1.5 mm, so 2.6 writes at about 4 mm, the height of the printed guides.
+    pub scale: f64,
+    /// How the pages are scanned.
+    pub sim: ScanSim,
+    /// How the scans are read (`form` and `writer` are set by the round trip).
+    pub scan: ScanOptions,
+    /// Training options, the same for both styles.
+    pub train: TrainOptions,
+    /// Pages rendered and read at the same time.
+    pub threads: usize,
+}
+
+impl Default for RoundTripOptions {
+    /// A4, scale 2.6, the default (phone-photo-like, 300 dpi, 0.5 mm pen) scan, default
+    /// reading and training, two threads.
+    fn default() -> Self {
+        RoundTripOptions {
+            paper: Paper::A4,
+            scale: 2.6,
+            sim: ScanSim::default(),
+            scan: ScanOptions::default(),
+            train: TrainOptions::default(),
+            threads: 2,
+        }
+    }
+}
+
+/// An isolated character sample of the training ink.
+struct BoxSample<'a> {
+    ch: char,
+    pieces: Vec<&'a [Point]>,
+}
+
+/// A training word, ready to be written on a line.
+struct LineWord<'a> {
+    text: String,
+    pieces: Vec<&'a [Point]>,
+    /// Its baseline (tablet y).
+    baseline: f64,
+    /// Its scale on the sheet (the common scale, or smaller when it would not fit the line).
+    scale: f64,
+    /// Width on the sheet, mm.
+    width: f64,
+}
+
+/// A sample sheet filled in with a writer's training ink.
+#[derive(Clone, Debug)]
+pub struct FilledForm {
+    /// The form: a box per isolated character sample, word lines with the training words.
+    pub sheet: SheetLayout,
+    /// The true ink of every page (sheet mm), with a `Char` segment per filled box.
+    pub pages: Vec<Ink>,
+    /// Words written smaller than the common scale so that they fit their line.
+    pub shrunk_words: usize,
+    /// Words left out because no letter of theirs is labelled (the trainer could not use
+    /// them from the tablet either).
+    pub unlabelled_words: usize,
+}
+
+/// The baseline of a tablet word (y down): the median bottom of its letters that rest on
+/// the baseline, else the median bottom of all its letters.
+fn word_baseline(ink: &Ink, word: usize) -> Option<f64> {
+    let bottoms = |pred: &dyn Fn(char) -> bool| -> Vec<f64> {
+        let mut v: Vec<f64> = ink
+            .segments
+            .iter()
+            .filter(|s| s.kind == SegmentKind::Char && s.word == Some(word))
+            .filter(|s| s.text.chars().next().is_some_and(pred))
+            .map(|s| bounds(ink.pieces(&s.ranges).into_iter().flatten()))
+            .filter(|b| !b.is_empty())
+            .map(|b| b.max.y)
+            .collect();
+        v.sort_by(f64::total_cmp);
+        v
+    };
+    let mut v = bottoms(&rests_on_baseline);
+    if v.is_empty() {
+        v = bottoms(&|_| true);
+    }
+    v.get(v.len() / 2).copied()
+}
+
+/// Lay a writer's training ink onto a form: a box for every isolated character sample (in
+/// ink order) and the training words packed onto word lines, `WORD_GAP` apart, each at
+/// `opts.scale` standing on the printed baseline (shrunk when it would leave its line's cut).
+pub fn fill_form(train_inks: &[Ink], opts: &RoundTripOptions) -> Result<FilledForm> {
+    let mut boxes: Vec<BoxSample> = Vec::new();
+    let mut words: Vec<LineWord> = Vec::new();
+    let mut unlabelled_words = 0;
+    // The vertical room of a word line: any line cell of the default form has it.
+    let probe = SheetLayout::custom(opts.paper, &[], &["x".to_string()], &[]);
+    let line = probe
+        .pages
+        .first()
+        .and_then(|p| p.cells.first())
+        .cloned()
+        .ok_or_else(|| Error::Invalid("the form has no word line".into()))?;
+    let room_above = line.baseline - (line.rect.min.y - CUT_MARGIN) - EDGE_PAD;
+    let room_below = line.rect.max.y + CUT_MARGIN - EDGE_PAD - line.baseline;
+    let max_width = SheetLayout::line_length(opts.paper) - 2.0 * LINE_PAD;
+    for ink in train_inks {
+        for s in &ink.segments {
+            let mut chars = s.text.chars();
+            let (Some(ch), None) = (chars.next(), chars.next()) else {
+                continue;
+            };
+            if s.kind != SegmentKind::Char || s.word.is_some() {
+                continue;
+            }
+            let pieces: Vec<&[Point]> = ink
+                .pieces(&s.ranges)
+                .into_iter()
+                .filter(|p| !p.is_empty())
+                .collect();
+            if !pieces.is_empty() {
+                boxes.push(BoxSample { ch, pieces });
+            }
+        }
+        for (w, span) in ink.words.iter().enumerate() {
+            if span.text.trim().is_empty() || span.text.chars().any(char::is_whitespace) {
+                continue;
+            }
+            let Some(baseline) = word_baseline(ink, w) else {
+                unlabelled_words += 1;
+                continue;
+            };
+            let pieces: Vec<&[Point]> = ink
+                .pieces(&span.ranges)
+                .into_iter()
+                .filter(|p| !p.is_empty())
+                .collect();
+            let b = bounds(pieces.iter().flat_map(|p| p.iter()));
+            if b.is_empty() {
+                continue;
+            }
+            let above = (baseline - b.min.y).max(1e-9);
+            let below = (b.max.y - baseline).max(1e-9);
+            let scale = opts
+                .scale
+                .min(room_above / above)
+                .min(room_below / below)
+                .min(max_width / b.width().max(1e-9));
+            words.push(LineWord {
+                text: span.text.clone(),
+                pieces,
+                baseline,
+                scale,
+                width: b.width() * scale,
+            });
+        }
+    }
+    let shrunk_words = words
+        .iter()
+        .filter(|w| w.scale < opts.scale * (1.0 - 1e-9))
+        .count();
+    // Pack the words onto lines.
+    let mut lines: Vec<Vec<usize>> = Vec::new();
+    let mut used = f64::INFINITY;
+    for (i, w) in words.iter().enumerate() {
+        if used + WORD_GAP + w.width > max_width {
+            lines.push(Vec::new());
+            used = -WORD_GAP;
+        }
+        used += WORD_GAP + w.width;
+        if let Some(l) = lines.last_mut() {
+            l.push(i);
+        }
+    }
+    let line_texts: Vec<String> = lines
+        .iter()
+        .map(|l| {
+            l.iter()
+                .map(|&i| words[i].text.as_str())
+                .collect::<Vec<_>>()
+                .join("  ")
+        })
+        .collect();
+    let box_chars: Vec<char> = boxes.iter().map(|b| b.ch).collect();
+    let sheet = SheetLayout::custom(opts.paper, &box_chars, &line_texts, &[]);
+    if sheet.pages.len() > MAX_PAGES {
+        return Err(Error::Invalid(format!(
+            "the training ink needs a form of {} pages ({} boxes, {} word lines); a form has at most {MAX_PAGES}",
+            sheet.pages.len(),
+            boxes.len(),
+            lines.len()
+        )));
+    }
+    // Write the ink: boxes and lines come in the same order as they were laid out.
+    let mut next_box = boxes.iter();
+    let mut next_line = lines.iter();
+    let mut pages = Vec::with_capacity(sheet.pages.len());
+    for page in &sheet.pages {
+        let mut ink = Ink::new();
+        let (w, h) = page.size();
+        ink.page = Some(crate::ink::Page {
+            width: w,
+            height: h,
+        });
+        for (index, cell) in page.cells.iter().enumerate() {
+            match cell.kind {
+                CellKind::Char => {
+                    let Some(b) = next_box.next() else { continue };
+                    let first = ink.strokes.len();
+                    ink.strokes.extend(
+                        place_in_box(&b.pieces, b.ch, cell, opts.scale)
+                            .into_iter()
+                            .map(Stroke::new),
+                    );
+                    ink.segments.push(Segment {
+                        kind: SegmentKind::Char,
+                        text: cell.text.clone(),
+                        index,
+                        ranges: (first..ink.strokes.len())
+                            .map(|k| Range::whole_stroke(k, ink.strokes[k].points.len()))
+                            .collect(),
+                        word: None,
+                    });
+                }
+                CellKind::Words | CellKind::Paragraph => {
+                    let Some(l) = next_line.next() else { continue };
+                    write_line(&mut ink, cell, l.iter().map(|&i| &words[i]));
+                }
+            }
+        }
+        pages.push(ink);
+    }
+    Ok(FilledForm {
+        sheet,
+        pages,
+        shrunk_words,
+        unlabelled_words,
+    })
+}
+
+/// Write words side by side on a line, each standing on the printed baseline.
+fn write_line<'a>(ink: &mut Ink, cell: &Cell, words: impl Iterator<Item = &'a LineWord<'a>>) {
+    let mut x = cell.rect.min.x + LINE_PAD;
+    for w in words {
+        let b = bounds(w.pieces.iter().flat_map(|p| p.iter()));
+        for piece in &w.pieces {
+            ink.strokes.push(Stroke::new(
+                piece
+                    .iter()
+                    .map(|p| {
+                        Point::new(
+                            x + (p.x - b.min.x) * w.scale,
+                            cell.baseline + (p.y - w.baseline) * w.scale,
+                        )
+                    })
+                    .collect(),
+            ));
+        }
+        x += w.width + WORD_GAP;
+    }
+}
+
+/// What reading the scanned form gave.
+#[derive(Clone, Debug)]
+pub struct ScannedForm {
+    /// One ink per page, as the reader returned it.
+    pub inks: Vec<Ink>,
+    /// The reader's warnings (skipped boxes and lines).
+    pub warnings: Vec<String>,
+    /// Seconds spent rendering and degrading the pages (summed over threads).
+    pub render_s: f64,
+    /// Seconds spent reading them (summed over threads).
+    pub read_s: f64,
+}
+
+/// Scan every page of a filled form ([`scan_page`] with `opts.sim`, one seed per page drawn
+/// from `rng`) and read it back with the sheet reader, the form given as
+/// [`ScanOptions::form`] and `writer` as the ink's writer. Pages run on `opts.threads`
+/// threads; the result does not depend on their number.
+pub fn scan_form<R: Rng + ?Sized>(
+    form: &FilledForm,
+    writer: Option<&str>,
+    opts: &RoundTripOptions,
+    rng: &mut R,
+) -> Result<ScannedForm> {
+    let seeds: Vec<u64> = form.pages.iter().map(|_| rng.random()).collect();
+    let scan = ScanOptions {
+        form: Some(form.sheet.clone()),
+        writer: writer.map(str::to_string),
+        ..opts.scan.clone()
+    };
+    let jobs: Vec<usize> = (0..form.pages.len()).collect();
+    let threads = opts.threads.max(1);
+    let chunk = jobs.len().div_ceil(threads).max(1);
+    type PageOut = Result<(usize, Ink, Vec<String>, f64, f64)>;
+    let results: Vec<PageOut> = std::thread::scope(|s| {
+        let handles: Vec<_> = jobs
+            .chunks(chunk)
+            .map(|part| {
+                let scan = &scan;
+                let seeds = &seeds;
+                s.spawn(move || {
+                    part.iter()
+                        .map(|&i| {
+                            let page = &form.sheet.pages[i];
+                            let mut prng = ChaCha8Rng::seed_from_u64(seeds[i]);
+                            let t = Instant::now();
+                            let img = scan_page(page, Some(&form.pages[i]), &opts.sim, &mut prng)?;
+                            let render = t.elapsed().as_secs_f64();
+                            let t = Instant::now();
+                            let name = PathBuf::from(format!("form-page{}.png", page.number));
+                            let (ink, warnings) = read_page(&img, &name, scan)?;
+                            Ok((i, ink, warnings, render, t.elapsed().as_secs_f64()))
+                        })
+                        .collect::<Vec<PageOut>>()
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .flat_map(|h| {
+                h.join().unwrap_or_else(|_| {
+                    vec![Err(Error::Invalid("a scanning thread panicked".into()))]
+                })
+            })
+            .collect()
+    });
+    let mut pages = Vec::with_capacity(results.len());
+    for r in results {
+        pages.push(r?);
+    }
+    pages.sort_by_key(|p| p.0);
+    let mut out = ScannedForm {
+        inks: Vec::new(),
+        warnings: Vec::new(),
+        render_s: 0.0,
+        read_s: 0.0,
+    };
+    for (_, ink, warnings, render, read) in pages {
+        out.inks.push(ink);
+        out.warnings.extend(warnings);
+        out.render_s += render;
+        out.read_s += read;
+    }
+    Ok(out)
+}
+
+/// The figures of one writer: both styles scored on the same held-out words.
+#[derive(Clone, Debug)]
+pub struct Comparison {
+    /// The writer.
+    pub writer: String,
+    /// Words trained on (by both styles) and held out.
+    pub train_words: usize,
+    /// Words held out.
+    pub held_words: usize,
+    /// Pages of the filled form.
+    pub pages: usize,
+    /// Isolated-character boxes filled, and read back as characters.
+    pub boxes: (usize, usize),
+    /// Words written on the form, and read back as words.
+    pub words: (usize, usize),
+    /// Words written smaller to fit their line.
+    pub shrunk_words: usize,
+    /// The reader's warnings.
+    pub warnings: Vec<String>,
+    /// The style trained from the tablet ink, scored.
+    pub tablet: WordFigures,
+    /// The style trained from the scans, scored.
+    pub scan: WordFigures,
+    /// Seconds: training both styles, rendering the scans, reading them, scoring.
+    pub timing: [f64; 4],
+    /// The style trained from the tablet ink.
+    pub tablet_style: Style,
+    /// The style trained from the scans.
+    pub scan_style: Style,
+    /// The inks read from the scans, one per page.
+    pub scanned: Vec<Ink>,
+}
+
+impl Comparison {
+    /// Mean chamfer distance of the scan style over that of the tablet style (the target
+    /// of issue 5 is at most 1.25).
+    pub fn ratio(&self) -> f64 {
+        self.scan.ours_mean() / self.tablet.ours_mean()
+    }
+}
+
+/// Run the comparison for `writer` on `inks` (all ink as read; only the writer's is used):
+/// split, train the tablet style, fill and scan a form with the training ink, read it, train
+/// the scan style with the same options, and score both with [`eval::word_figures`] on
+/// [`eval::real_words`] of the held-out words, from the same seed (drawn from `rng`, which
+/// also seeds the scans).
+pub fn compare_writer<R: Rng + ?Sized>(
+    inks: &[Ink],
+    writer: &str,
+    opts: &RoundTripOptions,
+    rng: &mut R,
+) -> Result<Comparison> {
+    let split = eval::split_writer(writer, inks);
+    if split.train.is_empty() || split.held.is_empty() {
+        return Err(Error::Invalid(format!(
+            "writer {writer}: no words to hold out ({} training inks, {} held-out words)",
+            split.train.len(),
+            split.held_words
+        )));
+    }
+    let t = Instant::now();
+    let tablet = train(&split.train, &opts.train)?;
+    let mut train_s = t.elapsed().as_secs_f64();
+    let form = fill_form(&split.train, opts)?;
+    let scanned = scan_form(&form, Some(writer), opts, rng)?;
+    let t = Instant::now();
+    let scan_style = train(&scanned.inks, &opts.train)?;
+    train_s += t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let held = eval::real_words(&split.held);
+    let seed: u64 = rng.random();
+    let tablet_fig = eval::word_figures(&tablet, &held, &mut ChaCha8Rng::seed_from_u64(seed));
+    let scan_fig = eval::word_figures(&scan_style, &held, &mut ChaCha8Rng::seed_from_u64(seed));
+    let score_s = t.elapsed().as_secs_f64();
+    let count = |inks: &[Ink], pred: &dyn Fn(&Segment) -> bool| -> usize {
+        inks.iter()
+            .flat_map(|i| &i.segments)
+            .filter(|s| pred(s))
+            .count()
+    };
+    let isolated = |s: &Segment| s.kind == SegmentKind::Char && s.word.is_none();
+    Ok(Comparison {
+        writer: writer.to_string(),
+        train_words: split.train_words,
+        held_words: split.held_words,
+        pages: form.pages.len(),
+        boxes: (
+            count(&form.pages, &isolated),
+            count(&scanned.inks, &isolated),
+        ),
+        words: (
+            form.sheet
+                .pages
+                .iter()
+                .flat_map(|p| &p.cells)
+                .filter(|c| c.kind != CellKind::Char)
+                .map(|c| c.text.split_whitespace().count())
+                .sum(),
+            scanned.inks.iter().map(|i| i.words.len()).sum(),
+        ),
+        shrunk_words: form.shrunk_words,
+        warnings: scanned.warnings.clone(),
+        tablet: tablet_fig,
+        scan: scan_fig,
+        timing: [train_s, scanned.render_s, scanned.read_s, score_s],
+        tablet_style: tablet,
+        scan_style,
+        scanned: scanned.inks,
+    })
+}
