@@ -224,12 +224,71 @@ fn cut_positions(wc: &[char], hist: &[usize], x0: f64, width: f64, bin: f64) -> 
     cuts
 }
 
+/// Largest slant the cuts follow, as dx/dy (about 35°).
+const MAX_LEAN: f64 = 0.7;
+
+/// How far a word's steep strokes lean to the right, as dx per unit of height (positive:
+/// the tops are to the right of the bottoms): the length-weighted median of dx/dy over the
+/// pieces of pen path steeper than 45°. Letters are cut along this slant, not vertically,
+/// so that the ascender of a slanted l is not given to its right neighbour.
+pub fn lean(strokes: &[&[Point]]) -> f64 {
+    let mut v: Vec<(f64, f64)> = Vec::new();
+    for s in strokes {
+        for pair in s.windows(2) {
+            let d = pair[1] - pair[0];
+            if d.y.abs() > d.x.abs() && d.y.abs() > 1e-9 {
+                v.push((-d.x / d.y, d.norm()));
+            }
+        }
+    }
+    if v.is_empty() {
+        return 0.0;
+    }
+    v.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let half = v.iter().map(|e| e.1).sum::<f64>() / 2.0;
+    let mut acc = 0.0;
+    for (k, w) in &v {
+        acc += w;
+        if acc >= half {
+            return k.clamp(-MAX_LEAN, MAX_LEAN);
+        }
+    }
+    0.0
+}
+
 /// Cut one word's strokes into its characters and ligatures.
 fn align_word(out: &mut AlignedLine, w: usize, offset: usize, word: &str, ws: &[usize]) {
     let wc: Vec<char> = word.chars().collect();
-    let (x0, x1) = ws
+    // Work in deslanted x: x + lean · (y − y_mid), so slanted letters stand upright.
+    let k_lean = lean(
+        &ws.iter()
+            .map(|&k| out.strokes[k].as_slice())
+            .collect::<Vec<_>>(),
+    );
+    let (ylo, yhi) = ws
         .iter()
-        .map(|&k| x_span(&out.strokes[k]))
+        .flat_map(|&k| out.strokes[k].iter())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+            (a.min(p.y), b.max(p.y))
+        });
+    let y_mid = if ylo.is_finite() {
+        (ylo + yhi) / 2.0
+    } else {
+        0.0
+    };
+    let xs = |p: &Point| p.x + k_lean * (p.y - y_mid);
+    let sheared: Vec<Vec<Point>> = ws
+        .iter()
+        .map(|&k| {
+            out.strokes[k]
+                .iter()
+                .map(|p| Point::new(xs(p), p.y))
+                .collect()
+        })
+        .collect();
+    let (x0, x1) = sheared
+        .iter()
+        .map(|s| x_span(s))
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), (c, d)| {
             (a.min(c), b.max(d))
         });
@@ -239,8 +298,8 @@ fn align_word(out: &mut AlignedLine, w: usize, offset: usize, word: &str, ws: &[
     let bin = 0.2;
     let nb = ((width / bin).ceil() as usize).max(1) + 1;
     let mut hist = vec![0usize; nb];
-    for &k in ws {
-        for p in &out.strokes[k] {
+    for s in &sheared {
+        for p in s {
             hist[(((p.x - x0) / bin) as usize).min(nb - 1)] += 1;
         }
     }
@@ -255,8 +314,7 @@ fn align_word(out: &mut AlignedLine, w: usize, offset: usize, word: &str, ws: &[
     let lig = 0.15 * avg;
     let mut char_ranges: Vec<Vec<Range>> = vec![Vec::new(); wc.len()];
     let mut ligatures: Vec<(usize, Range)> = Vec::new();
-    for &k in ws {
-        let s = &out.strokes[k];
+    for (&k, s) in ws.iter().zip(&sheared) {
         let small = crate::geom::polyline::length(s) < 0.6 * avg;
         let labels: Vec<usize> = if small {
             let (a, b) = x_span(s);

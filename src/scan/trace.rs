@@ -367,6 +367,20 @@ pub fn trace(skeleton: &Mask, opts: &TraceOptions) -> Vec<Vec<Point>> {
             }
             continue;
         }
+        // A closed loop alone (an o or O): written from its top, counter-clockwise on the
+        // page (leaving to the left), as most hands do, so that every instance of a letter
+        // starts at the same place and runs the same way.
+        let loops: Vec<usize> = (0..g.edges.len())
+            .filter(|&k| g.edges[k].alive && comp[g.edges[k].a] == c)
+            .collect();
+        if let [k] = loops[..]
+            && g.edges[k].a == g.edges[k].b
+            && !visited[k]
+        {
+            visited[k] = true;
+            strokes.push(canonical_loop(&g.edges[k].pts));
+            continue;
+        }
         let key = |v: usize| g.nodes[v].x + g.nodes[v].y;
         let ends: Vec<usize> = members.iter().copied().filter(|&v| deg[v] == 1).collect();
         let pool = if ends.is_empty() { &members } else { &ends };
@@ -424,6 +438,34 @@ pub fn trace(skeleton: &Mask, opts: &TraceOptions) -> Vec<Vec<Point>> {
         strokes.push(stroke);
     }
     order_strokes(strokes)
+}
+
+/// A closed pixel loop rotated to start at its topmost point and running counter-clockwise
+/// on the page (y down: from the top, towards smaller x), closed again at its start.
+fn canonical_loop(pts: &[Point]) -> Vec<Point> {
+    let mut ring: Vec<Point> = pts.to_vec();
+    if ring.len() > 1 && ring.first() == ring.last() {
+        ring.pop();
+    }
+    let Some(top) = (0..ring.len()).min_by(|&a, &b| ring[a].y.total_cmp(&ring[b].y)) else {
+        return ring;
+    };
+    ring.rotate_left(top);
+    // Signed area (shoelace, y down): positive means clockwise on the page.
+    let n = ring.len();
+    let area: f64 = (0..n)
+        .map(|i| {
+            let (p, q) = (ring[i], ring[(i + 1) % n]);
+            p.x * q.y - q.x * p.y
+        })
+        .sum();
+    if area > 0.0 {
+        ring[1..].reverse();
+    }
+    if let Some(&first) = ring.first() {
+        ring.push(first);
+    }
+    ring
 }
 
 /// Edges (with the node they are left from) along the shortest drawn path from `from` to
