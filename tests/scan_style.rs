@@ -1,0 +1,51 @@
+//! Issue 5's last criterion: a style trained from scanned sample sheets writes as faithfully
+//! as the style trained from the same writer's tablet ink. For each writer, the training
+//! half of the ink (isolated characters and every even word) is written onto a form, scanned
+//! at 300 dpi (0.5 mm pen, blur, noise, rotation, perspective, uneven light) and read back by
+//! the sheet reader; both styles write the held-out words' texts, scored by the chamfer
+//! distance to the real words (issue 3's measure). The scan style's mean must be within 25%
+//! of the tablet style's. `examples/bench_scan_style.rs` prints the figures of all 8 writers.
+
+use autopen::ink::read::{ReadOptions, read_paths};
+use autopen::scan::roundtrip::{RoundTripOptions, compare_writer};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+#[test]
+fn scanned_style_writes_within_a_quarter_of_the_tablet_style() {
+    let Some(data) =
+        autopen::data::for_test("scanned_style_writes_within_a_quarter_of_the_tablet_style")
+    else {
+        return;
+    };
+    let loaded = read_paths(&[data.join("unipen/data")], &ReadOptions::default()).unwrap();
+    let opts = RoundTripOptions::default();
+    for writer in ["ktum", "yklyu"] {
+        let mut rng = ChaCha8Rng::seed_from_u64(2015);
+        let c = compare_writer(&loaded.inks, writer, &opts, &mut rng).unwrap();
+        println!(
+            "{writer}: {} pages; boxes {}/{}, words {}/{}; mean chamfer tablet {:.3}, scan {:.3}, ratio {:.3}; pasted baselines {:.3} / {:.3}",
+            c.pages,
+            c.boxes.1,
+            c.boxes.0,
+            c.words.1,
+            c.words.0,
+            c.tablet.ours_mean(),
+            c.scan.ours_mean(),
+            c.ratio(),
+            c.tablet.baseline_mean(),
+            c.scan.baseline_mean()
+        );
+        // The form was read almost whole, through the reader's own cutting and alignment.
+        assert!(
+            c.boxes.1 * 100 >= c.boxes.0 * 95,
+            "{writer}: boxes {:?}",
+            c.boxes
+        );
+        assert_eq!(c.words.1, c.words.0, "{writer}: {:?}", c.warnings);
+        // Both styles wrote (nearly) every held-out word, and were scored on the same ones.
+        assert_eq!(c.tablet.ours.len(), c.scan.ours.len(), "{writer}");
+        assert!(c.scan.ours.len() * 10 >= c.held_words * 9, "{writer}");
+        assert!(c.ratio() <= 1.25, "{writer}: ratio {:.3}", c.ratio());
+    }
+}
