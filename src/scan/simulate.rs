@@ -295,15 +295,15 @@ pub fn scan_page(
 pub fn place_in_box(pieces: &[&[Point]], ch: char, cell: &Cell, scale: f64) -> Vec<Vec<Point>> {
     let b = crate::geom::polyline::bounds(pieces.iter().flat_map(|p| p.iter()));
     let r = cell.rect;
+    let below = if "gjpqy".contains(ch) { 0.35 } else { 0.0 };
+    // Above the baseline the letter has the room up to the top of the box, less 0.5 mm.
+    let above_room = cell.baseline - r.min.y - 0.5;
     let fit = ((r.width() - 2.0) / (b.width() * scale).max(1e-9))
         .min((r.height() - 2.5) / (b.height() * scale).max(1e-9))
+        .min(above_room / ((1.0 - below) * b.height() * scale).max(1e-9))
         .min(1.0);
     let s = scale * fit;
-    let drop = if "gjpqy".contains(ch) {
-        0.35 * b.height() * s
-    } else {
-        0.0
-    };
+    let drop = below * b.height() * s;
     let bottom = (cell.baseline + drop).min(r.max.y - 1.0);
     let cx = r.center().x;
     pieces
