@@ -397,6 +397,22 @@ mod tests {
     }
 
     #[test]
+    fn lean_of_slanted_strokes() {
+        // Strokes leaning 20° to the right: the tops are to the right of the bottoms.
+        let k = 20f64.to_radians().tan();
+        let up: Vec<Point> = (0..=10)
+            .map(|i| Point::new(k * i as f64, -(i as f64)))
+            .collect();
+        let down: Vec<Point> = up.iter().rev().map(|p| *p + Point::new(3.0, 0.0)).collect();
+        let flat = line(0.0, 20.0, 0.0);
+        let l = lean(&[&up, &down, &flat]);
+        assert!((l - k).abs() < 1e-9, "{l}");
+        let mirrored: Vec<Point> = up.iter().map(|p| Point::new(-p.x, p.y)).collect();
+        assert!((lean(&[&mirrored]) + k).abs() < 1e-9);
+        assert_eq!(lean(&[&flat]), 0.0);
+    }
+
+    #[test]
     fn two_words_joined_letters_get_a_ligature() {
         // "ab": one stroke 0..10 mm; "c": a separate stroke at 20..25 mm.
         let strokes = vec![line(20.0, 25.0, 5.0), line(0.0, 10.0, 5.0)];

@@ -422,6 +422,10 @@ fn to_mm(path: &[Point], origin: Point, res: f64, step: f64) -> Vec<Point> {
     crate::geom::polyline::resample_step(&smooth, step)
 }
 
+/// Loops of an isolated letter at least this long in all (mm) decide where it is traced
+/// from ([`TraceOptions::loop_start`]).
+const LOOP_START_MM: f64 = 2.0;
+
 /// The outcome of reading one cell.
 enum CellInk {
     Strokes(Vec<Vec<Point>>),
@@ -469,6 +473,11 @@ fn read_cell(
         spur: opts.spur_mm * res,
         merge: opts.merge_mm * res,
         direction_reach: 0.6 * res,
+        loop_start: if cell.kind == CellKind::Char {
+            LOOP_START_MM * res
+        } else {
+            0.0
+        },
     };
     let strokes: Vec<Vec<Point>> = trace(&skel, &topts)
         .iter()

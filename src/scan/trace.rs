@@ -17,6 +17,12 @@ pub struct TraceOptions {
     pub merge: f64,
     /// How far along a branch its direction is measured.
     pub direction_reach: f64,
+    /// Start a blob that has a closed loop at the top of its topmost loop (counter-clockwise)
+    /// instead of at its top-left end point: for isolated letters, where it makes every
+    /// sample of an a, d, g, q, 9 start at the same place however its stem or tail ends.
+    /// Loops whose edges are shorter than this many pixels in all are ignored; 0 turns the
+    /// rule off (word lines, where a word's first loop may be anywhere).
+    pub loop_start: f64,
 }
 
 #[derive(Clone, Debug)]
@@ -352,7 +358,7 @@ pub fn trace(skeleton: &Mask, opts: &TraceOptions) -> Vec<Vec<Point>> {
         }
         ncomp += 1;
     }
-    let deg = g.degree();
+    let mut deg = g.degree();
     let mut visited = vec![false; g.edges.len()];
     let mut strokes = Vec::new();
     for c in 0..ncomp {
@@ -390,6 +396,18 @@ pub fn trace(skeleton: &Mask, opts: &TraceOptions) -> Vec<Vec<Point>> {
             .min_by(|&&a, &&b| key(a).total_cmp(&key(b)))
         else {
             continue;
+        };
+        let start = match top_of_loops(&g, c, &comp, opts.loop_start) {
+            Some((k, i)) => {
+                let v = split_edge(&mut g, k, i);
+                if comp.len() < g.nodes.len() {
+                    comp.push(c);
+                }
+                visited.resize(g.edges.len(), false);
+                deg = g.degree();
+                v
+            }
+            None => start,
         };
         let mut stroke = vec![g.nodes[start]];
         let mut cur = start;
@@ -438,6 +456,81 @@ pub fn trace(skeleton: &Mask, opts: &TraceOptions) -> Vec<Vec<Point>> {
         strokes.push(stroke);
     }
     order_strokes(strokes)
+}
+
+/// True when edge `k` lies on a cycle of the graph (a self-loop, or its ends stay connected
+/// without it).
+fn on_cycle(g: &Graph, k: usize) -> bool {
+    let e = &g.edges[k];
+    if e.a == e.b {
+        return true;
+    }
+    let mut seen = vec![false; g.nodes.len()];
+    let mut stack = vec![e.a];
+    seen[e.a] = true;
+    while let Some(v) = stack.pop() {
+        if v == e.b {
+            return true;
+        }
+        for (j, f) in g.edges.iter().enumerate() {
+            if j == k || !f.alive {
+                continue;
+            }
+            for (x, y) in [(f.a, f.b), (f.b, f.a)] {
+                if x == v && !seen[y] {
+                    seen[y] = true;
+                    stack.push(y);
+                }
+            }
+        }
+    }
+    false
+}
+
+/// The topmost point of the loops of component `c` (edge, point index), when its loop
+/// edges are at least `min_len` pixels long in all; `None` without loops or with
+/// `min_len` 0.
+fn top_of_loops(g: &Graph, c: usize, comp: &[usize], min_len: f64) -> Option<(usize, usize)> {
+    if min_len <= 0.0 {
+        return None;
+    }
+    let cyc: Vec<usize> = (0..g.edges.len())
+        .filter(|&k| g.edges[k].alive && comp[g.edges[k].a] == c && on_cycle(g, k))
+        .collect();
+    let total: f64 = cyc.iter().map(|&k| path_length(&g.edges[k].pts)).sum();
+    if total < min_len {
+        return None;
+    }
+    cyc.iter()
+        .flat_map(|&k| (0..g.edges[k].pts.len()).map(move |i| (k, i)))
+        .min_by(|&(k1, i1), &(k2, i2)| g.edges[k1].pts[i1].y.total_cmp(&g.edges[k2].pts[i2].y))
+}
+
+/// Split edge `k` at its point `i` and return the node there (an existing end node when `i`
+/// is an end of the edge).
+fn split_edge(g: &mut Graph, k: usize, i: usize) -> usize {
+    let e = g.edges[k].clone();
+    if i == 0 {
+        return e.a;
+    }
+    if i + 1 >= e.pts.len() {
+        return e.b;
+    }
+    let v = g.nodes.len();
+    g.nodes.push(e.pts[i]);
+    g.edges[k] = Edge {
+        a: e.a,
+        b: v,
+        pts: e.pts[..=i].to_vec(),
+        alive: true,
+    };
+    g.edges.push(Edge {
+        a: v,
+        b: e.b,
+        pts: e.pts[i..].to_vec(),
+        alive: true,
+    });
+    v
 }
 
 /// A closed pixel loop rotated to start at its topmost point and running counter-clockwise
@@ -557,6 +650,7 @@ mod tests {
         spur: 4.0,
         merge: 3.0,
         direction_reach: 6.0,
+        loop_start: 0.0,
     };
 
     #[test]
@@ -600,6 +694,44 @@ mod tests {
         assert_eq!(s.len(), 2);
         assert!(s[0].len() > 40, "the ring comes first");
         assert_eq!(s[1].len(), 1, "then the dot");
+    }
+
+    #[test]
+    fn a_letter_with_a_loop_starts_at_the_top_of_its_loop() {
+        // An 'a': a ring, and a stem down its right side ending in a tail at the bottom
+        // right (the stem's top does not poke out, so the only end point is the tail).
+        let mut m = Mask::new(50, 50);
+        let ring: Vec<(isize, isize)> = (0..=48)
+            .map(|k| {
+                let a = k as f64 / 48.0 * std::f64::consts::TAU;
+                (
+                    (20.0 + 10.0 * a.cos()).round() as isize,
+                    (25.0 + 10.0 * a.sin()).round() as isize,
+                )
+            })
+            .collect();
+        draw(&mut m, &ring);
+        draw(&mut m, &[(30, 25), (30, 38), (36, 42)]);
+        let by_end = trace(&m, &OPTS);
+        assert_eq!(by_end.len(), 1);
+        assert!(by_end[0][0].y > 38.0, "without the rule: from the tail");
+        let opts = TraceOptions {
+            loop_start: 20.0,
+            ..OPTS
+        };
+        let s = trace(&m, &opts);
+        assert_eq!(s.len(), 1);
+        let st = &s[0];
+        assert!(
+            st[0].y < 16.0 && (st[0].x - 20.5).abs() < 4.0,
+            "{:?}",
+            st[0]
+        );
+        // Counter-clockwise on the page: from the top towards the left.
+        let later = st.iter().find(|p| p.dist(st[0]) > 4.0).unwrap();
+        assert!(later.x < st[0].x, "{later:?}");
+        // Every pixel of the letter is drawn.
+        assert!(st.iter().any(|p| p.y > 40.0) && st.iter().any(|p| p.x < 12.0));
     }
 
     #[test]
