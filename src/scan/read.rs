@@ -426,6 +426,11 @@ fn to_mm(path: &[Point], origin: Point, res: f64, step: f64) -> Vec<Point> {
 /// from ([`TraceOptions::loop_start`]).
 const LOOP_START_MM: f64 = 2.0;
 
+/// Longest retrace inside a word line (mm): farther, the pen is lifted instead
+/// ([`TraceOptions::retrace`]). Never retracing measured best on the scan-versus-tablet
+/// comparison (`examples/bench_scan_style.rs`; 1.5 mm and always retracing were worse).
+const LINE_RETRACE_MM: f64 = 0.0;
+
 /// The outcome of reading one cell.
 enum CellInk {
     Strokes(Vec<Vec<Point>>),
@@ -473,6 +478,11 @@ fn read_cell(
         spur: opts.spur_mm * res,
         merge: opts.merge_mm * res,
         direction_reach: 0.6 * res,
+        retrace: if cell.kind == CellKind::Char {
+            f64::INFINITY
+        } else {
+            LINE_RETRACE_MM * res
+        },
         loop_start: if cell.kind == CellKind::Char {
             LOOP_START_MM * res
         } else {

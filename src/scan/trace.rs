@@ -1,8 +1,9 @@
 //! From a one-pixel skeleton to pen trajectories: a stroke graph (end points and junctions
 //! joined by pixel chains), cleaned of spurs and of the split junctions thinning leaves at
 //! crossings, then walked in a plausible writing order: each connected component is one
-//! pen-down that starts at its top-left end point, goes straight through crossings, and
-//! retraces already-drawn ink to reach branches it has not drawn yet.
+//! pen-down that starts at its top-left end point (or, for isolated letters, at the top of
+//! its topmost loop), goes straight through crossings, and retraces already-drawn ink to
+//! reach branches it has not drawn yet (in word lines it lifts the pen instead).
 
 use super::raster::Mask;
 use crate::geom::Point;
@@ -23,6 +24,12 @@ pub struct TraceOptions {
     /// Loops whose edges are shorter than this many pixels in all are ignored; 0 turns the
     /// rule off (word lines, where a word's first loop may be anywhere).
     pub loop_start: f64,
+    /// When a stroke ends with branches of its blob still undrawn, go back along drawn ink
+    /// to the nearest one when that is at most this many pixels away, else lift the pen and
+    /// start a new stroke there. Infinite: one pen-down per blob, as for an isolated letter;
+    /// short for word lines, where a long retrace would hand its ink to the letters it
+    /// passes again and put their ends in the wrong places.
+    pub retrace: f64,
 }
 
 #[derive(Clone, Debug)]
@@ -440,6 +447,19 @@ pub fn trace(skeleton: &Mask, opts: &TraceOptions) -> Vec<Vec<Point>> {
             }
             // Nothing left here: retrace drawn ink to the nearest node with undrawn edges.
             match shortest_to_open(&g, &visited, cur, c, &comp) {
+                Some(path)
+                    if path
+                        .iter()
+                        .map(|&(k, _)| path_length(&g.edges[k].pts))
+                        .sum::<f64>()
+                        > opts.retrace =>
+                {
+                    // Lift the pen instead: a new stroke from the nearest undrawn branch.
+                    let to = path.last().map_or(cur, |&(k, from)| g.oriented(k, from).1);
+                    strokes.push(std::mem::replace(&mut stroke, vec![g.nodes[to]]));
+                    cur = to;
+                    dir = None;
+                }
                 Some(path) => {
                     for (k, from) in path {
                         let (p, to) = g.oriented(k, from);
@@ -651,6 +671,7 @@ mod tests {
         merge: 3.0,
         direction_reach: 6.0,
         loop_start: 0.0,
+        retrace: f64::INFINITY,
     };
 
     #[test]
@@ -674,6 +695,34 @@ mod tests {
             })
             .unwrap();
         assert!(bottom_right < other);
+    }
+
+    #[test]
+    fn without_retracing_the_pen_lifts_and_no_ink_is_drawn_twice() {
+        let mut m = Mask::new(40, 40);
+        draw(&mut m, &[(5, 5), (35, 35)]);
+        draw(&mut m, &[(35, 5), (5, 35)]);
+        let len = |s: &[Vec<Point>]| s.iter().map(|p| path_length(p)).sum::<f64>();
+        let diagonals = 2.0 * 30.0 * 2f64.sqrt();
+        let once = trace(&m, &OPTS);
+        assert_eq!(once.len(), 1);
+        assert!(
+            len(&once) > 1.3 * diagonals,
+            "the retrace doubles half a diagonal"
+        );
+        let lifted = trace(
+            &m,
+            &TraceOptions {
+                retrace: 0.0,
+                ..OPTS
+            },
+        );
+        assert!(lifted.len() >= 2, "{}", lifted.len());
+        assert!(
+            (len(&lifted) - diagonals).abs() < 0.1 * diagonals,
+            "{} vs {diagonals}",
+            len(&lifted)
+        );
     }
 
     #[test]
