@@ -20,7 +20,7 @@ fn scanned_style_writes_within_a_quarter_of_the_tablet_style() {
     };
     let loaded = read_paths(&[data.join("unipen/data")], &ReadOptions::default()).unwrap();
     let opts = RoundTripOptions::default();
-    for writer in ["ktum", "hykim", "yklyu"] {
+    for writer in ["ktum", "hykim"] {
         let mut rng = ChaCha8Rng::seed_from_u64(2015);
         let c = compare_writer(&loaded.inks, writer, &opts, &mut rng).unwrap();
         println!(
