@@ -110,10 +110,22 @@ fn covered(a: &[&Ink], b: &[&Ink], tol: f64) -> bool {
     })
 }
 
-#[test]
-fn a_disconnect_while_moving_then_resume_draws_exactly_the_same() {
+/// A page job on grbl-servo, saved in a temporary folder, and its uninterrupted run.
+struct Setup {
+    m: Machine,
+    text: String,
+    _dir: tempfile::TempDir,
+    gpath: std::path::PathBuf,
+    prog: Vec<ProgramLine>,
+    jpath: std::path::PathBuf,
+    opts: StreamOptions,
+    whole: Sim,
+}
+
+/// The [`Setup`] of both tests (None when the shared data is absent).
+fn setup() -> Option<Setup> {
     let m = Machine::load("grbl-servo").unwrap();
-    let Some(text) = job(&m) else { return };
+    let text = job(&m)?;
     let dir = tempfile::tempdir().unwrap();
     let gpath = dir.path().join("page.gcode");
     std::fs::write(&gpath, &text).unwrap();
@@ -125,6 +137,33 @@ fn a_disconnect_while_moving_then_resume_draws_exactly_the_same() {
         first_run(&mut whole, &prog, &text, &gpath, &opts, None),
         Outcome::Completed
     );
+    Some(Setup {
+        m,
+        text,
+        _dir: dir,
+        gpath,
+        prog,
+        jpath,
+        opts,
+        whole,
+    })
+}
+
+#[test]
+fn a_disconnect_while_moving_then_resume_draws_exactly_the_same() {
+    let Some(Setup {
+        m,
+        text,
+        _dir,
+        gpath,
+        prog,
+        jpath,
+        opts,
+        whole,
+    }) = setup()
+    else {
+        return;
+    };
     for cut in [7.3, 21.05, 40.6] {
         let _ = std::fs::remove_file(&jpath);
         let mut sim = Sim::new(profile::sim_config(&m));
@@ -159,19 +198,19 @@ fn a_disconnect_while_moving_then_resume_draws_exactly_the_same() {
 
 #[test]
 fn after_a_power_loss_resume_skips_nothing_and_redraws_only_the_last_moments() {
-    let m = Machine::load("grbl-servo").unwrap();
-    let Some(text) = job(&m) else { return };
-    let dir = tempfile::tempdir().unwrap();
-    let gpath = dir.path().join("page.gcode");
-    std::fs::write(&gpath, &text).unwrap();
-    let prog = parse_program(&text, &gpath).unwrap();
-    let jpath = path_for(&gpath);
-    let opts = options(&m, &jpath);
-    let mut whole = Sim::new(profile::sim_config(&m));
-    assert_eq!(
-        first_run(&mut whole, &prog, &text, &gpath, &opts, None),
-        Outcome::Completed
-    );
+    let Some(Setup {
+        m,
+        text,
+        _dir,
+        gpath,
+        prog,
+        jpath,
+        opts,
+        whole,
+    }) = setup()
+    else {
+        return;
+    };
     let full = whole.drawing();
     let mut worst: f64 = 0.0;
     for cut in [7.3, 21.05, 33.3, 40.6] {

@@ -21,6 +21,7 @@
 //! segment between two points within `budget` of the ends of another segment lies within
 //! `budget` of it), so the faired path and the ink are within `budget` of each other.
 
+use super::smooth::clamp_to;
 use crate::geom::Point;
 
 /// How to fair a path.
@@ -249,13 +250,6 @@ fn solve(a: &[Point], w: &[f64], bend: &[bool], lam: f64) -> Vec<Point> {
         .zip(ys)
         .map(|(x, y)| Point::new(x, y))
         .collect()
-}
-
-/// `p` moved back onto the disc of radius `r` around `centre` when it lies outside.
-fn clamp_to(centre: Point, p: Point, r: f64) -> Point {
-    let d = p - centre;
-    let len = d.norm();
-    if len <= r { p } else { centre + d * (r / len) }
 }
 
 #[cfg(test)]

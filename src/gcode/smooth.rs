@@ -29,7 +29,7 @@ pub fn smooth(points: &[Point], budget: f64, iterations: usize) -> Vec<Point> {
 }
 
 /// `p` moved back onto the disc of radius `r` around `centre` when it lies outside.
-fn clamp_to(centre: Point, p: Point, r: f64) -> Point {
+pub(super) fn clamp_to(centre: Point, p: Point, r: f64) -> Point {
     let d = p - centre;
     let len = d.norm();
     if len <= r { p } else { centre + d * (r / len) }

@@ -725,10 +725,9 @@ mod tests {
         );
     }
 
-    #[test]
-    fn ring_and_separate_dot() {
-        let mut m = Mask::new(40, 40);
-        let ring: Vec<(isize, isize)> = (0..=48)
+    /// A ring of radius 10 px around (20, 25), as pixel positions.
+    fn ring() -> Vec<(isize, isize)> {
+        (0..=48)
             .map(|k| {
                 let a = k as f64 / 48.0 * std::f64::consts::TAU;
                 (
@@ -736,8 +735,13 @@ mod tests {
                     (25.0 + 10.0 * a.sin()).round() as isize,
                 )
             })
-            .collect();
-        draw(&mut m, &ring);
+            .collect()
+    }
+
+    #[test]
+    fn ring_and_separate_dot() {
+        let mut m = Mask::new(40, 40);
+        draw(&mut m, &ring());
         m.data[4 * 40 + 20] = true;
         let s = trace(&m, &OPTS);
         assert_eq!(s.len(), 2);
@@ -750,16 +754,7 @@ mod tests {
         // An 'a': a ring, and a stem down its right side ending in a tail at the bottom
         // right (the stem's top does not poke out, so the only end point is the tail).
         let mut m = Mask::new(50, 50);
-        let ring: Vec<(isize, isize)> = (0..=48)
-            .map(|k| {
-                let a = k as f64 / 48.0 * std::f64::consts::TAU;
-                (
-                    (20.0 + 10.0 * a.cos()).round() as isize,
-                    (25.0 + 10.0 * a.sin()).round() as isize,
-                )
-            })
-            .collect();
-        draw(&mut m, &ring);
+        draw(&mut m, &ring());
         draw(&mut m, &[(30, 25), (30, 38), (36, 42)]);
         let by_end = trace(&m, &OPTS);
         assert_eq!(by_end.len(), 1);
