@@ -15,6 +15,7 @@ pub mod gcode;
 pub mod geom;
 pub mod ink;
 pub mod machine;
+pub mod pairs;
 pub mod render;
 pub mod scan;
 pub mod style;

@@ -1,7 +1,7 @@
 //! `autopen coverage`: which letter pairs a text covers, against the committed pair table;
 //! and `--build-table` to rebuild that table from a corpus.
 
-use crate::scan::pairs::PairTable;
+use crate::pairs::PairTable;
 use std::path::PathBuf;
 
 /// Arguments of `autopen coverage`.

@@ -427,7 +427,7 @@ mod tests {
 
     #[test]
     fn default_texts_cover_ninety_percent_of_pair_frequency() {
-        let table = crate::scan::pairs::PairTable::default_table().unwrap();
+        let table = crate::pairs::PairTable::default_table().unwrap();
         let l = SheetLayout::new(Paper::A4);
         let text = l.line_text();
         let c = table.coverage(&text);

@@ -1,5 +1,5 @@
 //! Learning from paper: the printable sample sheet ([`layout`], [`sheet`]), the letter-pair
-//! coverage that chooses its texts ([`pairs`]), and reading filled-in scans back into
+//! coverage that chooses its texts ([`crate::pairs`]), and reading filled-in scans back into
 //! [`crate::ink::Ink`] ([`read`]: marks and [`homography`], binarization on [`raster`]
 //! integral images, [`skeleton`] thinning, stroke-graph [`trace`]-ing, text [`align`]-ment).
 //! [`simulate`] makes synthetic scans for tests and benchmarks; [`roundtrip`] runs the
@@ -9,7 +9,6 @@
 pub mod align;
 pub mod homography;
 pub mod layout;
-pub mod pairs;
 pub mod raster;
 pub mod read;
 pub mod roundtrip;

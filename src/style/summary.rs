@@ -4,17 +4,8 @@ use super::Style;
 use super::model::Origin;
 use std::fmt::Write;
 
-/// The 100 most frequent letter pairs of English text, most frequent first (order after
-/// published bigram counts of large English corpora), used to report pair coverage.
-pub const COMMON_PAIRS: [&str; 100] = [
-    "th", "he", "in", "er", "an", "re", "on", "at", "en", "nd", "ti", "es", "or", "te", "of", "ed",
-    "is", "it", "al", "ar", "st", "to", "nt", "ng", "se", "ha", "as", "ou", "io", "le", "ve", "co",
-    "me", "de", "hi", "ri", "ro", "ic", "ne", "ea", "ra", "ce", "li", "ch", "ll", "be", "ma", "si",
-    "om", "ur", "ca", "el", "ta", "la", "ns", "di", "fo", "ho", "pe", "ec", "pr", "no", "ct", "us",
-    "ac", "ot", "il", "tr", "ly", "nc", "et", "ut", "ss", "so", "rs", "un", "lo", "wa", "ge", "ie",
-    "wh", "ee", "wi", "em", "ad", "ol", "rt", "po", "we", "na", "ul", "ni", "ts", "mo", "ow", "pa",
-    "im", "mi", "ai", "sh",
-];
+/// How many of the most frequent English letter pairs the summary reports on.
+const COMMON_PAIRS: usize = 100;
 
 fn origin_name(o: Origin) -> &'static str {
     match o {
@@ -110,17 +101,34 @@ pub fn summary(style: &Style) -> String {
         style.cursive.joined_pairs(),
         style.joins.len()
     );
-    let seen = COMMON_PAIRS
+    // The most frequent pairs of the committed corpus table ([`crate::pairs`]).
+    let common: Vec<String> = crate::pairs::PairTable::default_table()
+        .map(|t| {
+            t.ranked()
+                .into_iter()
+                .take(COMMON_PAIRS)
+                .map(|(p, _)| p)
+                .collect()
+        })
+        .unwrap_or_default();
+    let seen = common
         .iter()
-        .filter(|p| style.cursive.pairs.contains_key(**p))
+        .filter(|p| style.cursive.pairs.contains_key(p.as_str()))
         .count();
-    let joined = COMMON_PAIRS
+    let joined = common
         .iter()
-        .filter(|p| style.cursive.pairs.get(**p).is_some_and(|c| c.joined > 0))
+        .filter(|p| {
+            style
+                .cursive
+                .pairs
+                .get(p.as_str())
+                .is_some_and(|c| c.joined > 0)
+        })
         .count();
     let _ = writeln!(
         s,
-        "pair coverage: {seen} of the 100 most common English letter pairs seen in words, {joined} of them joined"
+        "pair coverage: {seen} of the {} most common English letter pairs seen in words, {joined} of them joined",
+        common.len()
     );
     let _ = writeln!(
         s,

@@ -1,13 +1,14 @@
 //! Letter-pair frequencies and the coverage of a text (Chen et al. 2015, appendix): which
 //! adjacent lower-case letter pairs a text contains, and what share of English pair frequency
 //! those pairs make up. The sample sheet's words and paragraph are chosen with this, so that
-//! the writer's joins are seen for the pairs that matter.
+//! the writer's joins are seen for the pairs that matter, and a style's summary reports how
+//! many of the most frequent pairs its training words showed.
 
 use crate::{Error, Result};
 use std::path::Path;
 
 /// The committed pair table (derived from the King James Bible; see `config/pairs/README.md`).
-pub const DEFAULT_TABLE: &str = include_str!("../../config/pairs/english-kjv.tsv");
+pub const DEFAULT_TABLE: &str = include_str!("../config/pairs/english-kjv.tsv");
 
 /// The name the default table reports as its source.
 pub const DEFAULT_TABLE_NAME: &str = "config/pairs/english-kjv.tsv";
