@@ -4,7 +4,6 @@
 //! time (the planner fed without any link), and the `--dry-run` estimate against the
 //! simulator. Run with `cargo run --release --example bench_stream [-- OUT.gcode]`.
 
-use autopen::device::link::LineReader;
 use autopen::device::profile;
 use autopen::device::sim::{Sim, SimLink};
 use autopen::device::stream::{self, Flow, Outcome, StreamOptions};
@@ -92,17 +91,9 @@ fn stream_time(
     };
     let wall = Instant::now();
     let mut link = SimLink::new(&mut sim);
-    let mut reader = LineReader::new();
-    stream::connect(&mut link, &mut reader, &opts).expect("connect");
-    let r = stream::stream(
-        &mut link,
-        &mut reader,
-        &stream::job_lines(prog),
-        &opts,
-        None,
-        &mut stream::Quiet,
-    )
-    .expect("stream");
+    let r = stream::run_job(&mut link, prog, &opts, None, &mut stream::Quiet)
+        .expect("stream")
+        .1;
     assert_eq!(r.outcome, Outcome::Completed);
     (r.plot_time, r.max_unacked, wall.elapsed().as_secs_f64())
 }

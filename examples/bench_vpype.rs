@@ -29,7 +29,6 @@
 #[path = "../tests/gcode_support/mod.rs"]
 mod gcode_support;
 
-use autopen::device::link::LineReader;
 use autopen::device::profile;
 use autopen::device::sim::{Sim, SimLink};
 use autopen::device::stream::{self, Flow, Outcome, StreamOptions};
@@ -77,17 +76,9 @@ fn plot(m: &Machine, file: &Path) -> Plot {
     };
     let report = {
         let mut link = SimLink::new(&mut sim);
-        let mut reader = LineReader::new();
-        stream::connect(&mut link, &mut reader, &opts).expect("connect");
-        stream::stream(
-            &mut link,
-            &mut reader,
-            &stream::job_lines(&prog),
-            &opts,
-            None,
-            &mut stream::Quiet,
-        )
-        .expect("stream")
+        stream::run_job(&mut link, &prog, &opts, None, &mut stream::Quiet)
+            .expect("stream")
+            .1
     };
     assert_eq!(report.outcome, Outcome::Completed, "{}", file.display());
     let st = sim.stats().clone();

@@ -58,17 +58,9 @@ fn real_handwriting_through_a_pty_draws_what_was_intended() {
     };
     let report = {
         let mut link = SerialLink::open(served.path(), machine.baud).unwrap();
-        let mut reader = LineReader::new();
-        stream::connect(&mut link, &mut reader, &sopts).unwrap();
-        stream::stream(
-            &mut link,
-            &mut reader,
-            &stream::job_lines(&prog),
-            &sopts,
-            None,
-            &mut stream::Quiet,
-        )
-        .unwrap()
+        stream::run_job(&mut link, &prog, &sopts, None, &mut stream::Quiet)
+            .unwrap()
+            .1
     };
     let sim = served.stop().unwrap();
     assert_eq!(report.outcome, Outcome::Completed);

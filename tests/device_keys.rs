@@ -4,7 +4,6 @@
 
 use autopen::device::grbl::MachineState;
 use autopen::device::keys::{Key, KeyProgress, ScriptedKeys};
-use autopen::device::link::LineReader;
 use autopen::device::sim::{Sim, SimConfig, SimLink};
 use autopen::device::stream::{self, Control, Outcome, StreamOptions, StreamReport};
 use autopen::gcode::parse::parse_program;
@@ -33,17 +32,9 @@ fn plot(text: &str, keys: &[(f64, Key)]) -> (Sim, StreamReport, KeyProgress<Scri
     let mut progress = KeyProgress::new(ScriptedKeys::new(keys));
     let report = {
         let mut link = SimLink::new(&mut sim);
-        let mut reader = LineReader::new();
-        stream::connect(&mut link, &mut reader, &opts).unwrap();
-        stream::stream(
-            &mut link,
-            &mut reader,
-            &stream::job_lines(&prog),
-            &opts,
-            None,
-            &mut progress,
-        )
-        .unwrap()
+        stream::run_job(&mut link, &prog, &opts, None, &mut progress)
+            .unwrap()
+            .1
     };
     (sim, report, progress)
 }

@@ -20,6 +20,15 @@ fn read_all(link: &mut SimLink, reader: &mut LineReader, secs: f64) -> Vec<Strin
     out
 }
 
+/// Send real-time bytes and read the one line they answer with (a status report).
+fn ask(link: &mut SimLink, reader: &mut LineReader, bytes: &[u8]) -> String {
+    link.write(bytes).unwrap();
+    reader
+        .read_line(link, Duration::from_secs(1))
+        .unwrap()
+        .unwrap()
+}
+
 #[test]
 fn status_reports_in_grbl_format_through_run_hold_and_idle() {
     let mut sim = Sim::new(SimConfig::default());
@@ -29,11 +38,7 @@ fn status_reports_in_grbl_format_through_run_hold_and_idle() {
     assert_eq!(banner, vec!["Grbl 1.1h ['$' for help]".to_string()]);
     link.write(b"G1 X100 F3000\n").unwrap();
     read_all(&mut link, &mut r, 0.5);
-    link.write(b"?").unwrap();
-    let l = r
-        .read_line(&mut link, Duration::from_secs(1))
-        .unwrap()
-        .unwrap();
+    let l = ask(&mut link, &mut r, b"?");
     // e.g. <Run|MPos:24.013,0.000,0.000|FS:3000,0|WCO:0.000,0.000,0.000>
     assert!(l.starts_with("<Run|MPos:"), "{l}");
     assert!(l.contains("|FS:3000,0"), "{l}");
@@ -42,26 +47,14 @@ fn status_reports_in_grbl_format_through_run_hold_and_idle() {
     };
     let x = s.mpos.unwrap()[0];
     assert!(x > 20.0 && x < 30.0, "{x}");
-    link.write(b"!?").unwrap();
-    let l = r
-        .read_line(&mut link, Duration::from_secs(1))
-        .unwrap()
-        .unwrap();
+    let l = ask(&mut link, &mut r, b"!?");
     assert!(l.starts_with("<Hold:1|"), "{l}");
     read_all(&mut link, &mut r, 0.5);
-    link.write(b"?").unwrap();
-    let l = r
-        .read_line(&mut link, Duration::from_secs(1))
-        .unwrap()
-        .unwrap();
+    let l = ask(&mut link, &mut r, b"?");
     assert!(l.starts_with("<Hold:0|") && l.contains("|FS:0,0"), "{l}");
     link.write(b"~").unwrap();
     read_all(&mut link, &mut r, 3.0);
-    link.write(b"?").unwrap();
-    let l = r
-        .read_line(&mut link, Duration::from_secs(1))
-        .unwrap()
-        .unwrap();
+    let l = ask(&mut link, &mut r, b"?");
     assert!(l.starts_with("<Idle|MPos:100.000,0.000,0.000"), "{l}");
 }
 
@@ -154,11 +147,7 @@ fn jogging_with_limits_and_cancel() {
     );
     link.write(b"$J=G91X100F1000\n").unwrap();
     assert_eq!(read_all(&mut link, &mut r, 0.5), vec!["ok".to_string()]);
-    link.write(b"?").unwrap();
-    let l = r
-        .read_line(&mut link, Duration::from_secs(1))
-        .unwrap()
-        .unwrap();
+    let l = ask(&mut link, &mut r, b"?");
     assert!(l.starts_with("<Jog|"), "{l}");
     link.write(b"G1X1F100\n").unwrap();
     assert_eq!(

@@ -502,18 +502,22 @@ pub fn stream(
     // the work coordinate offset, which GRBL reports only every few status reports
     let mut wco = [0.0; 3];
 
+    // End the job before its last line: journal where it stands and report.
+    macro_rules! end_early {
+        ($outcome:expr) => {{
+            report.outcome = $outcome;
+            if let Some(j) = jr.as_mut() {
+                j.save(link.now(), true, 0.0)?;
+            }
+            report.plot_time = link.now() - t0;
+            return Ok(report);
+        }};
+    }
     macro_rules! disconnected {
         ($e:expr) => {
             match $e {
                 Ok(v) => v,
-                Err(DeviceError::Disconnected(_)) => {
-                    report.outcome = Outcome::Disconnected;
-                    if let Some(j) = jr.as_mut() {
-                        j.save(link.now(), true, 0.0)?;
-                    }
-                    report.plot_time = link.now() - t0;
-                    return Ok(report);
-                }
+                Err(DeviceError::Disconnected(_)) => end_early!(Outcome::Disconnected),
                 Err(e) => return Err(e),
             }
         };
@@ -535,12 +539,7 @@ pub fn stream(
                 }
                 Control::Abort => {
                     disconnected!(stop_job(link, reader, opts, &mut report));
-                    report.outcome = Outcome::Aborted;
-                    if let Some(j) = jr.as_mut() {
-                        j.save(link.now(), true, 0.0)?;
-                    }
-                    report.plot_time = link.now() - t0;
-                    return Ok(report);
+                    end_early!(Outcome::Aborted);
                 }
                 _ => {}
             }
@@ -733,12 +732,7 @@ pub fn stream(
             match c {
                 Some(Control::Abort) => {
                     disconnected!(stop_job(link, reader, opts, &mut report));
-                    report.outcome = Outcome::Aborted;
-                    if let Some(j) = jr.as_mut() {
-                        j.save(link.now(), true, 0.0)?;
-                    }
-                    report.plot_time = link.now() - t0;
-                    return Ok(report);
+                    end_early!(Outcome::Aborted);
                 }
                 Some(Control::Hold) => {
                     disconnected!(link.write(&[grbl::FEED_HOLD]));

@@ -63,6 +63,10 @@ struct Placed {
     curves: Vec<Vec<Point>>,
     delayed: Vec<bool>,
     main_last: usize,
+    /// The variant's padding ([`crate::style::model::Variant::padding`]): half of it on
+    /// each side brings the shape's box to the width of the writer's real letters, between
+    /// whose boxes the gaps were measured.
+    padding: f64,
 }
 
 /// The learned joins to use for `a → b`: the pair's own, else joins from `a` to letters that
@@ -233,6 +237,7 @@ pub fn compose_with<R: Rng + ?Sized>(
                 curves,
                 delayed: v.delayed.clone(),
                 main_last: main_last_component(v),
+                padding: v.padding.max(0.0),
             })
         })
         .collect();
@@ -270,9 +275,8 @@ pub fn compose_with<R: Rng + ?Sized>(
                         .bearings
                         .between(letters[pi].ch, letters[i].ch);
                     let noise = gap_dist.as_ref().map_or(0.0, |d| d.sample(rng));
-                    let padding = 0.5
-                        * (padding_of(letters[pi], &glyphs[pi])
-                            + padding_of(letters[i], &glyphs[i]));
+                    let padding =
+                        0.5 * (placed[pi].as_ref().map_or(0.0, |q| q.padding) + pl.padding);
                     let g = (gap.mean + bearing + noise).max(MIN_GAP);
                     offsets[pi] + pp.max.x + padding + g - b.min.x
                 }
@@ -340,16 +344,6 @@ pub fn compose_with<R: Rng + ?Sized>(
     }
     shape.bounds = crate::geom::polyline::bounds(shape.strokes.iter().flatten());
     shape
-}
-
-/// The variant's padding ([`crate::style::model::Variant::padding`]) of a sampled glyph: half
-/// of it on each side brings the shape's box to the width of the writer's real letters,
-/// between whose boxes the gaps were measured.
-fn padding_of(letter: Letter<'_>, glyph: &Option<Glyph>) -> f64 {
-    glyph
-        .as_ref()
-        .and_then(|g| letter.style.char_model(g.ch)?.variants.get(g.variant))
-        .map_or(0.0, |v| v.padding.max(0.0))
 }
 
 /// Arc length over which a stroke's direction at its end is judged, x-heights.
