@@ -1,7 +1,8 @@
 //! Rebuilds the built-in style, `config/styles/builtin.json`: the UNIPEN kai writer `scoh`
 //! (isolated characters, printed and cursive sessions, and joined words), completed with the
 //! digits and common punctuation of the UNIPEN art writer `writer01`, fitted to scoh's
-//! x-height (both are normalized to x-height 1) and slant.
+//! x-height (both are normalized to x-height 1) and slant, and with the characters no writer
+//! wrote (`&`) from the glyphs drawn by hand in `config/styles/drawn.json`.
 //!
 //! Run: `cargo run --release --example build_builtin_style [OUTPUT]` (the data are read from
 //! `../shared/data` or `$AUTOPEN_DATA`).
@@ -9,7 +10,8 @@
 use autopen::geom::{Affine, Point, Rect};
 use autopen::ink::read::{ReadOptions, read_paths};
 use autopen::style::Style;
-use autopen::style::adopt::{Part, adopt, derive};
+use autopen::style::adopt::{DrawnGlyphs, Part, add_drawn, adopt, derive};
+use autopen::style::model::ModelOptions;
 use autopen::style::train::{TrainOptions, train};
 use std::path::{Path, PathBuf};
 
@@ -41,6 +43,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let donor = train(&donor_ink.inks, &TrainOptions::default())?;
     let adopted = adopt(&mut style, &donor, DONATED);
     derive_missing(&mut style);
+    let drawn =
+        DrawnGlyphs::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("config/styles/drawn.json"))?;
+    add_drawn(&mut style, &drawn, &ModelOptions::default());
     let missing: String = DONATED
         .chars()
         .filter(|c| !adopted.contains(c) && !style.has(*c))

@@ -881,3 +881,55 @@ fn no_prefix_or_corruption_of_a_file_panics() {
         }
     }
 }
+
+#[test]
+fn an_i_dot_labelled_with_its_neighbour_goes_back_to_the_i() {
+    let Some(data) = autopen::data::for_test("i_dot_labelled_with_its_neighbour") else {
+        return;
+    };
+    let d = data.join("unipen/data");
+    let f = |c: &str| d.join(c).join("kai/kai1/hykim4.dat");
+    let l = read(&[f("3"), f("7")]);
+    let ink = &l.inks[0];
+    // `WORD 3-5 "is"`: `i 3:0-3:20`, `s 4:0-5:21`, where stroke 4 is the i's dot (one
+    // point), written between the two letters. The ink keeps the word's strokes from 0.
+    let w = ink.words.iter().position(|w| w.text == "is").unwrap();
+    let letter = |t: &str| {
+        chars(ink)
+            .find(|s| s.word == Some(w) && s.text == t)
+            .unwrap()
+    };
+    let dot = &ink.strokes[1].points;
+    assert_eq!(
+        letter("i").ranges,
+        vec![r(0, 0, 0, 20), r(1, 0, 1, dot.len() - 1)]
+    );
+    assert_eq!(letter("s").ranges, vec![r(2, 0, 2, 21)]);
+    // The dot is small and above the i's body.
+    let body = autopen::geom::polyline::bounds(&ink.strokes[0].points);
+    let b = autopen::geom::polyline::bounds(dot);
+    assert!(b.max.y < body.min.y + 0.35 * body.height());
+    assert!(b.min.dist(b.max) < 0.45 * body.height());
+
+    // Over every kai writer's words: in-word i and j without a dot become rare, and every
+    // letter keeps its ink (no segment is left empty).
+    let all = read(std::slice::from_ref(&d));
+    let (mut single, mut total) = (0, 0);
+    for ink in all.inks.iter().filter(|i| !i.words.is_empty()) {
+        for s in chars(ink).filter(|s| s.word.is_some()) {
+            assert!(!s.ranges.is_empty());
+            if s.text == "i" || s.text == "j" {
+                total += 1;
+                let strokes: std::collections::BTreeSet<usize> = s
+                    .ranges
+                    .iter()
+                    .flat_map(|r| r.from.stroke..=r.to.stroke)
+                    .collect();
+                single += usize::from(strokes.len() == 1);
+            }
+        }
+    }
+    eprintln!("in-word i/j with one stroke: {single} of {total}");
+    assert!(total > 300, "{total}");
+    assert!((single as f64) < 0.08 * total as f64, "{single} of {total}");
+}

@@ -39,7 +39,7 @@ fn builtin_style() -> Style {
 #[test]
 fn builtin_style_writes_the_whole_alphabet() {
     let style = builtin_style();
-    let text = "abcdefghijklmnopqrstuvwxyz\nABCDEFGHIJKLMNOPQRSTUVWXYZ\n0123456789 . , ; : ! ? ' \" - ( ) / @";
+    let text = "abcdefghijklmnopqrstuvwxyz\nABCDEFGHIJKLMNOPQRSTUVWXYZ\n0123456789 . , ; : ! ? ' \" - ( ) / & @";
     let pages = write(text, &style, None, &options(3)).unwrap();
     assert_every_character_labelled(&pages, text);
     // Provenance: every character's source is recorded.

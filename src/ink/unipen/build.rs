@@ -23,7 +23,7 @@ fn first(ranges: &[Range]) -> PointRef {
 }
 
 /// Split ranges at stroke boundaries: one range per stroke touched, clipped to the stroke.
-fn per_stroke(ink: &Ink, ranges: &[Range]) -> Vec<Range> {
+pub(super) fn per_stroke(ink: &Ink, ranges: &[Range]) -> Vec<Range> {
     let mut out = Vec::new();
     for r in ranges {
         for s in r.from.stroke..=r.to.stroke {
@@ -65,10 +65,11 @@ fn x_extent(ink: &Ink, ranges: &[Range]) -> Option<(f64, f64)> {
     out
 }
 
-struct Char {
-    text: String,
-    ranges: Vec<Range>,
-    word: Option<usize>,
+/// A character segment while the ink is being built.
+pub(super) struct Char {
+    pub(super) text: String,
+    pub(super) ranges: Vec<Range>,
+    pub(super) word: Option<usize>,
     index: usize,
 }
 
@@ -225,6 +226,7 @@ pub(crate) fn build(docs: &[Doc]) -> (Ink, Vec<String>) {
         chars[i].ranges.extend(rs);
         chars[i].ranges = merged(std::mem::take(&mut chars[i].ranges));
     }
+    super::dots::reclaim_dots(&ink, &mut chars);
     if dropped > 0 {
         warnings.push(format!(
             "{}: dropped {dropped} `\\@` segment(s) that are neither a joining stroke nor overlap a letter of their word",
@@ -383,7 +385,7 @@ pub(crate) fn build(docs: &[Doc]) -> (Ink, Vec<String>) {
 
 /// Ranges sorted, with ranges that touch or overlap inside one stroke joined (a letter's
 /// tail appended to it stays one piece of ink).
-fn merged(mut ranges: Vec<Range>) -> Vec<Range> {
+pub(super) fn merged(mut ranges: Vec<Range>) -> Vec<Range> {
     ranges.sort_by_key(|r| (r.from, r.to));
     let mut out: Vec<Range> = Vec::with_capacity(ranges.len());
     for r in ranges {

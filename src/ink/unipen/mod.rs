@@ -26,6 +26,7 @@
 //!   and the declared sampling rates of these datasets are not to be trusted.
 
 mod build;
+mod dots;
 mod lex;
 pub mod segment;
 mod stream;
