@@ -105,7 +105,18 @@ pub fn sample<R: Rng + ?Sized>(style: &Style, ch: char, usage: Use, rng: &mut R)
         return None;
     }
     let variant = choose_variant(model, usage, rng);
-    let v = &model.variants[variant];
+    sample_variant(style, ch, variant, rng)
+}
+
+/// Sample a new glyph of `ch` from its variant `variant` (None when there is no such
+/// variant): for a letter whose form is dictated by its context, such as a join.
+pub fn sample_variant<R: Rng + ?Sized>(
+    style: &Style,
+    ch: char,
+    variant: usize,
+    rng: &mut R,
+) -> Option<Glyph> {
+    let v = style.char_model(ch)?.variants.get(variant)?;
     let alpha = sample_alpha(v, rng);
     let ctrl = v.control_points(&alpha);
     Some(Glyph {

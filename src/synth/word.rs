@@ -1,7 +1,7 @@
 //! Words: sample each character, decide and optimize joins, place the letters, and trace the
 //! pen path (style units: baseline y = 0, x-height 1, y down, the word starting at x = 0).
 
-use super::glyph::{Glyph, Use, sample};
+use super::glyph::{Glyph, Use, sample, sample_variant};
 use super::join::{JoinTarget, main_last_component, optimize};
 use crate::geom::bspline::end_leg;
 use crate::geom::{Point, Rect};
@@ -43,6 +43,9 @@ pub struct WordShape {
     pub ligatures: Vec<(usize, Piece)>,
     /// For each adjacent pair, whether it was joined.
     pub joined: Vec<bool>,
+    /// For each character of the word, the variant of its model it was written with (`None`
+    /// when the style lacks it).
+    pub variants: Vec<Option<usize>>,
     /// The bounding box.
     pub bounds: Rect,
 }
@@ -70,12 +73,13 @@ struct Placed {
 }
 
 /// The learned joins to use for `a → b`: the pair's own, else joins from `a` to letters that
-/// start in `b`'s start group, else joins between the same finish and start groups.
-pub fn joins_for(style: &Style, a: char, b: char) -> Vec<&JoinSample> {
+/// start in `b`'s start group, else joins between the same finish and start groups. The flag
+/// says whether the joins start from `a` itself (so that their variants and β are `a`'s).
+pub fn joins_for(style: &Style, a: char, b: char) -> (Vec<&JoinSample>, bool) {
     if let Some(j) = style.joins.get(&pair_key(a, b))
         && !j.is_empty()
     {
-        return j.iter().collect();
+        return (j.iter().collect(), true);
     }
     let c = &style.cursive;
     let sb = c.start(b);
@@ -96,9 +100,9 @@ pub fn joins_for(style: &Style, a: char, b: char) -> Vec<&JoinSample> {
         }
     }
     if same_first.is_empty() {
-        same_groups
+        (same_groups, false)
     } else {
-        same_first
+        (same_first, true)
     }
 }
 
@@ -167,14 +171,11 @@ pub fn compose_with<R: Rng + ?Sized>(
             continue;
         }
         let style = letters[p].style;
-        let (Some(gi), Some(gn)) = (&glyphs[p], &glyphs[p + 1]) else {
+        let (Some((ch, variant)), Some(gn)) = (
+            glyphs[p].as_ref().map(|g| (g.ch, g.variant)),
+            glyphs[p + 1].clone(),
+        ) else {
             joined[p] = false;
-            continue;
-        };
-        let Some(vi) = style
-            .char_model(gi.ch)
-            .and_then(|m| m.variants.get(gi.variant))
-        else {
             continue;
         };
         let Some(vn) = style
@@ -183,13 +184,42 @@ pub fn compose_with<R: Rng + ?Sized>(
         else {
             continue;
         };
-        let samples = joins_for(style, gi.ch, gn.ch);
+        let (samples, own_first) = joins_for(style, ch, gn.ch);
+        // The writer joins with the forms of the letter they join with: when none of the
+        // learned joins was written with the sampled variant, sample the letter again from
+        // the variant of one of them (a t that ends on its bar joins differently from one
+        // that ends on its stem).
+        if own_first
+            && !samples.iter().any(|s| s.variant == variant)
+            && let Some(model) = style.char_model(ch)
+        {
+            let usable: Vec<usize> = samples
+                .iter()
+                .map(|s| s.variant)
+                .filter(|&k| model.variants.get(k).is_some_and(|v| v.count > 0))
+                .collect();
+            if !usable.is_empty() {
+                let k = usable[rng.random_range(0..usable.len())];
+                if let Some(g) = sample_variant(style, ch, k, rng) {
+                    glyphs[p] = Some(g);
+                }
+            }
+        }
+        let Some(gi) = &glyphs[p] else {
+            continue;
+        };
+        let Some(vi) = style
+            .char_model(gi.ch)
+            .and_then(|m| m.variants.get(gi.variant))
+        else {
+            continue;
+        };
         let betas: Vec<&[f64]> = samples
             .iter()
-            .filter(|s| s.variant == gi.variant && s.beta.len() == gi.alpha.len())
+            .filter(|s| own_first && s.variant == gi.variant && s.beta.len() == gi.alpha.len())
             .map(|s| s.beta.as_slice())
             .collect();
-        let path: Vec<Point> = match pick_ligature(&samples, gi, rng) {
+        let path: Vec<Point> = match pick_ligature(&samples, gi, own_first, rng) {
             Some(s) => s.path.clone(),
             None => vec![Point::ZERO, Point::new(0.05, 0.0)],
         };
@@ -288,6 +318,10 @@ pub fn compose_with<R: Rng + ?Sized>(
     let mut shape = WordShape {
         chars: vec![Vec::new(); n],
         joined: joined.clone(),
+        variants: glyphs
+            .iter()
+            .map(|g| g.as_ref().map(|g| g.variant))
+            .collect(),
         ..Default::default()
     };
     let mut late: Vec<(usize, Vec<Point>)> = Vec::new();
@@ -409,19 +443,70 @@ fn smooth_ligature(lig: &[Point], arriving: Option<Point>, leaving: Option<Point
         .collect()
 }
 
-/// The learned ligature to draw: one of this variant's, chosen at random (any when none).
+/// The learned ligature to draw: one of this variant's (when the joins start from the glyph's
+/// own letter), chosen at random; any when none.
 fn pick_ligature<'s, R: Rng + ?Sized>(
     samples: &[&'s JoinSample],
     g: &Glyph,
+    own_first: bool,
     rng: &mut R,
 ) -> Option<&'s JoinSample> {
     if samples.is_empty() {
         return None;
     }
-    let own: Vec<&&JoinSample> = samples.iter().filter(|s| s.variant == g.variant).collect();
+    let own: Vec<&&JoinSample> = samples
+        .iter()
+        .filter(|s| own_first && s.variant == g.variant)
+        .collect();
     if own.is_empty() {
         Some(samples[rng.random_range(0..samples.len())])
     } else {
         Some(*own[rng.random_range(0..own.len())])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+
+    #[test]
+    fn a_joined_letter_takes_a_form_the_writer_joined_with() {
+        let style = crate::style::builtin::style().expect("built-in style");
+        // Pairs whose learned joins were all written with fewer forms of the first letter
+        // than it has: sampling alone would often pick a form the writer never joined from.
+        let mut checked = 0;
+        for (key, samples) in &style.joins {
+            let mut it = key.chars();
+            let (Some(a), Some(b)) = (it.next(), it.next()) else {
+                continue;
+            };
+            let forms: std::collections::BTreeSet<usize> =
+                samples.iter().map(|s| s.variant).collect();
+            let Some(model) = style.char_model(a) else {
+                continue;
+            };
+            if forms.len() >= model.variants.len() || !a.is_alphabetic() || !b.is_alphabetic() {
+                continue;
+            }
+            let letters = [a, b].map(|ch| Letter {
+                ch,
+                style: &style,
+                own: true,
+            });
+            let mut rng = ChaCha8Rng::seed_from_u64(checked as u64);
+            for _ in 0..20 {
+                let shape = compose(&letters, CursiveMode::Always, &mut rng);
+                assert!(shape.joined[0]);
+                let v = shape.variants[0].expect("sampled");
+                assert!(
+                    forms.contains(&v),
+                    "{key}: variant {v}, joined from {forms:?}"
+                );
+            }
+            checked += 1;
+        }
+        assert!(checked >= 10, "{checked}");
     }
 }

@@ -1,0 +1,131 @@
+//! Where the word-level figure of issue 3 (a) comes from: for every kai writer, the mean
+//! chamfer distance of synthesized held-out words with parts of the synthesis switched off,
+//! from the pasted baseline up to the full method. Each column removes or adds one thing:
+//!
+//! - `pasted`: the baseline (the isolated variant's mean glyph, the mean gap);
+//! - `+gap noise`, `+padding`, `+bearings`: the same glyphs placed as the synthesis places
+//!   them, step by step;
+//! - `in-word mean`: the variants the synthesis picks inside words, at their mean, placed
+//!   like the baseline;
+//! - `+variation`: Eq. 6's variation;
+//! - `+spacing`: gap noise, padding and bearings;
+//! - `full`: with the writer's joins (Eq. 8 and ligatures), i.e. `autopen write`.
+//!
+//! Run: `cargo run --release --example faithfulness_ablation [SEED]`.
+
+use autopen::eval::{KAI_WRITERS, real_words, split_writer, word_figures};
+use autopen::geom::Point;
+use autopen::ink::read::{ReadOptions, read_paths};
+use autopen::style::Style;
+use autopen::style::joins::PairCount;
+use autopen::style::model::Origin;
+use autopen::style::train::{TrainOptions, train};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+/// Mean chamfer of the style's synthesized words (and of the baseline) against the real ones.
+fn figure(style: &Style, words: &[(String, Vec<Point>)], seed: u64) -> (f64, f64) {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let wf = word_figures(style, words, &mut rng);
+    (wf.ours_mean(), wf.baseline_mean())
+}
+
+fn no_joins(s: &mut Style) {
+    let none = |c: &mut PairCount| c.joined = 0;
+    s.cursive.pairs.values_mut().for_each(none);
+    s.cursive.groups.iter_mut().for_each(none);
+    none(&mut s.cursive.overall);
+}
+fn no_variation(s: &mut Style) {
+    for v in s.chars.values_mut().flat_map(|m| m.variants.iter_mut()) {
+        v.variances.iter_mut().for_each(|x| *x = 0.0);
+        v.coords.clear();
+    }
+}
+/// Keep only the variant the baseline pastes (the first isolated one).
+fn isolated_only(s: &mut Style) {
+    for m in s.chars.values_mut() {
+        let keep = m
+            .variants
+            .iter()
+            .position(|v| v.origin != Origin::Word)
+            .unwrap_or(0);
+        m.variants = vec![m.variants[keep].clone()];
+    }
+}
+fn no_bearings(s: &mut Style) {
+    s.layout.bearings.left.clear();
+    s.layout.bearings.right.clear();
+}
+fn no_padding(s: &mut Style) {
+    for v in s.chars.values_mut().flat_map(|m| m.variants.iter_mut()) {
+        v.padding = 0.0;
+    }
+}
+fn no_gap_noise(s: &mut Style) {
+    s.layout.letter_gap.sd = 0.0;
+}
+
+type Change = fn(&mut Style);
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let data = autopen::data::shared_data_dir()
+        .ok_or("the shared data folder was not found (set AUTOPEN_DATA)")?;
+    let seed: u64 = std::env::args()
+        .nth(1)
+        .map(|s| s.parse())
+        .transpose()?
+        .unwrap_or(2015);
+    let loaded = read_paths(&[data.join("unipen/data")], &ReadOptions::default())?;
+    let pasted: [Change; 6] = [
+        isolated_only,
+        no_variation,
+        no_joins,
+        no_padding,
+        no_bearings,
+        no_gap_noise,
+    ];
+    let steps: Vec<(&str, Vec<Change>)> = vec![
+        ("+gap noise", pasted[..5].to_vec()),
+        (
+            "+padding",
+            pasted[..3].iter().chain(&pasted[4..5]).copied().collect(),
+        ),
+        ("+bearings", pasted[..3].to_vec()),
+        (
+            "in-word mean",
+            vec![
+                no_variation,
+                no_joins,
+                no_padding,
+                no_bearings,
+                no_gap_noise,
+            ],
+        ),
+        (
+            "+variation",
+            vec![no_joins, no_padding, no_bearings, no_gap_noise],
+        ),
+        ("+spacing", vec![no_joins]),
+        ("full", vec![]),
+    ];
+    print!("{:8} {:>8}", "writer", "pasted");
+    for (name, _) in &steps {
+        print!(" {name:>12}");
+    }
+    println!("   (mean chamfer, x-heights, seed {seed})");
+    for w in KAI_WRITERS {
+        let split = split_writer(w, &loaded.inks);
+        let style = train(&split.train, &TrainOptions::default())?;
+        let words = real_words(&split.held);
+        let (_, base) = figure(&style, &words, seed);
+        print!("{w:8} {base:8.3}");
+        for (_, changes) in &steps {
+            let mut s = style.clone();
+            changes.iter().for_each(|c| c(&mut s));
+            print!(" {:12.3}", figure(&s, &words, seed).0);
+        }
+        println!();
+    }
+    Ok(())
+}
