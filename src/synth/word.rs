@@ -188,7 +188,7 @@ pub fn compose_with<R: Rng + ?Sized>(
         // The writer joins with the forms of the letter they join with: when none of the
         // learned joins was written with the sampled variant, sample the letter again from
         // the variant of one of them (a t that ends on its bar joins differently from one
-        // that ends on its stem).
+        // that ends on its stem), if that variant was learned from enough samples to vary.
         if own_first
             && !samples.iter().any(|s| s.variant == variant)
             && let Some(model) = style.char_model(ch)
@@ -196,7 +196,12 @@ pub fn compose_with<R: Rng + ?Sized>(
             let usable: Vec<usize> = samples
                 .iter()
                 .map(|s| s.variant)
-                .filter(|&k| model.variants.get(k).is_some_and(|v| v.count > 0))
+                .filter(|&k| {
+                    model
+                        .variants
+                        .get(k)
+                        .is_some_and(|v| v.count >= super::glyph::MIN_VARIANT_COUNT)
+                })
                 .collect();
             if !usable.is_empty() {
                 let k = usable[rng.random_range(0..usable.len())];
@@ -487,7 +492,16 @@ mod tests {
             let Some(model) = style.char_model(a) else {
                 continue;
             };
-            if forms.len() >= model.variants.len() || !a.is_alphabetic() || !b.is_alphabetic() {
+            // Forms learned from too few samples are not switched to (they would write their
+            // one sample again): pairs joined only from such forms are left to chance.
+            let modelled = forms
+                .iter()
+                .any(|&k| model.variants[k].count >= super::super::glyph::MIN_VARIANT_COUNT);
+            if !modelled
+                || forms.len() >= model.variants.len()
+                || !a.is_alphabetic()
+                || !b.is_alphabetic()
+            {
                 continue;
             }
             let letters = [a, b].map(|ch| Letter {
