@@ -48,7 +48,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "warn",
         "time s"
     );
-    let opts = RoundTripOptions::default();
+    let opts = RoundTripOptions {
+        score_rounds: std::env::var("AUTOPEN_ROUNDS")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(1),
+        ..RoundTripOptions::default()
+    };
     let mut ratios = Vec::new();
     for w in writers {
         let t = Instant::now();
@@ -74,6 +80,54 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             t.elapsed().as_secs_f64(),
             if ratio <= 1.25 { "" } else { "  ABOVE 1.25" }
         );
+        let r = &c.reading;
+        println!(
+            "    words read: {} words, {} letters; cut overlap {:.2}, width read/true {:.2}; joins true {}, read {}, both {}; pieces per letter true {:.2}, read {:.2}",
+            r.words,
+            r.letters,
+            r.cut_overlap,
+            r.width_ratio,
+            r.true_joins,
+            r.read_joins,
+            r.both_joins,
+            r.pieces.0,
+            r.pieces.1
+        );
+        if std::env::var_os("AUTOPEN_HYBRID").is_some() {
+            let split = autopen::eval::split_writer(w, &loaded.inks);
+            let held = autopen::eval::real_words(&split.held);
+            let (t, sc) = (&c.tablet_style, &c.scan_style);
+            let mut variants: Vec<(&str, autopen::style::Style)> = Vec::new();
+            let mut v = sc.clone();
+            v.layout = t.layout.clone();
+            variants.push(("layout", v));
+            let mut v = sc.clone();
+            v.cursive = t.cursive.clone();
+            variants.push(("cursive", v));
+            let mut v = sc.clone();
+            v.joins = t.joins.clone();
+            variants.push(("joins", v));
+            let mut v = sc.clone();
+            v.chars = t.chars.clone();
+            variants.push(("chars", v));
+            let mut v = t.clone();
+            v.chars = sc.chars.clone();
+            variants.push(("tab+scanchars", v));
+            let mut line = String::from("    scan style with the tablet's:");
+            for (name, st) in &variants {
+                let mut m = 0.0;
+                for r in 0..4u64 {
+                    let f = autopen::eval::word_figures(
+                        st,
+                        &held,
+                        &mut ChaCha8Rng::seed_from_u64(100 + r),
+                    );
+                    m += f.ours_mean() / 4.0;
+                }
+                line += &format!(" {name} {:.3}", m / c.tablet.ours_mean());
+            }
+            println!("{line}");
+        }
         if std::env::var_os("AUTOPEN_VERBOSE").is_some() {
             for w in &c.warnings {
                 println!("    {w}");

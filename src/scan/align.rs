@@ -115,8 +115,10 @@ pub fn align_line(text: &str, strokes: Vec<Vec<Point>>) -> Result<AlignedLine, S
     let mut cuts: Vec<usize> = gaps[..words.len() - 1].iter().map(|g| g.1).collect();
     cuts.sort();
     let mut groups: Vec<Vec<usize>> = Vec::new();
+    let mut pieces: Vec<usize> = Vec::new();
     let mut start = 0;
     for &c in cuts.iter().chain(std::iter::once(&clusters.len())) {
+        pieces.push(c - start);
         let mut g: Vec<usize> = clusters[start..c]
             .iter()
             .flat_map(|c| c.2.clone())
@@ -125,12 +127,21 @@ pub fn align_line(text: &str, strokes: Vec<Vec<Point>>) -> Result<AlignedLine, S
         groups.push(g);
         start = c;
     }
+    // Does the writer print this line? Count the letter pairs that stand on separate ink
+    // (gaps between a word's clusters) against all pairs of the line's words.
+    let (mut pairs, mut separate) = (0usize, 0usize);
+    for (&p, (_, word)) in pieces.iter().zip(&words) {
+        let n = word.chars().count().saturating_sub(1);
+        pairs += n;
+        separate += p.saturating_sub(1).min(n);
+    }
+    let printed = separate as f64 >= PRINTED_SHARE * pairs as f64 && pairs > 0;
     let mut out = AlignedLine {
         strokes: Vec::new(),
         words: Vec::new(),
         segments: Vec::new(),
     };
-    for (w, ((offset, word), group)) in words.iter().zip(groups).enumerate() {
+    for (w, (((offset, word), group), &p)) in words.iter().zip(groups).zip(&pieces).enumerate() {
         // Writing order inside the word: long strokes left to right, then the small marks.
         let ordered =
             super::trace::order_strokes(group.iter().map(|&k| strokes[k].clone()).collect());
@@ -142,10 +153,19 @@ pub fn align_line(text: &str, strokes: Vec<Vec<Point>>) -> Result<AlignedLine, S
             index: *offset,
             strokes: ws.clone(),
         });
-        align_word(&mut out, w, *offset, word, &ws);
+        // A word of a printed line that is mostly joined was joined on purpose.
+        let n = word.chars().count().saturating_sub(1);
+        let word_printed = 2 * p.saturating_sub(1).min(n) > n;
+        align_word(&mut out, w, *offset, word, &ws, printed && word_printed);
     }
     Ok(out)
 }
+
+/// Share of a line's letter pairs that must stand on separate ink for the line to count as
+/// printed: then ink running from one letter into the next is letters touching, not a join.
+/// Printing writers lift the pen between almost all letters (the kai printers join 2–18% of
+/// their pairs, and a touch looks like a join on paper), cursive ones join almost all.
+pub const PRINTED_SHARE: f64 = 0.4;
 
 /// Where to cut a word into its letters: the cuts (one fewer than letters) that together
 /// best balance thin ink (few points per column bin of `hist`) against staying near the
@@ -224,6 +244,46 @@ fn cut_positions(wc: &[char], hist: &[usize], x0: f64, width: f64, bin: f64) -> 
     cuts
 }
 
+/// Cut the word's strokes (`ws`, the last strokes of `out`, and their deslanted copies)
+/// wherever the letter (`char_at` of the deslanted x) changes along a long stroke, so that
+/// each piece lies over one letter; returns the new stroke numbers and deslanted pieces.
+fn split_touching(
+    out: &mut AlignedLine,
+    ws: &[usize],
+    sheared: Vec<Vec<Point>>,
+    char_at: &dyn Fn(f64) -> usize,
+) -> (Vec<usize>, Vec<Vec<Point>>) {
+    let Some(&first) = ws.first() else {
+        return (Vec::new(), sheared);
+    };
+    let avg_len = sheared
+        .iter()
+        .map(|s| crate::geom::polyline::length(s))
+        .fold(0.0, f64::max);
+    let raw: Vec<Vec<Point>> = out.strokes.drain(first..).collect();
+    let mut new_sheared = Vec::new();
+    for (r, s) in raw.into_iter().zip(sheared) {
+        // Short marks keep their single label whatever they cross.
+        if s.len() < 2 || crate::geom::polyline::length(&s) < 0.1 * avg_len {
+            out.strokes.push(r);
+            new_sheared.push(s);
+            continue;
+        }
+        let mut from = 0;
+        for i in 1..=s.len() {
+            if i == s.len() || char_at(s[i].x) != char_at(s[i - 1].x) {
+                // A piece of one point is kept with its neighbour (no dots from a cut).
+                if i - from >= 2 || i == s.len() {
+                    out.strokes.push(r[from..i].to_vec());
+                    new_sheared.push(s[from..i].to_vec());
+                    from = i;
+                }
+            }
+        }
+    }
+    ((first..out.strokes.len()).collect(), new_sheared)
+}
+
 /// Largest slant the cuts follow, as dx/dy (about 35°).
 const MAX_LEAN: f64 = 0.7;
 
@@ -256,8 +316,17 @@ pub fn lean(strokes: &[&[Point]]) -> f64 {
     0.0
 }
 
-/// Cut one word's strokes into its characters and ligatures.
-fn align_word(out: &mut AlignedLine, w: usize, offset: usize, word: &str, ws: &[usize]) {
+/// Cut one word's strokes into its characters and ligatures; in a `printed` line, a stroke
+/// that runs from one letter into the next is cut there into two pen-downs (touching
+/// letters, not joined ones).
+fn align_word(
+    out: &mut AlignedLine,
+    w: usize,
+    offset: usize,
+    word: &str,
+    ws: &[usize],
+    printed: bool,
+) {
     let wc: Vec<char> = word.chars().collect();
     // Work in deslanted x: x + lean · (y − y_mid), so slanted letters stand upright.
     let k_lean = lean(
@@ -311,6 +380,15 @@ fn align_word(out: &mut AlignedLine, w: usize, offset: usize, word: &str, ws: &[
             .find(|&k| x < bounds[k])
             .map_or(wc.len() - 1, |k| k - 1)
     };
+    let (ws, sheared) = if printed {
+        split_touching(out, ws, sheared, &char_at)
+    } else {
+        (ws.to_vec(), sheared)
+    };
+    if let Some(lw) = out.words.get_mut(w) {
+        lw.strokes = ws.clone();
+    }
+    let ws = ws.as_slice();
     let lig = 0.15 * avg;
     let mut char_ranges: Vec<Vec<Range>> = vec![Vec::new(); wc.len()];
     let mut ligatures: Vec<(usize, Range)> = Vec::new();

@@ -431,6 +431,10 @@ const LOOP_START_MM: f64 = 2.0;
 /// comparison (`examples/bench_scan_style.rs`; 1.5 mm and always retracing were worse).
 const LINE_RETRACE_MM: f64 = 0.0;
 
+/// Longest dead-end branch a word line's walk draws there and back at a junction (mm;
+/// [`TraceOptions::out_and_back`]).
+const OUT_AND_BACK_MM: f64 = 0.0;
+
 /// The outcome of reading one cell.
 enum CellInk {
     Strokes(Vec<Vec<Point>>),
@@ -487,6 +491,11 @@ fn read_cell(
             LOOP_START_MM * res
         } else {
             0.0
+        },
+        out_and_back: if cell.kind == CellKind::Char {
+            0.0
+        } else {
+            OUT_AND_BACK_MM * res
         },
     };
     let strokes: Vec<Vec<Point>> = trace(&skel, &topts)

@@ -55,11 +55,15 @@ pub struct RoundTripOptions {
     pub train: TrainOptions,
     /// Pages rendered and read at the same time.
     pub threads: usize,
+    /// How many times both styles write the held-out words, each time from a new seed
+    /// (shared by both styles); the figures pool all rounds. 1 is issue 3's measure; more
+    /// rounds take the luck of one synthesis seed out of the ratio.
+    pub score_rounds: usize,
 }
 
 impl Default for RoundTripOptions {
     /// A4, scale 2.6, the default (phone-photo-like, 300 dpi, 0.5 mm pen) scan, default
-    /// reading and training, two threads.
+    /// reading and training, two threads, one scoring round.
     fn default() -> Self {
         RoundTripOptions {
             paper: Paper::A4,
@@ -68,6 +72,7 @@ impl Default for RoundTripOptions {
             scan: ScanOptions::default(),
             train: TrainOptions::default(),
             threads: 2,
+            score_rounds: 1,
         }
     }
 }
@@ -88,6 +93,25 @@ struct LineWord<'a> {
     scale: f64,
     /// Width on the sheet, mm.
     width: f64,
+    /// Its letters as labelled in the tablet ink (character, pieces), in text order.
+    letters: Vec<Letter<'a>>,
+    /// For each adjacent pair of `letters`, whether the tablet ink joins them (the first
+    /// letter's body ends on the stroke where the second starts, the trainer's own rule).
+    joined: Vec<bool>,
+}
+
+/// A word as written on the form, with its true letters: what a perfect reader of the word
+/// lines would recover. For measuring the reader (cuts, joins), never for reading.
+#[derive(Clone, Debug)]
+pub struct TrueWord {
+    /// Index of the page it is on.
+    pub page: usize,
+    /// The word.
+    pub text: String,
+    /// Its letters in text order (character, pen-down pieces in sheet mm).
+    pub letters: Vec<(char, Vec<Vec<Point>>)>,
+    /// For each adjacent pair of letters, whether the writer joined them.
+    pub joined: Vec<bool>,
 }
 
 /// A sample sheet filled in with a writer's training ink.
@@ -102,6 +126,8 @@ pub struct FilledForm {
     /// Words left out because no letter of theirs is labelled (the trainer could not use
     /// them from the tablet either).
     pub unlabelled_words: usize,
+    /// Every word written on the form with its true letters and joins, in form order.
+    pub truth: Vec<TrueWord>,
 }
 
 /// The baseline of a tablet word (y down): the median bottom of its letters that rest on
@@ -180,6 +206,7 @@ pub fn fill_form(train_inks: &[Ink], opts: &RoundTripOptions) -> Result<FilledFo
             if b.is_empty() {
                 continue;
             }
+            let (letters, joined) = word_letters(ink, w);
             let above = (baseline - b.min.y).max(1e-9);
             let below = (b.max.y - baseline).max(1e-9);
             let scale = opts
@@ -193,6 +220,8 @@ pub fn fill_form(train_inks: &[Ink], opts: &RoundTripOptions) -> Result<FilledFo
                 baseline,
                 scale,
                 width: b.width() * scale,
+                letters,
+                joined,
             });
         }
     }
@@ -236,7 +265,8 @@ pub fn fill_form(train_inks: &[Ink], opts: &RoundTripOptions) -> Result<FilledFo
     let mut next_box = boxes.iter();
     let mut next_line = lines.iter();
     let mut pages = Vec::with_capacity(sheet.pages.len());
-    for page in &sheet.pages {
+    let mut truth = Vec::new();
+    for (page_index, page) in sheet.pages.iter().enumerate() {
         let mut ink = Ink::new();
         let (w, h) = page.size();
         ink.page = Some(crate::ink::Page {
@@ -265,7 +295,16 @@ pub fn fill_form(train_inks: &[Ink], opts: &RoundTripOptions) -> Result<FilledFo
                 }
                 CellKind::Words | CellKind::Paragraph => {
                     let Some(l) = next_line.next() else { continue };
-                    write_line(&mut ink, cell, l.iter().map(|&i| &words[i]));
+                    for (text, letters, joined) in
+                        write_line(&mut ink, cell, l.iter().map(|&i| &words[i]))
+                    {
+                        truth.push(TrueWord {
+                            page: page_index,
+                            text,
+                            letters,
+                            joined,
+                        });
+                    }
                 }
             }
         }
@@ -276,29 +315,89 @@ pub fn fill_form(train_inks: &[Ink], opts: &RoundTripOptions) -> Result<FilledFo
         pages,
         shrunk_words,
         unlabelled_words,
+        truth,
     })
 }
 
-/// Write words side by side on a line, each standing on the printed baseline.
-fn write_line<'a>(ink: &mut Ink, cell: &Cell, words: impl Iterator<Item = &'a LineWord<'a>>) {
+/// A labelled letter: its character and pen-down pieces.
+type Letter<'a> = (char, Vec<&'a [Point]>);
+
+/// The labelled letters of word `w` of a tablet ink, in text order, and for each adjacent
+/// pair whether it is joined (the trainer's rule: the first letter's last range before the
+/// second letter ends on the stroke where the second letter starts).
+fn word_letters(ink: &Ink, w: usize) -> (Vec<Letter<'_>>, Vec<bool>) {
+    let mut segs: Vec<&Segment> = ink
+        .segments
+        .iter()
+        .filter(|s| s.kind == SegmentKind::Char && s.word == Some(w) && !s.ranges.is_empty())
+        .filter(|s| s.text.chars().count() == 1)
+        .collect();
+    segs.sort_by_key(|s| s.index);
+    let joined = segs
+        .windows(2)
+        .map(|p| {
+            let first = p[1].ranges[0].from.stroke;
+            p[1].index == p[0].index + 1
+                && p[0]
+                    .ranges
+                    .iter()
+                    .map(|r| r.to.stroke)
+                    .filter(|&s| s <= first)
+                    .max()
+                    == Some(first)
+        })
+        .collect();
+    let letters = segs
+        .iter()
+        .filter_map(|s| {
+            let c = s.text.chars().next()?;
+            Some((c, ink.pieces(&s.ranges)))
+        })
+        .collect();
+    (letters, joined)
+}
+
+/// A written word's text, true letters (sheet mm) and joins.
+type WrittenWord = (String, Vec<(char, Vec<Vec<Point>>)>, Vec<bool>);
+
+/// Write words side by side on a line, each standing on the printed baseline; returns each
+/// word's text with its letters as placed.
+fn write_line<'a>(
+    ink: &mut Ink,
+    cell: &Cell,
+    words: impl Iterator<Item = &'a LineWord<'a>>,
+) -> Vec<WrittenWord> {
     let mut x = cell.rect.min.x + LINE_PAD;
+    let mut out = Vec::new();
     for w in words {
         let b = bounds(w.pieces.iter().flat_map(|p| p.iter()));
+        let place = |p: &Point| {
+            Point::new(
+                x + (p.x - b.min.x) * w.scale,
+                cell.baseline + (p.y - w.baseline) * w.scale,
+            )
+        };
         for piece in &w.pieces {
-            ink.strokes.push(Stroke::new(
-                piece
-                    .iter()
-                    .map(|p| {
-                        Point::new(
-                            x + (p.x - b.min.x) * w.scale,
-                            cell.baseline + (p.y - w.baseline) * w.scale,
-                        )
-                    })
-                    .collect(),
-            ));
+            ink.strokes
+                .push(Stroke::new(piece.iter().map(place).collect()));
         }
+        let letters = w
+            .letters
+            .iter()
+            .map(|(c, pieces)| {
+                (
+                    *c,
+                    pieces
+                        .iter()
+                        .map(|p| p.iter().map(place).collect())
+                        .collect(),
+                )
+            })
+            .collect();
+        out.push((w.text.clone(), letters, w.joined.clone()));
         x += w.width + WORD_GAP;
     }
+    out
 }
 
 /// What reading the scanned form gave.
@@ -417,6 +516,8 @@ pub struct Comparison {
     pub scan_style: Style,
     /// The inks read from the scans, one per page.
     pub scanned: Vec<Ink>,
+    /// How the word lines were read against the words as written.
+    pub reading: WordReading,
 }
 
 impl Comparison {
@@ -456,9 +557,17 @@ pub fn compare_writer<R: Rng + ?Sized>(
     train_s += t.elapsed().as_secs_f64();
     let t = Instant::now();
     let held = eval::real_words(&split.held);
-    let seed: u64 = rng.random();
-    let tablet_fig = eval::word_figures(&tablet, &held, &mut ChaCha8Rng::seed_from_u64(seed));
-    let scan_fig = eval::word_figures(&scan_style, &held, &mut ChaCha8Rng::seed_from_u64(seed));
+    let mut tablet_fig = WordFigures::default();
+    let mut scan_fig = WordFigures::default();
+    for _ in 0..opts.score_rounds.max(1) {
+        let seed: u64 = rng.random();
+        for (style, fig) in [(&tablet, &mut tablet_fig), (&scan_style, &mut scan_fig)] {
+            let f = eval::word_figures(style, &held, &mut ChaCha8Rng::seed_from_u64(seed));
+            fig.ours.extend(f.ours);
+            fig.baseline.extend(f.baseline);
+            fig.ours_too_wide += f.ours_too_wide;
+        }
+    }
     let score_s = t.elapsed().as_secs_f64();
     let count = |inks: &[Ink], pred: &dyn Fn(&Segment) -> bool| -> usize {
         inks.iter()
@@ -493,6 +602,81 @@ pub fn compare_writer<R: Rng + ?Sized>(
         timing: [train_s, scanned.render_s, scanned.read_s, score_s],
         tablet_style: tablet,
         scan_style,
+        reading: word_reading(&form.truth, &scanned.inks),
         scanned: scanned.inks,
     })
+}
+
+/// How well the word lines of a scanned form were read, against the words as written
+/// ([`FilledForm::truth`]): letter cuts, joins and pen-downs per letter.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct WordReading {
+    /// Words compared (read with the same letters as written).
+    pub words: usize,
+    /// Letters compared.
+    pub letters: usize,
+    /// Mean overlap (intersection over union) of a read letter's horizontal extent with the
+    /// true letter's.
+    pub cut_overlap: f64,
+    /// Median of read width over true width, per letter.
+    pub width_ratio: f64,
+    /// Adjacent pairs the writer joined.
+    pub true_joins: usize,
+    /// Adjacent pairs the reader labelled joined.
+    pub read_joins: usize,
+    /// Pairs both joined.
+    pub both_joins: usize,
+    /// Mean pen-down pieces per in-word letter, as written and as read.
+    pub pieces: (f64, f64),
+}
+
+/// Compare the words read from a scanned form (`scanned`, one ink per page) with the words
+/// written on it. Words whose letters do not match the written ones are left out.
+pub fn word_reading(truth: &[TrueWord], scanned: &[Ink]) -> WordReading {
+    let mut out = WordReading::default();
+    let (mut overlap, mut ratios) = (0.0, Vec::new());
+    let (mut true_pieces, mut read_pieces) = (0usize, 0usize);
+    let x_extent = |pieces: &[Vec<Point>]| {
+        let b = bounds(pieces.iter().flatten());
+        (b.min.x, b.max.x)
+    };
+    for (page, ink) in scanned.iter().enumerate() {
+        let written: Vec<&TrueWord> = truth.iter().filter(|t| t.page == page).collect();
+        if written.len() != ink.words.len() {
+            continue;
+        }
+        for (w, t) in written.iter().enumerate() {
+            let (letters, joined) = word_letters(ink, w);
+            let same = letters.len() == t.letters.len()
+                && letters.iter().zip(&t.letters).all(|(a, b)| a.0 == b.0);
+            if !same {
+                continue;
+            }
+            out.words += 1;
+            for ((_, read), (_, real)) in letters.iter().zip(&t.letters) {
+                let read: Vec<Vec<Point>> = read.iter().map(|p| p.to_vec()).collect();
+                let (a0, a1) = x_extent(&read);
+                let (b0, b1) = x_extent(real);
+                let inter = (a1.min(b1) - a0.max(b0)).max(0.0);
+                let union = (a1.max(b1) - a0.min(b0)).max(1e-9);
+                overlap += inter / union;
+                if b1 - b0 > 1e-6 {
+                    ratios.push((a1 - a0) / (b1 - b0));
+                }
+                out.letters += 1;
+                true_pieces += real.len();
+                read_pieces += read.len();
+            }
+            for (a, b) in t.joined.iter().zip(&joined) {
+                out.true_joins += usize::from(*a);
+                out.read_joins += usize::from(*b);
+                out.both_joins += usize::from(*a && *b);
+            }
+        }
+    }
+    let n = out.letters.max(1) as f64;
+    out.cut_overlap = overlap / n;
+    out.width_ratio = crate::style::samples::median_of(ratios);
+    out.pieces = (true_pieces as f64 / n, read_pieces as f64 / n);
+    out
 }
