@@ -5,7 +5,10 @@
 //! pen-down runs from a letter into the next the ink around the cut is the ligature.
 
 use crate::geom::Point;
-use crate::ink::{PointRef, Range, SegmentKind};
+use crate::geom::polyline::bounds;
+use crate::ink::{Ink, PointRef, Range, SegmentKind};
+use crate::style::samples::median_of;
+use std::collections::BTreeMap;
 
 /// A labelled piece of a line, before it is put into an `Ink`.
 #[derive(Clone, Debug, PartialEq)]
@@ -44,6 +47,68 @@ pub struct AlignedLine {
     pub segments: Vec<LineSegment>,
 }
 
+/// How wide the writer makes each character, relative to their x-height, as measured in
+/// the isolated boxes of their sheets: the letter cuts of a word are placed in proportion
+/// to these widths (the writer's own, not typical ones: a narrow hand's `m` is not a wide
+/// hand's). Characters not measured fall back to [`char_weight`] times the writer's `n`.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct LetterWidths {
+    /// Median width over x-height per character.
+    pub widths: BTreeMap<char, f64>,
+}
+
+/// Lower-case letters whose height is the x-height (the box x-height is their median).
+const X_HEIGHT_LETTERS: &str = "acemnorsuvwxz";
+
+impl LetterWidths {
+    /// Measure the isolated characters (`Char` segments outside words) of `inks`: each
+    /// character's median bounding-box width over the median height of the x-height
+    /// letters. Empty when there are no x-height letters to scale by.
+    pub fn measure(inks: &[Ink]) -> LetterWidths {
+        let mut by_char: BTreeMap<char, Vec<f64>> = BTreeMap::new();
+        let mut heights = Vec::new();
+        for ink in inks {
+            for seg in &ink.segments {
+                let mut chars = seg.text.chars();
+                let (Some(c), None) = (chars.next(), chars.next()) else {
+                    continue;
+                };
+                if seg.kind != SegmentKind::Char || seg.word.is_some() {
+                    continue;
+                }
+                let b = bounds(ink.pieces(&seg.ranges).into_iter().flatten());
+                if b.is_empty() {
+                    continue;
+                }
+                by_char.entry(c).or_default().push(b.width());
+                if X_HEIGHT_LETTERS.contains(c) {
+                    heights.push(b.height());
+                }
+            }
+        }
+        let xh = median_of(heights);
+        if xh <= 0.0 {
+            return LetterWidths::default();
+        }
+        LetterWidths {
+            widths: by_char
+                .into_iter()
+                .map(|(c, v)| (c, median_of(v) / xh))
+                .filter(|(_, w)| *w > 0.0)
+                .collect(),
+        }
+    }
+
+    /// The weight of `c` for placing cuts: its measured width, else [`char_weight`] scaled
+    /// by the measured `n` (or used as is when nothing was measured).
+    pub fn weight(&self, c: char) -> f64 {
+        if let Some(&w) = self.widths.get(&c) {
+            return w;
+        }
+        char_weight(c) * self.widths.get(&'n').copied().unwrap_or(1.0)
+    }
+}
+
 /// Typical advance of a character relative to an `n` (for placing the first cuts).
 pub fn char_weight(c: char) -> f64 {
     match c {
@@ -63,9 +128,15 @@ fn x_span(s: &[Point]) -> (f64, f64) {
         })
 }
 
-/// Align `text` to the traced strokes of its line (in page mm). Fails with a message when
-/// the ink cannot hold the text (fewer ink clusters than words).
-pub fn align_line(text: &str, strokes: Vec<Vec<Point>>) -> Result<AlignedLine, String> {
+/// Align `text` to the traced strokes of its line (in page mm), cutting words into letters
+/// in proportion to `widths` (the writer's, from their boxes; [`LetterWidths::default`]
+/// for typical widths). Fails with a message when the ink cannot hold the text (fewer ink
+/// clusters than words).
+pub fn align_line(
+    text: &str,
+    strokes: Vec<Vec<Point>>,
+    widths: &LetterWidths,
+) -> Result<AlignedLine, String> {
     let chars: Vec<char> = text.chars().collect();
     // Words with their character offsets.
     let mut words: Vec<(usize, String)> = Vec::new();
@@ -156,7 +227,7 @@ pub fn align_line(text: &str, strokes: Vec<Vec<Point>>) -> Result<AlignedLine, S
         // A word of a printed line that is mostly joined was joined on purpose.
         let n = word.chars().count().saturating_sub(1);
         let word_printed = 2 * p.saturating_sub(1).min(n) > n;
-        align_word(&mut out, w, *offset, word, &ws, printed && word_printed);
+        align_word(&mut out, w, *offset, word, &ws, printed && word_printed, widths);
     }
     Ok(out)
 }
@@ -169,15 +240,15 @@ pub const PRINTED_SHARE: f64 = 0.4;
 
 /// Where to cut a word into its letters: the cuts (one fewer than letters) that together
 /// best balance thin ink (few points per column bin of `hist`) against staying near the
-/// positions proportional to typical letter widths, with every letter at least a quarter
-/// of its typical width; found by dynamic programming over the bins.
-fn cut_positions(wc: &[char], hist: &[usize], x0: f64, width: f64, bin: f64) -> Vec<f64> {
+/// positions proportional to the letters' expected widths `wc`, with every letter at least
+/// a quarter of its expected width; found by dynamic programming over the bins.
+fn cut_positions(wc: &[f64], hist: &[usize], x0: f64, width: f64, bin: f64) -> Vec<f64> {
     let n = wc.len();
     let nb = hist.len();
     if n < 2 {
         return Vec::new();
     }
-    let total: f64 = wc.iter().map(|&c| char_weight(c)).sum();
+    let total: f64 = wc.iter().sum::<f64>().max(1e-9);
     let unit = width / total; // mm per unit of letter weight
     let x_of = |b: usize| x0 + (b as f64 + 0.5) * bin;
     // Smoothed, normalized ink density.
@@ -192,14 +263,14 @@ fn cut_positions(wc: &[char], hist: &[usize], x0: f64, width: f64, bin: f64) -> 
     let mut guesses = Vec::with_capacity(n - 1);
     let mut acc = 0.0;
     for &c in &wc[..n - 1] {
-        acc += char_weight(c);
+        acc += c;
         guesses.push(x0 + acc * unit);
     }
     let cost = |k: usize, b: usize| {
-        let dev = (x_of(b) - guesses[k]) / (unit * char_weight(wc[k]).max(char_weight(wc[k + 1])));
+        let dev = (x_of(b) - guesses[k]) / (unit * wc[k].max(wc[k + 1]));
         dens[b] / peak + dev * dev
     };
-    let min_bins = |k: usize| ((0.25 * char_weight(wc[k]) * unit / bin).ceil() as usize).max(1);
+    let min_bins = |k: usize| ((0.25 * wc[k] * unit / bin).ceil() as usize).max(1);
     const INF: f64 = f64::INFINITY;
     // best[k][b]: cheapest placement of cuts 0..=k with cut k in bin b.
     let mut best = vec![vec![INF; nb]; n - 1];
@@ -326,6 +397,7 @@ fn align_word(
     word: &str,
     ws: &[usize],
     printed: bool,
+    widths: &LetterWidths,
 ) {
     let wc: Vec<char> = word.chars().collect();
     // Work in deslanted x: x + lean · (y − y_mid), so slanted letters stand upright.
@@ -373,7 +445,8 @@ fn align_word(
         }
     }
     let mut bounds = vec![x0 - 1.0];
-    bounds.extend(cut_positions(&wc, &hist, x0, width, bin));
+    let weights: Vec<f64> = wc.iter().map(|&c| widths.weight(c)).collect();
+    bounds.extend(cut_positions(&weights, &hist, x0, width, bin));
     bounds.push(x1 + 1.0);
     let char_at = |x: f64| {
         (1..bounds.len())
@@ -494,7 +567,7 @@ mod tests {
     fn two_words_joined_letters_get_a_ligature() {
         // "ab": one stroke 0..10 mm; "c": a separate stroke at 20..25 mm.
         let strokes = vec![line(20.0, 25.0, 5.0), line(0.0, 10.0, 5.0)];
-        let a = align_line("ab c", strokes).unwrap();
+        let a = align_line("ab c", strokes, &LetterWidths::default()).unwrap();
         assert_eq!(a.words.len(), 2);
         assert_eq!(a.words[0].text, "ab");
         let kinds: Vec<(SegmentKind, &str)> = a
@@ -513,6 +586,6 @@ mod tests {
         );
         // The word's stroke comes first after reordering.
         assert!(a.strokes[0][0].x < 1.0);
-        assert!(align_line("a b c d e", a.strokes.clone()).is_err());
+        assert!(align_line("a b c d e", a.strokes.clone(), &LetterWidths::default()).is_err());
     }
 }

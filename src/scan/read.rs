@@ -10,6 +10,7 @@ use super::layout::{
     id_cell_centre, mark_centres,
 };
 use super::raster::{Gray, Integral, Mask};
+use super::align::LetterWidths;
 use super::trace::{TraceOptions, trace};
 use crate::geom::Point;
 use crate::ink::{Ink, Page, PointRef, Range, Segment, SegmentKind, Span, Stroke};
@@ -47,6 +48,10 @@ pub struct ScanOptions {
     /// their id names (a form with the writer's own texts, see
     /// [`SheetLayout::custom`]). Its paper must be the one the id says.
     pub form: Option<SheetLayout>,
+    /// The writer's letter widths for cutting words into letters; `None`: measured from
+    /// the boxes of the page being read (typical widths when it has none).
+    /// [`read_scans`] measures them from the boxes of all pages it is given.
+    pub letter_widths: Option<LetterWidths>,
 }
 
 impl Default for ScanOptions {
@@ -65,6 +70,7 @@ impl Default for ScanOptions {
             writer: None,
             debug: None,
             form: None,
+            letter_widths: None,
         }
     }
 }
@@ -112,8 +118,12 @@ pub fn is_image(path: &Path) -> bool {
 
 /// Read every scanned page (PNG or JPEG files), one `Ink` per image. With `opts.debug`,
 /// each image's stage images go to a folder named after the image.
+///
+/// Word lines are cut into letters by the writer's letter widths measured in the boxes of
+/// all the pages (unless `opts.letter_widths` gives them): pages with word lines are read
+/// a second time once every box has been read.
 pub fn read_scans(paths: &[PathBuf], opts: &ScanOptions) -> Result<ScanReport> {
-    let mut report = ScanReport::default();
+    let mut pages = Vec::with_capacity(paths.len());
     for p in paths {
         let img = Gray::read(p)?;
         let stem = p.file_stem().and_then(|s| s.to_str()).unwrap_or("page");
@@ -122,6 +132,24 @@ pub fn read_scans(paths: &[PathBuf], opts: &ScanOptions) -> Result<ScanReport> {
             ..opts.clone()
         };
         let (ink, warnings) = read_page(&img, p, &opts)?;
+        pages.push((img, opts, ink, warnings));
+    }
+    if opts.letter_widths.is_none() {
+        let inks: Vec<Ink> = pages.iter().map(|p| p.2.clone()).collect();
+        let widths = LetterWidths::measure(&inks);
+        for ((img, o, ink, warnings), p) in pages.iter_mut().zip(paths) {
+            if ink.words.is_empty() {
+                continue;
+            }
+            let o = ScanOptions {
+                letter_widths: Some(widths.clone()),
+                ..o.clone()
+            };
+            (*ink, *warnings) = read_page(img, p, &o)?;
+        }
+    }
+    let mut report = ScanReport::default();
+    for (_, _, ink, warnings) in pages {
         report.inks.push(ink);
         report.warnings.extend(warnings);
     }
@@ -618,6 +646,8 @@ pub fn read_located(
     let mut text = String::new();
     let mut warnings = Vec::new();
     let mut count: std::collections::HashMap<String, usize> = Default::default();
+    // The boxes come before the lines on a page: measured once, at the first line.
+    let mut page_widths: Option<LetterWidths> = None;
     for (ci, cell) in page.cells.iter().enumerate() {
         let index = text.chars().count();
         text.push_str(&cell.text);
@@ -660,7 +690,13 @@ pub fn read_located(
                 });
             }
             CellKind::Words | CellKind::Paragraph => {
-                let a = match super::align::align_line(&cell.text, strokes) {
+                let widths = match &opts.letter_widths {
+                    Some(w) => w,
+                    None => page_widths.get_or_insert_with(|| {
+                        LetterWidths::measure(std::slice::from_ref(&ink))
+                    }),
+                };
+                let a = match super::align::align_line(&cell.text, strokes, widths) {
                     Ok(a) => a,
                     Err(why) => {
                         warnings.push(format!(

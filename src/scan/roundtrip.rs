@@ -13,6 +13,8 @@
 //! write the held-out words' texts, scored by [`eval::word_figures`] against the real words.
 
 use super::layout::{CUT_MARGIN, Cell, CellKind, Paper, SheetLayout};
+use super::align::LetterWidths;
+use super::raster::Gray;
 use super::read::{ScanOptions, read_page};
 use super::simulate::{ScanSim, place_in_box, scan_page};
 use crate::eval::{self, WordFigures};
@@ -429,32 +431,78 @@ pub fn scan_form<R: Rng + ?Sized>(
         writer: writer.map(str::to_string),
         ..opts.scan.clone()
     };
-    let jobs: Vec<usize> = (0..form.pages.len()).collect();
     let threads = opts.threads.max(1);
-    let chunk = jobs.len().div_ceil(threads).max(1);
-    type PageOut = Result<(usize, Ink, Vec<String>, f64, f64)>;
-    let results: Vec<PageOut> = std::thread::scope(|s| {
+    // Pass 1: render and read every page; pass 2: read the pages with word lines again,
+    // cut by the letter widths of all the boxes (as `read_scans` does).
+    type PageOut = Result<(usize, Gray, Ink, Vec<String>, f64, f64)>;
+    let name = |i: usize| PathBuf::from(format!("form-page{}.png", form.sheet.pages[i].number));
+    let first: Vec<PageOut> = in_threads(form.pages.len(), threads, &|i| {
+        let page = &form.sheet.pages[i];
+        let mut prng = ChaCha8Rng::seed_from_u64(seeds[i]);
+        let t = Instant::now();
+        let img = scan_page(page, Some(&form.pages[i]), &opts.sim, &mut prng)?;
+        let render = t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        let (ink, warnings) = read_page(&img, &name(i), &scan)?;
+        Ok((i, img, ink, warnings, render, t.elapsed().as_secs_f64()))
+    });
+    let mut pages = Vec::with_capacity(first.len());
+    for r in first {
+        pages.push(r?);
+    }
+    pages.sort_by_key(|p| p.0);
+    if scan.letter_widths.is_none() {
+        let inks: Vec<Ink> = pages.iter().map(|p| p.2.clone()).collect();
+        let again = ScanOptions {
+            letter_widths: Some(LetterWidths::measure(&inks)),
+            ..scan.clone()
+        };
+        let with_words: Vec<usize> = (0..pages.len())
+            .filter(|&i| !pages[i].2.words.is_empty())
+            .collect();
+        let pages_ref = &pages;
+        let second: Vec<Result<(usize, Ink, Vec<String>, f64)>> =
+            in_threads(with_words.len(), threads, &|j| {
+                let i = with_words[j];
+                let t = Instant::now();
+                let (ink, warnings) = read_page(&pages_ref[i].1, &name(i), &again)?;
+                Ok((i, ink, warnings, t.elapsed().as_secs_f64()))
+            });
+        for r in second {
+            let (i, ink, warnings, read) = r?;
+            pages[i].2 = ink;
+            pages[i].3 = warnings;
+            pages[i].5 += read;
+        }
+    }
+    let mut out = ScannedForm {
+        inks: Vec::new(),
+        warnings: Vec::new(),
+        render_s: 0.0,
+        read_s: 0.0,
+    };
+    for (_, _, ink, warnings, render, read) in pages {
+        out.inks.push(ink);
+        out.warnings.extend(warnings);
+        out.render_s += render;
+        out.read_s += read;
+    }
+    Ok(out)
+}
+
+/// Run `job(0..n)` on up to `threads` threads (contiguous chunks), results in order of
+/// their index; a panicking thread gives an error for its chunk.
+fn in_threads<T: Send>(
+    n: usize,
+    threads: usize,
+    job: &(dyn Fn(usize) -> Result<T> + Sync),
+) -> Vec<Result<T>> {
+    let chunk = n.div_ceil(threads.max(1)).max(1);
+    let jobs: Vec<usize> = (0..n).collect();
+    std::thread::scope(|s| {
         let handles: Vec<_> = jobs
             .chunks(chunk)
-            .map(|part| {
-                let scan = &scan;
-                let seeds = &seeds;
-                s.spawn(move || {
-                    part.iter()
-                        .map(|&i| {
-                            let page = &form.sheet.pages[i];
-                            let mut prng = ChaCha8Rng::seed_from_u64(seeds[i]);
-                            let t = Instant::now();
-                            let img = scan_page(page, Some(&form.pages[i]), &opts.sim, &mut prng)?;
-                            let render = t.elapsed().as_secs_f64();
-                            let t = Instant::now();
-                            let name = PathBuf::from(format!("form-page{}.png", page.number));
-                            let (ink, warnings) = read_page(&img, &name, scan)?;
-                            Ok((i, ink, warnings, render, t.elapsed().as_secs_f64()))
-                        })
-                        .collect::<Vec<PageOut>>()
-                })
-            })
+            .map(|part| s.spawn(move || part.iter().map(|&i| job(i)).collect::<Vec<_>>()))
             .collect();
         handles
             .into_iter()
@@ -464,25 +512,7 @@ pub fn scan_form<R: Rng + ?Sized>(
                 })
             })
             .collect()
-    });
-    let mut pages = Vec::with_capacity(results.len());
-    for r in results {
-        pages.push(r?);
-    }
-    pages.sort_by_key(|p| p.0);
-    let mut out = ScannedForm {
-        inks: Vec::new(),
-        warnings: Vec::new(),
-        render_s: 0.0,
-        read_s: 0.0,
-    };
-    for (_, ink, warnings, render, read) in pages {
-        out.inks.push(ink);
-        out.warnings.extend(warnings);
-        out.render_s += render;
-        out.read_s += read;
-    }
-    Ok(out)
+    })
 }
 
 /// The figures of one writer: both styles scored on the same held-out words.
