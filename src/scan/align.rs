@@ -227,7 +227,15 @@ pub fn align_line(
         // A word of a printed line that is mostly joined was joined on purpose.
         let n = word.chars().count().saturating_sub(1);
         let word_printed = 2 * p.saturating_sub(1).min(n) > n;
-        align_word(&mut out, w, *offset, word, &ws, printed && word_printed, widths);
+        align_word(
+            &mut out,
+            w,
+            *offset,
+            word,
+            &ws,
+            printed && word_printed,
+            widths,
+        );
     }
     Ok(out)
 }
@@ -239,9 +247,11 @@ pub fn align_line(
 pub const PRINTED_SHARE: f64 = 0.4;
 
 /// Where to cut a word into its letters: the cuts (one fewer than letters) that together
-/// best balance thin ink (few points per column bin of `hist`) against staying near the
-/// positions proportional to the letters' expected widths `wc`, with every letter at least
-/// a quarter of its expected width; found by dynamic programming over the bins.
+/// best balance thin ink (few points per column bin of `hist`) against each letter's width
+/// deviating from its expected width (`wc`, in proportion, scaled to the word's width),
+/// with every letter at least a quarter of its expected width; found by dynamic
+/// programming over pairs of bins (each letter scored by its own two cuts, so that one
+/// wide letter does not push every later cut off its expected place).
 fn cut_positions(wc: &[f64], hist: &[usize], x0: f64, width: f64, bin: f64) -> Vec<f64> {
     let n = wc.len();
     let nb = hist.len();
@@ -260,50 +270,60 @@ fn cut_positions(wc: &[f64], hist: &[usize], x0: f64, width: f64, bin: f64) -> V
         })
         .collect();
     let peak = dens.iter().cloned().fold(1e-9, f64::max);
-    let mut guesses = Vec::with_capacity(n - 1);
-    let mut acc = 0.0;
-    for &c in &wc[..n - 1] {
-        acc += c;
-        guesses.push(x0 + acc * unit);
-    }
-    let cost = |k: usize, b: usize| {
-        let dev = (x_of(b) - guesses[k]) / (unit * wc[k].max(wc[k + 1]));
-        dens[b] / peak + dev * dev
+    let at = |b: usize| dens[b] / peak;
+    // Deviation of letter k's width (from x = a to x = b) from its expected width.
+    let letter = |k: usize, a: f64, b: f64| {
+        let e = wc[k] * unit;
+        let d = (b - a - e) / e.max(1e-9);
+        if b - a < 0.25 * e {
+            f64::INFINITY
+        } else {
+            d * d
+        }
     };
-    let min_bins = |k: usize| ((0.25 * wc[k] * unit / bin).ceil() as usize).max(1);
     const INF: f64 = f64::INFINITY;
-    // best[k][b]: cheapest placement of cuts 0..=k with cut k in bin b.
+    // best[k][b]: cheapest placement of cuts 0..=k with cut k in bin b (letters 0..=k).
     let mut best = vec![vec![INF; nb]; n - 1];
     let mut from = vec![vec![usize::MAX; nb]; n - 1];
-    for (b, v) in best[0].iter_mut().enumerate().skip(min_bins(0)) {
-        *v = cost(0, b);
+    for b in 0..nb {
+        best[0][b] = at(b) + letter(0, x0, x_of(b));
     }
     for k in 1..n - 1 {
-        let gap = min_bins(k);
-        // Running minimum of best[k-1][..=b - gap].
-        let (mut m, mut arg) = (INF, usize::MAX);
         for b in 0..nb {
-            if b >= gap {
-                let j = b - gap;
-                if best[k - 1][j] < m {
-                    m = best[k - 1][j];
+            let (mut m, mut arg) = (INF, usize::MAX);
+            for j in 0..b {
+                if best[k - 1][j] == INF {
+                    continue;
+                }
+                let c = best[k - 1][j] + letter(k, x_of(j), x_of(b));
+                if c < m {
+                    m = c;
                     arg = j;
                 }
             }
             if m < INF {
-                best[k][b] = m + cost(k, b);
+                best[k][b] = m + at(b);
                 from[k][b] = arg;
             }
         }
     }
-    // The last letter needs room too.
-    let last = min_bins(n - 1);
-    let end = (0..nb.saturating_sub(last).max(1))
-        .min_by(|&a, &b| best[n - 2][a].total_cmp(&best[n - 2][b]))
-        .filter(|&b| best[n - 2][b] < INF);
+    // The last letter runs to the word's end.
+    let end = (0..nb)
+        .filter(|&b| best[n - 2][b] < INF)
+        .map(|b| (b, best[n - 2][b] + letter(n - 1, x_of(b), x0 + width)))
+        .filter(|(_, c)| c.is_finite())
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(b, _)| b);
     let Some(mut b) = end else {
         // Too narrow for the letters: proportional cuts.
-        return guesses;
+        let mut acc = 0.0;
+        return wc[..n - 1]
+            .iter()
+            .map(|w| {
+                acc += w;
+                x0 + acc * unit
+            })
+            .collect();
     };
     let mut cuts = vec![0.0; n - 1];
     for k in (0..n - 1).rev() {

@@ -4,13 +4,13 @@
 //! integral images, so uneven lighting and tinted paper pass and the faint printed guides
 //! drop out), thin the ink, trace pen trajectories and label them with the known text.
 
+use super::align::LetterWidths;
 use super::homography::Homography;
 use super::layout::{
     CUT_MARGIN, Cell, CellKind, ID_BITS, LAYOUT_VERSION, PageLayout, Paper, SheetId, SheetLayout,
     id_cell_centre, mark_centres,
 };
 use super::raster::{Gray, Integral, Mask};
-use super::align::LetterWidths;
 use super::trace::{TraceOptions, trace};
 use crate::geom::Point;
 use crate::ink::{Ink, Page, PointRef, Range, Segment, SegmentKind, Span, Stroke};
@@ -459,10 +459,6 @@ const LOOP_START_MM: f64 = 2.0;
 /// comparison (`examples/bench_scan_style.rs`; 1.5 mm and always retracing were worse).
 const LINE_RETRACE_MM: f64 = 0.0;
 
-/// Longest dead-end branch a word line's walk draws there and back at a junction (mm;
-/// [`TraceOptions::out_and_back`]).
-const OUT_AND_BACK_MM: f64 = 0.0;
-
 /// The outcome of reading one cell.
 enum CellInk {
     Strokes(Vec<Vec<Point>>),
@@ -519,11 +515,6 @@ fn read_cell(
             LOOP_START_MM * res
         } else {
             0.0
-        },
-        out_and_back: if cell.kind == CellKind::Char {
-            0.0
-        } else {
-            OUT_AND_BACK_MM * res
         },
     };
     let strokes: Vec<Vec<Point>> = trace(&skel, &topts)
@@ -692,9 +683,8 @@ pub fn read_located(
             CellKind::Words | CellKind::Paragraph => {
                 let widths = match &opts.letter_widths {
                     Some(w) => w,
-                    None => page_widths.get_or_insert_with(|| {
-                        LetterWidths::measure(std::slice::from_ref(&ink))
-                    }),
+                    None => page_widths
+                        .get_or_insert_with(|| LetterWidths::measure(std::slice::from_ref(&ink))),
                 };
                 let a = match super::align::align_line(&cell.text, strokes, widths) {
                     Ok(a) => a,

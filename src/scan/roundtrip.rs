@@ -12,8 +12,8 @@
 //! trained from the tablet ink and one from the scans, with the same options, and both
 //! write the held-out words' texts, scored by [`eval::word_figures`] against the real words.
 
-use super::layout::{CUT_MARGIN, Cell, CellKind, Paper, SheetLayout};
 use super::align::LetterWidths;
+use super::layout::{CUT_MARGIN, Cell, CellKind, Paper, SheetLayout};
 use super::raster::Gray;
 use super::read::{ScanOptions, read_page};
 use super::simulate::{ScanSim, place_in_box, scan_page};

@@ -30,11 +30,6 @@ pub struct TraceOptions {
     /// short for word lines, where a long retrace would hand its ink to the letters it
     /// passes again and put their ends in the wrong places.
     pub retrace: f64,
-    /// At a junction where the walk could go on, a branch that ends in a free end within
-    /// this many pixels is drawn there and back first (the stem of an i, d or t that a
-    /// writer draws up and down the same line before going on to the next letter), instead
-    /// of being left for a pen-down of its own. 0: off (boxes, which retrace anyway).
-    pub out_and_back: f64,
 }
 
 #[derive(Clone, Debug)]
@@ -430,32 +425,6 @@ pub fn trace(skeleton: &Mask, opts: &TraceOptions) -> Vec<Vec<Point>> {
                     g.edges[k].alive && !visited[k] && (g.edges[k].a == cur || g.edges[k].b == cur)
                 })
                 .collect();
-            // A short dead-end branch, while the walk can still go on elsewhere: there and
-            // back first (the branch straightest ahead first).
-            let dead_end = |k: usize| {
-                let e = &g.edges[k];
-                let to = if e.a == cur { e.b } else { e.a };
-                to != cur && deg[to] == 1 && path_length(&e.pts) <= opts.out_and_back
-            };
-            let leaves: Vec<usize> = open.iter().copied().filter(|&k| dead_end(k)).collect();
-            if !leaves.is_empty() && leaves.len() < open.len() {
-                let score = |k: usize| {
-                    let (p, _) = g.oriented(k, cur);
-                    let d = leaving_direction(&p, opts.direction_reach);
-                    dir.map_or(-d.y, |din| d.dot(din))
-                };
-                if let Some(&k) = leaves
-                    .iter()
-                    .max_by(|&&a, &&b| score(a).total_cmp(&score(b)))
-                {
-                    let (p, _) = g.oriented(k, cur);
-                    visited[k] = true;
-                    dir = Some(-leaving_direction(&p, opts.direction_reach));
-                    stroke.extend(p.iter().skip(1).copied());
-                    stroke.extend(p.iter().rev().skip(1).copied());
-                    continue;
-                }
-            }
             if let Some(&k) = open.iter().max_by(|&&k1, &&k2| {
                 let score = |k: usize| {
                     let (p, _) = g.oriented(k, cur);
@@ -703,7 +672,6 @@ mod tests {
         direction_reach: 6.0,
         loop_start: 0.0,
         retrace: f64::INFINITY,
-        out_and_back: 0.0,
     };
 
     #[test]
