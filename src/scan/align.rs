@@ -285,24 +285,26 @@ fn cut_positions(wc: &[f64], hist: &[usize], x0: f64, width: f64, bin: f64) -> V
     // best[k][b]: cheapest placement of cuts 0..=k with cut k in bin b (letters 0..=k).
     let mut best = vec![vec![INF; nb]; n - 1];
     let mut from = vec![vec![usize::MAX; nb]; n - 1];
-    for b in 0..nb {
-        best[0][b] = at(b) + letter(0, x0, x_of(b));
+    for (b, v) in best[0].iter_mut().enumerate() {
+        *v = at(b) + letter(0, x0, x_of(b));
     }
     for k in 1..n - 1 {
-        for b in 0..nb {
+        let (done, rest) = best.split_at_mut(k);
+        let prev = &done[k - 1];
+        for (b, v) in rest[0].iter_mut().enumerate() {
             let (mut m, mut arg) = (INF, usize::MAX);
-            for j in 0..b {
-                if best[k - 1][j] == INF {
+            for (j, &p) in prev[..b].iter().enumerate() {
+                if p == INF {
                     continue;
                 }
-                let c = best[k - 1][j] + letter(k, x_of(j), x_of(b));
+                let c = p + letter(k, x_of(j), x_of(b));
                 if c < m {
                     m = c;
                     arg = j;
                 }
             }
             if m < INF {
-                best[k][b] = m + at(b);
+                *v = m + at(b);
                 from[k][b] = arg;
             }
         }

@@ -461,13 +461,13 @@ pub fn scan_form<R: Rng + ?Sized>(
             .filter(|&i| !pages[i].2.words.is_empty())
             .collect();
         let pages_ref = &pages;
-        let second: Vec<Result<(usize, Ink, Vec<String>, f64)>> =
-            in_threads(with_words.len(), threads, &|j| {
-                let i = with_words[j];
-                let t = Instant::now();
-                let (ink, warnings) = read_page(&pages_ref[i].1, &name(i), &again)?;
-                Ok((i, ink, warnings, t.elapsed().as_secs_f64()))
-            });
+        type Reread = Result<(usize, Ink, Vec<String>, f64)>;
+        let second: Vec<Reread> = in_threads(with_words.len(), threads, &|j| {
+            let i = with_words[j];
+            let t = Instant::now();
+            let (ink, warnings) = read_page(&pages_ref[i].1, &name(i), &again)?;
+            Ok((i, ink, warnings, t.elapsed().as_secs_f64()))
+        });
         for r in second {
             let (i, ink, warnings, read) = r?;
             pages[i].2 = ink;
