@@ -20,7 +20,9 @@ fn scanned_style_writes_within_a_quarter_of_the_tablet_style() {
     };
     let loaded = read_paths(&[data.join("unipen/data")], &ReadOptions::default()).unwrap();
     let opts = RoundTripOptions::default();
-    for writer in ["ktum", "hykim"] {
+    // The writers who print meet the target (the cursive ones, jhjung, jhkim and scoh, do
+    // not yet, and yslee is at the edge: docs/scanning.md).
+    for writer in ["ktum", "yklyu", "ykryu", "hykim"] {
         let mut rng = ChaCha8Rng::seed_from_u64(2015);
         let c = compare_writer(&loaded.inks, writer, &opts, &mut rng).unwrap();
         println!(
@@ -46,6 +48,13 @@ fn scanned_style_writes_within_a_quarter_of_the_tablet_style() {
         // Both styles wrote (nearly) every held-out word, and were scored on the same ones.
         assert_eq!(c.tablet.ours.len(), c.scan.ours.len(), "{writer}");
         assert!(c.scan.ours.len() * 10 >= c.held_words * 9, "{writer}");
+        // The word lines were read close to how they were written: letters cut near their
+        // true extent, and touching letters not taken for joined ones.
+        let r = &c.reading;
+        println!("{writer}: {r:?}");
+        assert!(r.words * 10 >= c.words.0 * 9, "{writer}: {r:?}");
+        assert!(r.cut_overlap >= 0.75, "{writer}: {r:?}");
+        assert!(r.read_joins <= r.true_joins + 10, "{writer}: {r:?}");
         assert!(c.ratio() <= 1.25, "{writer}: ratio {:.3}", c.ratio());
     }
 }

@@ -610,4 +610,64 @@ mod tests {
         assert!(a.strokes[0][0].x < 1.0);
         assert!(align_line("a b c d e", a.strokes.clone(), &LetterWidths::default()).is_err());
     }
+
+    #[test]
+    fn touching_letters_of_a_printed_word_are_cut_apart() {
+        // "abcd": a and b stand alone, c and d are one stroke; most pairs are separate, so
+        // the word is printed and c-d is a touch: two pen-downs, no ligature.
+        let strokes = vec![
+            line(0.0, 2.0, 5.0),
+            line(4.0, 6.0, 5.0),
+            line(8.0, 14.0, 5.0),
+        ];
+        let a = align_line("abcd", strokes.clone(), &LetterWidths::default()).unwrap();
+        assert!(a.segments.iter().all(|s| s.kind == SegmentKind::Char));
+        let stroke_of = |c: &str| {
+            a.segments
+                .iter()
+                .find(|s| s.text == c)
+                .map(|s| s.ranges[0].from.stroke)
+                .unwrap()
+        };
+        assert_ne!(stroke_of("c"), stroke_of("d"));
+        assert_eq!(a.strokes.len(), 4);
+        assert_eq!(a.words[0].strokes, vec![0, 1, 2, 3]);
+        // Written as one joined run ("abcd" in one stroke), the pairs are joined.
+        let joined =
+            align_line("abcd", vec![line(0.0, 14.0, 5.0)], &LetterWidths::default()).unwrap();
+        let ligatures = joined
+            .segments
+            .iter()
+            .filter(|s| s.kind == SegmentKind::Ligature)
+            .count();
+        assert_eq!(ligatures, 3);
+    }
+
+    #[test]
+    fn letter_widths_are_measured_over_the_box_x_height() {
+        let mut ink = Ink::new();
+        let mut add = |c: &str, w: f64, h: f64| {
+            let k = ink.strokes.len();
+            let pts = vec![Point::new(0.0, 0.0), Point::new(w, h)];
+            ink.strokes.push(crate::ink::Stroke::new(pts));
+            ink.segments.push(crate::ink::Segment {
+                kind: SegmentKind::Char,
+                text: c.into(),
+                index: k,
+                ranges: vec![Range::whole_stroke(k, 2)],
+                word: None,
+            });
+        };
+        add("n", 4.0, 4.0);
+        add("n", 6.0, 4.0);
+        add("m", 9.0, 4.0);
+        add("l", 1.0, 8.0);
+        let w = LetterWidths::measure(&[ink]);
+        assert!((w.weight('n') - 1.25).abs() < 1e-9, "{:?}", w);
+        assert!((w.weight('m') - 2.25).abs() < 1e-9);
+        assert!((w.weight('l') - 0.25).abs() < 1e-9);
+        // Not measured: the typical weight, scaled by the writer's n.
+        assert!((w.weight('t') - 0.65 * 1.25).abs() < 1e-9);
+        assert_eq!(LetterWidths::default().weight('t'), 0.65);
+    }
 }
