@@ -1,8 +1,9 @@
 //! Aligning the known text of a word or paragraph line to its traced ink: words are the
-//! ink clusters between the widest horizontal gaps, characters split each word at the
-//! thinnest ink near positions proportional to typical letter widths (all cuts of a word
-//! chosen together by dynamic programming, each letter given some width), and where one
-//! pen-down runs from a letter into the next the ink around the cut is the ligature.
+//! ink clusters between the widest horizontal gaps, characters split each word at thin ink
+//! where each letter is about as wide as the writer makes it ([`LetterWidths`], from their
+//! boxes; all cuts of a word chosen together by dynamic programming), and where one
+//! pen-down runs from a letter into the next the ink around the cut is the ligature — unless
+//! the line is printed, where that is two letters touching and the stroke is cut in two.
 
 use crate::geom::Point;
 use crate::geom::polyline::bounds;

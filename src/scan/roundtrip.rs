@@ -417,8 +417,10 @@ pub struct ScannedForm {
 
 /// Scan every page of a filled form ([`scan_page`] with `opts.sim`, one seed per page drawn
 /// from `rng`) and read it back with the sheet reader, the form given as
-/// [`ScanOptions::form`] and `writer` as the ink's writer. Pages run on `opts.threads`
-/// threads; the result does not depend on their number.
+/// [`ScanOptions::form`] and `writer` as the ink's writer; as [`super::read_scans`] does,
+/// the pages with word lines are read again with the letter widths of all the boxes
+/// (unless `opts.scan.letter_widths` gives them). Pages run on `opts.threads` threads; the
+/// result does not depend on their number.
 pub fn scan_form<R: Rng + ?Sized>(
     form: &FilledForm,
     writer: Option<&str>,
