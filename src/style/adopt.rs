@@ -208,11 +208,8 @@ impl DrawnGlyphs {
     /// Read a drawn-glyphs file; errors name the file and line.
     pub fn load(path: &Path) -> Result<DrawnGlyphs> {
         let text = crate::error::read_text(path)?;
-        let drawn: DrawnGlyphs = serde_json::from_str(&text).map_err(|e| Error::Parse {
-            file: path.to_path_buf(),
-            line: e.line(),
-            message: e.to_string(),
-        })?;
+        let drawn: DrawnGlyphs =
+            serde_json::from_str(&text).map_err(|e| Error::parse(path, e.line(), e.to_string()))?;
         for (c, insts) in &drawn.glyphs {
             let bad = c.chars().count() != 1
                 || insts.is_empty()
@@ -220,13 +217,13 @@ impl DrawnGlyphs {
                     .iter()
                     .any(|i| i.is_empty() || i.iter().any(|s| s.len() < 2));
             if bad {
-                return Err(Error::Parse {
-                    file: path.to_path_buf(),
-                    line: 0,
-                    message: format!(
+                return Err(Error::parse(
+                    path,
+                    0,
+                    format!(
                         "glyph {c:?}: one character, with instances of strokes of at least 2 points"
                     ),
-                });
+                ));
             }
         }
         Ok(drawn)

@@ -1,7 +1,7 @@
 //! Words: sample each character, decide and optimize joins, place the letters, and trace the
 //! pen path (style units: baseline y = 0, x-height 1, y down, the word starting at x = 0).
 
-use super::glyph::{Glyph, Use, sample, sample_variant};
+use super::glyph::{Glyph, MIN_VARIANT_COUNT, Use, sample, sample_variant};
 use super::join::{JoinTarget, main_last_component, optimize};
 use crate::geom::bspline::end_leg;
 use crate::geom::{Point, Rect};
@@ -200,7 +200,7 @@ pub fn compose_with<R: Rng + ?Sized>(
                     model
                         .variants
                         .get(k)
-                        .is_some_and(|v| v.count >= super::glyph::MIN_VARIANT_COUNT)
+                        .is_some_and(|v| v.count >= MIN_VARIANT_COUNT)
                 })
                 .collect();
             if !usable.is_empty() {
@@ -496,7 +496,7 @@ mod tests {
             // one sample again): pairs joined only from such forms are left to chance.
             let modelled = forms
                 .iter()
-                .any(|&k| model.variants[k].count >= super::super::glyph::MIN_VARIANT_COUNT);
+                .any(|&k| model.variants[k].count >= MIN_VARIANT_COUNT);
             if !modelled
                 || forms.len() >= model.variants.len()
                 || !a.is_alphabetic()

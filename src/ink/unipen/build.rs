@@ -9,7 +9,7 @@ use crate::ink::{Hand, Ink, PointRef, Range, Segment, SegmentKind, Span};
 
 /// Letters whose delayed strokes (dots, bars, crosses) are written after the word; a
 /// delayed `\@` stroke overlapping one of them goes to it.
-const DELAYED_LETTERS: &[&str] = &["i", "j", "t", "x", "f"];
+pub(super) const DELAYED_LETTERS: &[&str] = &["i", "j", "t", "x", "f"];
 
 /// The dataset credit the UNIPEN data carries.
 pub(crate) const LICENSE: &str = "CC BY 4.0";

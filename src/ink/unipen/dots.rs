@@ -3,7 +3,7 @@
 //! belongs to the `i` before it, written between the two. Taken literally, the `i` learns a
 //! dotless shape and its neighbour a stray mark, and both models are the worse for it.
 
-use super::build::{Char, merged, per_stroke};
+use super::build::{Char, DELAYED_LETTERS, merged, per_stroke};
 use crate::geom::Rect;
 use crate::geom::polyline::bounds;
 use crate::ink::{Ink, Range};
@@ -26,12 +26,13 @@ fn whole_stroke(ink: &Ink, r: &Range) -> bool {
     r.from.stroke == r.to.stroke && r.from.point == 0 && r.to.point + 1 == len
 }
 
-/// Pieces a letter of text `text` needs of its own: an i or j its dot, a t its bar and
-/// so on; a donor keeps at least these.
+/// Pieces a letter of text `text` needs of its own: the letters with delayed strokes (an i
+/// its dot, a t its bar) two, others one; a donor keeps at least these.
 fn own_pieces(text: &str) -> usize {
-    match text {
-        "i" | "j" | "t" | "f" | "x" => 2,
-        _ => 1,
+    if DELAYED_LETTERS.contains(&text) {
+        2
+    } else {
+        1
     }
 }
 
