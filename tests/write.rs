@@ -180,7 +180,10 @@ fn joins_are_continuous_and_smoother_than_naive_concatenation() {
         "minimum", "letter", "garden", "thank", "lovely", "dear", "morning", "stone", "answer",
         "hello",
     ];
-    let mut turns = [Vec::new(), Vec::new()];
+    // Per method, the turns where the first letter hands over to the joining stroke and
+    // where the joining stroke hands over to the second letter.
+    let mut leaving = [Vec::new(), Vec::new()];
+    let mut entering = [Vec::new(), Vec::new()];
     for (k, optimize) in [true, false].into_iter().enumerate() {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
         for _ in 0..10 {
@@ -206,24 +209,34 @@ fn joins_are_continuous_and_smoother_than_naive_concatenation() {
                         assert!(end.contains(&start), "{w}: pair {p} is not on one stroke");
                     }
                 }
-                turns[k].extend(autopen::eval::junction_turns(&shape));
+                for (a, b) in autopen::eval::junction_turns_split(&shape) {
+                    leaving[k].push(a);
+                    entering[k].push(b);
+                }
             }
         }
     }
-    let q = |v: &mut Vec<f64>, f: f64| {
+    let q = |v: &[f64], f: f64| {
+        let mut v = v.to_vec();
         v.sort_by(f64::total_cmp);
         v[((v.len() - 1) as f64 * f) as usize]
     };
-    let (ours_med, naive_med) = (q(&mut turns[0], 0.5), q(&mut turns[1], 0.5));
-    let (ours_p75, naive_p75) = (q(&mut turns[0], 0.75), q(&mut turns[1], 0.75));
+    let (ours_p90, naive_p90) = (q(&leaving[0], 0.9), q(&leaving[1], 0.9));
+    let (ours_in, naive_in) = (q(&entering[0], 0.5), q(&entering[1], 0.5));
     eprintln!(
-        "junction turn: ours median {ours_med:.1}° p75 {ours_p75:.1}°, naive median {naive_med:.1}° p75 {naive_p75:.1}°"
+        "junction turn leaving the first letter: ours p90 {ours_p90:.1}°, naive {naive_p90:.1}°; \
+         entering the second, median: ours {ours_in:.1}°, naive {naive_in:.1}°"
     );
-    // The bound: three quarters of junctions turn by less than 40° with Eq. 8 and the bent
-    // ligature; naive pasting breaks it.
-    assert!(ours_p75 < 40.0, "ours: {ours_p75}");
-    assert!(naive_p75 > 40.0, "naive: {naive_p75}");
-    assert!(ours_med < 0.5 * naive_med, "{ours_med} vs {naive_med}");
+    // The bound: where the first letter hands over (the slope term of Eq. 8), nine in ten
+    // junctions turn by less than 30°; naive pasting breaks it.
+    assert!(ours_p90 < 30.0, "ours: {ours_p90}");
+    assert!(naive_p90 > 45.0, "naive: {naive_p90}");
+    // Entering the second letter, a writer's join may end in a cusp of their own (up into
+    // the top of an o or a u, then back down), so only the typical junction is bounded.
+    assert!(
+        ours_in < 25.0 && ours_in < 0.5 * naive_in,
+        "{ours_in} vs {naive_in}"
+    );
 }
 
 #[test]

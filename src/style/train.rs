@@ -338,6 +338,7 @@ fn learn_joins(
                 path,
                 variant: v,
                 beta,
+                next_variant: placement[b].map(|(_, vb, _)| vb),
             });
         }
     }

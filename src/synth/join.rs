@@ -8,10 +8,13 @@
 //! `β̄` is the mean of the shape parameters of the writer's instances that were joined to the
 //! next letter (the paper's `Σ_k ‖α − β_k‖²` up to a constant, measured in standard
 //! deviations of each mode), `θ` the direction of the last control-polygon leg, `γ = 0.8`.
-//! The constraint `end of i = start of i+1` is a stiff penalty during the descent and is then
-//! met exactly by bending the end of the last component (its horizontal part is met exactly by
-//! where the next letter is placed). Coordinate descent: one golden-section line search per
-//! mode, a few sweeps, starting from the Eq. 6 sample.
+//! The constraint `end of i = start of i+1` (through the learned joining stroke) is a stiff
+//! penalty during the descent; what the descent leaves of it is then met exactly, mostly by
+//! bending the joining stroke rather than the letter ([`close_join`]): a letter's body keeps
+//! a shape the writer gives it, while the connecting stroke is where a hand adapts to the
+//! next letter (a u that ends on the baseline reaches up to the top of a t). Its horizontal
+//! part is met exactly by where the next letter is placed. Coordinate descent: one golden-section line
+//! search per mode, a few sweeps, starting from the Eq. 6 sample.
 
 use crate::geom::Point;
 use crate::style::model::Variant;
@@ -26,6 +29,15 @@ const SWEEPS: usize = 3;
 const LINE_STEPS: usize = 18;
 /// Search range of a mode, in standard deviations.
 const RANGE_SD: f64 = 3.0;
+
+/// How far a joining stroke bends to meet the next letter, as a share of its length; the
+/// letter takes the rest. A short stroke bent by more turns too sharply where it meets the
+/// letters (the junction turns of `tests/write.rs`), while bending the letter alone distorts
+/// its body: a u whose learned join left from its top, sampled ending on the baseline, was
+/// pulled up by half an x-height. 0.5 measured closest to the writers' held-out words among
+/// 0, 0.5 and unbounded with junction turns still under the test's bound (mean word
+/// chamfer over seeds 1–10, summed over the 10 kai writers: 1.878, 1.866, 1.861).
+pub const LIGATURE_BEND: f64 = 0.5;
 
 /// What the join asks of the first letter.
 #[derive(Clone, Copy, Debug)]
@@ -52,6 +64,57 @@ pub fn angle_diff(a: f64, b: f64) -> f64 {
     } else {
         d
     }
+}
+
+/// Close the vertical distance `residual` left by [`optimize`] between the first letter's end
+/// (its control points `ctrl`, of variant `v`) and the joining stroke `path` that must reach
+/// the next letter: the joining stroke bends by up to [`LIGATURE_BEND`] times its length
+/// ([`bend_to_meet`]), the letter's last component by the rest, its control points moved more
+/// the nearer they are to its end. Returns the joining stroke.
+pub fn close_join(v: &Variant, ctrl: &mut [Point], path: &[Point], residual: f64) -> Vec<Point> {
+    let reach = LIGATURE_BEND * crate::geom::polyline::length(path);
+    let share = residual.clamp(-reach, reach);
+    let rest = residual - share;
+    let range = v.component_range(main_last_component(v));
+    let n = range.len();
+    for (m, i) in range.enumerate() {
+        let w = if n >= 2 {
+            (m as f64 / (n - 1) as f64).powi(2)
+        } else {
+            1.0
+        };
+        if let Some(p) = ctrl.get_mut(i) {
+            p.y += w * rest;
+        }
+    }
+    bend_to_meet(path, share)
+}
+
+/// Bend a joining stroke (points relative to its start) so that it ends `dy` lower (y down),
+/// shifting each point by a smooth step of its share `u` of the arc length, `u²(3 − 2u)`: the
+/// start stays on the first letter, the end moves onto the next one's start, and the
+/// directions at both ends are kept (the step is flat there), so the bend does not add a
+/// corner where the stroke meets either letter. A stroke of fewer than two points becomes the
+/// straight one from its start to the moved end.
+pub fn bend_to_meet(path: &[Point], dy: f64) -> Vec<Point> {
+    if path.len() < 2 {
+        let end = path.last().copied().unwrap_or(Point::ZERO);
+        return vec![Point::ZERO, Point::new(end.x, end.y + dy)];
+    }
+    let cum = crate::geom::polyline::arc_lengths(path);
+    let total = cum[cum.len() - 1];
+    path.iter()
+        .zip(&cum)
+        .enumerate()
+        .map(|(k, (&p, &c))| {
+            let u = if total > 1e-12 {
+                c / total
+            } else {
+                k as f64 / (path.len() - 1) as f64
+            };
+            Point::new(p.x, p.y + u * u * (3.0 - 2.0 * u) * dy)
+        })
+        .collect()
 }
 
 /// The linear dependence of one control point on α: `p(α) = base + Σ α_j g_j`.
@@ -85,8 +148,11 @@ impl Linear {
 pub struct Joined {
     /// New shape parameters.
     pub alpha: Vec<f64>,
-    /// New control points, with the end closed exactly.
+    /// New control points.
     pub ctrl: Vec<Point>,
+    /// What is left of the vertical distance to [`JoinTarget::end_y`] (required minus
+    /// reached): the joining stroke bends by it ([`bend_to_meet`]).
+    pub residual: f64,
     /// Energy before and after (for diagnostics and tests).
     pub energy: (f64, f64),
 }
@@ -178,21 +244,37 @@ pub fn optimize(v: &Variant, alpha0: &[f64], betas: &[&[f64]], target: JoinTarge
         }
     }
     let e_end = energy(&alpha);
-    let mut ctrl = v.control_points(&alpha);
-    // Close the remaining vertical gap exactly, bending the component towards its end.
+    let ctrl = v.control_points(&alpha);
     let residual = target.end_y - ctrl[last].y;
-    let n = range.len();
-    if n >= 2 {
-        for (m, i) in range.clone().enumerate() {
-            let w = (m as f64 / (n - 1) as f64).powi(2);
-            ctrl[i].y += w * residual;
-        }
-    } else {
-        ctrl[last].y += residual;
-    }
     Joined {
         alpha,
         ctrl,
+        residual,
         energy: (e_start, e_end),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_bent_joining_stroke_keeps_its_start_and_meets_the_new_end() {
+        let path = vec![
+            Point::ZERO,
+            Point::new(0.2, -0.1),
+            Point::new(0.4, -0.1),
+            Point::new(0.6, -0.3),
+        ];
+        let bent = bend_to_meet(&path, -0.5);
+        assert_eq!(bent[0], Point::ZERO);
+        assert!((bent[3].y - -0.8).abs() < 1e-12);
+        assert!(bent.iter().zip(&path).all(|(a, b)| a.x == b.x));
+        // Monotone share: the middle points move by less than the end.
+        assert!(bent[1].y > bent[2].y && bent[2].y > bent[3].y);
+        assert_eq!(
+            bend_to_meet(&[], 0.3),
+            vec![Point::ZERO, Point::new(0.0, 0.3)]
+        );
     }
 }

@@ -2,7 +2,7 @@
 //! pen path (style units: baseline y = 0, x-height 1, y down, the word starting at x = 0).
 
 use super::glyph::{Glyph, MIN_VARIANT_COUNT, Use, sample, sample_variant};
-use super::join::{JoinTarget, main_last_component, optimize};
+use super::join::{JoinTarget, close_join, main_last_component, optimize};
 use crate::geom::bspline::end_leg;
 use crate::geom::{Point, Rect};
 use crate::style::Style;
@@ -163,6 +163,8 @@ pub fn compose_with<R: Rng + ?Sized>(
                 && decide_join(a.style, a.ch, b.ch, mode, rng)
         })
         .collect();
+    // 2b. The forms of joined letters.
+    let chosen = join_forms(letters, &joined, &mut glyphs, rng);
     // 3. Optimize joined letters right to left, so each is fitted to a final successor (Eq. 8);
     //    remember the ligature used.
     let mut ligature: Vec<Vec<Point>> = vec![Vec::new(); n.saturating_sub(1)];
@@ -171,7 +173,7 @@ pub fn compose_with<R: Rng + ?Sized>(
             continue;
         }
         let style = letters[p].style;
-        let (Some((ch, variant)), Some(gn)) = (
+        let (Some((ch, _)), Some(gn)) = (
             glyphs[p].as_ref().map(|g| (g.ch, g.variant)),
             glyphs[p + 1].clone(),
         ) else {
@@ -185,31 +187,6 @@ pub fn compose_with<R: Rng + ?Sized>(
             continue;
         };
         let (samples, own_first) = joins_for(style, ch, gn.ch);
-        // The writer joins with the forms of the letter they join with: when none of the
-        // learned joins was written with the sampled variant, sample the letter again from
-        // the variant of one of them (a t that ends on its bar joins differently from one
-        // that ends on its stem), if that variant was learned from enough samples to vary.
-        if own_first
-            && !samples.iter().any(|s| s.variant == variant)
-            && let Some(model) = style.char_model(ch)
-        {
-            let usable: Vec<usize> = samples
-                .iter()
-                .map(|s| s.variant)
-                .filter(|&k| {
-                    model
-                        .variants
-                        .get(k)
-                        .is_some_and(|v| v.count >= MIN_VARIANT_COUNT)
-                })
-                .collect();
-            if !usable.is_empty() {
-                let k = usable[rng.random_range(0..usable.len())];
-                if let Some(g) = sample_variant(style, ch, k, rng) {
-                    glyphs[p] = Some(g);
-                }
-            }
-        }
         let Some(gi) = &glyphs[p] else {
             continue;
         };
@@ -224,7 +201,8 @@ pub fn compose_with<R: Rng + ?Sized>(
             .filter(|s| own_first && s.variant == gi.variant && s.beta.len() == gi.alpha.len())
             .map(|s| s.beta.as_slice())
             .collect();
-        let path: Vec<Point> = match pick_ligature(&samples, gi, own_first, rng) {
+        let picked = chosen[p].or_else(|| pick_ligature(&samples, gi, own_first, rng));
+        let path: Vec<Point> = match picked {
             Some(s) => s.path.clone(),
             None => vec![Point::ZERO, Point::new(0.05, 0.0)],
         };
@@ -253,8 +231,12 @@ pub fn compose_with<R: Rng + ?Sized>(
                 g.alpha = result.alpha;
                 g.ctrl = result.ctrl;
             }
+            if let Some(g) = glyphs[p].as_mut() {
+                ligature[p] = close_join(vi, &mut g.ctrl, &path, result.residual);
+            }
+        } else {
+            ligature[p] = path;
         }
-        ligature[p] = path;
     }
     // 4. Curves of every glyph.
     let placed: Vec<Option<Placed>> = letters
@@ -450,6 +432,80 @@ fn smooth_ligature(lig: &[Point], arriving: Option<Point>, leaving: Option<Point
 
 /// The learned ligature to draw: one of this variant's (when the joins start from the glyph's
 /// own letter), chosen at random; any when none.
+/// Give the letters of every joined pair forms the writer joined with, left to right, and
+/// return for each pair the learned join it follows (`None`: no learned join of the pair fits,
+/// and the letters keep their sampled forms).
+///
+/// A writer joins with particular forms of both letters: a t that ends on its stem and one
+/// that ends on its bar leave differently, and a t joined from below is started at its foot.
+/// Each pair takes, at random, one of the writer's own joins of that pair whose forms the
+/// letters can take: the first letter's form is fixed when the previous pair already chose
+/// it; otherwise a form can be sampled again when its variant was learned from at least
+/// [`MIN_VARIANT_COUNT`] samples (fewer would write one sample again).
+fn join_forms<'s, R: Rng + ?Sized>(
+    letters: &[Letter<'s>],
+    joined: &[bool],
+    glyphs: &mut [Option<Glyph>],
+    rng: &mut R,
+) -> Vec<Option<&'s JoinSample>> {
+    let mut chosen = vec![None; joined.len()];
+    let mut fixed = false;
+    for p in 0..joined.len() {
+        let was_fixed = std::mem::take(&mut fixed);
+        if !joined[p] {
+            continue;
+        }
+        let style = letters[p].style;
+        let (a, b) = (letters[p].ch, letters[p + 1].ch);
+        let (Some(va), Some(vb)) = (
+            glyphs[p].as_ref().map(|g| g.variant),
+            glyphs[p + 1].as_ref().map(|g| g.variant),
+        ) else {
+            continue;
+        };
+        let (samples, own_first) = joins_for(style, a, b);
+        if !own_first {
+            continue;
+        }
+        let can_take = |ch: char, k: usize| {
+            style
+                .char_model(ch)
+                .and_then(|m| m.variants.get(k))
+                .is_some_and(|v| v.count >= MIN_VARIANT_COUNT)
+        };
+        let first_fits = |s: &JoinSample| s.variant == va || (!was_fixed && can_take(a, s.variant));
+        let second_fits =
+            |s: &JoinSample| s.next_variant.is_some_and(|k| k == vb || can_take(b, k));
+        let mut fits: Vec<&'s JoinSample> = samples
+            .iter()
+            .copied()
+            .filter(|s| first_fits(s) && second_fits(s))
+            .collect();
+        if fits.is_empty() {
+            // No join of the pair fits both: at least the first letter's form.
+            fits = samples.iter().copied().filter(|s| first_fits(s)).collect();
+        }
+        if fits.is_empty() {
+            continue;
+        }
+        let s = fits[rng.random_range(0..fits.len())];
+        if s.variant != va
+            && let Some(g) = sample_variant(style, a, s.variant, rng)
+        {
+            glyphs[p] = Some(g);
+        }
+        if let Some(k) = s.next_variant.filter(|&k| k != vb && can_take(b, k))
+            && let Some(g) = sample_variant(style, b, k, rng)
+        {
+            glyphs[p + 1] = Some(g);
+            fixed = true;
+        }
+        fixed |= s.next_variant == Some(vb);
+        chosen[p] = Some(s);
+    }
+    chosen
+}
+
 fn pick_ligature<'s, R: Rng + ?Sized>(
     samples: &[&'s JoinSample],
     g: &Glyph,
@@ -522,5 +578,64 @@ mod tests {
             checked += 1;
         }
         assert!(checked >= 10, "{checked}");
+    }
+
+    #[test]
+    fn a_joined_pair_takes_forms_the_writer_joined_together() {
+        let style = crate::style::builtin::style().expect("built-in style");
+        let modelled = |ch: char, k: usize| {
+            style
+                .char_model(ch)
+                .and_then(|m| m.variants.get(k))
+                .is_some_and(|v| v.count >= MIN_VARIANT_COUNT)
+        };
+        // Pairs whose every learned join was written in forms the synthesis can sample, and
+        // where sampling alone could pick another form of the second letter.
+        let mut checked = 0;
+        for (key, samples) in &style.joins {
+            let mut it = key.chars();
+            let (Some(a), Some(b)) = (it.next(), it.next()) else {
+                continue;
+            };
+            let together: std::collections::BTreeSet<(usize, usize)> = samples
+                .iter()
+                .filter_map(|s| Some((s.variant, s.next_variant?)))
+                .collect();
+            let all_modelled = samples
+                .iter()
+                .all(|s| modelled(a, s.variant) && s.next_variant.is_some_and(|k| modelled(b, k)));
+            let second_forms = style.char_model(b).map_or(0, |m| {
+                (0..m.variants.len()).filter(|&k| modelled(b, k)).count()
+            });
+            let joined_into: std::collections::BTreeSet<usize> =
+                together.iter().map(|t| t.1).collect();
+            if !all_modelled
+                || together.is_empty()
+                || joined_into.len() >= second_forms
+                || !a.is_alphabetic()
+                || !b.is_alphabetic()
+            {
+                continue;
+            }
+            let letters = [a, b].map(|ch| Letter {
+                ch,
+                style: &style,
+                own: true,
+            });
+            let mut rng = ChaCha8Rng::seed_from_u64(checked as u64);
+            for _ in 0..20 {
+                let shape = compose(&letters, CursiveMode::Always, &mut rng);
+                let forms = (
+                    shape.variants[0].expect("sampled"),
+                    shape.variants[1].expect("sampled"),
+                );
+                assert!(
+                    together.contains(&forms),
+                    "{key}: forms {forms:?}, joined as {together:?}"
+                );
+            }
+            checked += 1;
+        }
+        assert!(checked >= 5, "{checked}");
     }
 }
