@@ -6,8 +6,9 @@
 //! `α̂ = argmin_α  Σ_j (α_j − β̄_j)² / λ_j  +  γ · (θ_end(α) − θ_next)²  +  w · (y_end(α) − y*)²`
 //!
 //! `β̄` is the mean of the shape parameters of the writer's instances that were joined to the
-//! next letter (the paper's `Σ_k ‖α − β_k‖²` up to a constant, measured in standard
-//! deviations of each mode), `θ` the direction of the last control-polygon leg, `γ = 0.8`.
+//! next letter and of the Eq. 6 sample the letter started from, counted as one more instance
+//! (the paper's `Σ_k ‖α − β_k‖²` up to a constant, measured in standard deviations of each
+//! mode; with the one join most pairs have, β alone would copy that instance), `θ` the direction of the last control-polygon leg, `γ = 0.8`.
 //! The constraint `end of i = start of i+1` (through the learned joining stroke) is a stiff
 //! penalty during the descent; what the descent leaves of it is then met exactly, mostly by
 //! bending the joining stroke rather than the letter ([`close_join`]): a letter's body keeps
@@ -158,26 +159,23 @@ pub struct Joined {
 }
 
 /// Optimize the first letter of a joined pair (Eq. 8). `betas` are shape parameters of the
-/// writer's instances of this variant joined to the next letter (may be empty: then the
-/// start sample itself anchors the data term).
+/// writer's instances of this variant joined to the next letter (may be empty); the data term
+/// pulls towards their mean taken together with the start sample `alpha0` (Eq. 6).
 pub fn optimize(v: &Variant, alpha0: &[f64], betas: &[&[f64]], target: JoinTarget) -> Joined {
     let r = v.modes.len();
     let comp = main_last_component(v);
     let range = v.component_range(comp);
     let last = range.end - 1;
-    let anchor: Vec<f64> = if betas.is_empty() {
-        alpha0.to_vec()
-    } else {
-        (0..r)
-            .map(|j| {
-                betas
-                    .iter()
-                    .map(|b| b.get(j).copied().unwrap_or(0.0))
-                    .sum::<f64>()
-                    / betas.len() as f64
-            })
-            .collect()
-    };
+    // The data term's anchor: the mean of the β and of the Eq. 6 sample itself, counted as
+    // one more instance. With the one or two joins a writer has of most pairs, the β alone
+    // would make every joined letter a copy of that instance; the sample keeps it new.
+    let anchor: Vec<f64> = (0..r)
+        .map(|j| {
+            let own = alpha0.get(j).copied().unwrap_or(0.0);
+            let sum: f64 = betas.iter().map(|b| b.get(j).copied().unwrap_or(0.0)).sum();
+            (sum + own) / (betas.len() + 1) as f64
+        })
+        .collect();
     let p_last = Linear::new(v, last);
     // The leg that defines the end direction: the last one, or the one before when the last
     // control points coincide.
