@@ -10,6 +10,7 @@
 use autopen::eval::KAI_WRITERS;
 use autopen::ink::read::{ReadOptions, read_paths};
 use autopen::scan::roundtrip::{RoundTripOptions, compare_writer};
+use autopen::style::model::Origin;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use std::time::Instant;
@@ -113,6 +114,19 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let mut v = t.clone();
             v.chars = sc.chars.clone();
             variants.push(("tab+scanchars", v));
+            // In-word letters written from the isolated (box) variants instead of the ones
+            // cut from the words, where a letter has both.
+            let boxes_only = |st: &autopen::style::Style| {
+                let mut v = st.clone();
+                for m in v.chars.values_mut() {
+                    if m.variants.iter().any(|x| x.origin != Origin::Word) {
+                        m.variants.retain(|x| x.origin != Origin::Word);
+                    }
+                }
+                v
+            };
+            variants.push(("scan boxes-only", boxes_only(sc)));
+            variants.push(("tablet boxes-only", boxes_only(t)));
             let mut line = String::from("    scan style with the tablet's:");
             for (name, st) in &variants {
                 let mut m = 0.0;
