@@ -55,6 +55,8 @@ fn scanned_style_writes_within_a_quarter_of_the_tablet_style() {
         assert!(r.words * 10 >= c.words.0 * 9, "{writer}: {r:?}");
         assert!(r.cut_overlap >= 0.75, "{writer}: {r:?}");
         assert!(r.read_joins <= r.true_joins + 10, "{writer}: {r:?}");
+        // Most letters are started where the writer started them (0.70-0.80 measured).
+        assert!(r.same_start >= 0.6, "{writer}: {r:?}");
         assert!(c.ratio() <= 1.25, "{writer}: ratio {:.3}", c.ratio());
     }
 }

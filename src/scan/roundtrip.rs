@@ -660,6 +660,10 @@ pub struct WordReading {
     pub both_joins: usize,
     /// Mean pen-down pieces per in-word letter, as written and as read.
     pub pieces: (f64, f64),
+    /// Share of the letters read starting at the written letter's start: the read first
+    /// point lies nearer the written first point than the written last point (the writing
+    /// direction, which paper does not keep, guessed right).
+    pub same_start: f64,
 }
 
 /// Compare the words read from a scanned form (`scanned`, one ink per page) with the words
@@ -667,7 +671,7 @@ pub struct WordReading {
 pub fn word_reading(truth: &[TrueWord], scanned: &[Ink]) -> WordReading {
     let mut out = WordReading::default();
     let (mut overlap, mut ratios) = (0.0, Vec::new());
-    let (mut true_pieces, mut read_pieces) = (0usize, 0usize);
+    let (mut true_pieces, mut read_pieces, mut same_start) = (0usize, 0usize, 0usize);
     let x_extent = |pieces: &[Vec<Point>]| {
         let b = bounds(pieces.iter().flatten());
         (b.min.x, b.max.x)
@@ -696,6 +700,13 @@ pub fn word_reading(truth: &[TrueWord], scanned: &[Ink]) -> WordReading {
                     ratios.push((a1 - a0) / (b1 - b0));
                 }
                 out.letters += 1;
+                if let (Some(r0), Some(t0), Some(t1)) = (
+                    read.first().and_then(|p| p.first()),
+                    real.first().and_then(|p| p.first()),
+                    real.last().and_then(|p| p.last()),
+                ) {
+                    same_start += usize::from(r0.dist(*t0) < r0.dist(*t1));
+                }
                 true_pieces += real.len();
                 read_pieces += read.len();
             }
@@ -710,5 +721,6 @@ pub fn word_reading(truth: &[TrueWord], scanned: &[Ink]) -> WordReading {
     out.cut_overlap = overlap / n;
     out.width_ratio = crate::style::samples::median_of(ratios);
     out.pieces = (true_pieces as f64 / n, read_pieces as f64 / n);
+    out.same_start = same_start as f64 / n;
     out
 }
