@@ -109,11 +109,22 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let mut v = sc.clone();
             v.joins = t.joins.clone();
             variants.push(("joins", v));
+            // Join samples name the variants of the letter models they were learned with;
+            // once the models are swapped or pruned those numbers mean other forms, so the
+            // joins keep their trajectories but forget their forms (and their β).
+            let forget_forms = |v: &mut autopen::style::Style| {
+                for s in v.joins.values_mut().flatten() {
+                    s.variant = usize::MAX;
+                    s.next_variant = None;
+                }
+            };
             let mut v = sc.clone();
             v.chars = t.chars.clone();
+            forget_forms(&mut v);
             variants.push(("chars", v));
             let mut v = t.clone();
             v.chars = sc.chars.clone();
+            forget_forms(&mut v);
             variants.push(("tab+scanchars", v));
             // In-word letters written from the isolated (box) variants instead of the ones
             // cut from the words, where a letter has both.
@@ -124,6 +135,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                         m.variants.retain(|x| x.origin != Origin::Word);
                     }
                 }
+                forget_forms(&mut v);
                 v
             };
             variants.push(("scan boxes-only", boxes_only(sc)));

@@ -221,16 +221,6 @@ fn direction(stroke: &[Point], i: usize, arriving: bool) -> Option<Point> {
     (d.norm() > 1e-9).then_some(d)
 }
 
-/// For every joined pair of a word, the largest turn of the pen path (degrees) at the two
-/// junctions: where the first letter hands over to the ligature, and where the ligature (or
-/// the first letter) hands over to the second letter.
-pub fn junction_turns(shape: &WordShape) -> Vec<f64> {
-    junction_turns_split(shape)
-        .into_iter()
-        .map(|(a, b)| a.max(b))
-        .collect()
-}
-
 /// The turns at the two junctions of every joined pair, separately: (leaving the first
 /// letter, entering the second).
 pub fn junction_turns_split(shape: &WordShape) -> Vec<(f64, f64)> {

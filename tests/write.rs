@@ -232,10 +232,16 @@ fn joins_are_continuous_and_smoother_than_naive_concatenation() {
     assert!(ours_p90 < 30.0, "ours: {ours_p90}");
     assert!(naive_p90 > 45.0, "naive: {naive_p90}");
     // Entering the second letter, a writer's join may end in a cusp of their own (up into
-    // the top of an o or a u, then back down), so only the typical junction is bounded.
+    // the top of an o or a u, then back down): the typical junction is bounded tightly, the
+    // upper quartile (where the cusps begin) loosely; naive pasting breaks both.
     assert!(
         ours_in < 25.0 && ours_in < 0.5 * naive_in,
         "{ours_in} vs {naive_in}"
+    );
+    let (ours_in75, naive_in75) = (q(&entering[0], 0.75), q(&entering[1], 0.75));
+    assert!(
+        ours_in75 < 70.0 && naive_in75 > 70.0,
+        "{ours_in75} vs {naive_in75}"
     );
 }
 

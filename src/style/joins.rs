@@ -140,9 +140,9 @@ pub struct JoinSample {
     pub variant: usize,
     /// Its shape parameters in that variant's modes.
     pub beta: Vec<f64>,
-    /// Which variant of the second letter was written (`None` in styles trained before it
-    /// was recorded): the writer joins into particular forms of a letter, e.g. a t started
-    /// at its foot after a join from below.
+    /// Which variant of the second letter was written (`None` when its instance went into no
+    /// model, and in styles trained before it was recorded): the writer joins into
+    /// particular forms of a letter, e.g. a t started at its foot after a join from below.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub next_variant: Option<usize>,
 }

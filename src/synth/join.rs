@@ -6,16 +6,19 @@
 //! `α̂ = argmin_α  Σ_j (α_j − β̄_j)² / λ_j  +  γ · (θ_end(α) − θ_next)²  +  w · (y_end(α) − y*)²`
 //!
 //! `β̄` is the mean of the shape parameters of the writer's instances that were joined to the
-//! next letter and of the Eq. 6 sample the letter started from, counted as one more instance
-//! (the paper's `Σ_k ‖α − β_k‖²` up to a constant, measured in standard deviations of each
-//! mode; with the one join most pairs have, β alone would copy that instance), `θ` the direction of the last control-polygon leg, `γ = 0.8`.
+//! next letter (the paper's `Σ_k ‖α − β_k‖²` up to a constant, measured in standard
+//! deviations of each mode) taken together with the Eq. 6 sample the letter started from,
+//! counted as one more instance (ours: with the one join most pairs have, β alone would make
+//! every joined letter a copy of that instance); `θ` is the direction of the last
+//! control-polygon leg, `γ = 0.8`.
+//!
 //! The constraint `end of i = start of i+1` (through the learned joining stroke) is a stiff
 //! penalty during the descent; what the descent leaves of it is then met exactly, mostly by
 //! bending the joining stroke rather than the letter ([`close_join`]): a letter's body keeps
 //! a shape the writer gives it, while the connecting stroke is where a hand adapts to the
 //! next letter (a u that ends on the baseline reaches up to the top of a t). Its horizontal
-//! part is met exactly by where the next letter is placed. Coordinate descent: one golden-section line
-//! search per mode, a few sweeps, starting from the Eq. 6 sample.
+//! part is met exactly by where the next letter is placed. Coordinate descent: one
+//! golden-section line search per mode, a few sweeps, starting from the Eq. 6 sample.
 
 use crate::geom::Point;
 use crate::style::model::Variant;
@@ -35,9 +38,9 @@ const RANGE_SD: f64 = 3.0;
 /// letter takes the rest. A short stroke bent by more turns too sharply where it meets the
 /// letters (the junction turns of `tests/write.rs`), while bending the letter alone distorts
 /// its body: a u whose learned join left from its top, sampled ending on the baseline, was
-/// pulled up by half an x-height. 0.5 measured closest to the writers' held-out words among
-/// 0, 0.5 and unbounded with junction turns still under the test's bound (mean word
-/// chamfer over seeds 1–10, summed over the 10 kai writers: 1.878, 1.866, 1.861).
+/// pulled up by half an x-height. Mean word chamfer to the writers' held-out words over
+/// seeds 1–10, summed over the 10 kai writers, for 0, 0.5 and unbounded: 1.878, 1.866,
+/// 1.861; unbounded (and 1) broke the junction-turn bound, 0.5 keeps under it.
 pub const LIGATURE_BEND: f64 = 0.5;
 
 /// What the join asks of the first letter.
@@ -152,7 +155,7 @@ pub struct Joined {
     /// New control points.
     pub ctrl: Vec<Point>,
     /// What is left of the vertical distance to [`JoinTarget::end_y`] (required minus
-    /// reached): the joining stroke bends by it ([`bend_to_meet`]).
+    /// reached), for [`close_join`] to close between the joining stroke and the letter.
     pub residual: f64,
     /// Energy before and after (for diagnostics and tests).
     pub energy: (f64, f64),
@@ -268,11 +271,53 @@ mod tests {
         assert_eq!(bent[0], Point::ZERO);
         assert!((bent[3].y - -0.8).abs() < 1e-12);
         assert!(bent.iter().zip(&path).all(|(a, b)| a.x == b.x));
-        // Monotone share: the middle points move by less than the end.
-        assert!(bent[1].y > bent[2].y && bent[2].y > bent[3].y);
+        // A smooth step, flat at both ends: near the start a point moves by less than its
+        // share of the arc length, near the end by more, so neither end's direction turns.
+        let cum = crate::geom::polyline::arc_lengths(&path);
+        let share = |k: usize| cum[k] / cum[3];
+        let moved = |k: usize| (bent[k].y - path[k].y).abs();
+        assert!(
+            moved(1) < share(1) * 0.5,
+            "{} vs {}",
+            moved(1),
+            share(1) * 0.5
+        );
+        assert!(
+            moved(2) > share(2) * 0.5,
+            "{} vs {}",
+            moved(2),
+            share(2) * 0.5
+        );
         assert_eq!(
             bend_to_meet(&[], 0.3),
             vec![Point::ZERO, Point::new(0.0, 0.3)]
         );
+    }
+
+    #[test]
+    fn a_join_is_closed_by_the_stroke_first_and_the_letter_for_the_rest() {
+        let style = crate::style::builtin::style().expect("built-in style");
+        let v = &style.char_model('n').expect("n").variants[0];
+        let ctrl = v.control_points(&vec![0.0; v.modes.len()]);
+        let last = v.component_range(main_last_component(v)).end - 1;
+        let path = vec![Point::ZERO, Point::new(0.2, -0.1), Point::new(0.4, -0.3)];
+        let reach = LIGATURE_BEND * crate::geom::polyline::length(&path);
+        for residual in [0.5 * reach, -0.5 * reach, 3.0 * reach, -3.0 * reach] {
+            let mut bent_ctrl = ctrl.clone();
+            let stroke = close_join(v, &mut bent_ctrl, &path, residual);
+            let stroke_moved = stroke[2].y - path[2].y;
+            let letter_moved = bent_ctrl[last].y - ctrl[last].y;
+            // Together they close the gap exactly, in the right direction.
+            assert!(
+                (stroke_moved + letter_moved - residual).abs() < 1e-12,
+                "{residual}"
+            );
+            assert!(stroke_moved * residual >= 0.0 && letter_moved * residual >= 0.0);
+            if residual.abs() <= reach {
+                assert_eq!(bent_ctrl, ctrl, "within reach the letter keeps its shape");
+            } else {
+                assert!((stroke_moved.abs() - reach).abs() < 1e-12);
+            }
+        }
     }
 }

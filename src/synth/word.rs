@@ -1,5 +1,6 @@
-//! Words: sample each character, decide and optimize joins, place the letters, and trace the
-//! pen path (style units: baseline y = 0, x-height 1, y down, the word starting at x = 0).
+//! Words: sample each character, decide joins and give joined letters the forms the writer
+//! joins with, optimize the joins (Eq. 8), place the letters, and trace the pen path (style
+//! units: baseline y = 0, x-height 1, y down, the word starting at x = 0).
 
 use super::glyph::{Glyph, MIN_VARIANT_COUNT, Use, sample, sample_variant};
 use super::join::{JoinTarget, close_join, main_last_component, optimize};
@@ -136,9 +137,10 @@ pub fn compose<R: Rng + ?Sized>(
     compose_with(letters, mode, true, rng)
 }
 
-/// Trace a word; with `optimize_joins` off, joined letters are pasted as sampled (no Eq. 8,
-/// the learned ligature unbent), the pen simply jumping from one to the next: the naive
-/// concatenation the paper's Fig. 6e shows, kept for comparisons.
+/// Trace a word; with `optimize_joins` off, joined letters are pasted as sampled (in the forms
+/// the writer joins with, but without Eq. 8) and the learned ligature is drawn unbent between
+/// them, whether or not it meets the next letter: the naive concatenation the paper's Fig. 6e
+/// shows, kept for comparisons.
 pub fn compose_with<R: Rng + ?Sized>(
     letters: &[Letter<'_>],
     mode: CursiveMode,
@@ -164,7 +166,7 @@ pub fn compose_with<R: Rng + ?Sized>(
         })
         .collect();
     // 2b. The forms of joined letters.
-    let chosen = join_forms(letters, &joined, &mut glyphs, rng);
+    let join_of_pair = join_forms(letters, &joined, &mut glyphs, rng);
     // 3. Optimize joined letters right to left, so each is fitted to a final successor (Eq. 8);
     //    remember the ligature used.
     let mut ligature: Vec<Vec<Point>> = vec![Vec::new(); n.saturating_sub(1)];
@@ -173,10 +175,7 @@ pub fn compose_with<R: Rng + ?Sized>(
             continue;
         }
         let style = letters[p].style;
-        let (Some((ch, _)), Some(gn)) = (
-            glyphs[p].as_ref().map(|g| (g.ch, g.variant)),
-            glyphs[p + 1].clone(),
-        ) else {
+        let (Some(ch), Some(gn)) = (glyphs[p].as_ref().map(|g| g.ch), glyphs[p + 1].clone()) else {
             joined[p] = false;
             continue;
         };
@@ -201,7 +200,7 @@ pub fn compose_with<R: Rng + ?Sized>(
             .filter(|s| own_first && s.variant == gi.variant && s.beta.len() == gi.alpha.len())
             .map(|s| s.beta.as_slice())
             .collect();
-        let picked = chosen[p].or_else(|| pick_ligature(&samples, gi, own_first, rng));
+        let picked = join_of_pair[p].or_else(|| pick_ligature(&samples, gi, own_first, rng));
         let path: Vec<Point> = match picked {
             Some(s) => s.path.clone(),
             None => vec![Point::ZERO, Point::new(0.05, 0.0)],
@@ -230,8 +229,6 @@ pub fn compose_with<R: Rng + ?Sized>(
             if let Some(g) = glyphs[p].as_mut() {
                 g.alpha = result.alpha;
                 g.ctrl = result.ctrl;
-            }
-            if let Some(g) = glyphs[p].as_mut() {
                 ligature[p] = close_join(vi, &mut g.ctrl, &path, result.residual);
             }
         } else {
@@ -430,28 +427,29 @@ fn smooth_ligature(lig: &[Point], arriving: Option<Point>, leaving: Option<Point
         .collect()
 }
 
-/// The learned ligature to draw: one of this variant's (when the joins start from the glyph's
-/// own letter), chosen at random; any when none.
 /// Give the letters of every joined pair forms the writer joined with, left to right, and
-/// return for each pair the learned join it follows (`None`: no learned join of the pair fits,
-/// and the letters keep their sampled forms).
+/// return for each pair the learned join it follows (`None`: no learned join fits, and the
+/// letters keep their sampled forms).
 ///
 /// A writer joins with particular forms of both letters: a t that ends on its stem and one
 /// that ends on its bar leave differently, and a t joined from below is started at its foot.
-/// Each pair takes, at random, one of the writer's own joins of that pair whose forms the
-/// letters can take: the first letter's form is fixed when the previous pair already chose
-/// it; otherwise a form can be sampled again when its variant was learned from at least
-/// [`MIN_VARIANT_COUNT`] samples (fewer would write one sample again).
+/// Each pair takes, at random, one of the writer's joins from its first letter
+/// ([`joins_for`]) whose forms the letters can take: the first letter's form is fixed when the
+/// previous pair already chose it; otherwise a form can be sampled again when its variant was
+/// learned from at least [`MIN_VARIANT_COUNT`] samples (fewer would write one sample again).
+/// The second letter's form is matched only to the pair's own joins: a join into another
+/// letter of the same start group says nothing about this one's forms.
 fn join_forms<'s, R: Rng + ?Sized>(
     letters: &[Letter<'s>],
     joined: &[bool],
     glyphs: &mut [Option<Glyph>],
     rng: &mut R,
 ) -> Vec<Option<&'s JoinSample>> {
-    let mut chosen = vec![None; joined.len()];
-    let mut fixed = false;
+    let mut join_of_pair = vec![None; joined.len()];
+    // Whether the current pair's first letter had its form set by the previous pair.
+    let mut next_form_fixed = false;
     for p in 0..joined.len() {
-        let was_fixed = std::mem::take(&mut fixed);
+        let form_fixed = std::mem::take(&mut next_form_fixed);
         if !joined[p] {
             continue;
         }
@@ -467,22 +465,27 @@ fn join_forms<'s, R: Rng + ?Sized>(
         if !own_first {
             continue;
         }
-        let can_take = |ch: char, k: usize| {
+        let pair_own = style
+            .joins
+            .get(&pair_key(a, b))
+            .is_some_and(|j| !j.is_empty());
+        let modelled = |ch: char, k: usize| {
             style
                 .char_model(ch)
                 .and_then(|m| m.variants.get(k))
                 .is_some_and(|v| v.count >= MIN_VARIANT_COUNT)
         };
-        let first_fits = |s: &JoinSample| s.variant == va || (!was_fixed && can_take(a, s.variant));
+        let first_fits =
+            |s: &JoinSample| s.variant == va || (!form_fixed && modelled(a, s.variant));
         let second_fits =
-            |s: &JoinSample| s.next_variant.is_some_and(|k| k == vb || can_take(b, k));
+            |s: &JoinSample| pair_own && s.next_variant.is_some_and(|k| k == vb || modelled(b, k));
         let mut fits: Vec<&'s JoinSample> = samples
             .iter()
             .copied()
             .filter(|s| first_fits(s) && second_fits(s))
             .collect();
         if fits.is_empty() {
-            // No join of the pair fits both: at least the first letter's form.
+            // No join fits both letters: at least the first letter's form.
             fits = samples.iter().copied().filter(|s| first_fits(s)).collect();
         }
         if fits.is_empty() {
@@ -494,18 +497,22 @@ fn join_forms<'s, R: Rng + ?Sized>(
         {
             glyphs[p] = Some(g);
         }
-        if let Some(k) = s.next_variant.filter(|&k| k != vb && can_take(b, k))
-            && let Some(g) = sample_variant(style, b, k, rng)
-        {
-            glyphs[p + 1] = Some(g);
-            fixed = true;
+        if pair_own {
+            if let Some(k) = s.next_variant.filter(|&k| k != vb && modelled(b, k))
+                && let Some(g) = sample_variant(style, b, k, rng)
+            {
+                glyphs[p + 1] = Some(g);
+                next_form_fixed = true;
+            }
+            next_form_fixed |= s.next_variant == Some(vb);
         }
-        fixed |= s.next_variant == Some(vb);
-        chosen[p] = Some(s);
+        join_of_pair[p] = Some(s);
     }
-    chosen
+    join_of_pair
 }
 
+/// The learned ligature to draw: one of this variant's (when the joins start from the glyph's
+/// own letter), chosen at random; any when none.
 fn pick_ligature<'s, R: Rng + ?Sized>(
     samples: &[&'s JoinSample],
     g: &Glyph,
@@ -617,21 +624,36 @@ mod tests {
             {
                 continue;
             }
-            let letters = [a, b].map(|ch| Letter {
-                ch,
-                style: &style,
-                own: true,
+            // And inside a longer word: a third letter the writer joins the second to, whose
+            // joins could ask for another form of the second letter, must not undo the pair's
+            // forms.
+            let third = style.joins.keys().find_map(|k| {
+                let mut it = k.chars();
+                (it.next() == Some(b)).then(|| it.next()).flatten()
             });
             let mut rng = ChaCha8Rng::seed_from_u64(checked as u64);
-            for _ in 0..20 {
+            for round in 0..40 {
+                let word: Vec<char> = match third {
+                    Some(c) if round % 2 == 1 => vec![a, b, c],
+                    _ => vec![a, b],
+                };
+                let letters: Vec<Letter> = word
+                    .iter()
+                    .map(|&ch| Letter {
+                        ch,
+                        style: &style,
+                        own: true,
+                    })
+                    .collect();
                 let shape = compose(&letters, CursiveMode::Always, &mut rng);
+                assert!(shape.joined[0]);
                 let forms = (
                     shape.variants[0].expect("sampled"),
                     shape.variants[1].expect("sampled"),
                 );
                 assert!(
                     together.contains(&forms),
-                    "{key}: forms {forms:?}, joined as {together:?}"
+                    "{word:?}: forms {forms:?}, {key} joined as {together:?}"
                 );
             }
             checked += 1;
