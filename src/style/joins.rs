@@ -102,12 +102,14 @@ impl Cursive {
 
     /// Start group of a character, if known.
     pub fn start(&self, c: char) -> Option<u8> {
-        self.start_group.get(&c.to_string()).copied()
+        let mut buf = [0u8; 4];
+        self.start_group.get(&*c.encode_utf8(&mut buf)).copied()
     }
 
     /// Finish group of a character, if known.
     pub fn finish(&self, c: char) -> Option<u8> {
-        self.finish_group.get(&c.to_string()).copied()
+        let mut buf = [0u8; 4];
+        self.finish_group.get(&*c.encode_utf8(&mut buf)).copied()
     }
 
     /// Number of distinct pairs the writer joined at least once.

@@ -166,7 +166,16 @@ pub fn compose_with<R: Rng + ?Sized>(
         })
         .collect();
     // 2b. The forms of joined letters.
-    let join_of_pair = join_forms(letters, &joined, &mut glyphs, rng);
+    let learned: Vec<(Vec<&JoinSample>, bool)> = (0..n.saturating_sub(1))
+        .map(|p| {
+            if joined[p] {
+                joins_for(letters[p].style, letters[p].ch, letters[p + 1].ch)
+            } else {
+                (Vec::new(), false)
+            }
+        })
+        .collect();
+    let join_of_pair = join_forms(letters, &joined, &learned, &mut glyphs, rng);
     // 3. Optimize joined letters right to left, so each is fitted to a final successor (Eq. 8);
     //    remember the ligature used.
     let mut ligature: Vec<Vec<Point>> = vec![Vec::new(); n.saturating_sub(1)];
@@ -175,7 +184,7 @@ pub fn compose_with<R: Rng + ?Sized>(
             continue;
         }
         let style = letters[p].style;
-        let (Some(ch), Some(gn)) = (glyphs[p].as_ref().map(|g| g.ch), glyphs[p + 1].clone()) else {
+        let (true, Some(gn)) = (glyphs[p].is_some(), glyphs[p + 1].clone()) else {
             joined[p] = false;
             continue;
         };
@@ -185,7 +194,7 @@ pub fn compose_with<R: Rng + ?Sized>(
         else {
             continue;
         };
-        let (samples, own_first) = joins_for(style, ch, gn.ch);
+        let (samples, own_first) = (&learned[p].0, learned[p].1);
         let Some(gi) = &glyphs[p] else {
             continue;
         };
@@ -200,7 +209,7 @@ pub fn compose_with<R: Rng + ?Sized>(
             .filter(|s| own_first && s.variant == gi.variant && s.beta.len() == gi.alpha.len())
             .map(|s| s.beta.as_slice())
             .collect();
-        let picked = join_of_pair[p].or_else(|| pick_ligature(&samples, gi, own_first, rng));
+        let picked = join_of_pair[p].or_else(|| pick_ligature(samples, gi, own_first, rng));
         let path: Vec<Point> = match picked {
             Some(s) => s.path.clone(),
             None => vec![Point::ZERO, Point::new(0.05, 0.0)],
@@ -434,7 +443,7 @@ fn smooth_ligature(lig: &[Point], arriving: Option<Point>, leaving: Option<Point
 /// A writer joins with particular forms of both letters: a t that ends on its stem and one
 /// that ends on its bar leave differently, and a t joined from below is started at its foot.
 /// Each pair takes, at random, one of the writer's joins from its first letter
-/// ([`joins_for`]) whose forms the letters can take: the first letter's form is fixed when the
+/// (`learned`, from [`joins_for`]) whose forms the letters can take: the first letter's form is fixed when the
 /// previous pair already chose it; otherwise a form can be sampled again when its variant was
 /// learned from at least [`MIN_VARIANT_COUNT`] samples (fewer would write one sample again).
 /// The second letter's form is matched only to the pair's own joins: a join into another
@@ -442,6 +451,7 @@ fn smooth_ligature(lig: &[Point], arriving: Option<Point>, leaving: Option<Point
 fn join_forms<'s, R: Rng + ?Sized>(
     letters: &[Letter<'s>],
     joined: &[bool],
+    learned: &[(Vec<&'s JoinSample>, bool)],
     glyphs: &mut [Option<Glyph>],
     rng: &mut R,
 ) -> Vec<Option<&'s JoinSample>> {
@@ -461,7 +471,7 @@ fn join_forms<'s, R: Rng + ?Sized>(
         ) else {
             continue;
         };
-        let (samples, own_first) = joins_for(style, a, b);
+        let (samples, own_first) = (&learned[p].0, learned[p].1);
         if !own_first {
             continue;
         }
