@@ -8,6 +8,7 @@ use crate::geom::bspline::end_leg;
 use crate::geom::{Point, Rect};
 use crate::style::Style;
 use crate::style::joins::{JoinSample, pair_key};
+use crate::style::model::Variant;
 use rand::{Rng, RngExt};
 use rand_distr::{Distribution, Normal};
 
@@ -73,14 +74,34 @@ struct Placed {
     padding: f64,
 }
 
+/// Where the learned joins of a pair come from ([`joins_for`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum JoinSource {
+    /// The pair's own joins: their variants are both letters' forms.
+    Pair,
+    /// Joins from the first letter to letters of the second's start group: their first
+    /// variants and β are the first letter's.
+    SameFirst,
+    /// Joins between other letters of the same finish and start groups.
+    Groups,
+}
+
+impl JoinSource {
+    /// Whether the joins start from the first letter itself (so that their variants and β
+    /// are its own).
+    pub fn own_first(self) -> bool {
+        self != JoinSource::Groups
+    }
+}
+
 /// The learned joins to use for `a → b`: the pair's own, else joins from `a` to letters that
-/// start in `b`'s start group, else joins between the same finish and start groups. The flag
-/// says whether the joins start from `a` itself (so that their variants and β are `a`'s).
-pub fn joins_for(style: &Style, a: char, b: char) -> (Vec<&JoinSample>, bool) {
+/// start in `b`'s start group, else joins between the same finish and start groups; with
+/// where they came from.
+pub fn joins_for(style: &Style, a: char, b: char) -> (Vec<&JoinSample>, JoinSource) {
     if let Some(j) = style.joins.get(&pair_key(a, b))
         && !j.is_empty()
     {
-        return (j.iter().collect(), true);
+        return (j.iter().collect(), JoinSource::Pair);
     }
     let c = &style.cursive;
     let sb = c.start(b);
@@ -101,9 +122,9 @@ pub fn joins_for(style: &Style, a: char, b: char) -> (Vec<&JoinSample>, bool) {
         }
     }
     if same_first.is_empty() {
-        (same_groups, false)
+        (same_groups, JoinSource::Groups)
     } else {
-        (same_first, true)
+        (same_first, JoinSource::SameFirst)
     }
 }
 
@@ -166,12 +187,12 @@ pub fn compose_with<R: Rng + ?Sized>(
         })
         .collect();
     // 2b. The forms of joined letters.
-    let learned: Vec<(Vec<&JoinSample>, bool)> = (0..n.saturating_sub(1))
+    let learned: Vec<(Vec<&JoinSample>, JoinSource)> = (0..n.saturating_sub(1))
         .map(|p| {
             if joined[p] {
                 joins_for(letters[p].style, letters[p].ch, letters[p + 1].ch)
             } else {
-                (Vec::new(), false)
+                (Vec::new(), JoinSource::Groups)
             }
         })
         .collect();
@@ -184,26 +205,14 @@ pub fn compose_with<R: Rng + ?Sized>(
             continue;
         }
         let style = letters[p].style;
-        let (true, Some(gn)) = (glyphs[p].is_some(), glyphs[p + 1].clone()) else {
+        let (Some(gi), Some(gn)) = (&glyphs[p], &glyphs[p + 1]) else {
             joined[p] = false;
             continue;
         };
-        let Some(vn) = style
-            .char_model(gn.ch)
-            .and_then(|m| m.variants.get(gn.variant))
-        else {
+        let (Some(vi), Some(vn)) = (variant_of(style, gi), variant_of(style, gn)) else {
             continue;
         };
-        let (samples, own_first) = (&learned[p].0, learned[p].1);
-        let Some(gi) = &glyphs[p] else {
-            continue;
-        };
-        let Some(vi) = style
-            .char_model(gi.ch)
-            .and_then(|m| m.variants.get(gi.variant))
-        else {
-            continue;
-        };
+        let (samples, own_first) = (&learned[p].0, learned[p].1.own_first());
         let betas: Vec<&[f64]> = samples
             .iter()
             .filter(|s| own_first && s.variant == gi.variant && s.beta.len() == gi.alpha.len())
@@ -250,7 +259,7 @@ pub fn compose_with<R: Rng + ?Sized>(
         .zip(&glyphs)
         .map(|(l, g)| {
             let g = g.as_ref()?;
-            let v = l.style.char_model(g.ch)?.variants.get(g.variant)?;
+            let v = variant_of(l.style, g)?;
             let curves: Vec<Vec<Point>> = v
                 .splines(&g.ctrl)
                 .iter()
@@ -436,22 +445,28 @@ fn smooth_ligature(lig: &[Point], arriving: Option<Point>, leaving: Option<Point
         .collect()
 }
 
+/// The model variant a glyph was sampled from.
+fn variant_of<'s>(style: &'s Style, g: &Glyph) -> Option<&'s Variant> {
+    style.char_model(g.ch)?.variants.get(g.variant)
+}
+
 /// Give the letters of every joined pair forms the writer joined with, left to right, and
 /// return for each pair the learned join it follows (`None`: no learned join fits, and the
 /// letters keep their sampled forms).
 ///
 /// A writer joins with particular forms of both letters: a t that ends on its stem and one
 /// that ends on its bar leave differently, and a t joined from below is started at its foot.
-/// Each pair takes, at random, one of the writer's joins from its first letter
-/// (`learned`, from [`joins_for`]) whose forms the letters can take: the first letter's form is fixed when the
-/// previous pair already chose it; otherwise a form can be sampled again when its variant was
-/// learned from at least [`MIN_VARIANT_COUNT`] samples (fewer would write one sample again).
+/// Each pair takes, at random, one of the writer's joins from its first letter (`learned`,
+/// from [`joins_for`]) whose forms the letters can take: the first letter's form is fixed
+/// when the previous pair already chose it; otherwise a form can be sampled again when its
+/// variant was learned from at least [`MIN_VARIANT_COUNT`] samples (fewer would write one
+/// sample again).
 /// The second letter's form is matched only to the pair's own joins: a join into another
 /// letter of the same start group says nothing about this one's forms.
 fn join_forms<'s, R: Rng + ?Sized>(
     letters: &[Letter<'s>],
     joined: &[bool],
-    learned: &[(Vec<&'s JoinSample>, bool)],
+    learned: &[(Vec<&'s JoinSample>, JoinSource)],
     glyphs: &mut [Option<Glyph>],
     rng: &mut R,
 ) -> Vec<Option<&'s JoinSample>> {
@@ -471,14 +486,11 @@ fn join_forms<'s, R: Rng + ?Sized>(
         ) else {
             continue;
         };
-        let (samples, own_first) = (&learned[p].0, learned[p].1);
-        if !own_first {
+        let (samples, source) = (&learned[p].0, learned[p].1);
+        if !source.own_first() {
             continue;
         }
-        let pair_own = style
-            .joins
-            .get(&pair_key(a, b))
-            .is_some_and(|j| !j.is_empty());
+        let pair_own = source == JoinSource::Pair;
         let modelled = |ch: char, k: usize| {
             style
                 .char_model(ch)
