@@ -63,6 +63,14 @@ pub struct Layout {
     /// How the gap depends on the letters on either side of it.
     #[serde(default)]
     pub bearings: Bearings,
+    /// Gap between the boxes of joined neighbours in a word, x-heights (mostly negative: a
+    /// joined letter's box overlaps its neighbour's); no observations when the writer never
+    /// joins, or in styles trained before it was measured.
+    #[serde(default = "no_join_gap")]
+    pub join_gap: Stat,
+    /// How the joined gap depends on the letters on either side of it.
+    #[serde(default)]
+    pub join_bearings: Bearings,
     /// Space between words, x-heights (between the boxes of the last and first letters).
     pub word_space: Stat,
     /// Baseline slope of words, degrees (positive rises to the right).
@@ -140,9 +148,16 @@ impl Bearings {
     }
 }
 
+/// The join gap of a style that has none measured.
+fn no_join_gap() -> Stat {
+    JOIN_GAP_DEFAULT
+}
+
 /// Defaults for what samples of isolated words cannot show.
 const WORD_SPACE_DEFAULT: Stat = Stat::default_value(1.1, 0.2);
 const LETTER_GAP_DEFAULT: Stat = Stat::default_value(0.25, 0.12);
+/// No joined gap measured: joined letters are placed by their joining stroke alone.
+const JOIN_GAP_DEFAULT: Stat = Stat::default_value(0.0, 0.0);
 const SLOPE_DEFAULT: Stat = Stat::default_value(0.0, 1.5);
 const LINE_ANGLE_DEFAULT: Stat = Stat::default_value(0.0, 0.6);
 const LINE_SPACING_DEFAULT: Stat = Stat::default_value(3.4, 0.1);
@@ -165,23 +180,35 @@ pub fn measure(samples: &Samples) -> Layout {
     let ascender = heights(&|c| matches!(c, 'b' | 'd' | 'h' | 'k' | 'l'), true);
     let descender = heights(&|c| vertical(c) == Vertical::Descender, false);
     let capital = heights(&|c| c.is_ascii_uppercase(), true);
-    let pair_gaps: Vec<(char, char, f64)> = samples
-        .words
-        .iter()
-        .flat_map(|w| {
-            w.gaps.iter().enumerate().filter_map(move |(k, g)| {
-                let ch = |i: usize| Some(insts.get((*w.letters.get(i)?)?)?.ch);
-                Some((ch(k)?, ch(k + 1)?, (*g)?))
+    // The gaps between the boxes of neighbours, of unjoined or of joined pairs.
+    let pair_gaps = |joined: bool| -> Vec<(char, char, f64)> {
+        samples
+            .words
+            .iter()
+            .flat_map(|w| {
+                w.gaps.iter().enumerate().filter_map(move |(k, g)| {
+                    if *w.joined.get(k)? != joined {
+                        return None;
+                    }
+                    let ch = |i: usize| Some(insts.get((*w.letters.get(i)?)?)?.ch);
+                    Some((ch(k)?, ch(k + 1)?, (*g)?))
+                })
             })
-        })
-        .collect();
-    let gaps: Vec<f64> = pair_gaps.iter().map(|g| g.2).collect();
-    let letter_gap = Stat::of(&gaps, 5, LETTER_GAP_DEFAULT);
-    let bearings = if letter_gap.n > 0 {
-        Bearings::fit(&pair_gaps, letter_gap.mean)
-    } else {
-        Bearings::default()
+            .collect()
     };
+    let gap_stats = |joined: bool, fallback: Stat| -> (Stat, Bearings) {
+        let pairs = pair_gaps(joined);
+        let gaps: Vec<f64> = pairs.iter().map(|g| g.2).collect();
+        let stat = Stat::of(&gaps, 5, fallback);
+        let bearings = if stat.n > 0 {
+            Bearings::fit(&pairs, stat.mean)
+        } else {
+            Bearings::default()
+        };
+        (stat, bearings)
+    };
+    let (letter_gap, bearings) = gap_stats(false, LETTER_GAP_DEFAULT);
+    let (join_gap, join_bearings) = gap_stats(true, JOIN_GAP_DEFAULT);
     let slopes: Vec<f64> = samples.words.iter().map(|w| w.slope.to_degrees()).collect();
     let xh: Vec<f64> = samples.words.iter().map(|w| w.x_height_mm).collect();
     let xh_mean = xh.iter().sum::<f64>() / xh.len().max(1) as f64;
@@ -199,6 +226,8 @@ pub fn measure(samples: &Samples) -> Layout {
         capital: if capital > 0.0 { capital } else { 1.8 },
         letter_gap,
         bearings,
+        join_gap,
+        join_bearings,
         word_space: WORD_SPACE_DEFAULT,
         word_slope_deg: Stat::of(&slopes, 5, SLOPE_DEFAULT),
         size_variation,

@@ -69,7 +69,8 @@ pub struct WordSample {
     /// For each joined pair, the joining trajectory in style units, relative to the point where
     /// the first letter finishes; its last point is where the second letter starts.
     pub ligatures: Vec<Option<Vec<Point>>>,
-    /// For each unjoined pair, the horizontal gap between the letters' boxes (style units).
+    /// For each pair of letters adjacent in the text, the horizontal gap between their boxes
+    /// (style units; negative where they overlap), joined pairs included.
     pub gaps: Vec<Option<f64>>,
     /// Baseline slope (radians, positive = rising to the right on the page).
     pub slope: f64,
@@ -393,11 +394,10 @@ pub fn extract(inks: &[Ink]) -> Samples {
                 }
                 path.push(b_start - a_finish);
                 ligatures.push(Some(path));
-                gaps.push(None);
             } else {
                 ligatures.push(None);
-                gaps.push(adjacent.then(|| frames[li + 1].1.min.x - frames[li].1.max.x));
             }
+            gaps.push(adjacent.then(|| frames[li + 1].1.min.x - frames[li].1.max.x));
         }
         let width = frames
             .iter()

@@ -91,19 +91,19 @@ pub fn close_join(v: &Variant, ctrl: &mut [Point], path: &[Point], residual: f64
             p.y += w * rest;
         }
     }
-    bend_to_meet(path, share)
+    bend_to_meet(path, Point::new(0.0, share))
 }
 
-/// Bend a joining stroke (points relative to its start) so that it ends `dy` lower (y down),
+/// Bend a joining stroke (points relative to its start) so that its end moves by `d`,
 /// shifting each point by a smooth step of its share `u` of the arc length, `u²(3 − 2u)`: the
 /// start stays on the first letter, the end moves onto the next one's start, and the
 /// directions at both ends are kept (the step is flat there), so the bend does not add a
 /// corner where the stroke meets either letter. A stroke of fewer than two points becomes the
 /// straight one from its start to the moved end.
-pub fn bend_to_meet(path: &[Point], dy: f64) -> Vec<Point> {
+pub fn bend_to_meet(path: &[Point], d: Point) -> Vec<Point> {
     if path.len() < 2 {
         let end = path.last().copied().unwrap_or(Point::ZERO);
-        return vec![Point::ZERO, Point::new(end.x, end.y + dy)];
+        return vec![Point::ZERO, end + d];
     }
     let cum = crate::geom::polyline::arc_lengths(path);
     let total = cum[cum.len() - 1];
@@ -116,7 +116,7 @@ pub fn bend_to_meet(path: &[Point], dy: f64) -> Vec<Point> {
             } else {
                 k as f64 / (path.len() - 1) as f64
             };
-            Point::new(p.x, p.y + u * u * (3.0 - 2.0 * u) * dy)
+            p + d * (u * u * (3.0 - 2.0 * u))
         })
         .collect()
 }
@@ -267,7 +267,7 @@ mod tests {
             Point::new(0.4, -0.1),
             Point::new(0.6, -0.3),
         ];
-        let bent = bend_to_meet(&path, -0.5);
+        let bent = bend_to_meet(&path, Point::new(0.0, -0.5));
         assert_eq!(bent[0], Point::ZERO);
         assert!((bent[3].y - -0.8).abs() < 1e-12);
         assert!(bent.iter().zip(&path).all(|(a, b)| a.x == b.x));
@@ -289,7 +289,7 @@ mod tests {
             share(2) * 0.5
         );
         assert_eq!(
-            bend_to_meet(&[], 0.3),
+            bend_to_meet(&[], Point::new(0.0, 0.3)),
             vec![Point::ZERO, Point::new(0.0, 0.3)]
         );
     }

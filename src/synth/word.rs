@@ -3,7 +3,7 @@
 //! units: baseline y = 0, x-height 1, y down, the word starting at x = 0).
 
 use super::glyph::{Glyph, MIN_VARIANT_COUNT, Use, sample, sample_variant};
-use super::join::{JoinTarget, close_join, main_last_component, optimize};
+use super::join::{JoinTarget, bend_to_meet, close_join, main_last_component, optimize};
 use crate::geom::bspline::end_leg;
 use crate::geom::{Point, Rect};
 use crate::style::Style;
@@ -30,6 +30,19 @@ const CURVE_STEP: f64 = 0.04;
 /// The smallest gap between the boxes of unjoined neighbours, x-heights: boxes may overlap
 /// (a t's bar over its neighbour), letters may not run into each other.
 const MIN_GAP: f64 = -0.15;
+
+/// How far a joining stroke stretches or shrinks horizontally to put the next letter at the
+/// writer's joined gap, as a share of its length. Mean word chamfer to the writers' held-out
+/// words over seeds 1–10, summed over the 10 kai writers, for 0 (placed by the stroke
+/// alone), 0.5, 1 and 3: 1.855, 1.830, 1.827, 1.825; 0.5 bends no more than the vertical
+/// closure does ([`super::join::LIGATURE_BEND`]) and keeps the junction turns' bound.
+const JOIN_STRETCH: f64 = 0.5;
+
+/// Deviation of the gap between unjoined letters, as a share of the writer's measured one
+/// (which includes the segmentation's noise and the word-to-word differences the rest of
+/// the synthesis already varies). Summed chamfer as for [`JOIN_STRETCH`], for 0.5, 0.25 and
+/// 0: 1.830, 1.812, 1.806; without any, the spacing of a pair would repeat exactly.
+const GAP_NOISE: f64 = 0.25;
 
 /// A run of points of one stroke: `(stroke, first, last)`, inclusive.
 pub type Piece = (usize, usize, usize);
@@ -278,9 +291,7 @@ pub fn compose_with<R: Rng + ?Sized>(
         .first()
         .map(|l| l.style.layout.letter_gap)
         .unwrap_or(crate::style::layout::Stat::default_value(0.25, 0.1));
-    // Gaps vary around the writer's mean by half their measured deviation: the measured one
-    // includes the segmentation's own noise.
-    let gap_dist = Normal::new(0.0, (0.5 * gap.sd).max(1e-6)).ok();
+    let gap_dist = Normal::new(0.0, (GAP_NOISE * gap.sd).max(1e-6)).ok();
     let mut offsets = vec![0.0; n];
     let mut prev: Option<usize> = None;
     for i in 0..n {
@@ -292,6 +303,10 @@ pub fn compose_with<R: Rng + ?Sized>(
                 let pp = placed[pi].as_ref().map_or(Rect::EMPTY, |q| {
                     crate::geom::polyline::bounds(q.curves.iter().flatten())
                 });
+                let padding = 0.5 * (placed[pi].as_ref().map_or(0.0, |q| q.padding) + pl.padding);
+                // Where the box gap puts the letter: `g` between the boxes.
+                let by_gap = |g: f64| offsets[pi] + pp.max.x + padding + g - b.min.x;
+                let layout = &letters[pi].style.layout;
                 if pi + 1 == i && joined[pi] {
                     let finish = placed[pi]
                         .as_ref()
@@ -299,18 +314,24 @@ pub fn compose_with<R: Rng + ?Sized>(
                         .unwrap_or_default();
                     let start = pl.curves[0].first().copied().unwrap_or_default();
                     let lig_end = ligature[pi].last().copied().unwrap_or_default();
-                    offsets[pi] + finish.x + lig_end.x - start.x
+                    let by_stroke = offsets[pi] + finish.x + lig_end.x - start.x;
+                    // The joining stroke was learned between other shapes (often of other
+                    // letters): where the writer's joined gap would put the letter instead,
+                    // the stroke stretches or shrinks by up to its bend.
+                    if layout.join_gap.n > 0 && std::ptr::eq(letters[pi].style, letters[i].style) {
+                        let g = layout.join_gap.mean
+                            + layout.join_bearings.between(letters[pi].ch, letters[i].ch);
+                        let reach = JOIN_STRETCH * crate::geom::polyline::length(&ligature[pi]);
+                        let dx = (by_gap(g) - by_stroke).clamp(-reach, reach);
+                        ligature[pi] = bend_to_meet(&ligature[pi], Point::new(dx, 0.0));
+                        by_stroke + dx
+                    } else {
+                        by_stroke
+                    }
                 } else {
-                    let bearing = letters[pi]
-                        .style
-                        .layout
-                        .bearings
-                        .between(letters[pi].ch, letters[i].ch);
+                    let bearing = layout.bearings.between(letters[pi].ch, letters[i].ch);
                     let noise = gap_dist.as_ref().map_or(0.0, |d| d.sample(rng));
-                    let padding =
-                        0.5 * (placed[pi].as_ref().map_or(0.0, |q| q.padding) + pl.padding);
-                    let g = (gap.mean + bearing + noise).max(MIN_GAP);
-                    offsets[pi] + pp.max.x + padding + g - b.min.x
+                    by_gap((gap.mean + bearing + noise).max(MIN_GAP))
                 }
             }
         };
