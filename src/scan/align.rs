@@ -100,13 +100,14 @@ impl LetterWidths {
         }
     }
 
-    /// The weight of `c` for placing cuts: its measured width, else [`char_weight`] scaled
-    /// by the measured `n` (or used as is when nothing was measured).
+    /// The weight of `c` for placing cuts: its measured width, but not less than its
+    /// [`char_weight`] scaled by the measured `n` (or that weight as is when nothing was
+    /// measured). A printed hand's boxed l is a bar a tenth of an x-height wide, while the
+    /// same writer's l inside a cursive word is a loop with its share of the joins: cut at
+    /// the box width, the word left the l a sliver of its ink.
     pub fn weight(&self, c: char) -> f64 {
-        if let Some(&w) = self.widths.get(&c) {
-            return w;
-        }
-        char_weight(c) * self.widths.get(&'n').copied().unwrap_or(1.0)
+        let typical = char_weight(c) * self.widths.get(&'n').copied().unwrap_or(1.0);
+        self.widths.get(&c).map_or(typical, |&w| w.max(typical))
     }
 }
 
@@ -513,12 +514,18 @@ fn align_word(
                 continue;
             }
             let cut = bounds[lb];
+            // The ligature takes the points near the cut, but never more than half of
+            // either letter's run: a narrow letter (a cursive l between its neighbours'
+            // columns) would otherwise be carved down to a single point.
+            let (ra, rb) = (runs[r - 1], runs[r]);
+            let a_min = ra.2 - (ra.2 - ra.1) / 2;
+            let b_max = rb.1 + (rb.2 - rb.1) / 2;
             let mut a = trimmed[r - 1].2;
-            while a > trimmed[r - 1].1 && (s[a].x - cut).abs() < lig {
+            while a > trimmed[r - 1].1.max(a_min) && (s[a].x - cut).abs() < lig {
                 a -= 1;
             }
             let mut b = trimmed[r].1;
-            while b < trimmed[r].2 && (s[b].x - cut).abs() < lig {
+            while b < trimmed[r].2.min(b_max) && (s[b].x - cut).abs() < lig {
                 b += 1;
             }
             if a + 1 < b {
@@ -666,7 +673,10 @@ mod tests {
         let w = LetterWidths::measure(&[ink]);
         assert!((w.weight('n') - 1.25).abs() < 1e-9, "{:?}", w);
         assert!((w.weight('m') - 2.25).abs() < 1e-9);
-        assert!((w.weight('l') - 0.25).abs() < 1e-9);
+        // A boxed l narrower than a typical one (a printed bar) is cut as wide as a typical
+        // l of this writer's n: inside words it is a loop with its share of the joins.
+        assert!((w.widths[&'l'] - 0.25).abs() < 1e-9);
+        assert!((w.weight('l') - 0.45 * 1.25).abs() < 1e-9);
         // Not measured: the typical weight, scaled by the writer's n.
         assert!((w.weight('t') - 0.65 * 1.25).abs() < 1e-9);
         assert_eq!(LetterWidths::default().weight('t'), 0.65);

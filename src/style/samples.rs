@@ -104,6 +104,11 @@ fn single_char(seg: &Segment) -> Option<char> {
     it.next().is_none().then_some(c)
 }
 
+/// The least extent (the larger of width and height, x-heights) of a letter cut from a word:
+/// less is a mis-cut that kept a sliver of the letter's ink (a scanned word cut where the
+/// letter is narrow), and would teach its model a dot.
+const MIN_LETTER_EXTENT: f64 = 0.3;
+
 fn median(v: &mut [f64]) -> Option<f64> {
     if v.is_empty() {
         return None;
@@ -341,6 +346,19 @@ pub fn extract(inks: &[Ink]) -> Samples {
                 .unwrap_or(local.len() - 1);
             let finish = *local[main_last].last().unwrap_or(&Point::ZERO);
             let start = *local[0].first().unwrap_or(&Point::ZERO);
+            frames.push((shift, wb));
+            if vertical(l.ch) != Vertical::Other && wb.width().max(wb.height()) < MIN_LETTER_EXTENT
+            {
+                out.skipped.push(format!(
+                    "{}: letter '{}' of \"{}\" has almost no ink ({:.2} x-heights across); not used",
+                    source(ink),
+                    l.ch,
+                    rw.text,
+                    wb.width().max(wb.height())
+                ));
+                letters.push(None);
+                continue;
+            }
             let idx = out.instances.len();
             out.instances.push(Instance {
                 ch: l.ch,
@@ -352,7 +370,6 @@ pub fn extract(inks: &[Ink]) -> Samples {
                 origin: source(ink),
             });
             letters.push(Some(idx));
-            frames.push((shift, wb));
         }
         // The whole word (ligatures and strokes no letter claims included), when it is a span.
         for pc in ink.pieces(&rw.ranges) {
@@ -376,8 +393,12 @@ pub fn extract(inks: &[Ink]) -> Samples {
                 .unwrap_or(a.range_end_strokes[0]);
             let is_joined = adjacent && a_end == b.first_stroke;
             joined.push(is_joined);
-            let ia = letters[li].unwrap_or(0);
-            let ib = letters[li + 1].unwrap_or(0);
+            let (Some(ia), Some(ib)) = (letters[li], letters[li + 1]) else {
+                // A letter left out: nothing to measure between it and its neighbour.
+                ligatures.push(None);
+                gaps.push(None);
+                continue;
+            };
             let a_finish = out.instances[ia].finish + frames[li].0;
             let b_start = out.instances[ib].start + frames[li + 1].0;
             if is_joined {
@@ -603,5 +624,31 @@ mod tests {
         let lig = w.ligatures[0].as_ref().unwrap();
         let end = *lig.last().unwrap();
         assert!((end - Point::new(0.5, 0.5)).norm() < 0.06, "{end:?}");
+    }
+
+    #[test]
+    fn a_letter_cut_down_to_a_sliver_is_left_out_and_reported() {
+        // The same word, its n cut down to two of its points (as a mis-cut scan leaves it).
+        let mut ink = word_ink();
+        let from = ink.segments[1].ranges[0].from;
+        ink.segments[1].ranges = vec![Range::new(from, PointRef::new(0, from.point + 1))];
+        let s = extract(&[ink]);
+        assert_eq!(s.words.len(), 1);
+        let w = &s.words[0];
+        assert!(w.letters[0].is_some());
+        assert_eq!(w.letters[1], None);
+        assert!(s.instances.iter().all(|i| i.ch == 'a'));
+        // Nothing is measured between the a and the missing n.
+        assert_eq!(w.ligatures, vec![None]);
+        assert_eq!(w.gaps, vec![None]);
+        assert!(
+            s.skipped
+                .iter()
+                .any(|m| m.contains("letter 'n'") && m.contains("\"an\"")),
+            "{:?}",
+            s.skipped
+        );
+        // Untouched, both letters are used.
+        assert_eq!(extract(&[word_ink()]).instances.len(), 2);
     }
 }
