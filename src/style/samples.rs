@@ -104,6 +104,32 @@ fn single_char(seg: &Segment) -> Option<char> {
     it.next().is_none().then_some(c)
 }
 
+/// A piece of a letter shorter than this (x-heights) that touches the letter's other ink is
+/// a stub: a tracing fragment where strokes cross or a few points of the neighbour's stroke
+/// left over by the cut, not a pen-down of its own (an i's dot floats apart from the stem).
+const STUB_LENGTH: f64 = 0.15;
+
+/// Which of a letter's pieces are stubs ([`STUB_LENGTH`]). A stub adds a piece that the
+/// letter's other instances do not have, so the instance would be modelled apart from them.
+fn stubs(pieces: &[Vec<Point>]) -> Vec<bool> {
+    let long: Vec<bool> = pieces
+        .iter()
+        .map(|p| crate::geom::polyline::length(p) >= STUB_LENGTH)
+        .collect();
+    (0..pieces.len())
+        .map(|k| {
+            !long[k]
+                && pieces.iter().enumerate().any(|(j, o)| {
+                    j != k
+                        && long[j]
+                        && pieces[k].iter().any(|q| {
+                            crate::geom::polyline::point_polyline_distance(*q, o) < STUB_LENGTH
+                        })
+                })
+        })
+        .collect()
+}
+
 /// The least extent (the larger of width and height, x-heights) of a letter cut from a word:
 /// less is a mis-cut that kept a sliver of the letter's ink (a scanned word cut where the
 /// letter is narrow), and would teach its model a dot.
@@ -313,15 +339,13 @@ pub fn extract(inks: &[Ink]) -> Samples {
         let mut frames = Vec::with_capacity(rw.letters.len());
         let mut word_points: Vec<Vec<Point>> = Vec::new();
         for (li, l) in rw.letters.iter().enumerate() {
-            let comps: Vec<Vec<Point>> = l
+            let all: Vec<Vec<Point>> = l
                 .pieces
                 .iter()
                 .map(|pc| pc.iter().map(|&p| to_word(p)).collect())
                 .collect();
-            let wb = bounds(comps.iter().flatten());
-            depth.entry(l.ch).or_default().push(wb.max.y);
             if rw.ranges.is_empty() {
-                word_points.extend(comps.iter().cloned());
+                word_points.extend(all.iter().cloned());
             }
             // Components written after the next letter started are delayed strokes.
             let next_start = rw.letters.get(li + 1).map(|n| n.first_stroke);
@@ -333,7 +357,16 @@ pub fn extract(inks: &[Ink]) -> Samples {
                     delayed.push(is_delayed);
                 }
             }
-            delayed.resize(comps.len(), false);
+            delayed.resize(all.len(), false);
+            let stub = stubs(&all);
+            let (comps, delayed): (Vec<Vec<Point>>, Vec<bool>) = all
+                .into_iter()
+                .zip(delayed)
+                .zip(stub)
+                .filter_map(|(piece, stub)| (!stub).then_some(piece))
+                .unzip();
+            let wb = bounds(comps.iter().flatten());
+            depth.entry(l.ch).or_default().push(wb.max.y);
             let cx = wb.center().x;
             let shift = Point::new(cx, 0.0);
             let local: Vec<Vec<Point>> = comps
@@ -515,9 +548,15 @@ pub fn extract(inks: &[Ink]) -> Samples {
                 .map_or_else(|| default_depth(c), |d| d.max(0.0));
             let baseline = b.max.y - d * xh;
             let centre = Point::new(b.center().x, baseline);
-            let comps: Vec<Vec<Point>> = pieces
+            let all: Vec<Vec<Point>> = pieces
                 .iter()
                 .map(|pc| pc.iter().map(|&p| (p - centre) / xh).collect())
+                .collect();
+            let stub = stubs(&all);
+            let comps: Vec<Vec<Point>> = all
+                .into_iter()
+                .zip(stub)
+                .filter_map(|(piece, stub)| (!stub).then_some(piece))
                 .collect();
             let finish = *comps.last().and_then(|c| c.last()).unwrap_or(&Point::ZERO);
             let start = *comps[0].first().unwrap_or(&Point::ZERO);
@@ -624,6 +663,21 @@ mod tests {
         let lig = w.ligatures[0].as_ref().unwrap();
         let end = *lig.last().unwrap();
         assert!((end - Point::new(0.5, 0.5)).norm() < 0.06, "{end:?}");
+    }
+
+    #[test]
+    fn stubs_touching_a_letter_are_dropped_and_dots_kept() {
+        let stem: Vec<Point> = (0..=10).map(|i| Point::new(0.0, -0.1 * i as f64)).collect();
+        // A few points against the stem (a tracing fragment), a dot above it (an i's dot).
+        let stub = vec![Point::new(0.05, -0.5), Point::new(0.1, -0.52)];
+        let dot = vec![Point::new(0.0, -1.6), Point::new(0.02, -1.62)];
+        assert_eq!(
+            stubs(&[stem.clone(), stub.clone(), dot.clone()]),
+            vec![false, true, false]
+        );
+        // Two short pieces with nothing long to touch are both kept (a colon).
+        assert_eq!(stubs(&[stub, dot]), vec![false, false]);
+        assert_eq!(stubs(&[stem]), vec![false]);
     }
 
     #[test]
