@@ -703,4 +703,65 @@ mod tests {
         }
         assert!(checked >= 5, "{checked}");
     }
+
+    #[test]
+    fn joined_letters_are_spaced_by_the_joined_gap_within_the_stroke_s_stretch() {
+        let base = crate::style::builtin::style().expect("built-in style");
+        let with_gap = |mean: Option<f64>| {
+            let mut s = base.clone();
+            s.layout.join_bearings = Default::default();
+            s.layout.join_gap = match mean {
+                Some(m) => crate::style::layout::Stat {
+                    mean: m,
+                    sd: 0.1,
+                    n: 10,
+                },
+                None => crate::style::layout::Stat::default_value(0.0, 0.0),
+            };
+            s
+        };
+        let (wide, none, tight) = (with_gap(Some(3.0)), with_gap(None), with_gap(Some(-3.0)));
+        // The gap between the boxes of the two letters of "un", and the word's pen-downs.
+        let gap = |style: &Style, seed: u64| {
+            let letters: Vec<Letter> = "un"
+                .chars()
+                .map(|ch| Letter {
+                    ch,
+                    style,
+                    own: true,
+                })
+                .collect();
+            let w = compose(
+                &letters,
+                CursiveMode::Always,
+                &mut ChaCha8Rng::seed_from_u64(seed),
+            );
+            let bx = |i: usize| {
+                crate::geom::polyline::bounds(
+                    w.chars[i]
+                        .iter()
+                        .flat_map(|&(s, a, b)| w.strokes[s][a..=b].iter()),
+                )
+            };
+            let lig = w.ligatures.first().map_or(0.0, |&(_, (s, a, b))| {
+                crate::geom::polyline::length(&w.strokes[s][a..=b])
+            });
+            (bx(1).min.x - bx(0).max.x, w.strokes.len(), lig)
+        };
+        for seed in 0..8 {
+            let (g_wide, n_wide, _) = gap(&wide, seed);
+            let (g_none, n_none, lig) = gap(&none, seed);
+            let (g_tight, n_tight, _) = gap(&tight, seed);
+            assert!(
+                g_wide > g_none + 1e-3 && g_none > g_tight + 1e-3,
+                "{g_wide} {g_none} {g_tight}"
+            );
+            // However far the stroke stretches or shrinks, the word stays one pen-down.
+            assert_eq!((n_wide, n_none, n_tight), (1, 1, 1));
+            // A gap three x-heights off is not reached: the stroke stretches or shrinks by at
+            // most half its length.
+            assert!(g_wide < 2.0 && g_tight > -2.0, "{g_wide} {g_tight}");
+            assert!(g_wide - g_none < lig && g_none - g_tight < lig, "{lig}");
+        }
+    }
 }
