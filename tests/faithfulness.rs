@@ -54,8 +54,8 @@ fn synthesized_letters_are_recognized_as_their_writers() {
         // The writers whose words are clearly closer than pasted glyphs, by more than the
         // ±0.005 x-height other seeds move the figure, in the mean over the held-out words
         // (the part of (a) that holds; see the ignored test for the rest). The median is
-        // printed, not asserted: ktum's is close to the baseline's while the mean is 0.010
-        // below it at this seed and 0.017 over seeds 1–10.
+        // printed, not asserted: ktum's is close to the baseline's while the mean is 0.014
+        // below it at this seed and 0.020 over seeds 1–10.
         if ["jhjung", "scoh", "ktum", "yklyu"].contains(&w.writer.as_str()) {
             assert!(
                 w.words.ours_mean() + 0.005 < w.words.baseline_mean(),
@@ -69,7 +69,7 @@ fn synthesized_letters_are_recognized_as_their_writers() {
 }
 
 #[test]
-#[ignore = "fails at seed 2015 for 5 of 10 writers who mostly print (hykim, jhkim, ykryu, jspark, kclee): ours is within 0.015 x-height of the pasted baseline but above it"]
+#[ignore = "fails at seed 2015 for 3 of 10 writers who mostly print (hykim, ykryu, jspark; over seeds 1–10 also kclee): ours is within 0.015 x-height of the pasted baseline but above it"]
 fn synthesized_words_are_closer_than_pasted_glyphs_for_every_writer() {
     let Some(report) = report("synthesized_words_are_closer_than_pasted_glyphs_for_every_writer")
     else {
