@@ -33,8 +33,8 @@ const MIN_GAP: f64 = -0.15;
 
 /// How far a joining stroke stretches or shrinks horizontally to put the next letter at the
 /// writer's joined gap, as a share of its length. Mean word chamfer to the writers' held-out
-/// words over seeds 1–10, summed over the 10 kai writers, for 0 (placed by the stroke
-/// alone), 0.5, 1 and 3: 1.855, 1.830, 1.827, 1.825; 0.5 bends no more than the vertical
+/// words over seeds 1–10, summed over the 10 kai writers (with half the gap noise), for 0
+/// (placed by the stroke alone), 0.5, 1 and 3: 1.855, 1.830, 1.827, 1.825; 0.5 bends no more than the vertical
 /// closure does ([`super::join::LIGATURE_BEND`]) and keeps the junction turns' bound.
 const JOIN_STRETCH: f64 = 0.5;
 
@@ -316,8 +316,8 @@ pub fn compose_with<R: Rng + ?Sized>(
                     let lig_end = ligature[pi].last().copied().unwrap_or_default();
                     let by_stroke = offsets[pi] + finish.x + lig_end.x - start.x;
                     // The joining stroke was learned between other shapes (often of other
-                    // letters): where the writer's joined gap would put the letter instead,
-                    // the stroke stretches or shrinks by up to its bend.
+                    // letters): towards where the writer's joined gap would put the letter,
+                    // the stroke stretches or shrinks by up to JOIN_STRETCH of its length.
                     if layout.join_gap.n > 0 && std::ptr::eq(letters[pi].style, letters[i].style) {
                         let g = layout.join_gap.mean
                             + layout.join_bearings.between(letters[pi].ch, letters[i].ch);
