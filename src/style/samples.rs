@@ -366,7 +366,6 @@ pub fn extract(inks: &[Ink]) -> Samples {
                 .filter_map(|(piece, stub)| (!stub).then_some(piece))
                 .unzip();
             let wb = bounds(comps.iter().flatten());
-            depth.entry(l.ch).or_default().push(wb.max.y);
             let cx = wb.center().x;
             let shift = Point::new(cx, 0.0);
             let local: Vec<Vec<Point>> = comps
@@ -392,6 +391,7 @@ pub fn extract(inks: &[Ink]) -> Samples {
                 letters.push(None);
                 continue;
             }
+            depth.entry(l.ch).or_default().push(wb.max.y);
             let idx = out.instances.len();
             out.instances.push(Instance {
                 ch: l.ch,
