@@ -130,6 +130,19 @@ fn stubs(pieces: &[Vec<Point>]) -> Vec<bool> {
         .collect()
 }
 
+/// A letter's pieces without their stubs ([`stubs`]), with the per-piece `flags` that go
+/// with the pieces kept (missing flags are false).
+fn without_stubs(pieces: Vec<Vec<Point>>, mut flags: Vec<bool>) -> (Vec<Vec<Point>>, Vec<bool>) {
+    flags.resize(pieces.len(), false);
+    let stub = stubs(&pieces);
+    pieces
+        .into_iter()
+        .zip(flags)
+        .zip(stub)
+        .filter_map(|(kept, stub)| (!stub).then_some(kept))
+        .unzip()
+}
+
 /// The least extent (the larger of width and height, x-heights) of a letter cut from a word:
 /// less is a mis-cut that kept a sliver of the letter's ink (a scanned word cut where the
 /// letter is narrow), and would teach its model a dot.
@@ -357,14 +370,7 @@ pub fn extract(inks: &[Ink]) -> Samples {
                     delayed.push(is_delayed);
                 }
             }
-            delayed.resize(all.len(), false);
-            let stub = stubs(&all);
-            let (comps, delayed): (Vec<Vec<Point>>, Vec<bool>) = all
-                .into_iter()
-                .zip(delayed)
-                .zip(stub)
-                .filter_map(|(piece, stub)| (!stub).then_some(piece))
-                .unzip();
+            let (comps, delayed) = without_stubs(all, delayed);
             let wb = bounds(comps.iter().flatten());
             let cx = wb.center().x;
             let shift = Point::new(cx, 0.0);
@@ -552,12 +558,7 @@ pub fn extract(inks: &[Ink]) -> Samples {
                 .iter()
                 .map(|pc| pc.iter().map(|&p| (p - centre) / xh).collect())
                 .collect();
-            let stub = stubs(&all);
-            let comps: Vec<Vec<Point>> = all
-                .into_iter()
-                .zip(stub)
-                .filter_map(|(piece, stub)| (!stub).then_some(piece))
-                .collect();
+            let (comps, _) = without_stubs(all, Vec::new());
             let finish = *comps.last().and_then(|c| c.last()).unwrap_or(&Point::ZERO);
             let start = *comps[0].first().unwrap_or(&Point::ZERO);
             out.instances.push(Instance {

@@ -37,6 +37,15 @@ pub enum Use {
 /// two instances has no variation to learn from, and would write that sample again.
 pub const MIN_VARIANT_COUNT: usize = 3;
 
+/// Whether variant `k` of `ch` in `style` is built from at least [`MIN_VARIANT_COUNT`]
+/// instances, so that sampling it writes a new shape (false when there is no such variant).
+pub fn is_modelled(style: &Style, ch: char, k: usize) -> bool {
+    style
+        .char_model(ch)
+        .and_then(|m| m.variants.get(k))
+        .is_some_and(|v| v.count >= MIN_VARIANT_COUNT)
+}
+
 /// Pick a variant with the writer's own frequency, among those that suit the use and are
 /// built from at least [`MIN_VARIANT_COUNT`] instances; dropping first the count (a letter
 /// as the writer writes it inside words, even from few samples, is closer to their words

@@ -2,7 +2,7 @@
 //! joins with, optimize the joins (Eq. 8), place the letters, and trace the pen path (style
 //! units: baseline y = 0, x-height 1, y down, the word starting at x = 0).
 
-use super::glyph::{Glyph, MIN_VARIANT_COUNT, Use, sample, sample_variant};
+use super::glyph::{Glyph, Use, is_modelled, sample, sample_variant};
 use super::join::{JoinTarget, bend_to_meet, close_join, main_last_component, optimize};
 use crate::geom::bspline::end_leg;
 use crate::geom::{Point, Rect};
@@ -34,8 +34,9 @@ const MIN_GAP: f64 = -0.15;
 /// How far a joining stroke stretches or shrinks horizontally to put the next letter at the
 /// writer's joined gap, as a share of its length. Mean word chamfer to the writers' held-out
 /// words over seeds 1–10, summed over the 10 kai writers (with half the gap noise), for 0
-/// (placed by the stroke alone), 0.5, 1 and 3: 1.855, 1.830, 1.827, 1.825; 0.5 bends no more than the vertical
-/// closure does ([`super::join::LIGATURE_BEND`]) and keeps the junction turns' bound.
+/// (placed by the stroke alone), 0.5, 1 and 3: 1.855, 1.830, 1.827, 1.825; 0.5 bends no
+/// more than the vertical closure does ([`super::join::LIGATURE_BEND`]) and keeps the
+/// junction turns' bound.
 const JOIN_STRETCH: f64 = 0.5;
 
 /// Deviation of the gap between unjoined letters, as a share of the writer's measured one
@@ -480,7 +481,7 @@ fn variant_of<'s>(style: &'s Style, g: &Glyph) -> Option<&'s Variant> {
 /// Each pair takes, at random, one of the writer's joins from its first letter (`learned`,
 /// from [`joins_for`]) whose forms the letters can take: the first letter's form is fixed
 /// when the previous pair already chose it; otherwise a form can be sampled again when its
-/// variant was learned from at least [`MIN_VARIANT_COUNT`] samples (fewer would write one
+/// variant was learned from at least [`super::glyph::MIN_VARIANT_COUNT`] samples (fewer would write one
 /// sample again).
 /// The second letter's form is matched only to the pair's own joins: a join into another
 /// letter of the same start group says nothing about this one's forms.
@@ -512,12 +513,7 @@ fn join_forms<'s, R: Rng + ?Sized>(
             continue;
         }
         let pair_own = source == JoinSource::Pair;
-        let modelled = |ch: char, k: usize| {
-            style
-                .char_model(ch)
-                .and_then(|m| m.variants.get(k))
-                .is_some_and(|v| v.count >= MIN_VARIANT_COUNT)
-        };
+        let modelled = |ch: char, k: usize| is_modelled(style, ch, k);
         let first_fits =
             |s: &JoinSample| s.variant == va || (!form_fixed && modelled(a, s.variant));
         let second_fits =
@@ -600,9 +596,7 @@ mod tests {
             };
             // Forms learned from too few samples are not switched to (they would write their
             // one sample again): pairs joined only from such forms are left to chance.
-            let modelled = forms
-                .iter()
-                .any(|&k| model.variants[k].count >= MIN_VARIANT_COUNT);
+            let modelled = forms.iter().any(|&k| is_modelled(&style, a, k));
             if !modelled
                 || forms.len() >= model.variants.len()
                 || !a.is_alphabetic()
@@ -633,12 +627,7 @@ mod tests {
     #[test]
     fn a_joined_pair_takes_forms_the_writer_joined_together() {
         let style = crate::style::builtin::style().expect("built-in style");
-        let modelled = |ch: char, k: usize| {
-            style
-                .char_model(ch)
-                .and_then(|m| m.variants.get(k))
-                .is_some_and(|v| v.count >= MIN_VARIANT_COUNT)
-        };
+        let modelled = |ch: char, k: usize| is_modelled(&style, ch, k);
         // Pairs whose every learned join was written in forms the synthesis can sample, and
         // where sampling alone could pick another form of the second letter.
         let mut checked = 0;
