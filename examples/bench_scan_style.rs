@@ -83,7 +83,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         );
         let r = &c.reading;
         println!(
-            "    words read: {} words, {} letters; cut overlap {:.2}, width read/true {:.2}; joins true {}, read {}, both {}; pieces per letter true {:.2}, read {:.2}; started where written {:.2}",
+            "    words read: {} words, {} letters; cut overlap {:.2}, width read/true {:.2}; joins true {}, read {}, both {}; pieces per letter true {:.2}, read {:.2}; started where written {:.2}; ink precision {:.2}, recall {:.2}",
             r.words,
             r.letters,
             r.cut_overlap,
@@ -93,7 +93,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             r.both_joins,
             r.pieces.0,
             r.pieces.1,
-            r.same_start
+            r.same_start,
+            r.ink_precision,
+            r.ink_recall
         );
         if std::env::var_os("AUTOPEN_HYBRID").is_some() {
             let split = autopen::eval::split_writer(w, &loaded.inks);

@@ -4,6 +4,10 @@
 //! boxes; all cuts of a word chosen together by dynamic programming), and where one
 //! pen-down runs from a letter into the next the ink around the cut is the ligature — unless
 //! the line is printed, where that is two letters touching and the stroke is cut in two.
+//! Along one pen-down the letters follow each other in text order (a loop that reaches over
+//! a neighbour's column stays with its letter, and a stroke the tracer followed from its
+//! right end is turned round), and a letter's pieces that touch are merged into the
+//! pen-down the writer made ([`super::merge`]).
 
 use crate::geom::Point;
 use crate::geom::polyline::bounds;
@@ -379,6 +383,14 @@ fn split_touching(
     ((first..out.strokes.len()).collect(), new_sheared)
 }
 
+/// How far on either side of a cut between joined letters the ink goes to the ligature, as
+/// a share of the word's mean letter width. The rest of the connecting stroke stays with
+/// the letters, as a tablet's labels keep it: a wider carve takes the entry and exit strokes
+/// off the letters and hands them to the ligature samples. Measured on the kai writers'
+/// sheets (examples/bench_scan_style.rs): 0.10 and 0.05 write closest to the tablet styles,
+/// 0.15 a little further, 0 further still.
+const LIGATURE_REACH: f64 = 0.10;
+
 /// Largest slant the cuts follow, as dx/dy (about 35°).
 const MAX_LEAN: f64 = 0.7;
 
@@ -409,6 +421,69 @@ pub fn lean(strokes: &[&[Point]]) -> f64 {
         }
     }
     0.0
+}
+
+/// The letter of every point of a long stroke (deslanted x), such that the letters follow
+/// one another along the pen path: one pen-down writes its letters in order, each once,
+/// so a letter's ink is one run of the stroke even where a loop or an exit stroke reaches
+/// over into the neighbour's column. Chosen by dynamic programming to put the fewest
+/// millimetres outside their letter's column (`bounds[l]..bounds[l + 1]`), the letters
+/// running left to right or (a stroke traced from its right end) right to left, whichever
+/// fits better.
+fn monotone_labels(s: &[Point], bounds: &[f64]) -> (Vec<usize>, bool) {
+    let n = bounds.len().saturating_sub(1).max(1);
+    // Distance to letter l's column, half-open as `char_at` has it (the end columns run on).
+    let outside = |x: f64, l: usize| {
+        if l > 0 && x < bounds[l] {
+            bounds[l] - x
+        } else if l + 1 < n && x >= bounds[l + 1] {
+            x - bounds[l + 1] + 1e-9
+        } else {
+            0.0
+        }
+    };
+    // Labels non-decreasing along `xs`, and their cost.
+    let rising = |xs: &mut dyn Iterator<Item = f64>| -> (f64, Vec<usize>) {
+        let mut cost = vec![0.0; n];
+        let mut back: Vec<Vec<usize>> = Vec::new();
+        for (i, x) in xs.enumerate() {
+            let mut from = vec![0usize; n];
+            let mut next = vec![0.0; n];
+            // Best predecessor among labels up to l (a prefix minimum).
+            let (mut best, mut arg) = (f64::INFINITY, 0usize);
+            for l in 0..n {
+                if cost[l] < best {
+                    best = cost[l];
+                    arg = l;
+                }
+                from[l] = arg;
+                next[l] = if i == 0 { 0.0 } else { best } + outside(x, l);
+            }
+            cost = next;
+            back.push(from);
+        }
+        let (mut l, total) = cost
+            .iter()
+            .enumerate()
+            .min_by(|a, b| a.1.total_cmp(b.1))
+            .map_or((0, 0.0), |(l, c)| (l, *c));
+        let mut labels = vec![0usize; back.len()];
+        for i in (0..back.len()).rev() {
+            labels[i] = l;
+            if i > 0 {
+                l = back[i][l];
+            }
+        }
+        (total, labels)
+    };
+    let (forward, labels) = rising(&mut s.iter().map(|p| p.x));
+    let (backward, mut reversed) = rising(&mut s.iter().rev().map(|p| p.x));
+    if backward < forward {
+        reversed.reverse();
+        (reversed, true)
+    } else {
+        (labels, false)
+    }
 }
 
 /// Cut one word's strokes into its characters and ligatures; in a `printed` line, a stroke
@@ -486,16 +561,25 @@ fn align_word(
         lw.strokes = ws.clone();
     }
     let ws = ws.as_slice();
-    let lig = 0.15 * avg;
+    let lig = LIGATURE_REACH * avg;
     let mut char_ranges: Vec<Vec<Range>> = vec![Vec::new(); wc.len()];
     let mut ligatures: Vec<(usize, Range)> = Vec::new();
-    for (&k, s) in ws.iter().zip(&sheared) {
-        let small = crate::geom::polyline::length(s) < 0.6 * avg;
+    for (&k, s) in ws.iter().zip(sheared) {
+        let mut s = s;
+        let small = crate::geom::polyline::length(&s) < 0.6 * avg;
         let labels: Vec<usize> = if small {
-            let (a, b) = x_span(s);
+            let (a, b) = x_span(&s);
             vec![char_at((a + b) / 2.0); s.len()]
         } else {
-            s.iter().map(|p| char_at(p.x)).collect()
+            let (labels, backwards) = monotone_labels(&s, &bounds);
+            if backwards {
+                // Traced from its right end: a pen-down writes its letters in text order.
+                s.reverse();
+                out.strokes[k].reverse();
+                labels.into_iter().rev().collect()
+            } else {
+                labels
+            }
         };
         // Runs of one label.
         let mut runs: Vec<(usize, usize, usize)> = Vec::new(); // (label, from, to)
@@ -563,6 +647,7 @@ fn align_word(
             ranges: vec![r],
         });
     }
+    super::merge::merge_letter_pieces(out, w, super::merge::TOUCH_MM);
     out.segments
         .sort_by_key(|s| (s.word, s.ranges.first().map(|r| r.from)));
 }
@@ -594,6 +679,32 @@ mod tests {
     }
 
     #[test]
+    fn labels_follow_the_pen_path_in_text_order() {
+        // Three letter columns; the stroke runs left to right but pokes into the second
+        // column and comes back (a loop reaching over), then goes on.
+        let bounds = [-1.0, 10.0, 20.0, 31.0];
+        let xs = [
+            0.0, 3.0, 6.0, 9.0, 11.0, 12.0, 8.0, 12.0, 15.0, 18.0, 22.0, 26.0, 30.0,
+        ];
+        let stroke: Vec<Point> = xs.iter().map(|&x| Point::new(x, 0.0)).collect();
+        let (labels, backwards) = monotone_labels(&stroke, &bounds);
+        assert!(!backwards);
+        assert!(labels.windows(2).all(|w| w[0] <= w[1]), "{labels:?}");
+        assert_eq!((labels[0], labels[labels.len() - 1]), (0, 2));
+        // Column by column, the excursion would hand the ink back and forth.
+        let by_column: Vec<usize> = xs
+            .iter()
+            .map(|&x| (1..bounds.len()).find(|&k| x < bounds[k]).unwrap() - 1)
+            .collect();
+        assert!(by_column.windows(2).any(|w| w[0] > w[1]));
+        // Traced from the right end: the same letters, found running backwards.
+        let reversed: Vec<Point> = stroke.iter().rev().copied().collect();
+        let (back, backwards) = monotone_labels(&reversed, &bounds);
+        assert!(backwards);
+        assert_eq!(back.iter().rev().copied().collect::<Vec<_>>(), labels);
+    }
+
+    #[test]
     fn two_words_joined_letters_get_a_ligature() {
         // "ab": one stroke 0..10 mm; "c": a separate stroke at 20..25 mm.
         let strokes = vec![line(20.0, 25.0, 5.0), line(0.0, 10.0, 5.0)];
@@ -620,6 +731,19 @@ mod tests {
     }
 
     #[test]
+    fn a_joined_word_traced_from_its_right_end_is_turned_round() {
+        // "ab" as one stroke drawn from x = 10 back to 0 (the tracer started at the end).
+        let a = align_line("ab", vec![line(10.0, 0.0, 5.0)], &LetterWidths::default()).unwrap();
+        let stroke = &a.strokes[0];
+        assert!(stroke[0].x < stroke[stroke.len() - 1].x);
+        let texts: Vec<&str> = a.segments.iter().map(|s| s.text.as_str()).collect();
+        assert_eq!(texts, vec!["a", "ab", "b"]);
+        // The a is the ink at the left, the b at the right.
+        let x_of = |i: usize| stroke[a.segments[i].ranges[0].from.point].x;
+        assert!(x_of(0) < 1.0 && x_of(2) > 4.0, "{:?}", a.segments);
+    }
+
+    #[test]
     fn touching_letters_of_a_printed_word_are_cut_apart() {
         // "abcd": a and b stand alone, c and d are one stroke; most pairs are separate, so
         // the word is printed and c-d is a touch: two pen-downs, no ligature.
@@ -629,7 +753,12 @@ mod tests {
             line(8.0, 14.0, 5.0),
         ];
         let a = align_line("abcd", strokes.clone(), &LetterWidths::default()).unwrap();
-        assert!(a.segments.iter().all(|s| s.kind == SegmentKind::Char));
+        assert!(
+            a.segments.iter().all(|s| s.kind == SegmentKind::Char),
+            "{:?} {:?}",
+            a.segments,
+            a.strokes
+        );
         let stroke_of = |c: &str| {
             a.segments
                 .iter()

@@ -9,6 +9,7 @@
 pub mod align;
 pub mod homography;
 pub mod layout;
+pub mod merge;
 pub mod raster;
 pub mod read;
 pub mod roundtrip;

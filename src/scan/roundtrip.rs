@@ -19,7 +19,7 @@ use super::read::{ScanOptions, read_page};
 use super::simulate::{ScanSim, place_in_box, scan_page};
 use crate::eval::{self, WordFigures};
 use crate::geom::Point;
-use crate::geom::polyline::bounds;
+use crate::geom::polyline::{bounds, point_segment_distance, resample_step};
 use crate::ink::{Ink, Range, Segment, SegmentKind, Stroke};
 use crate::style::Style;
 use crate::style::letters::rests_on_baseline;
@@ -660,10 +660,38 @@ pub struct WordReading {
     pub both_joins: usize,
     /// Mean pen-down pieces per in-word letter, as written and as read.
     pub pieces: (f64, f64),
+    /// Share of the read letters' ink (by arc length) that lies within [`INK_MATCH_MM`] of
+    /// the written letter's ink: how much of what the cut gave a letter is that letter's.
+    pub ink_precision: f64,
+    /// Share of the written letters' ink within [`INK_MATCH_MM`] of the read letter's ink:
+    /// how much of each letter the cut found.
+    pub ink_recall: f64,
     /// Share of the letters read starting at the written letter's start: the read first
     /// point lies nearer the written first point than the written last point (the writing
     /// direction, which paper does not keep, guessed right).
     pub same_start: f64,
+}
+
+/// How near (mm on the sheet) read ink must lie to written ink to count as the same ink in
+/// [`WordReading::ink_precision`] and [`WordReading::ink_recall`]: a pen width.
+pub const INK_MATCH_MM: f64 = 0.5;
+
+/// Share of `a`'s ink, resampled every 0.1 mm, that lies within `tol` of `b`'s polylines.
+fn near_share(a: &[Vec<Point>], b: &[Vec<Point>], tol: f64) -> f64 {
+    let pts: Vec<Point> = a.iter().flat_map(|s| resample_step(s, 0.1)).collect();
+    if pts.is_empty() {
+        return 0.0;
+    }
+    let near = |p: Point| {
+        b.iter().any(|s| match s.len() {
+            0 => false,
+            1 => p.dist(s[0]) <= tol,
+            _ => s
+                .windows(2)
+                .any(|w| point_segment_distance(p, w[0], w[1]) <= tol),
+        })
+    };
+    pts.iter().filter(|&&p| near(p)).count() as f64 / pts.len() as f64
 }
 
 /// Compare the words read from a scanned form (`scanned`, one ink per page) with the words
@@ -672,6 +700,7 @@ pub fn word_reading(truth: &[TrueWord], scanned: &[Ink]) -> WordReading {
     let mut out = WordReading::default();
     let (mut overlap, mut ratios) = (0.0, Vec::new());
     let (mut true_pieces, mut read_pieces, mut same_start) = (0usize, 0usize, 0usize);
+    let (mut precision, mut recall) = (0.0, 0.0);
     let x_extent = |pieces: &[Vec<Point>]| {
         let b = bounds(pieces.iter().flatten());
         (b.min.x, b.max.x)
@@ -707,6 +736,8 @@ pub fn word_reading(truth: &[TrueWord], scanned: &[Ink]) -> WordReading {
                 ) {
                     same_start += usize::from(r0.dist(*t0) < r0.dist(*t1));
                 }
+                precision += near_share(&read, real, INK_MATCH_MM);
+                recall += near_share(real, &read, INK_MATCH_MM);
                 true_pieces += real.len();
                 read_pieces += read.len();
             }
@@ -722,5 +753,7 @@ pub fn word_reading(truth: &[TrueWord], scanned: &[Ink]) -> WordReading {
     out.width_ratio = crate::style::samples::median_of(ratios);
     out.pieces = (true_pieces as f64 / n, read_pieces as f64 / n);
     out.same_start = same_start as f64 / n;
+    out.ink_precision = precision / n;
+    out.ink_recall = recall / n;
     out
 }

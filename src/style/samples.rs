@@ -148,6 +148,15 @@ fn without_stubs(pieces: Vec<Vec<Point>>, mut flags: Vec<bool>) -> (Vec<Vec<Poin
 /// letter is narrow), and would teach its model a dot.
 const MIN_LETTER_EXTENT: f64 = 0.3;
 
+/// How many times larger or smaller than the writer's typical letter of the same character
+/// (in words, by the larger side of the box) a letter cut from a word may be: beyond, it is a
+/// mis-cut (a scanned word cut through a letter, or a cut that took in a neighbour) and
+/// would teach its model a fragment or two letters at once.
+const SIZE_OUTLIER: f64 = 2.0;
+
+/// Fewest letters of a character in words from which its typical size is taken.
+const MIN_SIZE_PEERS: usize = 5;
+
 fn median(v: &mut [f64]) -> Option<f64> {
     if v.is_empty() {
         return None;
@@ -334,6 +343,22 @@ pub fn extract(inks: &[Ink]) -> Samples {
     }
     let word_xh = median_of(raw_words.iter().filter_map(|w| w.x_height).collect());
     out.word_x_height_mm = word_xh;
+    // Each letter's rough size in its word's x-heights, and the typical size per character.
+    let rough_size = |rw: &RawWord, l: &RawLetter| {
+        let xh = rw.x_height.unwrap_or(word_xh);
+        l.bbox.width().max(l.bbox.height()) / xh
+    };
+    let mut sizes: BTreeMap<char, Vec<f64>> = BTreeMap::new();
+    for rw in &raw_words {
+        for l in &rw.letters {
+            sizes.entry(l.ch).or_default().push(rough_size(rw, l));
+        }
+    }
+    let typical_size: BTreeMap<char, f64> = sizes
+        .into_iter()
+        .filter(|(_, v)| v.len() >= MIN_SIZE_PEERS)
+        .map(|(c, v)| (c, median_of(v)))
+        .collect();
 
     // Pass 2: normalize word letters; measure each character's depth below the baseline.
     let mut depth: BTreeMap<char, Vec<f64>> = BTreeMap::new();
@@ -396,6 +421,20 @@ pub fn extract(inks: &[Ink]) -> Samples {
                 ));
                 letters.push(None);
                 continue;
+            }
+            if let Some(&typical) = typical_size.get(&l.ch) {
+                let ratio = rough_size(rw, l) / typical;
+                if !(1.0 / SIZE_OUTLIER..=SIZE_OUTLIER).contains(&ratio) {
+                    out.skipped.push(format!(
+                        "{}: letter '{}' of \"{}\" is {ratio:.2} times the size of the writer's other '{}'s (a mis-cut); not used",
+                        source(ink),
+                        l.ch,
+                        rw.text,
+                        l.ch
+                    ));
+                    letters.push(None);
+                    continue;
+                }
             }
             depth.entry(l.ch).or_default().push(wb.max.y);
             let idx = out.instances.len();
@@ -705,5 +744,32 @@ mod tests {
         );
         // Untouched, both letters are used.
         assert_eq!(extract(&[word_ink()]).instances.len(), 2);
+    }
+
+    #[test]
+    fn a_letter_far_smaller_than_its_peers_is_left_out_and_reported() {
+        // Six copies of the word; in one, the n is cut down to its first three points: not a
+        // sliver, but a fraction of the size of every other n.
+        let mut inks: Vec<Ink> = (0..6).map(|_| word_ink()).collect();
+        let from = inks[0].segments[1].ranges[0].from;
+        inks[0].segments[1].ranges = vec![Range::new(from, PointRef::new(0, from.point + 2))];
+        let s = extract(&inks);
+        assert_eq!(s.words.len(), 6);
+        assert_eq!(s.words[0].letters[1], None);
+        assert!(
+            s.words[1..]
+                .iter()
+                .all(|w| w.letters.iter().all(Option::is_some))
+        );
+        assert!(
+            s.skipped
+                .iter()
+                .any(|m| m.contains("letter 'n'") && m.contains("times the size")),
+            "{:?}",
+            s.skipped
+        );
+        // With fewer peers than it takes to know a typical size, the letter is kept.
+        let s = extract(&inks[..MIN_SIZE_PEERS - 1]);
+        assert!(s.words[0].letters[1].is_some(), "{:?}", s.skipped);
     }
 }
