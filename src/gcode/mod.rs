@@ -1,4 +1,4 @@
-//! G-code: turning ink on a page into a plotter program ([`emit`]), with arc fitting
+//! G-code: turning ink on a page into a plotter program ([`emit`](mod@emit)), with arc fitting
 //! ([`arc`]), after fairing for speed ([`fair`], the default) or constrained smoothing
 //! ([`smooth`]). The parser the simulator uses lives
 //! beside them ([`parse`], device side).

@@ -1,7 +1,8 @@
 //! Learning from paper: the printable sample sheet ([`layout`], [`sheet`]), the letter-pair
 //! coverage that chooses its texts ([`crate::pairs`]), and reading filled-in scans back into
 //! [`crate::ink::Ink`] ([`read`]: marks and [`homography`], binarization on [`raster`]
-//! integral images, [`skeleton`] thinning, stroke-graph [`trace`]-ing, text [`align`]-ment).
+//! integral images, [`skeleton`] thinning, stroke-graph [`trace`]-ing, text [`align`]-ment, and the [`merge`] of a cut letter's
+//! touching pieces into one pen-down).
 //! [`simulate`] makes synthetic scans for tests and benchmarks; [`roundtrip`] runs the
 //! scan-versus-tablet comparison (a style learned from scanned sheets against one learned
 //! from the same writer's tablet ink). See `docs/scanning.md`.

@@ -182,7 +182,8 @@ pub fn check_exposure(img: &Gray, file: &Path) -> Result<()> {
     Ok(())
 }
 
-/// Find the four registration marks (image pixels, corners in the order of [`CORNERS`]).
+/// Find the four registration marks (image pixels: top-left, top-right, bottom-right,
+/// bottom-left).
 pub fn find_marks(img: &Gray, file: &Path) -> Result<[Point; 4]> {
     let f = (img.width.max(img.height) / 1000).max(1);
     let small = img.downsample(f);

@@ -6,8 +6,8 @@
 //! sample sheet the way the writer would have filled it in: every isolated character in a
 //! box of its own, every training word on the word lines, as written (the sheet's lines carry
 //! these words' texts: a [`SheetLayout::custom`] form). The pages are rendered as degraded
-//! scans ([`simulate::scan_page`]) and read back by the ordinary sheet reader
-//! ([`read::read_page`] with [`ScanOptions::form`]: marks, id, homography, binarization,
+//! scans ([`super::simulate::scan_page`]) and read back by the ordinary sheet reader
+//! ([`super::read::read_page`] with [`ScanOptions::form`]: marks, id, homography, binarization,
 //! thinning, tracing, text alignment — nothing is taken from the true ink). One style is
 //! trained from the tablet ink and one from the scans, with the same options, and both
 //! write the held-out words' texts, scored by [`eval::word_figures`] against the real words.

@@ -1,4 +1,4 @@
-//! Training: from ink to a [`Style`](super::Style).
+//! Training: from ink to a [`Style`].
 
 use super::joins::{Cursive, JoinSample, PairCount, ZONES, group_index, pair_key, zone};
 use super::layout::measure;
