@@ -218,7 +218,7 @@ pub fn align_line(
         words: Vec::new(),
         segments: Vec::new(),
     };
-    for (w, ((offset, word), group)) in words.iter().zip(groups).enumerate() {
+    for (w, (((offset, word), group), &p)) in words.iter().zip(groups).zip(&pieces).enumerate() {
         // Writing order inside the word: long strokes left to right, then the small marks.
         let ordered =
             super::trace::order_strokes(group.iter().map(|&k| strokes[k].clone()).collect());
@@ -230,11 +230,18 @@ pub fn align_line(
             index: *offset,
             strokes: ws.clone(),
         });
-        // In a printed line every word is printed, even one whose letters all touch: a
-        // printer's touches outnumber their joins (yslee: 14 pairs joined on the tablet,
-        // 40 read as joined when mostly touching words counted as joined, and the ratio of
-        // its scan style to its tablet style was 0.02-0.04 higher).
-        align_word(&mut out, w, *offset, word, &ws, printed, widths);
+        // A word of a printed line that is mostly joined was joined on purpose.
+        let n = word.chars().count().saturating_sub(1);
+        let word_printed = 2 * p.saturating_sub(1).min(n) > n;
+        align_word(
+            &mut out,
+            w,
+            *offset,
+            word,
+            &ws,
+            printed && word_printed,
+            widths,
+        );
     }
     Ok(out)
 }
