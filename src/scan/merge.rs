@@ -223,25 +223,23 @@ fn best_merge(line: &AlignedLine, word: usize, touch: f64) -> Option<Plan> {
                         let b_end_open = rb.to.point == last(rb) || rev_b;
                         let extra = f64::from(u8::from(rev_a) + u8::from(rev_b)) * REVERSE;
                         let offset = if rev_a { 0 } else { ra.from.point };
+                        let plan = |join: Join, m: usize, cost: f64| Plan {
+                            seg: si,
+                            body: ia,
+                            touching: ib,
+                            reverse_body: rev_a,
+                            reverse_touching: rev_b,
+                            join,
+                            at: offset + m,
+                            cost,
+                        };
                         // The touching piece starts on the body: body first, then back
                         // along the body's tail to the touch.
                         if a_end_open && b_start_open {
                             let (m, d) = nearest(&a_pts, b_first);
                             if d <= touch {
                                 let cost = length(&a_pts[m..]) + extra + key(a_pts[0]) - top_left;
-                                consider(
-                                    &mut best,
-                                    Plan {
-                                        seg: si,
-                                        body: ia,
-                                        touching: ib,
-                                        reverse_body: rev_a,
-                                        reverse_touching: rev_b,
-                                        join: Join::BodyFirst,
-                                        at: offset + m,
-                                        cost,
-                                    },
-                                );
+                                consider(&mut best, plan(Join::BodyFirst, m, cost));
                             }
                         }
                         // The touching piece ends on the body: it first, then back along
@@ -250,19 +248,7 @@ fn best_merge(line: &AlignedLine, word: usize, touch: f64) -> Option<Plan> {
                             let (m, d) = nearest(&a_pts, b_last);
                             if d <= touch {
                                 let cost = length(&a_pts[..=m]) + extra + key(b_first) - top_left;
-                                consider(
-                                    &mut best,
-                                    Plan {
-                                        seg: si,
-                                        body: ia,
-                                        touching: ib,
-                                        reverse_body: rev_a,
-                                        reverse_touching: rev_b,
-                                        join: Join::TouchingFirst,
-                                        at: offset + m,
-                                        cost,
-                                    },
-                                );
+                                consider(&mut best, plan(Join::TouchingFirst, m, cost));
                             }
                         }
                     }

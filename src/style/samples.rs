@@ -410,31 +410,30 @@ pub fn extract(inks: &[Ink]) -> Samples {
             let finish = *local[main_last].last().unwrap_or(&Point::ZERO);
             let start = *local[0].first().unwrap_or(&Point::ZERO);
             frames.push((shift, wb));
-            if vertical(l.ch) != Vertical::Other && wb.width().max(wb.height()) < MIN_LETTER_EXTENT
-            {
+            // A mis-cut letter: a sliver of ink, or far off its character's typical size.
+            let extent = wb.width().max(wb.height());
+            let ratio = typical_size.get(&l.ch).map(|t| rough_size(rw, l) / t);
+            let unfit = if vertical(l.ch) != Vertical::Other && extent < MIN_LETTER_EXTENT {
+                Some(format!("has almost no ink ({extent:.2} x-heights across)"))
+            } else {
+                ratio
+                    .filter(|r| !(1.0 / SIZE_OUTLIER..=SIZE_OUTLIER).contains(r))
+                    .map(|r| {
+                        format!(
+                            "is {r:.2} times the size of the writer's other '{}'s (a mis-cut)",
+                            l.ch
+                        )
+                    })
+            };
+            if let Some(why) = unfit {
                 out.skipped.push(format!(
-                    "{}: letter '{}' of \"{}\" has almost no ink ({:.2} x-heights across); not used",
+                    "{}: letter '{}' of \"{}\" {why}; not used",
                     source(ink),
                     l.ch,
-                    rw.text,
-                    wb.width().max(wb.height())
+                    rw.text
                 ));
                 letters.push(None);
                 continue;
-            }
-            if let Some(&typical) = typical_size.get(&l.ch) {
-                let ratio = rough_size(rw, l) / typical;
-                if !(1.0 / SIZE_OUTLIER..=SIZE_OUTLIER).contains(&ratio) {
-                    out.skipped.push(format!(
-                        "{}: letter '{}' of \"{}\" is {ratio:.2} times the size of the writer's other '{}'s (a mis-cut); not used",
-                        source(ink),
-                        l.ch,
-                        rw.text,
-                        l.ch
-                    ));
-                    letters.push(None);
-                    continue;
-                }
             }
             depth.entry(l.ch).or_default().push(wb.max.y);
             let idx = out.instances.len();
