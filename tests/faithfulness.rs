@@ -69,7 +69,7 @@ fn synthesized_letters_are_recognized_as_their_writers() {
 }
 
 #[test]
-#[ignore = "fails at seed 2015 for 4 of 10 writers who mostly print (hykim, ykryu, jspark, jhkim; over seeds 1–10 kclee instead of jhkim, which is level): ours is within 0.01 x-height of the pasted baseline but not below it"]
+#[ignore = "fails at seed 2015 for 5 of 10 writers who mostly print (hykim, ykryu, kclee, jspark, jhkim; over seeds 1-10 jhkim is 0.001 below and jspark 0.001 above): ours is within 0.011 x-height of the pasted baseline but not below it"]
 fn synthesized_words_are_closer_than_pasted_glyphs_for_every_writer() {
     let Some(report) = report("synthesized_words_are_closer_than_pasted_glyphs_for_every_writer")
     else {

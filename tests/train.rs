@@ -54,9 +54,14 @@ fn every_writer_gets_a_model_of_every_lower_case_letter() {
                 assert_eq!(v.coords.len(), v.count, "{w} {c}");
                 assert!(v.explained > 0.0 && v.explained <= 1.0 + 1e-9, "{w} {c}");
                 assert!(
-                    v.modes.len() < v.count.max(1),
-                    "{w} {c}: more modes than samples - 1"
+                    v.modes.len() - v.lent_modes < v.count.max(1),
+                    "{w} {c}: more modes learned than samples - 1"
                 );
+                // Only a variant of too few samples to vary by itself borrows the hand's
+                // variation, and it always does (it would repeat its sample otherwise).
+                let sparse = v.count < autopen::style::spread::MIN_VARIANT_COUNT;
+                assert_eq!(v.lent_modes > 0, sparse, "{w} {c}: {} lent", v.lent_modes);
+                assert!(v.lent_modes <= 4 && v.coords.iter().all(|a| a.len() == v.modes.len()));
             }
         }
         if JOINERS.contains(&w) {

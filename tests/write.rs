@@ -75,6 +75,29 @@ fn same_seed_same_bytes_other_seed_other_shapes() {
     assert!(shape_distance(&es[0], &es[1]) > 1e-3);
 }
 
+#[test]
+fn a_character_learned_from_one_sample_is_not_written_the_same_twice() {
+    // The built-in style's 0 comes from a single sample; in one word the page's per-word
+    // changes of size and slope are the same for every letter, so only the model can make
+    // the three zeros differ.
+    let style = builtin_style();
+    let zero = &style.char_model('0').expect("a 0").variants[0];
+    assert_eq!(zero.count, 1, "the test needs a single-sample character");
+    let ink = &write("1000", &style, None, &options(5)).unwrap()[0];
+    let zeros: Vec<Vec<Point>> = ink
+        .segments
+        .iter()
+        .filter(|s| s.kind == SegmentKind::Char && s.text == "0")
+        .map(|s| normalized(ink, s))
+        .collect();
+    assert_eq!(zeros.len(), 3);
+    for (i, a) in zeros.iter().enumerate() {
+        for b in &zeros[i + 1..] {
+            assert!(shape_distance(a, b) > 1e-3, "two zeros are copies");
+        }
+    }
+}
+
 /// A segment's points, resampled to 32 and moved to their centroid.
 fn normalized(ink: &Ink, s: &autopen::ink::Segment) -> Vec<Point> {
     let pts: Vec<Point> = ink

@@ -100,7 +100,8 @@ pub struct Part {
 
 /// Build a character the donor never wrote from pieces of characters it did (a comma from
 /// the tail of a semicolon, a double quote from two single ones), recording how. Parts from
-/// one variant keep its modes of variation; parts from several give a fixed shape.
+/// one variant keep its modes of variation; parts from several give one shape, which varies
+/// by the writer's general spread ([`super::spread::lend`]).
 /// Returns false (and changes nothing) when a part's source is missing or the style already
 /// has the character.
 pub fn derive(style: &mut Style, c: char, parts: &[Part], source: &str) -> bool {
@@ -151,6 +152,11 @@ pub fn derive(style: &mut Style, c: char, parts: &[Part], source: &str) -> bool 
         },
         fit_rms: pieces[0].1.fit_rms,
         padding: pieces[0].1.padding,
+        lent_modes: if same_source {
+            pieces[0].1.lent_modes
+        } else {
+            0
+        },
     };
     for (part, v, comps) in &pieces {
         for &k in comps {
@@ -178,6 +184,12 @@ pub fn derive(style: &mut Style, c: char, parts: &[Part], source: &str) -> bool 
                 }
             }
         }
+    }
+    if r == 0 {
+        // A fixed shape would be written the same every time: it varies as the hand does.
+        let spread = super::spread::measure(style.chars.values().flat_map(|m| &m.variants))
+            .unwrap_or(super::spread::DEFAULT);
+        super::spread::lend(&mut out, &spread);
     }
     let key = c.to_string();
     style.chars.insert(

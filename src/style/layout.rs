@@ -63,6 +63,9 @@ pub struct Layout {
     /// How the gap depends on the letters on either side of it.
     #[serde(default)]
     pub bearings: Bearings,
+    /// How the gap gives way to letters wider than usual.
+    #[serde(default)]
+    pub gap_compensation: GapCompensation,
     /// Gap between the boxes of joined neighbours in a word, x-heights (mostly negative: a
     /// joined letter's box overlaps its neighbour's); no observations when the writer never
     /// joins, or in styles trained before it was measured.
@@ -97,6 +100,61 @@ pub struct Bearings {
     pub right: BTreeMap<String, f64>,
     /// Correction of the gap before each letter, x-heights.
     pub left: BTreeMap<String, f64>,
+}
+
+/// How much of a letter's extra width the writer takes back from the gaps beside it: the
+/// gap after a letter `w` wider than its character's mean in words is `after · w` smaller,
+/// the gap before it `before · w` smaller. Writers keep a rhythm from letter to letter
+/// rather than a fixed distance between boxes: on the kai writers' words the gap correlates
+/// with the widths of the letters beside it by −0.5 to 0 (jhkim −0.5, ykryu −0.28, ktum 0).
+/// Without it a letter sampled a little wide pushes the rest of the word along.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct GapCompensation {
+    /// Share of the left letter's extra width taken from the gap after it.
+    pub after: f64,
+    /// Share of the right letter's extra width taken from the gap before it.
+    pub before: f64,
+}
+
+/// Fewest unjoined pairs to measure a [`GapCompensation`] from.
+const MIN_COMPENSATION_PAIRS: usize = 20;
+/// Largest share of a letter's extra width either gap may take back.
+const MAX_COMPENSATION: f64 = 0.5;
+
+impl GapCompensation {
+    /// The least-squares shares (each clamped to `[0, MAX_COMPENSATION]`) that explain the
+    /// `residual`s of gaps (after the mean gap and the bearings) by the extra widths of the
+    /// letters on either side: `residual ≈ −(after · left + before · right)`, for
+    /// `(left, right, residual)` triples. No compensation from fewer than
+    /// [`MIN_COMPENSATION_PAIRS`], or from widths that do not vary independently.
+    pub fn fit(obs: &[(f64, f64, f64)]) -> GapCompensation {
+        if obs.len() < MIN_COMPENSATION_PAIRS {
+            return GapCompensation::default();
+        }
+        let (mut sll, mut slr, mut srr, mut sl, mut sr) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        for &(l, r, g) in obs {
+            sll += l * l;
+            slr += l * r;
+            srr += r * r;
+            sl -= l * g;
+            sr -= r * g;
+        }
+        let det = sll * srr - slr * slr;
+        if det <= 1e-12 * (sll * srr).max(1e-12) {
+            return GapCompensation::default();
+        }
+        let clamp = |x: f64| x.clamp(0.0, MAX_COMPENSATION);
+        GapCompensation {
+            after: clamp((sl * srr - sr * slr) / det),
+            before: clamp((sr * sll - sl * slr) / det),
+        }
+    }
+
+    /// How much smaller the gap is between a left letter `left` and a right letter `right`
+    /// wider than usual (negative extra widths widen it).
+    pub fn taken(&self, left: f64, right: f64) -> f64 {
+        self.after * left + self.before * right
+    }
 }
 
 /// Shrinkage of a bearing towards zero, in observations: a letter seen `n` times keeps
@@ -208,6 +266,7 @@ pub fn measure(samples: &Samples) -> Layout {
         (stat, bearings)
     };
     let (letter_gap, bearings) = gap_stats(false, LETTER_GAP_DEFAULT);
+    let gap_compensation = compensation(samples, letter_gap.mean, &bearings);
     let (join_gap, join_bearings) = gap_stats(true, JOIN_GAP_DEFAULT);
     let slopes: Vec<f64> = samples.words.iter().map(|w| w.slope.to_degrees()).collect();
     let xh: Vec<f64> = samples.words.iter().map(|w| w.x_height_mm).collect();
@@ -226,6 +285,7 @@ pub fn measure(samples: &Samples) -> Layout {
         capital: if capital > 0.0 { capital } else { 1.8 },
         letter_gap,
         bearings,
+        gap_compensation,
         join_gap,
         join_bearings,
         word_space: WORD_SPACE_DEFAULT,
@@ -235,6 +295,40 @@ pub fn measure(samples: &Samples) -> Layout {
         line_spacing: LINE_SPACING_DEFAULT,
         slant_deg: slant(insts),
     }
+}
+
+/// The writer's [`GapCompensation`]: every unjoined pair of letters in words, its gap's
+/// residual from `mean` and the `bearings`, and the letters' widths less the mean width of
+/// their characters' letters in words.
+fn compensation(samples: &Samples, mean: f64, bearings: &Bearings) -> GapCompensation {
+    let insts = &samples.instances;
+    let mut widths: BTreeMap<char, (f64, usize)> = BTreeMap::new();
+    for w in &samples.words {
+        for i in w.letters.iter().flatten() {
+            if let Some(inst) = insts.get(*i) {
+                let e = widths.entry(inst.ch).or_default();
+                e.0 += inst.bounds().width();
+                e.1 += 1;
+            }
+        }
+    }
+    let extra = |i: &Instance| {
+        let (sum, n) = widths.get(&i.ch).copied().unwrap_or((0.0, 0));
+        i.bounds().width() - sum / n.max(1) as f64
+    };
+    let mut obs = Vec::new();
+    for w in &samples.words {
+        for (k, g) in w.gaps.iter().enumerate() {
+            let letter = |i: usize| insts.get((*w.letters.get(i)?)?);
+            let (Some(g), Some(false), Some(a), Some(b)) =
+                (g, w.joined.get(k).copied(), letter(k), letter(k + 1))
+            else {
+                continue;
+            };
+            obs.push((extra(a), extra(b), g - mean - bearings.between(a.ch, b.ch)));
+        }
+    }
+    GapCompensation::fit(&obs)
 }
 
 /// Median slant of the ascender parts of b d h k l t: for the points above the x-height line,
@@ -307,5 +401,30 @@ mod tests {
         assert!(sse(&|a, b| predicted(a, b)) < 0.2 * sse(&|_, _| mean));
         // Letters never seen get no correction.
         assert_eq!(fit.between('x', 'y'), 0.0);
+    }
+
+    #[test]
+    fn compensation_recovers_how_much_of_a_wide_letter_the_gaps_take_back() {
+        // The gap after a wide letter is 0.3 of its extra width smaller, the gap before it
+        // 0.1; deterministic scatter of ±0.02.
+        let obs: Vec<(f64, f64, f64)> = (0..60)
+            .map(|k| {
+                let l = ((k * 37) % 11) as f64 / 25.0 - 0.2;
+                let r = ((k * 53) % 7) as f64 / 15.0 - 0.2;
+                let noise = ((k * 7919) % 5) as f64 / 100.0 - 0.02;
+                (l, r, -(0.3 * l + 0.1 * r) + noise)
+            })
+            .collect();
+        let c = GapCompensation::fit(&obs);
+        assert!(
+            (c.after - 0.3).abs() < 0.03 && (c.before - 0.1).abs() < 0.03,
+            "{c:?}"
+        );
+        assert!((c.taken(0.2, -0.1) - (0.3 * 0.2 - 0.1 * 0.1)).abs() < 0.01);
+        // Gaps that grow with the widths are not compensation: the shares stay at zero;
+        // and a handful of pairs measures nothing.
+        let growing: Vec<_> = obs.iter().map(|&(l, r, g)| (l, r, -g)).collect();
+        assert_eq!(GapCompensation::fit(&growing), GapCompensation::default());
+        assert_eq!(GapCompensation::fit(&obs[..10]), GapCompensation::default());
     }
 }

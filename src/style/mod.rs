@@ -14,6 +14,7 @@ pub mod model;
 pub mod pca;
 pub mod samples;
 pub mod shape_context;
+pub mod spread;
 pub mod summary;
 pub mod train;
 

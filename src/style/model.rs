@@ -74,6 +74,16 @@ pub struct Variant {
     /// had their instances' width.
     #[serde(default)]
     pub padding: f64,
+    /// How many of the last modes are lent rather than learned: the writer's general
+    /// affine variation, given to a variant of too few instances to have modes of its own
+    /// ([`super::spread::lend`]).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub lent_modes: usize,
+}
+
+/// Serde helper: leave a zero count out of the file.
+fn is_zero(n: &usize) -> bool {
+    *n == 0
 }
 
 impl Variant {
@@ -283,6 +293,7 @@ pub fn build_variant(instances: &[&Instance], opts: &ModelOptions) -> Variant {
         coords: p.coords,
         fit_rms: super::samples::median_of(std::mem::take(&mut rms_sorted)),
         padding: 0.0,
+        lent_modes: 0,
     };
     variant.padding = mean_width - variant.mean_shape_width();
     variant

@@ -132,19 +132,23 @@ pub fn summary(style: &Style) -> String {
     );
     let _ = writeln!(
         s,
-        "per character: variants as origin×samples N=<control points per component> r=<modes> (<variance explained>)"
+        "per character: variants as origin×samples N=<control points per component> r=<modes>[+<modes lent by the hand's general variation>] (<variance explained>)"
     );
     for (c, m) in &style.chars {
         let mut line = format!("  {c}:");
         for v in &m.variants {
             let n: Vec<String> = v.ctrl_counts.iter().map(usize::to_string).collect();
+            let lent = match v.lent_modes {
+                0 => String::new(),
+                k => format!("+{k}"),
+            };
             let _ = write!(
                 line,
-                " {}×{} N={} r={} ({:.0}%);",
+                " {}×{} N={} r={}{lent} ({:.0}%);",
                 origin_name(v.origin),
                 v.count,
                 n.join("+"),
-                v.modes_kept(),
+                v.modes_kept() - v.lent_modes.min(v.modes_kept()),
                 100.0 * v.explained
             );
         }

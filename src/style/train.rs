@@ -4,6 +4,7 @@ use super::joins::{Cursive, JoinSample, PairCount, ZONES, group_index, pair_key,
 use super::layout::measure;
 use super::model::{ModelOptions, Origin, Variant, build_variant};
 use super::samples::{Context, Instance, Samples, extract, median_of};
+use super::spread;
 use super::{CharModel, FORMAT, Source, Style, VERSION};
 use crate::error::{Error, Result};
 use crate::geom::Point;
@@ -88,7 +89,15 @@ pub fn train(inks: &[Ink], opts: &TrainOptions) -> Result<Style> {
                 .into(),
         ));
     }
-    let (chars, placement) = build_models(&samples, &opts.model);
+    let (mut chars, placement) = build_models(&samples, &opts.model);
+    // Before the joins are learned: their β then have the lent modes' coordinates too.
+    let spread =
+        spread::measure(chars.values().flat_map(|m| &m.variants)).unwrap_or(spread::DEFAULT);
+    for v in chars.values_mut().flat_map(|m| m.variants.iter_mut()) {
+        if spread::lend(v, &spread) {
+            quantize_variant(v);
+        }
+    }
     let cursive = learn_cursive(&samples);
     let joins = learn_joins(&samples, &chars, &placement);
     let layout = measure(&samples);

@@ -33,9 +33,7 @@ pub enum Use {
     Alone,
 }
 
-/// Fewest training instances that make a variant a model of its own: a variant of one or
-/// two instances has no variation to learn from, and would write that sample again.
-pub const MIN_VARIANT_COUNT: usize = 3;
+pub use crate::style::spread::MIN_VARIANT_COUNT;
 
 /// Whether variant `k` of `ch` in `style` is built from at least [`MIN_VARIANT_COUNT`]
 /// instances, so that sampling it writes a new shape (false when there is no such variant).

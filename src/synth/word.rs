@@ -86,6 +86,10 @@ struct Placed {
     /// each side brings the shape's box to the width of the writer's real letters, between
     /// whose boxes the gaps were measured.
     padding: f64,
+    /// The width of the variant's mean shape, against which the writer's gaps give way to
+    /// a letter sampled wider ([`crate::style::layout::GapCompensation`]); not measured for
+    /// a writer whose gaps do not give way.
+    mean_width: Option<f64>,
 }
 
 /// Where the learned joins of a pair come from ([`joins_for`]).
@@ -284,6 +288,8 @@ pub fn compose_with<R: Rng + ?Sized>(
                 delayed: v.delayed.clone(),
                 main_last: main_last_component(v),
                 padding: v.padding.max(0.0),
+                mean_width: (l.style.layout.gap_compensation != Default::default())
+                    .then(|| v.mean_shape_width()),
             })
         })
         .collect();
@@ -332,7 +338,14 @@ pub fn compose_with<R: Rng + ?Sized>(
                 } else {
                     let bearing = layout.bearings.between(letters[pi].ch, letters[i].ch);
                     let noise = gap_dist.as_ref().map_or(0.0, |d| d.sample(rng));
-                    by_gap((gap.mean + bearing + noise).max(MIN_GAP))
+                    let left_width = placed[pi].as_ref().and_then(|q| q.mean_width);
+                    let taken = match (left_width, pl.mean_width) {
+                        (Some(wl), Some(wr)) => layout
+                            .gap_compensation
+                            .taken(pp.width() - wl, b.width() - wr),
+                        _ => 0.0,
+                    };
+                    by_gap((gap.mean + bearing + noise - taken).max(MIN_GAP))
                 }
             }
         };
