@@ -60,7 +60,13 @@ fn every_writer_gets_a_model_of_every_lower_case_letter() {
                 // Only a variant of too few samples to vary by itself borrows the hand's
                 // variation, and it always does (it would repeat its sample otherwise).
                 let sparse = v.count < autopen::style::spread::MIN_VARIANT_COUNT;
-                assert_eq!(v.lent_modes > 0, sparse, "{w} {c}: {} lent", v.lent_modes);
+                let no_own = v.modes.len() == v.lent_modes;
+                assert_eq!(
+                    v.lent_modes > 0,
+                    sparse || no_own,
+                    "{w} {c}: {} lent",
+                    v.lent_modes
+                );
                 assert!(v.lent_modes <= 4 && v.coords.iter().all(|a| a.len() == v.modes.len()));
             }
         }

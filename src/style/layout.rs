@@ -4,6 +4,7 @@
 //! documented default and marked as such.
 
 use super::letters::{Vertical, vertical};
+use super::model::{VariantKey, variant_key};
 use super::samples::{Instance, Samples, median_of};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -144,10 +145,24 @@ impl GapCompensation {
             return GapCompensation::default();
         }
         let clamp = |x: f64| x.clamp(0.0, MAX_COMPENSATION);
-        GapCompensation {
-            after: clamp((sl * srr - sr * slr) / det),
-            before: clamp((sr * sll - sl * slr) / det),
+        let (after, before) = ((sl * srr - sr * slr) / det, (sr * sll - sl * slr) / det);
+        // A share outside its range is held at the bound and the other fitted again given
+        // it: with correlated widths the joint solution's other share is biased otherwise.
+        if after != clamp(after) {
+            let a = clamp(after);
+            return GapCompensation {
+                after: a,
+                before: clamp((sr - a * slr) / srr),
+            };
         }
+        if before != clamp(before) {
+            let b = clamp(before);
+            return GapCompensation {
+                after: clamp((sl - b * slr) / sll),
+                before: b,
+            };
+        }
+        GapCompensation { after, before }
     }
 
     /// How much smaller the gap is between a left letter `left` and a right letter `right`
@@ -299,21 +314,25 @@ pub fn measure(samples: &Samples) -> Layout {
 
 /// The writer's [`GapCompensation`]: every unjoined pair of letters in words, its gap's
 /// residual from `mean` and the `bearings`, and the letters' widths less the mean width of
-/// their characters' letters in words.
+/// the letters of their variant (as synthesis measures a sampled letter against its
+/// variant's mean shape).
 fn compensation(samples: &Samples, mean: f64, bearings: &Bearings) -> GapCompensation {
     let insts = &samples.instances;
-    let mut widths: BTreeMap<char, (f64, usize)> = BTreeMap::new();
+    let mut widths: BTreeMap<(char, VariantKey), (f64, usize)> = BTreeMap::new();
     for w in &samples.words {
         for i in w.letters.iter().flatten() {
             if let Some(inst) = insts.get(*i) {
-                let e = widths.entry(inst.ch).or_default();
+                let e = widths.entry((inst.ch, variant_key(inst))).or_default();
                 e.0 += inst.bounds().width();
                 e.1 += 1;
             }
         }
     }
     let extra = |i: &Instance| {
-        let (sum, n) = widths.get(&i.ch).copied().unwrap_or((0.0, 0));
+        let (sum, n) = widths
+            .get(&(i.ch, variant_key(i)))
+            .copied()
+            .unwrap_or((0.0, 0));
         i.bounds().width() - sum / n.max(1) as f64
     };
     let mut obs = Vec::new();

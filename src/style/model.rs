@@ -42,6 +42,19 @@ impl Origin {
     }
 }
 
+/// What keeps instances of a character in separate variants: where they were written, their
+/// number of pen-down components, and which of those are written late.
+pub type VariantKey = (Origin, usize, Vec<bool>);
+
+/// The variant an instance of its character belongs to ([`VariantKey`]).
+pub fn variant_key(inst: &Instance) -> VariantKey {
+    (
+        Origin::of(inst.context),
+        inst.topology(),
+        inst.delayed.clone(),
+    )
+}
+
 /// One allograph of a character: a reference shape and its principal modes of variation.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Variant {

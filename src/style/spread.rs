@@ -81,12 +81,12 @@ fn linear_fit(from: &[Point], to: &[Point]) -> Option<[f64; 4]> {
 }
 
 /// The writer's affine spread, over the instances of every variant of at least
-/// [`MIN_VARIANT_COUNT`] instances (each instance as its model reconstructs it); `None` when
-/// fewer than a handful of instances could be fitted.
+/// [`MIN_VARIANT_COUNT`] instances with modes of its own (each instance as its model
+/// reconstructs it); `None` when fewer than a handful of instances could be fitted.
 pub fn measure<'a>(variants: impl IntoIterator<Item = &'a Variant>) -> Option<AffineSpread> {
     let mut devs: [Vec<f64>; 4] = Default::default();
     for v in variants {
-        if v.count < MIN_VARIANT_COUNT || v.modes.is_empty() {
+        if v.count < MIN_VARIANT_COUNT || v.modes.is_empty() || v.lent_modes > 0 {
             continue;
         }
         let mean = v.control_points(&vec![0.0; v.modes.len()]);

@@ -2,7 +2,7 @@
 
 use super::joins::{Cursive, JoinSample, PairCount, ZONES, group_index, pair_key, zone};
 use super::layout::measure;
-use super::model::{ModelOptions, Origin, Variant, build_variant};
+use super::model::{ModelOptions, Variant, VariantKey, build_variant, variant_key};
 use super::samples::{Context, Instance, Samples, extract, median_of};
 use super::spread;
 use super::{CharModel, FORMAT, Source, Style, VERSION};
@@ -195,15 +195,10 @@ fn build_char(
     idx: &[usize],
     opts: &ModelOptions,
 ) -> (CharModel, Vec<(usize, usize, usize)>) {
-    let mut groups: BTreeMap<(Origin, usize, Vec<bool>), Vec<usize>> = BTreeMap::new();
+    let mut groups: BTreeMap<VariantKey, Vec<usize>> = BTreeMap::new();
     for &i in idx {
-        let inst = &instances[i];
         groups
-            .entry((
-                Origin::of(inst.context),
-                inst.topology(),
-                inst.delayed.clone(),
-            ))
+            .entry(variant_key(&instances[i]))
             .or_default()
             .push(i);
     }

@@ -36,7 +36,8 @@ pub enum Use {
 pub use crate::style::spread::MIN_VARIANT_COUNT;
 
 /// Whether variant `k` of `ch` in `style` is built from at least [`MIN_VARIANT_COUNT`]
-/// instances, so that sampling it writes a new shape (false when there is no such variant).
+/// instances, so that it varies by its own modes rather than only by the hand's general
+/// variation it borrows (false when there is no such variant).
 pub fn is_modelled(style: &Style, ch: char, k: usize) -> bool {
     style
         .char_model(ch)

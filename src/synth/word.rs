@@ -288,8 +288,15 @@ pub fn compose_with<R: Rng + ?Sized>(
                 delayed: v.delayed.clone(),
                 main_last: main_last_component(v),
                 padding: v.padding.max(0.0),
-                mean_width: (l.style.layout.gap_compensation != Default::default())
-                    .then(|| v.mean_shape_width()),
+                mean_width: (l.style.layout.gap_compensation != Default::default()).then(|| {
+                    let mean = v.control_points(&vec![0.0; v.modes.len()]);
+                    let curves: Vec<Vec<Point>> = v
+                        .splines(&mean)
+                        .iter()
+                        .map(|s| s.sample_step(CURVE_STEP))
+                        .collect();
+                    crate::geom::polyline::bounds(curves.iter().flatten()).width()
+                }),
             })
         })
         .collect();
@@ -338,13 +345,13 @@ pub fn compose_with<R: Rng + ?Sized>(
                 } else {
                     let bearing = layout.bearings.between(letters[pi].ch, letters[i].ch);
                     let noise = gap_dist.as_ref().map_or(0.0, |d| d.sample(rng));
-                    let left_width = placed[pi].as_ref().and_then(|q| q.mean_width);
-                    let taken = match (left_width, pl.mean_width) {
-                        (Some(wl), Some(wr)) => layout
-                            .gap_compensation
-                            .taken(pp.width() - wl, b.width() - wr),
-                        _ => 0.0,
-                    };
+                    // A letter of a style whose gaps do not give way adds nothing.
+                    let extra = |mean: Option<f64>, width: f64| mean.map_or(0.0, |m| width - m);
+                    let left_mean = placed[pi].as_ref().and_then(|q| q.mean_width);
+                    let taken = layout.gap_compensation.taken(
+                        extra(left_mean, pp.width()),
+                        extra(pl.mean_width, b.width()),
+                    );
                     by_gap((gap.mean + bearing + noise - taken).max(MIN_GAP))
                 }
             }
@@ -494,8 +501,8 @@ fn variant_of<'s>(style: &'s Style, g: &Glyph) -> Option<&'s Variant> {
 /// Each pair takes, at random, one of the writer's joins from its first letter (`learned`,
 /// from [`joins_for`]) whose forms the letters can take: the first letter's form is fixed
 /// when the previous pair already chose it; otherwise a form can be sampled again when its
-/// variant was learned from at least [`super::glyph::MIN_VARIANT_COUNT`] samples (fewer would write one
-/// sample again).
+/// variant was learned from at least [`super::glyph::MIN_VARIANT_COUNT`] samples (fewer vary
+/// only by the hand's general variation, not as the writer joins them).
 /// The second letter's form is matched only to the pair's own joins: a join into another
 /// letter of the same start group says nothing about this one's forms.
 fn join_forms<'s, R: Rng + ?Sized>(
