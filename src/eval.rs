@@ -114,7 +114,7 @@ pub fn pasted_glyph(style: &Style, c: char) -> Option<Vec<Vec<Point>>> {
         .iter()
         .find(|v| v.origin != Origin::Word)
         .or_else(|| m.variants.first())?;
-    let ctrl = v.control_points(&vec![0.0; v.modes.len()]);
+    let ctrl = v.mean_control_points();
     let curves: Vec<Vec<Point>> = v
         .splines(&ctrl)
         .iter()

@@ -323,7 +323,7 @@ mod tests {
         assert_eq!(v.count, 4);
         assert!(!v.modes.is_empty() && v.variances.iter().any(|&l| l > 0.0));
         // Sheared to the style's slant: the top leans right of the bottom.
-        let ctrl = v.control_points(&vec![0.0; v.modes.len()]);
+        let ctrl = v.mean_control_points();
         let shape: Vec<Point> = v
             .splines(&ctrl)
             .iter()

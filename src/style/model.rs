@@ -133,13 +133,24 @@ impl Variant {
         self.modes.len()
     }
 
-    /// Width of the box of the mean shape (α = 0), sampled as synthesis samples it.
+    /// Control points of the mean shape (α = 0): `c_ref + μ`.
+    pub fn mean_control_points(&self) -> Vec<Point> {
+        self.control_points(&vec![0.0; self.modes.len()])
+    }
+
+    /// Width of the box of the mean shape (α = 0), its splines sampled every
+    /// [`WIDTH_STEP`].
     pub fn mean_shape_width(&self) -> f64 {
-        let ctrl = self.control_points(&vec![0.0; self.modes.len()]);
+        self.mean_shape_width_at(WIDTH_STEP)
+    }
+
+    /// Width of the box of the mean shape, its splines sampled every `step` (style units),
+    /// as the caller samples its own shapes.
+    pub fn mean_shape_width_at(&self, step: f64) -> f64 {
         let curves: Vec<Vec<Point>> = self
-            .splines(&ctrl)
+            .splines(&self.mean_control_points())
             .iter()
-            .map(|s| s.sample_step(WIDTH_STEP))
+            .map(|s| s.sample_step(step))
             .collect();
         crate::geom::polyline::bounds(curves.iter().flatten()).width()
     }

@@ -89,7 +89,7 @@ pub fn measure<'a>(variants: impl IntoIterator<Item = &'a Variant>) -> Option<Af
         if v.count < MIN_VARIANT_COUNT || v.modes.is_empty() || v.lent_modes > 0 {
             continue;
         }
-        let mean = v.control_points(&vec![0.0; v.modes.len()]);
+        let mean = v.mean_control_points();
         for alpha in &v.coords {
             let Some(m) = linear_fit(&mean, &v.control_points(alpha)) else {
                 continue;
@@ -123,7 +123,7 @@ pub fn lend(v: &mut Variant, spread: &AffineSpread) -> bool {
     if own || v.lent_modes > 0 {
         return false;
     }
-    let mean = v.control_points(&vec![0.0; v.modes.len()]);
+    let mean = v.mean_control_points();
     let b = crate::geom::polyline::bounds(&mean);
     if b.is_empty() {
         return false;

@@ -298,7 +298,7 @@ mod tests {
     fn a_join_is_closed_by_the_stroke_first_and_the_letter_for_the_rest() {
         let style = crate::style::builtin::style().expect("built-in style");
         let v = &style.char_model('n').expect("n").variants[0];
-        let ctrl = v.control_points(&vec![0.0; v.modes.len()]);
+        let ctrl = v.mean_control_points();
         let last = v.component_range(main_last_component(v)).end - 1;
         let path = vec![Point::ZERO, Point::new(0.2, -0.1), Point::new(0.4, -0.3)];
         let reach = LIGATURE_BEND * crate::geom::polyline::length(&path);

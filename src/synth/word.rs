@@ -288,15 +288,8 @@ pub fn compose_with<R: Rng + ?Sized>(
                 delayed: v.delayed.clone(),
                 main_last: main_last_component(v),
                 padding: v.padding.max(0.0),
-                mean_width: (l.style.layout.gap_compensation != Default::default()).then(|| {
-                    let mean = v.control_points(&vec![0.0; v.modes.len()]);
-                    let curves: Vec<Vec<Point>> = v
-                        .splines(&mean)
-                        .iter()
-                        .map(|s| s.sample_step(CURVE_STEP))
-                        .collect();
-                    crate::geom::polyline::bounds(curves.iter().flatten()).width()
-                }),
+                mean_width: (l.style.layout.gap_compensation != Default::default())
+                    .then(|| v.mean_shape_width_at(CURVE_STEP)),
             })
         })
         .collect();
