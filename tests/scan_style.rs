@@ -4,7 +4,8 @@
 //! at 300 dpi (0.5 mm pen, blur, noise, rotation, perspective, uneven light) and read back by
 //! the sheet reader; both styles write the held-out words' texts, scored by the chamfer
 //! distance to the real words (issue 3's measure). The scan style's mean must be within 25%
-//! of the tablet style's, for each of the 8 writers. `examples/bench_scan_style.rs` prints
+//! of the tablet style's, for each of the 8 writers, and its word space must be the one the
+//! form's word lines were written with. `examples/bench_scan_style.rs` prints
 //! the same figures at any seed.
 
 use autopen::ink::read::{ReadOptions, read_paths};
@@ -70,6 +71,21 @@ fn scanned_style_writes_within_a_quarter_of_the_tablet_style() {
         }
         // Most letters are started where the writer started them (0.70-0.80 measured).
         assert!(r.same_start >= 0.6, "{writer}: {r:?}");
+        // The word lines were written `WORD_GAP` apart: the scan style's word space is that
+        // gap in its x-heights (within 1-4% measured), and its lines follow the printed
+        // guides.
+        let l = &c.scan_style.layout;
+        let written = autopen::scan::roundtrip::WORD_GAP / l.x_height_mm;
+        assert!(
+            l.word_space.n >= 40 && (l.word_space.mean / written - 1.0).abs() < 0.1,
+            "{writer}: word space {:?}, written {written:.2}",
+            l.word_space
+        );
+        assert!(
+            l.line_angle_deg.n >= 5 && l.line_angle_deg.mean.abs() < 1.0,
+            "{writer}: {:?}",
+            l.line_angle_deg
+        );
         assert!(c.ratio() <= 1.25, "{writer}: ratio {:.3}", c.ratio());
     }
 }

@@ -168,3 +168,89 @@ fn the_cli_reports_bad_training_input_in_one_line() {
     assert!(err.contains("garbled.dat:4"), "{err}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn word_spaces_and_line_angles_are_learned_from_lines_of_text_and_written() {
+    let Some(data) = autopen::data::for_test(
+        "word_spaces_and_line_angles_are_learned_from_lines_of_text_and_written",
+    ) else {
+        return;
+    };
+    use autopen::synth::page::PageOptions;
+    use autopen::synth::{WriteOptions, write};
+    // The ART writer wrote 13 lines of printed text (71 words): lines to measure from.
+    let unipen = data.join("unipen/data");
+    let loaded = read_paths(
+        &["3", "7", "8"].map(|c| unipen.join(c).join("art")),
+        &ReadOptions::default(),
+    )
+    .unwrap();
+    let style = train(&loaded.inks, &TrainOptions::default()).unwrap();
+    let l = &style.layout;
+    println!(
+        "word space {:?}, line angle {:?}, word slope {:?}",
+        l.word_space, l.line_angle_deg, l.word_slope_deg
+    );
+    // Every space between two words of a line (58 of them), wide as this writer's printing
+    // is (about two and a half x-heights against the default's 1.1).
+    assert!(l.word_space.n >= 50, "{:?}", l.word_space);
+    assert!(
+        (1.8..3.2).contains(&l.word_space.mean),
+        "{:?}",
+        l.word_space
+    );
+    assert_eq!(l.line_angle_deg.n, 13);
+    assert!(l.line_angle_deg.mean.abs() < 3.0 && l.line_angle_deg.sd < 3.0);
+    // A kai writer wrote one word per box: nothing to measure, and the defaults say so.
+    let scoh = style_of(&data, "scoh", HandChoice::Both);
+    assert_eq!(
+        (scoh.layout.word_space.n, scoh.layout.line_angle_deg.n),
+        (0, 0)
+    );
+    // The page spaces words as the writer does.
+    let text = "the quick brown fox jumps over the lazy dog and then goes home to sleep \
+                while the sun sets over the hills and a cold wind blows down the valley \
+                where the old mill stands by the river that runs to the sea far away";
+    let size = 3.0;
+    let pages = write(
+        text,
+        &style,
+        None,
+        &WriteOptions {
+            seed: 3,
+            page: PageOptions {
+                size_mm: size,
+                ..PageOptions::default()
+            },
+        },
+    )
+    .unwrap();
+    let mut spaces = Vec::new();
+    for ink in &pages {
+        let boxes: Vec<(Option<usize>, f64, f64)> = ink
+            .words
+            .iter()
+            .map(|w| {
+                let xs = || ink.pieces(&w.ranges).into_iter().flatten().map(|p| p.x);
+                (
+                    w.line,
+                    xs().fold(f64::INFINITY, f64::min),
+                    xs().fold(f64::NEG_INFINITY, f64::max),
+                )
+            })
+            .collect();
+        for pair in boxes.windows(2) {
+            if pair[0].0 == pair[1].0 {
+                spaces.push((pair[1].1 - pair[0].2) / size);
+            }
+        }
+    }
+    let mean = spaces.iter().sum::<f64>() / spaces.len() as f64;
+    println!("{} spaces written, mean {mean:.2} x-heights", spaces.len());
+    assert!(spaces.len() >= 30, "{}", spaces.len());
+    assert!(
+        (mean / l.word_space.mean - 1.0).abs() < 0.15,
+        "written {mean:.2}, learned {:.2}",
+        l.word_space.mean
+    );
+}

@@ -1,7 +1,9 @@
 //! The writer's layout statistics: sizes, spacing, slopes (Chen et al. 2015, §4.6).
-//! Everything is measured in x-heights (style units) except the sizes in millimetres; what
-//! the samples cannot show (kai words are written one per box, so there are no lines) is a
-//! documented default and marked as such.
+//! Everything is measured in x-heights (style units) except the sizes in millimetres. Word
+//! spaces and line angles come from the samples' lines of several words ([`super::lines`]);
+//! what the samples cannot show (kai words are written one per box, so they have no lines;
+//! no sample shows how the writer spaces lines on unruled paper) is a documented default,
+//! marked as such by a zero count.
 
 use super::letters::{Vertical, vertical};
 use super::model::{VariantKey, variant_key};
@@ -226,7 +228,11 @@ fn no_join_gap() -> Stat {
     JOIN_GAP_DEFAULT
 }
 
-/// Defaults for what samples of isolated words cannot show.
+/// Fewest spaces between words to measure the writer's word space from.
+const MIN_WORD_SPACES: usize = 5;
+/// Fewest lines to measure the writer's line angle (its mean and deviation) from.
+const MIN_LINES: usize = 3;
+/// Defaults for what the samples do not show.
 const WORD_SPACE_DEFAULT: Stat = Stat::default_value(1.1, 0.2);
 const LETTER_GAP_DEFAULT: Stat = Stat::default_value(0.25, 0.12);
 /// No joined gap measured: joined letters are placed by their joining stroke alone.
@@ -283,7 +289,15 @@ pub fn measure(samples: &Samples) -> Layout {
     let (letter_gap, bearings) = gap_stats(false, LETTER_GAP_DEFAULT);
     let gap_compensation = compensation(samples, letter_gap.mean, &bearings);
     let (join_gap, join_bearings) = gap_stats(true, JOIN_GAP_DEFAULT);
-    let slopes: Vec<f64> = samples.words.iter().map(|w| w.slope.to_degrees()).collect();
+    let lines = super::lines::measure(samples);
+    // A word in a measured line leans against its line, as the page draws it; a word
+    // written alone in its box against the box.
+    let slopes: Vec<f64> = samples
+        .words
+        .iter()
+        .zip(&lines.line_angle_of_word)
+        .map(|(w, line)| w.slope.to_degrees() - line.unwrap_or(0.0))
+        .collect();
     let xh: Vec<f64> = samples.words.iter().map(|w| w.x_height_mm).collect();
     let xh_mean = xh.iter().sum::<f64>() / xh.len().max(1) as f64;
     let size_variation = if xh.len() > 1 && xh_mean > 0.0 {
@@ -303,10 +317,10 @@ pub fn measure(samples: &Samples) -> Layout {
         gap_compensation,
         join_gap,
         join_bearings,
-        word_space: WORD_SPACE_DEFAULT,
+        word_space: Stat::of(&lines.word_spaces, MIN_WORD_SPACES, WORD_SPACE_DEFAULT),
         word_slope_deg: Stat::of(&slopes, 5, SLOPE_DEFAULT),
         size_variation,
-        line_angle_deg: LINE_ANGLE_DEFAULT,
+        line_angle_deg: Stat::of(&lines.line_angles, MIN_LINES, LINE_ANGLE_DEFAULT),
         line_spacing: LINE_SPACING_DEFAULT,
         slant_deg: slant(insts),
     }

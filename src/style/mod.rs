@@ -10,6 +10,7 @@ pub mod builtin;
 pub mod joins;
 pub mod layout;
 pub mod letters;
+pub mod lines;
 pub mod model;
 pub mod pca;
 pub mod samples;

@@ -80,6 +80,27 @@ pub struct WordSample {
     pub width: f64,
     /// The word's ink in its own frame (style units: baseline y = 0, x-height 1, level).
     pub points: Vec<Vec<Point>>,
+    /// Where the word sat in a line of several words, when its ink has lines.
+    pub place: Option<WordPlace>,
+}
+
+/// Where a word was written in a line of text (scanned sheets' word and paragraph lines,
+/// UNIPEN texts), in page millimetres: what the page layout is measured from
+/// ([`super::lines`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WordPlace {
+    /// The ink it was written in (index into the inks given to [`extract`]).
+    pub ink: usize,
+    /// Its line in that ink (index into `Ink::lines`).
+    pub line: usize,
+    /// Position of its first character in the ink's text: orders the words of a line.
+    pub index: usize,
+    /// Leftmost point of its letters, page mm.
+    pub left_mm: f64,
+    /// Rightmost point of its letters, page mm.
+    pub right_mm: f64,
+    /// Its baseline under the middle of the word, page mm (y down).
+    pub centre_mm: Point,
 }
 
 /// Everything extracted from the training ink.
@@ -237,6 +258,8 @@ pub fn extract(inks: &[Ink]) -> Samples {
         baseline: Baseline,
         x_height: Option<f64>,
         ranges: Vec<crate::ink::Range>,
+        /// Index of the word in its ink.
+        word: usize,
     }
     let mut raw_words = Vec::new();
     for (ii, ink) in inks.iter().enumerate() {
@@ -338,6 +361,7 @@ pub fn extract(inks: &[Ink]) -> Samples {
                 baseline,
                 x_height,
                 ranges,
+                word: w,
             });
         }
     }
@@ -505,7 +529,33 @@ pub fn extract(inks: &[Ink]) -> Samples {
                 .iter()
                 .map(|f| f.1.min.x)
                 .fold(f64::INFINITY, f64::min);
+        let place = ink
+            .words
+            .get(rw.word)
+            .and_then(|span| Some((span.line?, span.index)))
+            .map(|(line, index)| {
+                let left = rw
+                    .letters
+                    .iter()
+                    .map(|l| l.bbox.min.x)
+                    .fold(f64::INFINITY, f64::min);
+                let right = rw
+                    .letters
+                    .iter()
+                    .map(|l| l.bbox.max.x)
+                    .fold(f64::NEG_INFINITY, f64::max);
+                let cx = 0.5 * (left + right);
+                WordPlace {
+                    ink: rw.ink,
+                    line,
+                    index,
+                    left_mm: left,
+                    right_mm: right,
+                    centre_mm: Point::new(cx, rw.baseline.at(cx)),
+                }
+            });
         out.words.push(WordSample {
+            place,
             text: rw.text.clone(),
             letters,
             joined,
@@ -702,6 +752,30 @@ mod tests {
         let lig = w.ligatures[0].as_ref().unwrap();
         let end = *lig.last().unwrap();
         assert!((end - Point::new(0.5, 0.5)).norm() < 0.06, "{end:?}");
+    }
+
+    #[test]
+    fn a_word_in_a_line_keeps_its_place_on_the_page() {
+        let s = extract(&[word_ink()]);
+        assert_eq!(s.words[0].place, None, "a word with no line has no place");
+        let mut ink = word_ink();
+        ink.lines.push(Span {
+            text: "an".into(),
+            index: 0,
+            ranges: ink.words[0].ranges.clone(),
+            line: None,
+        });
+        ink.words[0].line = Some(0);
+        let s = extract(&[ink]);
+        let p = s.words[0].place.expect("the word is in line 0");
+        assert_eq!((p.ink, p.line, p.index), (0, 0, 0));
+        // The letters span x = 0..5 mm; the baseline under x = 2.5 is 10 − 2.5 · tan 5°.
+        assert!(
+            p.left_mm.abs() < 0.01 && (p.right_mm - 5.0).abs() < 0.01,
+            "{p:?}"
+        );
+        let y = 10.0 - 2.5 * 5f64.to_radians().tan();
+        assert!((p.centre_mm - Point::new(2.5, y)).norm() < 0.05, "{p:?}");
     }
 
     #[test]

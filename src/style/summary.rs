@@ -74,19 +74,30 @@ pub fn summary(style: &Style) -> String {
         "x-height: {:.2} mm in words, {:.2} mm isolated; ascender {:.2}, descender {:.2}, capital {:.2} x-heights; slant {:.1}°",
         l.x_height_mm, l.isolated_x_height_mm, l.ascender, l.descender, l.capital, l.slant_deg
     );
+    let default = |n: usize| if n == 0 { " (default)" } else { "" };
     let _ = writeln!(
         s,
-        "spacing: letter gap {:.2} ± {:.2}, word space {:.2}{} x-heights; word slope {:.1}° ± {:.1}°",
+        "spacing: letter gap {:.2} ± {:.2}, word space {:.2} ± {:.2}{} x-heights; word slope {:.1}° ± {:.1}°",
         l.letter_gap.mean,
         l.letter_gap.sd,
         l.word_space.mean,
-        if l.word_space.n == 0 {
-            " (default)"
-        } else {
-            ""
-        },
+        l.word_space.sd,
+        default(l.word_space.n),
         l.word_slope_deg.mean,
         l.word_slope_deg.sd
+    );
+    let _ = writeln!(
+        s,
+        "lines: angle {:.1}° ± {:.1}°{}, spacing {:.2} x-heights{}",
+        l.line_angle_deg.mean,
+        l.line_angle_deg.sd,
+        if l.line_angle_deg.n == 0 {
+            " (default)".to_string()
+        } else {
+            format!(" ({} lines)", l.line_angle_deg.n)
+        },
+        l.line_spacing.mean,
+        default(l.line_spacing.n)
     );
     let share = if t.adjacent_pairs > 0 {
         100.0 * t.joined_pairs as f64 / t.adjacent_pairs as f64
