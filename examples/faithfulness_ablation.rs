@@ -9,12 +9,20 @@
 //!   like the baseline;
 //! - `+variation`: Eq. 6's variation;
 //! - `+spacing`: gap noise, padding and bearings;
-//! - `full`: with the writer's joins (Eq. 8 and ligatures), i.e. `autopen write`.
+//! - `full`: with the writer's joins (Eq. 8 and ligatures), i.e. `autopen write`;
+//! - `full, no var`: the same without Eq. 6's variation and the gap noise: the mean
+//!   prediction of the full method, against which the variation's cost can be read;
+//! - `oracle ours` and `oracle pasted`: `full, no var` and `pasted` with every word stretched
+//!   in x to the real word's width: what is left when word width is known.
 //!
 //! Run: `cargo run --release --example faithfulness_ablation [SEED]`.
 
-use autopen::eval::{KAI_WRITERS, real_words, split_writer, word_figures};
+use autopen::eval::{
+    KAI_WRITERS, chamfer, left_align, pasted_word, pooled, real_words, split_writer,
+    synthesized_word, word_figures,
+};
 use autopen::geom::Point;
+use autopen::geom::polyline::bounds;
 use autopen::ink::read::{ReadOptions, read_paths};
 use autopen::style::Style;
 use autopen::style::joins::PairCount;
@@ -28,6 +36,32 @@ fn figure(style: &Style, words: &[(String, Vec<Point>)], seed: u64) -> (f64, f64
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let wf = word_figures(style, words, &mut rng);
     (wf.ours_mean(), wf.baseline_mean())
+}
+
+/// Mean chamfer of the style's synthesized words and of the pasted baseline when each word
+/// is first stretched in x to the width of the real one.
+fn oracle_figure(style: &Style, words: &[(String, Vec<Point>)], seed: u64) -> (f64, f64) {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let gap = style.layout.letter_gap.mean;
+    let to_width = |pts: Vec<Point>, width: f64| -> Vec<Point> {
+        let w = bounds(&pts).width();
+        let f = if w > 1e-9 { width / w } else { 1.0 };
+        pts.into_iter().map(|p| Point::new(p.x * f, p.y)).collect()
+    };
+    let (mut ours, mut base, mut n) = (0.0, 0.0, 0usize);
+    for (text, real) in words {
+        let (shape, _) = synthesized_word(style, text, &mut rng);
+        let o = left_align(&pooled(&shape.strokes));
+        let b = left_align(&pooled(&pasted_word(style, text, gap)));
+        if o.is_empty() || b.is_empty() {
+            continue;
+        }
+        let width = bounds(real).width();
+        ours += chamfer(&to_width(o, width), real);
+        base += chamfer(&to_width(b, width), real);
+        n += 1;
+    }
+    (ours / n.max(1) as f64, base / n.max(1) as f64)
 }
 
 fn no_joins(s: &mut Style) {
@@ -108,11 +142,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ),
         ("+spacing", vec![no_joins]),
         ("full", vec![]),
+        ("full, no var", vec![no_variation, no_gap_noise]),
     ];
     print!("{:8} {:>8}", "writer", "pasted");
     for (name, _) in &steps {
         print!(" {name:>12}");
     }
+    print!(" {:>12} {:>13}", "oracle ours", "oracle pasted");
     println!("   (mean chamfer, x-heights, seed {seed})");
     for w in KAI_WRITERS {
         let split = split_writer(w, &loaded.inks);
@@ -125,6 +161,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             changes.iter().for_each(|c| c(&mut s));
             print!(" {:12.3}", figure(&s, &words, seed).0);
         }
+        let mut mean_only = style.clone();
+        no_variation(&mut mean_only);
+        no_gap_noise(&mut mean_only);
+        let (ours, pasted) = oracle_figure(&mean_only, &words, seed);
+        print!(" {ours:12.3} {pasted:13.3}");
         println!();
     }
     Ok(())
