@@ -442,6 +442,22 @@ pub fn real_letters(inks: &[Ink]) -> BTreeMap<char, Vec<Vec<Point>>> {
     out
 }
 
+/// The spaces between consecutive words of each line of a written page, in page mm: from
+/// the rightmost point of one word's ink to the leftmost point of the next (the measure
+/// the page layout spaces words by).
+pub fn word_spaces_mm(ink: &Ink) -> Vec<f64> {
+    let extent = |w: &Span| {
+        let b = bounds(ink.pieces(&w.ranges).into_iter().flatten());
+        (w.line, b.min.x, b.max.x)
+    };
+    let words: Vec<_> = ink.words.iter().map(extent).collect();
+    words
+        .windows(2)
+        .filter(|p| p[0].0.is_some() && p[0].0 == p[1].0)
+        .map(|p| p[1].1 - p[0].2)
+        .collect()
+}
+
 /// Real words: their text and their left-aligned pooled points in style units.
 pub fn real_words(inks: &[Ink]) -> Vec<(String, Vec<Point>)> {
     extract(inks)

@@ -225,26 +225,11 @@ fn word_spaces_and_line_angles_are_learned_from_lines_of_text_and_written() {
         },
     )
     .unwrap();
-    let mut spaces = Vec::new();
-    for ink in &pages {
-        let boxes: Vec<(Option<usize>, f64, f64)> = ink
-            .words
-            .iter()
-            .map(|w| {
-                let xs = || ink.pieces(&w.ranges).into_iter().flatten().map(|p| p.x);
-                (
-                    w.line,
-                    xs().fold(f64::INFINITY, f64::min),
-                    xs().fold(f64::NEG_INFINITY, f64::max),
-                )
-            })
-            .collect();
-        for pair in boxes.windows(2) {
-            if pair[0].0 == pair[1].0 {
-                spaces.push((pair[1].1 - pair[0].2) / size);
-            }
-        }
-    }
+    let spaces: Vec<f64> = pages
+        .iter()
+        .flat_map(autopen::eval::word_spaces_mm)
+        .map(|mm| mm / size)
+        .collect();
     let mean = spaces.iter().sum::<f64>() / spaces.len() as f64;
     println!("{} spaces written, mean {mean:.2} x-heights", spaces.len());
     assert!(spaces.len() >= 30, "{}", spaces.len());

@@ -43,6 +43,10 @@ pub struct WriteArgs {
     /// Distance between lines in mm (default: the writer's, relative to --size).
     #[arg(long, value_name = "MM")]
     pub line_spacing: Option<f64>,
+    /// Mean space between words in mm (default: the writer's, relative to --size); the
+    /// spaces still vary around it as the writer's do.
+    #[arg(long, value_name = "MM")]
+    pub word_spacing: Option<f64>,
     /// Joining of letters: with the writer's probabilities, never, or always.
     #[arg(long, value_enum, default_value_t = CursiveMode::Auto)]
     pub cursive: CursiveMode,
@@ -129,6 +133,7 @@ pub fn run(a: WriteArgs) -> Result<()> {
         margins: Margins::parse(&a.margins)?,
         size_mm: a.size,
         line_spacing_mm: a.line_spacing,
+        word_spacing_mm: a.word_spacing,
         cursive: a.cursive,
         missing: a.missing,
     };

@@ -93,6 +93,9 @@ pub struct PageOptions {
     pub size_mm: f64,
     /// Distance between baselines in mm (default: the writer's, in x-heights × size).
     pub line_spacing_mm: Option<f64>,
+    /// Mean space between words in mm (default: the writer's, in x-heights × size); the
+    /// spaces still vary as much, relative to their mean, as the writer's do.
+    pub word_spacing_mm: Option<f64>,
     /// Joining.
     pub cursive: CursiveMode,
     /// Missing characters.
@@ -111,12 +114,16 @@ impl Default for PageOptions {
             margins: Margins::uniform(15.0),
             size_mm: 3.0,
             line_spacing_mm: None,
+            word_spacing_mm: None,
             cursive: CursiveMode::Auto,
             missing: MissingPolicy::Error,
         }
     }
 }
 
+/// Narrowest space between words, x-heights, however the draw falls (unless asked for
+/// narrower): words closer than this read as one.
+const MIN_WORD_SPACE: f64 = 0.4;
 /// Standard deviation of word-to-word size change, as a fraction of the x-height (the
 /// paper's σ_h = 3 px at their scan resolution, ~40 px x-height).
 const SIGMA_HEIGHT: f64 = 0.06;
@@ -230,7 +237,19 @@ pub fn lay_out<R: Rng + ?Sized>(
             bottom - top
         )));
     }
-    let word_space = Normal::new(l.word_space.mean, l.word_space.sd.max(1e-6)).ok();
+    let (space_mean, space_sd) = match opts.word_spacing_mm {
+        Some(mm) if !(mm >= 0.0 && mm.is_finite()) => {
+            return Err(Error::Invalid(format!(
+                "--word-spacing {mm}: the space between words must be a number of mm, 0 or more"
+            )));
+        }
+        Some(mm) => {
+            let mean = mm / size;
+            (mean, l.word_space.sd * mean / l.word_space.mean.max(1e-6))
+        }
+        None => (l.word_space.mean, l.word_space.sd),
+    };
+    let word_space = Normal::new(space_mean, space_sd.max(1e-6)).ok();
     let line_angle = Normal::new(l.line_angle_deg.mean, l.line_angle_deg.sd.max(1e-6)).ok();
     let unit = Normal::new(0.0, 1.0).ok();
 
@@ -408,8 +427,8 @@ pub fn lay_out<R: Rng + ?Sized>(
             line_has_words = true;
             let space = word_space
                 .as_ref()
-                .map_or(l.word_space.mean, |d| d.sample(rng))
-                .max(0.4)
+                .map_or(space_mean, |d| d.sample(rng))
+                .max(MIN_WORD_SPACE.min(space_mean))
                 * scale;
             x = b.max.x.max(x + width) + space;
         }
