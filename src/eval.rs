@@ -444,13 +444,16 @@ pub fn real_letters(inks: &[Ink]) -> BTreeMap<char, Vec<Vec<Point>>> {
 
 /// The spaces between consecutive words of each line of a written page, in page mm: from
 /// the rightmost point of one word's ink to the leftmost point of the next (the measure
-/// the page layout spaces words by).
+/// the page layout spaces words by). Words without ink are passed over.
 pub fn word_spaces_mm(ink: &Ink) -> Vec<f64> {
-    let extent = |w: &Span| {
-        let b = bounds(ink.pieces(&w.ranges).into_iter().flatten());
-        (w.line, b.min.x, b.max.x)
-    };
-    let words: Vec<_> = ink.words.iter().map(extent).collect();
+    let words: Vec<_> = ink
+        .words
+        .iter()
+        .filter_map(|w| {
+            let b = bounds(ink.pieces(&w.ranges).into_iter().flatten());
+            (!b.is_empty()).then_some((w.line, b.min.x, b.max.x))
+        })
+        .collect();
     words
         .windows(2)
         .filter(|p| p[0].0.is_some() && p[0].0 == p[1].0)

@@ -76,6 +76,13 @@ fn scanned_style_writes_within_a_quarter_of_the_tablet_style() {
         // guides.
         let l = &c.scan_style.layout;
         let written = autopen::scan::roundtrip::WORD_GAP / l.x_height_mm;
+        println!(
+            "{writer}: word space {:.2} x-heights, {:.3} of the written {written:.2}; line angle {:.2}° ± {:.2}°",
+            l.word_space.mean,
+            l.word_space.mean / written,
+            l.line_angle_deg.mean,
+            l.line_angle_deg.sd
+        );
         assert!(
             l.word_space.n >= 40 && (l.word_space.mean / written - 1.0).abs() < 0.1,
             "{writer}: word space {:?}, written {written:.2}",

@@ -174,9 +174,10 @@ fn words_are_spaced_as_the_writer_spaces_them_or_as_asked() {
     let style = builtin_style();
     let text = "we planted roses and tulips in the garden in spring and then we sat \
                 in the sun and read the letters from our friends far away";
-    let mean_space = |word_spacing_mm: Option<f64>| -> f64 {
+    let mean_space = |word_spacing_mm: Option<f64>, size_mm: f64| -> f64 {
         let mut o = options(9);
         o.page.word_spacing_mm = word_spacing_mm;
+        o.page.size_mm = size_mm;
         let spaces: Vec<f64> = write(text, &style, None, &o)
             .unwrap()
             .iter()
@@ -185,17 +186,19 @@ fn words_are_spaced_as_the_writer_spaces_them_or_as_asked() {
         assert!(spaces.len() >= 15, "{}", spaces.len());
         spaces.iter().sum::<f64>() / spaces.len() as f64
     };
-    let size = options(9).page.size_mm;
-    // The writer's (here the default's 1.1 x-heights, the built-in's writer wrote no lines).
-    let own = mean_space(None);
-    let want = style.layout.word_space.mean * size;
-    assert!(
-        (own / want - 1.0).abs() < 0.15,
-        "{own:.2} mm, want {want:.2}"
-    );
-    // As asked, in mm, whatever the size.
-    let asked = mean_space(Some(9.0));
-    assert!((asked / 9.0 - 1.0).abs() < 0.15, "{asked:.2} mm, asked 9");
+    for size in [3.0, 5.0] {
+        // The writer's, in x-heights (here the default's 1.1: the built-in's writer wrote
+        // no lines).
+        let own = mean_space(None, size);
+        let want = style.layout.word_space.mean * size;
+        assert!(
+            (own / want - 1.0).abs() < 0.15,
+            "{own:.2} mm, want {want:.2}"
+        );
+        // As asked, in mm, whatever the size.
+        let asked = mean_space(Some(9.0), size);
+        assert!((asked / 9.0 - 1.0).abs() < 0.15, "{asked:.2} mm, asked 9");
+    }
     let mut o = options(9);
     o.page.word_spacing_mm = Some(-1.0);
     let e = write(text, &style, None, &o).unwrap_err().to_string();

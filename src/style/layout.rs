@@ -77,9 +77,11 @@ pub struct Layout {
     /// How the joined gap depends on the letters on either side of it.
     #[serde(default)]
     pub join_bearings: Bearings,
-    /// Space between words, x-heights (between the boxes of the last and first letters).
+    /// Space between words, x-heights (between the boxes of the words' ink).
     pub word_space: Stat,
-    /// Baseline slope of words, degrees (positive rises to the right).
+    /// Baseline slope of words, degrees (positive rises to the right): against their line
+    /// where its angle was measured, else against the page (a word written alone in its box:
+    /// against the box).
     pub word_slope_deg: Stat,
     /// Word-to-word variation of x-height, as a fraction of the x-height.
     pub size_variation: f64,

@@ -3,7 +3,7 @@
 //! and paragraph lines of a scanned sample sheet, or UNIPEN texts. Words written one per box
 //! (the kai sessions) have no lines and add nothing here.
 
-use super::samples::Samples;
+use super::samples::{Samples, WordPlace, robust_line};
 use std::collections::BTreeMap;
 
 /// Word spaces outside this range, in x-heights, are taken for segmentation errors (two
@@ -16,12 +16,13 @@ const MIN_LINE_LENGTH: f64 = 4.0;
 /// What the lines of the samples show.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct LineMeasures {
-    /// Space between the letters' ink of consecutive words in a line, in x-heights (the
-    /// mean x-height of the two words), as the page places words: from the right end of one
-    /// word's box to the left end of the next.
+    /// Space between neighbouring words of a line, in x-heights (the mean x-height of the
+    /// two words), as the page places words: from the right end of one word's ink to the
+    /// left end of the next.
     pub word_spaces: Vec<f64>,
-    /// Angle of every line of two or more words, degrees (positive rises to the right): a
-    /// least-squares line through the baselines under the middles of its words.
+    /// Angle of every line whose words' baselines run at least [`MIN_LINE_LENGTH`]
+    /// x-heights, degrees (positive rises to the right): a robust line through the
+    /// baselines under the middles of its words.
     pub line_angles: Vec<f64>,
     /// For each word of `Samples::words`, the angle of its line, when it was measured: a
     /// word's own slope is drawn around its line's, so it is measured against it.
@@ -34,71 +35,54 @@ pub fn measure(samples: &Samples) -> LineMeasures {
         line_angle_of_word: vec![None; samples.words.len()],
         ..Default::default()
     };
-    let mut lines: BTreeMap<(usize, usize), Vec<usize>> = BTreeMap::new();
+    let mut lines: BTreeMap<(usize, usize), Vec<(usize, WordPlace)>> = BTreeMap::new();
     for (i, w) in samples.words.iter().enumerate() {
         if let Some(p) = w.place {
-            lines.entry((p.ink, p.line)).or_default().push(i);
+            lines.entry((p.ink, p.line)).or_default().push((i, p));
         }
     }
+    let xh = |i: usize| samples.words[i].x_height_mm;
     for words in lines.values_mut() {
-        words.sort_by_key(|&i| samples.words[i].place.map_or(0, |p| p.index));
-        let place = |i: usize| samples.words[i].place;
+        words.sort_by_key(|(_, p)| p.index);
         for pair in words.windows(2) {
-            let (a, b) = (&samples.words[pair[0]], &samples.words[pair[1]]);
-            let (Some(pa), Some(pb)) = (place(pair[0]), place(pair[1])) else {
-                continue;
-            };
-            let xh = 0.5 * (a.x_height_mm + b.x_height_mm);
-            if xh <= 0.0 || pb.left_mm <= pa.left_mm {
+            let ((a, pa), (b, pb)) = (pair[0], pair[1]);
+            // Only neighbours: a word left out of the samples (no usable letter) between
+            // two others would make their space look wider.
+            let x_height = 0.5 * (xh(a) + xh(b));
+            if pb.word != pa.word + 1 || x_height <= 0.0 || pb.left_mm <= pa.left_mm {
                 continue;
             }
-            let space = (pb.left_mm - pa.right_mm) / xh;
+            let space = (pb.left_mm - pa.right_mm) / x_height;
             if (WORD_SPACE_RANGE.0..=WORD_SPACE_RANGE.1).contains(&space) {
                 out.word_spaces.push(space);
             }
         }
         let centres: Vec<(f64, f64)> = words
             .iter()
-            .filter_map(|&i| place(i).map(|p| (p.centre_mm.x, p.centre_mm.y)))
+            .map(|(_, p)| (p.centre_mm.x, p.centre_mm.y))
             .collect();
-        let xh = words
-            .iter()
-            .map(|&i| samples.words[i].x_height_mm)
-            .sum::<f64>()
-            / words.len().max(1) as f64;
-        let Some(k) = least_squares_slope(&centres) else {
-            continue;
-        };
+        let x_height = words.iter().map(|&(i, _)| xh(i)).sum::<f64>() / words.len() as f64;
         let span = centres
             .iter()
             .map(|c| c.0)
             .fold(f64::NEG_INFINITY, f64::max)
             - centres.iter().map(|c| c.0).fold(f64::INFINITY, f64::min);
-        if xh <= 0.0 || span < MIN_LINE_LENGTH * xh {
+        if words.len() < 2 || x_height <= 0.0 || span < MIN_LINE_LENGTH * x_height {
             continue;
         }
+        // Theil–Sen: a word whose baseline was guessed from descenders ("gy") does not
+        // tilt the line.
+        let Some((k, _)) = robust_line(&centres) else {
+            continue;
+        };
         // Page y grows downwards: a rising line has a negative dy/dx.
         let angle = -k.atan().to_degrees();
         out.line_angles.push(angle);
-        for &i in words.iter() {
+        for &(i, _) in words.iter() {
             out.line_angle_of_word[i] = Some(angle);
         }
     }
     out
-}
-
-/// Slope dy/dx of the least-squares line through `points` (None for fewer than two points
-/// or when they all share one x).
-fn least_squares_slope(points: &[(f64, f64)]) -> Option<f64> {
-    if points.len() < 2 {
-        return None;
-    }
-    let n = points.len() as f64;
-    let mx = points.iter().map(|p| p.0).sum::<f64>() / n;
-    let my = points.iter().map(|p| p.1).sum::<f64>() / n;
-    let sxx: f64 = points.iter().map(|p| (p.0 - mx).powi(2)).sum();
-    let sxy: f64 = points.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
-    (sxx > 1e-12).then(|| sxy / sxx)
 }
 
 #[cfg(test)]
@@ -107,15 +91,9 @@ mod tests {
     use crate::geom::Point;
     use crate::style::samples::{WordPlace, WordSample};
 
-    /// A word of a line: its box ends and the height of its baseline, page mm.
-    fn word(
-        line: usize,
-        index: usize,
-        left: f64,
-        right: f64,
-        y: f64,
-        slope_deg: f64,
-    ) -> WordSample {
+    /// Word `n` of an ink, in line `line` at text position `5 n`: its box ends and the
+    /// height of its baseline, page mm.
+    fn word(line: usize, n: usize, left: f64, right: f64, y: f64, slope_deg: f64) -> WordSample {
         WordSample {
             text: "ab".into(),
             letters: Vec::new(),
@@ -129,7 +107,8 @@ mod tests {
             place: Some(WordPlace {
                 ink: 0,
                 line,
-                index,
+                word: n,
+                index: 5 * n,
                 left_mm: left,
                 right_mm: right,
                 centre_mm: Point::new(0.5 * (left + right), y),
@@ -143,12 +122,12 @@ mod tests {
         let rise = 2f64.to_radians().tan();
         let y = |x: f64| 50.0 - rise * x;
         let mut words = vec![
-            word(0, 10, 30.0, 40.0, y(35.0), 3.0),
+            word(0, 2, 30.0, 40.0, y(35.0), 3.0),
             word(0, 0, 0.0, 10.0, y(5.0), 1.0),
-            word(0, 5, 14.0, 26.0, y(20.0), 2.0),
+            word(0, 1, 14.0, 26.0, y(20.0), 2.0),
             // Line 1: level, one space of 3 x-heights.
-            word(1, 20, 0.0, 10.0, 70.0, 0.0),
-            word(1, 25, 16.0, 30.0, 70.0, 0.0),
+            word(1, 3, 0.0, 10.0, 70.0, 0.0),
+            word(1, 4, 16.0, 30.0, 70.0, 0.0),
         ];
         // A word with no line counts for nothing.
         let mut alone = word(0, 0, 0.0, 1.0, 0.0, 0.0);
@@ -179,15 +158,18 @@ mod tests {
             words: vec![
                 // Two short words: a space, but too little line for an angle.
                 word(0, 0, 0.0, 2.0, 50.0, 0.0),
-                word(0, 3, 4.0, 6.0, 49.0, 0.0),
+                word(0, 1, 4.0, 6.0, 49.0, 0.0),
                 // A space of 20 x-heights: a misread line, not a word space.
-                word(1, 0, 0.0, 10.0, 70.0, 0.0),
-                word(1, 9, 50.0, 60.0, 70.0, 0.0),
+                word(1, 2, 0.0, 10.0, 70.0, 0.0),
+                word(1, 3, 50.0, 60.0, 70.0, 0.0),
+                // Words 4 and 6 of a line whose word 5 was left out: not neighbours.
+                word(2, 4, 0.0, 10.0, 90.0, 0.0),
+                word(2, 6, 14.0, 20.0, 90.0, 0.0),
             ],
             ..Default::default()
         };
         let m = measure(&samples);
         assert_eq!(m.word_spaces, vec![1.0]);
-        assert_eq!(m.line_angles.len(), 1, "{:?}", m.line_angles);
+        assert_eq!(m.line_angles.len(), 2, "{:?}", m.line_angles);
     }
 }

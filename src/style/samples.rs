@@ -80,7 +80,7 @@ pub struct WordSample {
     pub width: f64,
     /// The word's ink in its own frame (style units: baseline y = 0, x-height 1, level).
     pub points: Vec<Vec<Point>>,
-    /// Where the word sat in a line of several words, when its ink has lines.
+    /// Where the word sat in its line, when its ink has lines.
     pub place: Option<WordPlace>,
 }
 
@@ -93,11 +93,14 @@ pub struct WordPlace {
     pub ink: usize,
     /// Its line in that ink (index into `Ink::lines`).
     pub line: usize,
+    /// The word in that ink (index into `Ink::words`): words next to each other in a line
+    /// have consecutive numbers.
+    pub word: usize,
     /// Position of its first character in the ink's text: orders the words of a line.
     pub index: usize,
-    /// Leftmost point of its letters, page mm.
+    /// Leftmost point of its ink (letters, joins and late strokes), page mm.
     pub left_mm: f64,
-    /// Rightmost point of its letters, page mm.
+    /// Rightmost point of its ink, page mm.
     pub right_mm: f64,
     /// Its baseline under the middle of the word, page mm (y down).
     pub centre_mm: Point,
@@ -223,7 +226,7 @@ impl Baseline {
 }
 
 /// Theil–Sen line through points: median of pairwise slopes, median intercept.
-fn robust_line(points: &[(f64, f64)]) -> Option<(f64, f64)> {
+pub(super) fn robust_line(points: &[(f64, f64)]) -> Option<(f64, f64)> {
     match points.len() {
         0 => None,
         1 => Some((0.0, points[0].1)),
@@ -534,23 +537,22 @@ pub fn extract(inks: &[Ink]) -> Samples {
             .get(rw.word)
             .and_then(|span| Some((span.line?, span.index)))
             .map(|(line, index)| {
-                let left = rw
-                    .letters
-                    .iter()
-                    .map(|l| l.bbox.min.x)
-                    .fold(f64::INFINITY, f64::min);
-                let right = rw
-                    .letters
-                    .iter()
-                    .map(|l| l.bbox.max.x)
-                    .fold(f64::NEG_INFINITY, f64::max);
-                let cx = 0.5 * (left + right);
+                // The box of all the word's ink, as the page places words by theirs; the
+                // letters' when the word's own ranges hold no points.
+                let ink_box = bounds(ink.pieces(&rw.ranges).into_iter().flatten());
+                let b = if ink_box.is_empty() {
+                    rw.letters.iter().fold(Rect::EMPTY, |b, l| b.union(&l.bbox))
+                } else {
+                    ink_box
+                };
+                let cx = b.center().x;
                 WordPlace {
                     ink: rw.ink,
                     line,
+                    word: rw.word,
                     index,
-                    left_mm: left,
-                    right_mm: right,
+                    left_mm: b.min.x,
+                    right_mm: b.max.x,
                     centre_mm: Point::new(cx, rw.baseline.at(cx)),
                 }
             });
@@ -768,7 +770,7 @@ mod tests {
         ink.words[0].line = Some(0);
         let s = extract(&[ink]);
         let p = s.words[0].place.expect("the word is in line 0");
-        assert_eq!((p.ink, p.line, p.index), (0, 0, 0));
+        assert_eq!((p.ink, p.line, p.word, p.index), (0, 0, 0, 0));
         // The letters span x = 0..5 mm; the baseline under x = 2.5 is 10 − 2.5 · tan 5°.
         assert!(
             p.left_mm.abs() < 0.01 && (p.right_mm - 5.0).abs() < 0.01,

@@ -124,6 +124,9 @@ impl Default for PageOptions {
 /// Narrowest space between words, x-heights, however the draw falls (unless asked for
 /// narrower): words closer than this read as one.
 const MIN_WORD_SPACE: f64 = 0.4;
+/// Deviation of the spaces between words relative to their mean, when `--word-spacing`
+/// sets the mean of a style whose own is too small to scale by (the default's 0.2 / 1.1).
+const DEFAULT_SPACE_VARIATION: f64 = 0.18;
 /// Standard deviation of word-to-word size change, as a fraction of the x-height (the
 /// paper's σ_h = 3 px at their scan resolution, ~40 px x-height).
 const SIGMA_HEIGHT: f64 = 0.06;
@@ -244,10 +247,22 @@ pub fn lay_out<R: Rng + ?Sized>(
             )));
         }
         Some(mm) => {
-            let mean = mm / size;
-            (mean, l.word_space.sd * mean / l.word_space.mean.max(1e-6))
+            // The writer's variation relative to their mean space; the default's when that
+            // mean is too small to scale by.
+            let own = &l.word_space;
+            let relative = if own.mean > MIN_WORD_SPACE {
+                own.sd / own.mean
+            } else {
+                DEFAULT_SPACE_VARIATION
+            };
+            (mm / size, relative * mm / size)
         }
         None => (l.word_space.mean, l.word_space.sd),
+    };
+    // Asked for narrower, the floor gives way.
+    let space_floor = match opts.word_spacing_mm {
+        Some(_) => MIN_WORD_SPACE.min(space_mean),
+        None => MIN_WORD_SPACE,
     };
     let word_space = Normal::new(space_mean, space_sd.max(1e-6)).ok();
     let line_angle = Normal::new(l.line_angle_deg.mean, l.line_angle_deg.sd.max(1e-6)).ok();
@@ -428,7 +443,7 @@ pub fn lay_out<R: Rng + ?Sized>(
             let space = word_space
                 .as_ref()
                 .map_or(space_mean, |d| d.sample(rng))
-                .max(MIN_WORD_SPACE.min(space_mean))
+                .max(space_floor)
                 * scale;
             x = b.max.x.max(x + width) + space;
         }
