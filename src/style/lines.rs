@@ -43,7 +43,7 @@ pub fn measure(samples: &Samples) -> LineMeasures {
     }
     let xh = |i: usize| samples.words[i].x_height_mm;
     for words in lines.values_mut() {
-        words.sort_by_key(|(_, p)| p.index);
+        words.sort_by_key(|(_, p)| p.word);
         for pair in words.windows(2) {
             let ((a, pa), (b, pb)) = (pair[0], pair[1]);
             // Only neighbours: a word left out of the samples (no usable letter) between
@@ -91,8 +91,8 @@ mod tests {
     use crate::geom::Point;
     use crate::style::samples::{WordPlace, WordSample};
 
-    /// Word `n` of an ink, in line `line` at text position `5 n`: its box ends and the
-    /// height of its baseline, page mm.
+    /// Word `n` of an ink, in line `line`: its box ends and the height of its baseline,
+    /// page mm.
     fn word(line: usize, n: usize, left: f64, right: f64, y: f64, slope_deg: f64) -> WordSample {
         WordSample {
             text: "ab".into(),
@@ -108,7 +108,6 @@ mod tests {
                 ink: 0,
                 line,
                 word: n,
-                index: 5 * n,
                 left_mm: left,
                 right_mm: right,
                 centre_mm: Point::new(0.5 * (left + right), y),

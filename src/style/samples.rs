@@ -93,11 +93,9 @@ pub struct WordPlace {
     pub ink: usize,
     /// Its line in that ink (index into `Ink::lines`).
     pub line: usize,
-    /// The word in that ink (index into `Ink::words`): words next to each other in a line
-    /// have consecutive numbers.
+    /// The word in that ink (index into `Ink::words`, which are in text order): words
+    /// next to each other in a line have consecutive numbers.
     pub word: usize,
-    /// Position of its first character in the ink's text: orders the words of a line.
-    pub index: usize,
     /// Leftmost point of its ink (letters, joins and late strokes), page mm.
     pub left_mm: f64,
     /// Rightmost point of its ink, page mm.
@@ -535,8 +533,8 @@ pub fn extract(inks: &[Ink]) -> Samples {
         let place = ink
             .words
             .get(rw.word)
-            .and_then(|span| Some((span.line?, span.index)))
-            .map(|(line, index)| {
+            .and_then(|span| span.line)
+            .map(|line| {
                 // The box of all the word's ink, as the page places words by theirs; the
                 // letters' when the word's own ranges hold no points.
                 let ink_box = bounds(ink.pieces(&rw.ranges).into_iter().flatten());
@@ -550,7 +548,6 @@ pub fn extract(inks: &[Ink]) -> Samples {
                     ink: rw.ink,
                     line,
                     word: rw.word,
-                    index,
                     left_mm: b.min.x,
                     right_mm: b.max.x,
                     centre_mm: Point::new(cx, rw.baseline.at(cx)),
@@ -770,7 +767,7 @@ mod tests {
         ink.words[0].line = Some(0);
         let s = extract(&[ink]);
         let p = s.words[0].place.expect("the word is in line 0");
-        assert_eq!((p.ink, p.line, p.word, p.index), (0, 0, 0, 0));
+        assert_eq!((p.ink, p.line, p.word), (0, 0, 0));
         // The letters span x = 0..5 mm; the baseline under x = 2.5 is 10 − 2.5 · tan 5°.
         assert!(
             p.left_mm.abs() < 0.01 && (p.right_mm - 5.0).abs() < 0.01,
