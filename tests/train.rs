@@ -180,38 +180,43 @@ fn word_spaces_and_line_angles_are_learned_from_lines_of_text_and_written() {
     use autopen::synth::{WriteOptions, write};
     // A UNIPEN contributor's texts: letters (category 3), words (7) and lines (8).
     let unipen = data.join("unipen/data");
-    let texts_of = |contributor: &str| {
+    let texts_of = |contributor: &str, writer: &str| {
         let paths = ["3", "7", "8"].map(|c| unipen.join(c).join(contributor));
-        let loaded = read_paths(&paths, &ReadOptions::default()).unwrap();
+        let opts = ReadOptions {
+            writer: Some(writer.into()),
+            ..ReadOptions::default()
+        };
+        let loaded = read_paths(&paths, &opts).unwrap();
         train(&loaded.inks, &TrainOptions::default()).unwrap()
     };
     // What a contributor's lines must show: at least `spaces` word spaces with their mean in
     // `range` (x-heights), and the angle of `lines` lines.
-    let check = |name: &str, spaces: usize, range: std::ops::Range<f64>, lines: usize| {
-        let style = texts_of(name);
-        let l = &style.layout;
-        println!(
-            "{name}: word space {:?}, line angle {:?}, word slope {:?}",
-            l.word_space, l.line_angle_deg, l.word_slope_deg
-        );
-        assert!(l.word_space.n >= spaces, "{name}: {:?}", l.word_space);
-        assert!(
-            range.contains(&l.word_space.mean),
-            "{name}: {:?}",
-            l.word_space
-        );
-        assert_eq!(l.line_angle_deg.n, lines, "{name}");
-        assert!(l.line_angle_deg.mean.abs() < 3.0 && l.line_angle_deg.sd < 3.0);
-        style
-    };
+    let check =
+        |name: &str, writer: &str, spaces: usize, range: std::ops::Range<f64>, lines: usize| {
+            let style = texts_of(name, writer);
+            let l = &style.layout;
+            println!(
+                "{name}: word space {:?}, line angle {:?}, word slope {:?}",
+                l.word_space, l.line_angle_deg, l.word_slope_deg
+            );
+            assert!(l.word_space.n >= spaces, "{name}: {:?}", l.word_space);
+            assert!(
+                range.contains(&l.word_space.mean),
+                "{name}: {:?}",
+                l.word_space
+            );
+            assert_eq!(l.line_angle_deg.n, lines, "{name}");
+            assert!(l.line_angle_deg.mean.abs() < 3.0 && l.line_angle_deg.sd < 3.0);
+            style
+        };
     // The ART writer wrote 13 lines of printed text (71 words). Every space between two
     // words of a line is measured (58 of them), wide as this writer's printing is (about two
     // and a half x-heights against the default's 1.1).
-    let style = check("art", 50, 1.8..3.2, 13);
+    let style = check("art", "writer01", 50, 1.8..3.2, 13);
     let l = &style.layout;
     // The CEDAR writer joins many letters: 3 lines, 21 words, the space measured between
     // the words' whole ink (joins included), as the page places words.
-    check("ceb", 15, 1.0..3.0, 3);
+    check("ceb", "sb1210", 15, 1.0..3.0, 3);
     // A kai writer wrote one word per box: nothing to measure, and the defaults say so.
     let scoh = style_of(&data, "scoh", HandChoice::Both);
     assert_eq!(
@@ -238,7 +243,7 @@ fn word_spaces_and_line_angles_are_learned_from_lines_of_text_and_written() {
     .unwrap();
     let spaces: Vec<f64> = pages
         .iter()
-        .flat_map(autopen::eval::word_spaces_mm)
+        .flat_map(|p| autopen::eval::word_spaces_mm(p, style.layout.slant_deg))
         .map(|mm| mm / size)
         .collect();
     let mean = spaces.iter().sum::<f64>() / spaces.len() as f64;

@@ -36,22 +36,30 @@ fn builtin_style() -> Style {
     builtin::style().expect("the committed built-in style loads")
 }
 
+/// The built-in hand that joins its letters.
+fn joined_hand() -> Style {
+    builtin::load("cursive").expect("the committed cursive hand loads")
+}
+
 #[test]
-fn builtin_style_writes_the_whole_alphabet() {
-    let style = builtin_style();
+fn every_builtin_hand_writes_the_whole_alphabet() {
     let text = "abcdefghijklmnopqrstuvwxyz\nABCDEFGHIJKLMNOPQRSTUVWXYZ\n0123456789 . , ; : ! ? ' \" - ( ) / & @";
-    let pages = write(text, &style, None, &options(3)).unwrap();
-    assert_every_character_labelled(&pages, text);
-    // Provenance: every character's source is recorded.
-    for (c, m) in &style.chars {
-        assert!(!m.source.is_empty(), "{c} has no source");
+    for (name, style) in builtin::all().expect("the committed hands load") {
+        let pages = write(text, &style, None, &options(3)).unwrap();
+        assert_every_character_labelled(&pages, text);
+        // Provenance: every character's source is recorded, and what the writer did not
+        // write says where it was borrowed from.
+        for (c, m) in &style.chars {
+            assert!(!m.source.is_empty(), "{name}: {c} has no source");
+        }
+        assert!(
+            style
+                .sources
+                .iter()
+                .any(|s| s.license.contains("CC BY 4.0")),
+            "{name}"
+        );
     }
-    assert!(
-        style
-            .sources
-            .iter()
-            .any(|s| s.license.contains("CC BY 4.0"))
-    );
 }
 
 #[test]
@@ -77,23 +85,26 @@ fn same_seed_same_bytes_other_seed_other_shapes() {
 
 #[test]
 fn a_character_learned_from_one_sample_is_not_written_the_same_twice() {
-    // The built-in style's 0 comes from a single sample; in one word the page's per-word
+    // The printed hand's writer wrote one semicolon; in one word the page's per-word
     // changes of size and slope are the same for every letter, so only the model can make
-    // the three zeros differ.
+    // the three semicolons differ.
     let style = builtin_style();
-    let zero = &style.char_model('0').expect("a 0").variants[0];
-    assert_eq!(zero.count, 1, "the test needs a single-sample character");
-    let ink = &write("1000", &style, None, &options(5)).unwrap()[0];
-    let zeros: Vec<Vec<Point>> = ink
+    let semicolon = &style.char_model(';').expect("a ;").variants[0];
+    assert_eq!(
+        semicolon.count, 1,
+        "the test needs a single-sample character"
+    );
+    let ink = &write("a;;;", &style, None, &options(5)).unwrap()[0];
+    let marks: Vec<Vec<Point>> = ink
         .segments
         .iter()
-        .filter(|s| s.kind == SegmentKind::Char && s.text == "0")
+        .filter(|s| s.kind == SegmentKind::Char && s.text == ";")
         .map(|s| normalized(ink, s))
         .collect();
-    assert_eq!(zeros.len(), 3);
-    for (i, a) in zeros.iter().enumerate() {
-        for b in &zeros[i + 1..] {
-            assert!(shape_distance(a, b) > 1e-3, "two zeros are copies");
+    assert_eq!(marks.len(), 3);
+    for (i, a) in marks.iter().enumerate() {
+        for b in &marks[i + 1..] {
+            assert!(shape_distance(a, b) > 1e-3, "two semicolons are copies");
         }
     }
 }
@@ -181,7 +192,7 @@ fn words_are_spaced_as_the_writer_spaces_them_or_as_asked() {
         let spaces: Vec<f64> = write(text, &style, None, &o)
             .unwrap()
             .iter()
-            .flat_map(autopen::eval::word_spaces_mm)
+            .flat_map(|p| autopen::eval::word_spaces_mm(p, style.layout.slant_deg))
             .collect();
         assert!(spaces.len() >= 15, "{}", spaces.len());
         spaces.iter().sum::<f64>() / spaces.len() as f64
@@ -234,7 +245,7 @@ fn json_output_parses_back_and_labels_every_character_once() {
 fn joins_are_continuous_and_smoother_than_naive_concatenation() {
     use autopen::synth::word::{Letter, compose_with};
     use rand::SeedableRng;
-    let style = builtin_style();
+    let style = joined_hand();
     let words = [
         "minimum", "letter", "garden", "thank", "lovely", "dear", "morning", "stone", "answer",
         "hello",

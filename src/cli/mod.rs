@@ -69,6 +69,8 @@ pub enum StyleCommand {
     /// Print a style's summary: characters, samples, control points and modes, joins,
     /// layout, and where its data came from.
     Show(train::StyleShowArgs),
+    /// List the built-in hands: name, writer, where the samples come from, and the credit.
+    List,
 }
 
 /// Arguments of `autopen render`.
@@ -93,6 +95,7 @@ pub fn run(cli: Cli) -> crate::Result<()> {
         Command::Train(a) => train::run(a),
         Command::Write(a) => write::run(a),
         Command::Style(StyleCommand::Show(a)) => train::show(a),
+        Command::Style(StyleCommand::List) => train::list(),
         Command::Import(a) => import::run(&a),
         Command::Render(a) => {
             let ink = crate::ink::json::read(&a.input)?;

@@ -52,8 +52,8 @@ pub struct TrainArgs {
 /// Arguments of `autopen style show`.
 #[derive(Debug, clap::Args)]
 pub struct StyleShowArgs {
-    /// A style file, or `builtin`.
-    #[arg(default_value = "builtin")]
+    /// A style file, or a built-in hand (`autopen style list`).
+    #[arg(default_value = crate::style::builtin::DEFAULT)]
     pub style: String,
 }
 
@@ -120,5 +120,31 @@ pub fn run(a: TrainArgs) -> Result<()> {
 pub fn show(a: StyleShowArgs) -> Result<()> {
     let style = crate::cli::write::load_style(&a.style)?;
     print!("{}", crate::style::summary::summary(&style));
+    Ok(())
+}
+
+/// Run `autopen style list`.
+pub fn list() -> Result<()> {
+    use crate::style::builtin::{CREDIT, DEFAULT, HANDS};
+    for h in &HANDS {
+        let style = h.style()?;
+        let own = style
+            .chars
+            .values()
+            .filter(|m| m.borrowed.is_none())
+            .count();
+        println!(
+            "{}{}: {}",
+            h.name,
+            if h.name == DEFAULT { " (default)" } else { "" },
+            h.description
+        );
+        println!("    writer {}, {}", h.writer, h.source);
+        println!(
+            "    {} characters, {own} of them the writer's own",
+            style.chars.len()
+        );
+    }
+    println!("credit: {CREDIT}");
     Ok(())
 }

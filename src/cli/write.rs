@@ -25,8 +25,9 @@ pub struct WriteArgs {
     /// output. A text longer than a page writes one file per page (name-2.svg, …).
     #[arg(short, long, value_name = "FILE")]
     pub output: PathBuf,
-    /// Style: `builtin` or a style file made by `autopen train`.
-    #[arg(long, default_value = "builtin", value_name = "NAME|PATH")]
+    /// Style: a built-in hand (print, cursive, kai-print; `autopen style list`) or a style
+    /// file made by `autopen train`.
+    #[arg(long, default_value = crate::style::builtin::DEFAULT, value_name = "NAME|PATH")]
     pub style: String,
     /// Seed of the random generator: the same seed, text and style give the same output.
     #[arg(long, default_value_t = 1)]
@@ -50,8 +51,8 @@ pub struct WriteArgs {
     /// Joining of letters: with the writer's probabilities, never, or always.
     #[arg(long, value_enum, default_value_t = CursiveMode::Auto)]
     pub cursive: CursiveMode,
-    /// Characters the style lacks: refuse (listing them), leave out, or take from the
-    /// built-in style.
+    /// Characters the style lacks: refuse (listing them), leave out, or borrow from the
+    /// built-in hands, fitted to the style's slant and proportions.
     #[arg(long, value_enum, default_value_t = MissingPolicy::Error)]
     pub missing: MissingPolicy,
     /// Pen width for SVG and PNG, mm.
@@ -72,18 +73,18 @@ pub struct WriteArgs {
     pub sim: bool,
 }
 
-/// Load a style by name or path.
+/// Load a style: a built-in hand by name (`autopen style list`), or a style file.
 pub fn load_style(spec: &str) -> Result<Style> {
-    if spec == crate::style::builtin::NAME {
-        return crate::style::builtin::style();
+    if crate::style::builtin::hand(spec).is_some() {
+        return crate::style::builtin::load(spec);
     }
     let path = Path::new(spec);
     if path.exists() {
         return Style::load(path);
     }
     Err(Error::Invalid(format!(
-        "style \"{spec}\": no such file (the built-in style is called \"{}\")",
-        crate::style::builtin::NAME
+        "style \"{spec}\": no such file, and not a built-in hand (the built-in hands are {}; `autopen style list` describes them)",
+        crate::style::builtin::names().join(", ")
     )))
 }
 

@@ -90,6 +90,56 @@ pub fn bounds<'a>(points: impl IntoIterator<Item = &'a Point>) -> Rect {
     r
 }
 
+/// The horizontal extent `(min, max)` of points seen along a slant: of `x + y·t` for
+/// `t = tan(slant)` in a frame with y down, where a point higher up counts as further left
+/// by its height times `t`. Two neighbouring words of a slanted hand are as far apart as
+/// their extents along the hand's slant say, not their upright boxes (the top of one
+/// word's last letter leans over the space, the next word's first letter leans away).
+pub fn sheared_extent<'a>(points: impl IntoIterator<Item = &'a Point>, t: f64) -> (f64, f64) {
+    points
+        .into_iter()
+        .map(|p| p.x + p.y * t)
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
+            (lo.min(x), hi.max(x))
+        })
+}
+
+/// The convex hull of points (Andrew's monotone chain), counter-clockwise in a y-up frame,
+/// without repeated or collinear points; what extremes of the points in any direction
+/// need, in a few points.
+pub fn convex_hull<'a>(points: impl IntoIterator<Item = &'a Point>) -> Vec<Point> {
+    let mut p: Vec<Point> = points
+        .into_iter()
+        .copied()
+        .filter(|q| q.is_finite())
+        .collect();
+    p.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+    p.dedup();
+    if p.len() < 3 {
+        return p;
+    }
+    let turn = |o: Point, a: Point, b: Point| (a - o).cross(b - o);
+    let mut hull: Vec<Point> = Vec::with_capacity(2 * p.len());
+    for pass in 0..2 {
+        let start = hull.len();
+        let run: Box<dyn Iterator<Item = &Point>> = if pass == 0 {
+            Box::new(p.iter())
+        } else {
+            Box::new(p.iter().rev())
+        };
+        for &q in run {
+            while hull.len() >= start + 2
+                && turn(hull[hull.len() - 2], hull[hull.len() - 1], q) <= 0.0
+            {
+                hull.pop();
+            }
+            hull.push(q);
+        }
+        hull.pop();
+    }
+    hull
+}
+
 /// Total length of the polyline.
 pub fn length(points: &[Point]) -> f64 {
     points.windows(2).map(|w| w[0].dist(w[1])).sum()
@@ -330,6 +380,26 @@ impl Affine {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_convex_hull_keeps_the_corners_only() {
+        let mut pts = vec![
+            Point::new(0.0, 0.0),
+            Point::new(2.0, 0.0),
+            Point::new(2.0, 2.0),
+            Point::new(0.0, 2.0),
+            Point::new(1.0, 1.0),
+            Point::new(1.0, 0.0),
+            Point::new(2.0, 2.0),
+        ];
+        pts.push(Point::new(f64::NAN, 0.0));
+        let h = convex_hull(&pts);
+        assert_eq!(h.len(), 4, "{h:?}");
+        for c in [(0.0, 0.0), (2.0, 0.0), (2.0, 2.0), (0.0, 2.0)] {
+            assert!(h.contains(&Point::new(c.0, c.1)));
+        }
+        assert_eq!(convex_hull(&pts[..2]).len(), 2);
+    }
 
     fn square() -> Vec<Point> {
         vec![

@@ -1,20 +1,107 @@
-//! The built-in style, embedded in the binary: trained with `autopen train` from the UNIPEN
-//! kai writer `scoh` (isolated characters and joined words), with digits and punctuation
-//! from the UNIPEN art writer `writer01` fitted to scoh's size and slant. The data are
-//! CC BY 4.0 (UNIPEN train_r01_v07; see the README for the full credit). How it is rebuilt:
-//! `examples/build_builtin_style.rs`.
+//! The built-in hands, embedded in the binary: each trained with `autopen train` from one
+//! real writer of the UNIPEN data (CC BY 4.0, UNIPEN train_r01_v07; see the README for the
+//! full credit), every character from that writer where the writer wrote it, the rest
+//! borrowed from the other hands and fitted to this one ([`super::borrow`]). How they are
+//! rebuilt: `examples/build_builtin_style.rs`.
 
 use super::Style;
-use crate::error::Result;
+use crate::error::{Error, Result};
 use std::path::Path;
 
-/// The name `--style` uses for it.
+/// One built-in hand.
+#[derive(Clone, Copy, Debug)]
+pub struct Hand {
+    /// The name `--style` uses for it.
+    pub name: &'static str,
+    /// What it looks like, for `autopen style list`.
+    pub description: &'static str,
+    /// The writer whose hand it is.
+    pub writer: &'static str,
+    /// Where the writer's samples come from.
+    pub source: &'static str,
+    /// The committed style file, relative to the repository.
+    pub file: &'static str,
+    json: &'static str,
+}
+
+/// The credit every hand carries (the data's license asks for it).
+pub const CREDIT: &str = "UNIPEN Consortium / International Unipen Foundation, Unipen data set of on-line handwriting, train_r01_v07 (1999), doi:10.5281/zenodo.1195803, CC BY 4.0";
+
+/// The built-in hands, the default first.
+pub const HANDS: [Hand; 3] = [
+    Hand {
+        name: "print",
+        description: "printed, upright-leaning and clear; capitals, digits and punctuation of its own",
+        writer: "writer08",
+        source: "UNIPEN art (ART Ltd., Israel), art08trn/art08tst: 349 words in 68 lines",
+        file: "config/styles/print.json",
+        json: include_str!("../../config/styles/print.json"),
+    },
+    Hand {
+        name: "cursive",
+        description: "joined cursive; digits and punctuation borrowed from print",
+        writer: "scoh",
+        source: "UNIPEN kai (KAIST AI Lab, Korea), scoh0-6: isolated letters and 111 joined words",
+        file: "config/styles/cursive.json",
+        json: include_str!("../../config/styles/cursive.json"),
+    },
+    Hand {
+        name: "kai-print",
+        description: "printed, small and even; digits and punctuation borrowed from print",
+        writer: "yslee",
+        source: "UNIPEN kai (KAIST AI Lab, Korea), yslee: isolated letters and 172 words",
+        file: "config/styles/kai-print.json",
+        json: include_str!("../../config/styles/kai-print.json"),
+    },
+];
+
+/// The hand `--style` defaults to.
+pub const DEFAULT: &str = "print";
+
+/// The old name of the default hand, still accepted by `--style`.
 pub const NAME: &str = "builtin";
 
-/// The style file, as committed under `config/styles/`.
-pub const JSON: &str = include_str!("../../config/styles/builtin.json");
+/// A built-in hand by name (`builtin` names the default).
+pub fn hand(name: &str) -> Option<&'static Hand> {
+    let name = if name == NAME { DEFAULT } else { name };
+    HANDS.iter().find(|h| h.name == name)
+}
 
-/// The built-in style.
+impl Hand {
+    /// Load its style.
+    pub fn style(&self) -> Result<Style> {
+        Style::from_json(self.json, Path::new(self.file))
+    }
+}
+
+/// Load a built-in hand by name; an unknown name is an error that lists the hands.
+pub fn load(name: &str) -> Result<Style> {
+    match hand(name) {
+        Some(h) => h.style(),
+        None => Err(Error::Invalid(format!(
+            "there is no built-in hand \"{name}\" (the built-in hands are {})",
+            names().join(", ")
+        ))),
+    }
+}
+
+/// The names of the built-in hands.
+pub fn names() -> Vec<&'static str> {
+    HANDS.iter().map(|h| h.name).collect()
+}
+
+/// The default hand.
 pub fn style() -> Result<Style> {
-    Style::from_json(JSON, Path::new("config/styles/builtin.json"))
+    load(DEFAULT)
+}
+
+/// Every built-in hand with its name.
+pub fn all() -> Result<Vec<(&'static str, Style)>> {
+    HANDS.iter().map(|h| Ok((h.name, h.style()?))).collect()
+}
+
+/// The hands characters are borrowed from when a style lacks them, in order of
+/// preference: every built-in hand, the default first.
+pub fn donors() -> Result<Vec<Style>> {
+    HANDS.iter().map(Hand::style).collect()
 }

@@ -291,7 +291,8 @@ pub fn measure(samples: &Samples) -> Layout {
     let (letter_gap, bearings) = gap_stats(false, LETTER_GAP_DEFAULT);
     let gap_compensation = compensation(samples, letter_gap.mean, &bearings);
     let (join_gap, join_bearings) = gap_stats(true, JOIN_GAP_DEFAULT);
-    let lines = super::lines::measure(samples);
+    let slant_deg = slant(insts);
+    let lines = super::lines::measure(samples, slant_deg);
     // A word in a measured line leans against its line, as the page draws it; a word
     // written alone in its box against the box.
     let slopes: Vec<f64> = samples
@@ -324,7 +325,7 @@ pub fn measure(samples: &Samples) -> Layout {
         size_variation,
         line_angle_deg: Stat::of(&lines.line_angles, MIN_LINES, LINE_ANGLE_DEFAULT),
         line_spacing: LINE_SPACING_DEFAULT,
-        slant_deg: slant(insts),
+        slant_deg,
     }
 }
 

@@ -4,6 +4,7 @@
 //! (the kai sessions) have no lines and add nothing here.
 
 use super::samples::{Samples, WordPlace, robust_line};
+use crate::geom::polyline::sheared_extent;
 use std::collections::BTreeMap;
 
 /// Word spaces outside this range, in x-heights, are taken for segmentation errors (two
@@ -18,7 +19,8 @@ const MIN_LINE_LENGTH: f64 = 4.0;
 pub struct LineMeasures {
     /// Space between neighbouring words of a line, in x-heights (the mean x-height of the
     /// two words), as the page places words: from the right end of one word's ink to the
-    /// left end of the next.
+    /// left end of the next, seen along the writer's slant
+    /// ([`crate::geom::polyline::sheared_extent`]).
     pub word_spaces: Vec<f64>,
     /// Angle of every line whose words' baselines run at least [`MIN_LINE_LENGTH`]
     /// x-heights, degrees (positive rises to the right): a robust line through the
@@ -29,18 +31,28 @@ pub struct LineMeasures {
     pub line_angle_of_word: Vec<Option<f64>>,
 }
 
-/// Measure word spaces and line angles from the words of `samples` that sat in lines.
-pub fn measure(samples: &Samples) -> LineMeasures {
+/// Measure word spaces and line angles from the words of `samples` that sat in lines, the
+/// spaces along the writer's slant (`slant_deg`, positive leaning right).
+pub fn measure(samples: &Samples, slant_deg: f64) -> LineMeasures {
     let mut out = LineMeasures {
         line_angle_of_word: vec![None; samples.words.len()],
         ..Default::default()
     };
-    let mut lines: BTreeMap<(usize, usize), Vec<(usize, WordPlace)>> = BTreeMap::new();
+    let mut lines: BTreeMap<(usize, usize), Vec<(usize, &WordPlace)>> = BTreeMap::new();
     for (i, w) in samples.words.iter().enumerate() {
-        if let Some(p) = w.place {
+        if let Some(p) = &w.place {
             lines.entry((p.ink, p.line)).or_default().push((i, p));
         }
     }
+    let t = slant_deg.to_radians().tan();
+    // A word's extent along the slant; its box when it has no hull.
+    let extent = |p: &WordPlace| {
+        if p.hull_mm.is_empty() {
+            (p.left_mm, p.right_mm)
+        } else {
+            sheared_extent(&p.hull_mm, t)
+        }
+    };
     let xh = |i: usize| samples.words[i].x_height_mm;
     for words in lines.values_mut() {
         words.sort_by_key(|(_, p)| p.word);
@@ -52,7 +64,7 @@ pub fn measure(samples: &Samples) -> LineMeasures {
             if pb.word != pa.word + 1 || x_height <= 0.0 || pb.left_mm <= pa.left_mm {
                 continue;
             }
-            let space = (pb.left_mm - pa.right_mm) / x_height;
+            let space = (extent(pb).0 - extent(pa).1) / x_height;
             if (WORD_SPACE_RANGE.0..=WORD_SPACE_RANGE.1).contains(&space) {
                 out.word_spaces.push(space);
             }
@@ -111,6 +123,7 @@ mod tests {
                 left_mm: left,
                 right_mm: right,
                 centre_mm: Point::new(0.5 * (left + right), y),
+                hull_mm: Vec::new(),
             }),
         }
     }
@@ -136,7 +149,7 @@ mod tests {
             words,
             ..Default::default()
         };
-        let m = measure(&samples);
+        let m = measure(&samples, 0.0);
         let mut spaces = m.word_spaces.clone();
         spaces.sort_by(f64::total_cmp);
         // (14 − 10) / 2, (30 − 26) / 2, (16 − 10) / 2.
@@ -149,6 +162,31 @@ mod tests {
         assert!(m.line_angles[1].abs() < 1e-9);
         assert_eq!(m.line_angle_of_word[1], Some(m.line_angles[0]));
         assert_eq!(m.line_angle_of_word[5], None);
+    }
+
+    #[test]
+    fn spaces_are_seen_along_the_writers_slant() {
+        // Two words of a hand leaning 45°: the first ends in a tall stroke leaning over the
+        // space (its top 2 mm further right than its foot), the next starts with one.
+        let t = 45f64.to_radians().tan();
+        let mut a = word(0, 0, 0.0, 12.0, 50.0, 0.0);
+        let mut b = word(0, 1, 14.0, 26.0, 50.0, 0.0);
+        let stem = |x: f64| vec![Point::new(x, 50.0), Point::new(x + 2.0 * t, 48.0)];
+        if let Some(p) = a.place.as_mut() {
+            p.hull_mm = [vec![Point::new(0.0, 50.0)], stem(10.0)].concat();
+        }
+        if let Some(p) = b.place.as_mut() {
+            p.hull_mm = [stem(14.0), vec![Point::new(26.0, 50.0)]].concat();
+        }
+        let samples = Samples {
+            words: vec![a, b],
+            ..Default::default()
+        };
+        // Upright boxes: 14 − 12 = 2 mm; along the slant the stems stand 4 mm apart.
+        let upright = measure(&samples, 0.0).word_spaces;
+        let slanted = measure(&samples, 45.0).word_spaces;
+        assert!((upright[0] - 1.0).abs() < 1e-9, "{upright:?}");
+        assert!((slanted[0] - 2.0).abs() < 1e-9, "{slanted:?}");
     }
 
     #[test]
@@ -167,7 +205,7 @@ mod tests {
             ],
             ..Default::default()
         };
-        let m = measure(&samples);
+        let m = measure(&samples, 0.0);
         assert_eq!(m.word_spaces, vec![1.0]);
         assert_eq!(m.line_angles.len(), 2, "{:?}", m.line_angles);
     }

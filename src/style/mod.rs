@@ -5,8 +5,9 @@
 //! parameters that preceded them, and the layout statistics. It is trained by [`train::train`]
 //! from `Ink` and saved as versioned JSON that round-trips exactly.
 
-pub mod adopt;
+pub mod borrow;
 pub mod builtin;
+pub mod drawn;
 pub mod joins;
 pub mod layout;
 pub mod letters;
@@ -52,6 +53,10 @@ pub struct CharModel {
     pub variants: Vec<Variant>,
     /// The writer whose samples it was built from.
     pub source: String,
+    /// For a character this style's writer never wrote: the hand it was borrowed from and
+    /// how it was fitted to this one ([`borrow`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub borrowed: Option<borrow::Borrowing>,
 }
 
 impl CharModel {
@@ -87,6 +92,23 @@ pub struct Style {
 }
 
 impl Style {
+    /// A style with no characters, the default layout and no joins: the frame for
+    /// characters modelled from elsewhere ([`drawn::DrawnGlyphs::to_style`]).
+    pub fn empty(name: &str, writer: &str) -> Style {
+        Style {
+            format: FORMAT.to_string(),
+            version: VERSION,
+            name: name.to_string(),
+            writer: writer.to_string(),
+            sources: Vec::new(),
+            chars: BTreeMap::new(),
+            cursive: Cursive::default(),
+            joins: BTreeMap::new(),
+            layout: layout::measure(&samples::Samples::default()),
+            training: train::TrainingRecord::default(),
+        }
+    }
+
     /// The model of a character, if the style has it.
     pub fn char_model(&self, c: char) -> Option<&CharModel> {
         self.chars.get(&c.to_string())

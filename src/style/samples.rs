@@ -87,7 +87,7 @@ pub struct WordSample {
 /// Where a word was written in a line of text (scanned sheets' word and paragraph lines,
 /// UNIPEN texts), in page millimetres: what the page layout is measured from
 /// ([`super::lines`]).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct WordPlace {
     /// The ink it was written in (index into the inks given to [`extract`]).
     pub ink: usize,
@@ -102,6 +102,9 @@ pub struct WordPlace {
     pub right_mm: f64,
     /// Its baseline under the middle of the word, page mm (y down).
     pub centre_mm: Point,
+    /// The convex hull of its ink, page mm: its extent along any slant
+    /// ([`crate::geom::polyline::sheared_extent`]).
+    pub hull_mm: Vec<Point>,
 }
 
 /// Everything extracted from the training ink.
@@ -248,21 +251,48 @@ pub(super) fn robust_line(points: &[(f64, f64)]) -> Option<(f64, f64)> {
 /// Largest baseline slope we believe, as dy/dx (about 15°).
 const MAX_SLOPE: f64 = 0.27;
 
-/// Extract the training samples from a set of inks.
+/// A word of the training ink with its letters' raw geometry, its baseline and x-height in
+/// page millimetres.
+struct RawWord {
+    ink: usize,
+    text: String,
+    letters: Vec<RawLetter>,
+    baseline: Baseline,
+    /// Whether the baseline was measured on letters that rest on it (else it is a guess
+    /// through the letters' bottoms, until the word's line gives a better one).
+    baseline_measured: bool,
+    x_height: Option<f64>,
+    ranges: Vec<crate::ink::Range>,
+    /// Index of the word in its ink.
+    word: usize,
+}
+
+/// Extract the training samples from a set of inks: the letters of words in their words'
+/// frames (with the joins, ligatures and gaps between them), then the isolated characters
+/// at the size and depth the words show.
 pub fn extract(inks: &[Ink]) -> Samples {
     let mut out = Samples::default();
-    // Pass 1: words. Raw letters per word, baselines and x-heights.
-    struct RawWord {
-        ink: usize,
-        text: String,
-        letters: Vec<RawLetter>,
-        baseline: Baseline,
-        x_height: Option<f64>,
-        ranges: Vec<crate::ink::Range>,
-        /// Index of the word in its ink.
-        word: usize,
+    let mut raw = raw_words(inks, &mut out.skipped);
+    settle_on_lines(&mut raw, inks);
+    let word_xh = median_of(raw.iter().filter_map(|w| w.x_height).collect());
+    out.word_x_height_mm = word_xh;
+    let sizes = TypicalSizes::of(&raw, word_xh);
+    let mut depths: BTreeMap<char, Vec<f64>> = BTreeMap::new();
+    for rw in &raw {
+        normalize_word(rw, &inks[rw.ink], &sizes, &mut depths, &mut out);
     }
-    let mut raw_words = Vec::new();
+    let depth: BTreeMap<char, f64> = depths
+        .into_iter()
+        .filter(|(_, v)| v.len() >= 2)
+        .map(|(c, v)| (c, median_of(v)))
+        .collect();
+    isolated_samples(inks, &depth, word_xh, &mut out);
+    out
+}
+
+/// Every word's letters with their raw geometry, baseline and x-height.
+fn raw_words(inks: &[Ink], skipped: &mut Vec<String>) -> Vec<RawWord> {
+    let mut raw = Vec::new();
     for (ii, ink) in inks.iter().enumerate() {
         let mut by_word: BTreeMap<usize, Vec<usize>> = BTreeMap::new();
         for (si, seg) in ink.segments.iter().enumerate() {
@@ -274,350 +304,516 @@ pub fn extract(inks: &[Ink]) -> Samples {
         }
         for (w, mut segs) in by_word {
             segs.sort_by_key(|&s| ink.segments[s].index);
-            let mut letters = Vec::new();
-            for s in segs {
-                let seg = &ink.segments[s];
-                let Some(ch) = single_char(seg) else {
-                    out.skipped.push(format!(
-                        "{}: segment \"{}\" is not one character",
-                        source(ink),
-                        seg.text
-                    ));
-                    continue;
-                };
-                let pieces: Vec<Vec<Point>> = ink
-                    .pieces(&seg.ranges)
-                    .into_iter()
-                    .map(<[Point]>::to_vec)
-                    .collect();
-                if pieces.is_empty() {
-                    continue;
-                }
-                let bbox = bounds(pieces.iter().flatten());
-                letters.push(RawLetter {
-                    seg: s,
-                    ch,
-                    first_stroke: seg.ranges.first().map_or(0, |r| r.from.stroke),
-                    range_end_strokes: seg.ranges.iter().map(|r| r.to.stroke).collect(),
-                    pieces,
-                    bbox,
-                });
-            }
+            let letters = raw_letters(ink, &segs, skipped);
             if letters.is_empty() {
                 continue;
             }
-            let base_pts: Vec<(f64, f64)> = letters
-                .iter()
-                .filter(|l| rests_on_baseline(l.ch))
-                .filter_map(|l| {
-                    l.pieces
-                        .iter()
-                        .flatten()
-                        .max_by(|a, b| a.y.total_cmp(&b.y))
-                        .map(|p| (p.x, p.y))
-                })
-                .collect();
-            let (k, c) = robust_line(&base_pts).unwrap_or_else(|| {
-                // No letter rests on the baseline (e.g. "gy"): use the letters' bottoms.
-                let mut b: Vec<f64> = letters.iter().map(|l| l.bbox.max.y).collect();
-                (0.0, median(&mut b).unwrap_or(0.0))
-            });
-            // A slope steeper than any plausible baseline is a bad fit of two or three
-            // points: write the word level, through the median bottom.
-            let (k, c) = if k.abs() > MAX_SLOPE {
-                let mut ys: Vec<f64> = base_pts.iter().map(|p| p.1).collect();
-                (0.0, median(&mut ys).unwrap_or(c))
-            } else {
-                (k, c)
-            };
-            let x0 = letters
-                .iter()
-                .map(|l| l.bbox.min.x)
-                .fold(f64::INFINITY, f64::min);
-            let baseline = Baseline {
-                x0,
-                y0: c + k * x0,
-                k,
-            };
-            let mut heights: Vec<f64> = letters
-                .iter()
-                .filter(|l| vertical(l.ch) == Vertical::XHeight)
-                .map(|l| baseline.at(l.bbox.center().x) - l.bbox.min.y)
-                .filter(|h| *h > 0.0)
-                .collect();
-            let x_height = if heights.len() >= 2 {
-                median(&mut heights)
-            } else {
-                None
-            };
-            let text = ink
-                .words
-                .get(w)
-                .map_or_else(String::new, |s| s.text.clone());
-            let ranges = ink.words.get(w).map_or_else(Vec::new, |s| s.ranges.clone());
-            raw_words.push(RawWord {
+            let (baseline, baseline_measured) = word_baseline(&letters);
+            let x_height = word_x_height(&letters, &baseline);
+            raw.push(RawWord {
                 ink: ii,
-                text,
+                text: ink
+                    .words
+                    .get(w)
+                    .map_or_else(String::new, |s| s.text.clone()),
                 letters,
                 baseline,
+                baseline_measured,
                 x_height,
-                ranges,
+                ranges: ink.words.get(w).map_or_else(Vec::new, |s| s.ranges.clone()),
                 word: w,
             });
         }
     }
-    let word_xh = median_of(raw_words.iter().filter_map(|w| w.x_height).collect());
-    out.word_x_height_mm = word_xh;
-    // Each letter's rough size in its word's x-heights, and the typical size per character.
-    let rough_size = |rw: &RawWord, l: &RawLetter| {
-        let xh = rw.x_height.unwrap_or(word_xh);
-        l.bbox.width().max(l.bbox.height()) / xh
-    };
-    let mut sizes: BTreeMap<char, Vec<f64>> = BTreeMap::new();
-    for rw in &raw_words {
-        for l in &rw.letters {
-            sizes.entry(l.ch).or_default().push(rough_size(rw, l));
-        }
-    }
-    let typical_size: BTreeMap<char, f64> = sizes
-        .into_iter()
-        .filter(|(_, v)| v.len() >= MIN_SIZE_PEERS)
-        .map(|(c, v)| (c, median_of(v)))
-        .collect();
+    raw
+}
 
-    // Pass 2: normalize word letters; measure each character's depth below the baseline.
-    let mut depth: BTreeMap<char, Vec<f64>> = BTreeMap::new();
-    for rw in &raw_words {
-        let ink = &inks[rw.ink];
-        let xh = rw.x_height.unwrap_or(word_xh);
-        if xh <= 0.0 {
+/// The char segments `segs` of a word (in text order) with their ink; segments that do not
+/// label one character are reported and left out.
+fn raw_letters(ink: &Ink, segs: &[usize], skipped: &mut Vec<String>) -> Vec<RawLetter> {
+    let mut letters = Vec::new();
+    for &s in segs {
+        let seg = &ink.segments[s];
+        let Some(ch) = single_char(seg) else {
+            skipped.push(format!(
+                "{}: segment \"{}\" is not one character",
+                source(ink),
+                seg.text
+            ));
+            continue;
+        };
+        let pieces: Vec<Vec<Point>> = ink
+            .pieces(&seg.ranges)
+            .into_iter()
+            .map(<[Point]>::to_vec)
+            .collect();
+        if pieces.is_empty() {
             continue;
         }
-        let angle = rw.baseline.k.atan();
-        let origin = Point::new(rw.baseline.x0, rw.baseline.y0);
-        // Page → word frame: rotate about the baseline origin so the baseline is horizontal,
-        // then scale by the x-height.
-        let to_word = |p: Point| (p - origin).rotate(-angle) / xh;
-        let mut letters = Vec::with_capacity(rw.letters.len());
-        let mut frames = Vec::with_capacity(rw.letters.len());
-        let mut word_points: Vec<Vec<Point>> = Vec::new();
-        for (li, l) in rw.letters.iter().enumerate() {
-            let all: Vec<Vec<Point>> = l
-                .pieces
-                .iter()
-                .map(|pc| pc.iter().map(|&p| to_word(p)).collect())
-                .collect();
-            if rw.ranges.is_empty() {
-                word_points.extend(all.iter().cloned());
-            }
-            // Components written after the next letter started are delayed strokes.
-            let next_start = rw.letters.get(li + 1).map(|n| n.first_stroke);
-            let seg = &ink.segments[l.seg];
-            let mut delayed = Vec::new();
-            for r in &seg.ranges {
-                let is_delayed = next_start.is_some_and(|ns| r.from.stroke > ns);
-                for _ in ink.range_pieces(r) {
-                    delayed.push(is_delayed);
-                }
-            }
-            let (comps, delayed) = without_stubs(all, delayed);
-            let wb = bounds(comps.iter().flatten());
-            let cx = wb.center().x;
-            let shift = Point::new(cx, 0.0);
-            let local: Vec<Vec<Point>> = comps
-                .iter()
-                .map(|c| c.iter().map(|&p| p - shift).collect())
-                .collect();
-            let main_last = (0..local.len())
-                .rev()
-                .find(|&i| !delayed[i])
-                .unwrap_or(local.len() - 1);
-            let finish = *local[main_last].last().unwrap_or(&Point::ZERO);
-            let start = *local[0].first().unwrap_or(&Point::ZERO);
-            frames.push((shift, wb));
-            // A mis-cut letter: a sliver of ink, or far off its character's typical size.
-            let extent = wb.width().max(wb.height());
-            let ratio = typical_size.get(&l.ch).map(|t| rough_size(rw, l) / t);
-            let unfit = if vertical(l.ch) != Vertical::Other && extent < MIN_LETTER_EXTENT {
-                Some(format!("has almost no ink ({extent:.2} x-heights across)"))
-            } else {
-                ratio
-                    .filter(|r| !(1.0 / SIZE_OUTLIER..=SIZE_OUTLIER).contains(r))
-                    .map(|r| {
-                        format!(
-                            "is {r:.2} times the size of the writer's other '{}'s (a mis-cut)",
-                            l.ch
-                        )
-                    })
-            };
-            if let Some(why) = unfit {
-                out.skipped.push(format!(
-                    "{}: letter '{}' of \"{}\" {why}; not used",
-                    source(ink),
-                    l.ch,
-                    rw.text
-                ));
-                letters.push(None);
-                continue;
-            }
-            depth.entry(l.ch).or_default().push(wb.max.y);
-            let idx = out.instances.len();
-            out.instances.push(Instance {
-                ch: l.ch,
-                context: Context::Word,
-                components: local,
-                delayed,
-                finish,
-                start,
-                origin: source(ink),
-            });
-            letters.push(Some(idx));
-        }
-        // The whole word (ligatures and strokes no letter claims included), when it is a span.
-        for pc in ink.pieces(&rw.ranges) {
-            word_points.push(pc.iter().map(|&p| to_word(p)).collect());
-        }
-        // Joins, ligatures and gaps between neighbours.
-        let n = rw.letters.len();
-        let mut joined = Vec::with_capacity(n.saturating_sub(1));
-        let mut ligatures = Vec::with_capacity(n.saturating_sub(1));
-        let mut gaps = Vec::with_capacity(n.saturating_sub(1));
-        for li in 0..n.saturating_sub(1) {
-            let (a, b) = (&rw.letters[li], &rw.letters[li + 1]);
-            let adjacent = ink.segments[b.seg].index == ink.segments[a.seg].index + 1;
-            // The stroke where a's main body ends: the last range that ends before b starts.
-            let a_end = a
-                .range_end_strokes
-                .iter()
-                .copied()
-                .filter(|&s| s <= b.first_stroke)
-                .max()
-                .unwrap_or(a.range_end_strokes[0]);
-            let is_joined = adjacent && a_end == b.first_stroke;
-            joined.push(is_joined);
-            let (Some(ia), Some(ib)) = (letters[li], letters[li + 1]) else {
-                // A letter left out: nothing to measure between it and its neighbour.
-                ligatures.push(None);
-                gaps.push(None);
-                continue;
-            };
-            let a_finish = out.instances[ia].finish + frames[li].0;
-            let b_start = out.instances[ib].start + frames[li + 1].0;
-            if is_joined {
-                let lig_seg = ink.segments.iter().find(|s| {
-                    s.kind == SegmentKind::Ligature
-                        && s.word == ink.segments[a.seg].word
-                        && s.index == ink.segments[a.seg].index
-                });
-                let mut path = vec![Point::ZERO];
-                if let Some(ls) = lig_seg {
-                    for pc in ink.pieces(&ls.ranges) {
-                        path.extend(pc.iter().map(|&p| to_word(p) - a_finish));
-                    }
-                }
-                path.push(b_start - a_finish);
-                ligatures.push(Some(path));
-            } else {
-                ligatures.push(None);
-            }
-            gaps.push(adjacent.then(|| frames[li + 1].1.min.x - frames[li].1.max.x));
-        }
-        let width = frames
-            .iter()
-            .map(|f| f.1.max.x)
-            .fold(f64::NEG_INFINITY, f64::max)
-            - frames
-                .iter()
-                .map(|f| f.1.min.x)
-                .fold(f64::INFINITY, f64::min);
-        let place = ink
-            .words
-            .get(rw.word)
-            .and_then(|span| span.line)
-            .map(|line| {
-                // The box of all the word's ink, as the page places words by theirs; the
-                // letters' when the word's own ranges hold no points.
-                let ink_box = bounds(ink.pieces(&rw.ranges).into_iter().flatten());
-                let b = if ink_box.is_empty() {
-                    rw.letters.iter().fold(Rect::EMPTY, |b, l| b.union(&l.bbox))
-                } else {
-                    ink_box
-                };
-                let cx = b.center().x;
-                WordPlace {
-                    ink: rw.ink,
-                    line,
-                    word: rw.word,
-                    left_mm: b.min.x,
-                    right_mm: b.max.x,
-                    centre_mm: Point::new(cx, rw.baseline.at(cx)),
-                }
-            });
-        out.words.push(WordSample {
-            place,
-            text: rw.text.clone(),
-            letters,
-            joined,
-            ligatures,
-            gaps,
-            slope: -angle,
-            x_height_mm: xh,
-            width,
-            points: word_points,
+        let bbox = bounds(pieces.iter().flatten());
+        letters.push(RawLetter {
+            seg: s,
+            ch,
+            first_stroke: seg.ranges.first().map_or(0, |r| r.from.stroke),
+            range_end_strokes: seg.ranges.iter().map(|r| r.to.stroke).collect(),
+            pieces,
+            bbox,
         });
     }
-    let depth: BTreeMap<char, f64> = depth
-        .into_iter()
-        .filter(|(_, v)| v.len() >= 2)
-        .map(|(c, v)| (c, median_of(v)))
-        .collect();
+    letters
+}
 
-    // Pass 3: isolated characters, session by session.
-    let mut iso_xh = Vec::new();
-    let mut sessions = Vec::new();
-    for ink in inks {
-        let isolated: Vec<(usize, char)> = ink
-            .segments
+/// A word's baseline from the bottoms of its letters that rest on it (a robust line fit),
+/// and whether there were any: without, the median bottom of its letters stands in (a
+/// word of punctuation only, "-", or of descenders only, "gy").
+fn word_baseline(letters: &[RawLetter]) -> (Baseline, bool) {
+    let base_pts: Vec<(f64, f64)> = letters
+        .iter()
+        .filter(|l| rests_on_baseline(l.ch))
+        .filter_map(|l| {
+            l.pieces
+                .iter()
+                .flatten()
+                .max_by(|a, b| a.y.total_cmp(&b.y))
+                .map(|p| (p.x, p.y))
+        })
+        .collect();
+    let measured = !base_pts.is_empty();
+    let (k, c) = robust_line(&base_pts).unwrap_or_else(|| {
+        let mut b: Vec<f64> = letters.iter().map(|l| l.bbox.max.y).collect();
+        (0.0, median(&mut b).unwrap_or(0.0))
+    });
+    // A slope steeper than any plausible baseline is a bad fit of two or three points:
+    // write the word level, through the median bottom.
+    let (k, c) = if k.abs() > MAX_SLOPE {
+        let mut ys: Vec<f64> = base_pts.iter().map(|p| p.1).collect();
+        (0.0, median(&mut ys).unwrap_or(c))
+    } else {
+        (k, c)
+    };
+    let x0 = letters
+        .iter()
+        .map(|l| l.bbox.min.x)
+        .fold(f64::INFINITY, f64::min);
+    (
+        Baseline {
+            x0,
+            y0: c + k * x0,
+            k,
+        },
+        measured,
+    )
+}
+
+/// A word's x-height: the median height of its x-height letters above the baseline, when
+/// it has at least two.
+fn word_x_height(letters: &[RawLetter], baseline: &Baseline) -> Option<f64> {
+    let mut heights: Vec<f64> = letters
+        .iter()
+        .filter(|l| vertical(l.ch) == Vertical::XHeight)
+        .map(|l| baseline.at(l.bbox.center().x) - l.bbox.min.y)
+        .filter(|h| *h > 0.0)
+        .collect();
+    if heights.len() >= 2 {
+        median(&mut heights)
+    } else {
+        None
+    }
+}
+
+/// Words whose own letters do not show their baseline (a lone "-", a quotation mark, "gy")
+/// take their line's: the robust line through the baselines of the other words of the
+/// same line of text (level through one of them), and, when they have no x-height of their
+/// own, the median of those words'. Without it a lone "-" would be read as resting on the
+/// baseline and every dash written there.
+fn settle_on_lines(raw: &mut [RawWord], inks: &[Ink]) {
+    let line_of = |rw: &RawWord| {
+        inks[rw.ink]
+            .words
+            .get(rw.word)
+            .and_then(|s| s.line)
+            .map(|l| (rw.ink, l))
+    };
+    let mut lines: BTreeMap<(usize, usize), Vec<usize>> = BTreeMap::new();
+    for (i, rw) in raw.iter().enumerate() {
+        if let Some(key) = line_of(rw) {
+            lines.entry(key).or_default().push(i);
+        }
+    }
+    for members in lines.values() {
+        let known: Vec<usize> = members
             .iter()
-            .enumerate()
-            .filter(|(_, s)| s.kind == SegmentKind::Char && s.word.is_none())
-            .filter_map(|(i, s)| single_char(s).map(|c| (i, c)))
+            .copied()
+            .filter(|&i| raw[i].baseline_measured)
             .collect();
-        if isolated.is_empty() {
+        if known.is_empty() || known.len() == members.len() {
             continue;
         }
-        let geo: Vec<(char, Vec<Vec<Point>>, Rect)> = isolated
+        let points: Vec<(f64, f64)> = known
             .iter()
-            .filter_map(|&(i, c)| {
-                let pieces: Vec<Vec<Point>> = ink
-                    .pieces(&ink.segments[i].ranges)
-                    .into_iter()
-                    .map(<[Point]>::to_vec)
-                    .collect();
-                if pieces.is_empty() {
-                    return None;
-                }
-                let b = bounds(pieces.iter().flatten());
-                Some((c, pieces, b))
+            .map(|&i| {
+                let cx = raw[i]
+                    .letters
+                    .iter()
+                    .fold(Rect::EMPTY, |b, l| b.union(&l.bbox))
+                    .center()
+                    .x;
+                (cx, raw[i].baseline.at(cx))
             })
             .collect();
-        let xh = median_of(
-            geo.iter()
-                .filter(|(c, _, _)| vertical(*c) == Vertical::XHeight)
-                .map(|(_, _, b)| b.height())
-                .filter(|h| *h > 0.0)
-                .collect(),
+        let Some((k, c)) = robust_line(&points) else {
+            continue;
+        };
+        let k = if k.abs() > MAX_SLOPE { 0.0 } else { k };
+        let line_xh = median(
+            &mut known
+                .iter()
+                .filter_map(|&i| raw[i].x_height)
+                .collect::<Vec<_>>(),
         );
-        sessions.push((ink, geo, xh));
+        for &i in members {
+            if raw[i].baseline_measured {
+                continue;
+            }
+            let x0 = raw[i].baseline.x0;
+            raw[i].baseline = Baseline {
+                x0,
+                y0: c + k * x0,
+                k,
+            };
+            raw[i].baseline_measured = true;
+            if raw[i].x_height.is_none() {
+                raw[i].x_height = line_xh;
+            }
+        }
     }
-    // Sessions without x-height letters (capitals only, digits only) take the size of the
-    // writer's other isolated sessions, or of the words.
+}
+
+/// The typical size of each character in words (the larger side of its box, in its word's
+/// x-heights), for telling mis-cut letters from real ones.
+struct TypicalSizes {
+    word_xh: f64,
+    of_char: BTreeMap<char, f64>,
+}
+
+impl TypicalSizes {
+    fn of(raw: &[RawWord], word_xh: f64) -> TypicalSizes {
+        let mut sizes: BTreeMap<char, Vec<f64>> = BTreeMap::new();
+        let mut t = TypicalSizes {
+            word_xh,
+            of_char: BTreeMap::new(),
+        };
+        for rw in raw {
+            for l in &rw.letters {
+                sizes.entry(l.ch).or_default().push(t.rough(rw, l));
+            }
+        }
+        t.of_char = sizes
+            .into_iter()
+            .filter(|(_, v)| v.len() >= MIN_SIZE_PEERS)
+            .map(|(c, v)| (c, median_of(v)))
+            .collect();
+        t
+    }
+
+    /// A letter's rough size in its word's x-heights.
+    fn rough(&self, rw: &RawWord, l: &RawLetter) -> f64 {
+        let xh = rw.x_height.unwrap_or(self.word_xh);
+        l.bbox.width().max(l.bbox.height()) / xh
+    }
+
+    /// Why a letter cut from a word is unfit for training (a sliver of ink, or far off its
+    /// character's typical size), if it is.
+    fn unfit(&self, rw: &RawWord, l: &RawLetter, extent: f64) -> Option<String> {
+        if vertical(l.ch) != Vertical::Other && extent < MIN_LETTER_EXTENT {
+            return Some(format!("has almost no ink ({extent:.2} x-heights across)"));
+        }
+        self.of_char
+            .get(&l.ch)
+            .map(|t| self.rough(rw, l) / t)
+            .filter(|r| !(1.0 / SIZE_OUTLIER..=SIZE_OUTLIER).contains(r))
+            .map(|r| {
+                format!(
+                    "is {r:.2} times the size of the writer's other '{}'s (a mis-cut)",
+                    l.ch
+                )
+            })
+    }
+}
+
+/// A word in its own frame: page → word frame rotates about the baseline's origin so that
+/// the baseline is level, then scales by the x-height.
+struct WordFrame {
+    origin: Point,
+    angle: f64,
+    xh: f64,
+}
+
+impl WordFrame {
+    fn to_word(&self, p: Point) -> Point {
+        (p - self.origin).rotate(-self.angle) / self.xh
+    }
+}
+
+/// One word's letters as instances in its frame, and the word as a [`WordSample`]: joins,
+/// ligatures and gaps between neighbours, its slope, width, ink and place in its line.
+/// Letters unfit for training are reported and left out; each letter's depth below the
+/// baseline is recorded in `depths`.
+fn normalize_word(
+    rw: &RawWord,
+    ink: &Ink,
+    sizes: &TypicalSizes,
+    depths: &mut BTreeMap<char, Vec<f64>>,
+    out: &mut Samples,
+) {
+    let xh = rw.x_height.unwrap_or(sizes.word_xh);
+    if xh <= 0.0 {
+        return;
+    }
+    let frame = WordFrame {
+        origin: Point::new(rw.baseline.x0, rw.baseline.y0),
+        angle: rw.baseline.k.atan(),
+        xh,
+    };
+    let mut letters = Vec::with_capacity(rw.letters.len());
+    let mut frames = Vec::with_capacity(rw.letters.len());
+    let mut word_points: Vec<Vec<Point>> = Vec::new();
+    for (li, l) in rw.letters.iter().enumerate() {
+        let all: Vec<Vec<Point>> = l
+            .pieces
+            .iter()
+            .map(|pc| pc.iter().map(|&p| frame.to_word(p)).collect())
+            .collect();
+        if rw.ranges.is_empty() {
+            word_points.extend(all.iter().cloned());
+        }
+        let next_start = rw.letters.get(li + 1).map(|n| n.first_stroke);
+        let delayed = delayed_pieces(ink, l, next_start);
+        let (comps, delayed) = without_stubs(all, delayed);
+        let wb = bounds(comps.iter().flatten());
+        frames.push((Point::new(wb.center().x, 0.0), wb));
+        if let Some(why) = sizes.unfit(rw, l, wb.width().max(wb.height())) {
+            out.skipped.push(format!(
+                "{}: letter '{}' of \"{}\" {why}; not used",
+                source(ink),
+                l.ch,
+                rw.text
+            ));
+            letters.push(None);
+            continue;
+        }
+        depths.entry(l.ch).or_default().push(wb.max.y);
+        letters.push(Some(out.instances.len()));
+        out.instances
+            .push(word_instance(l.ch, comps, delayed, wb, source(ink)));
+    }
+    // The whole word (ligatures and strokes no letter claims included), when it is a span.
+    for pc in ink.pieces(&rw.ranges) {
+        word_points.push(pc.iter().map(|&p| frame.to_word(p)).collect());
+    }
+    let (joined, ligatures, gaps) = neighbours(rw, ink, &frame, &letters, &frames, out);
+    let width = frames
+        .iter()
+        .map(|f| f.1.max.x)
+        .fold(f64::NEG_INFINITY, f64::max)
+        - frames
+            .iter()
+            .map(|f| f.1.min.x)
+            .fold(f64::INFINITY, f64::min);
+    out.words.push(WordSample {
+        place: word_place(rw, ink),
+        text: rw.text.clone(),
+        letters,
+        joined,
+        ligatures,
+        gaps,
+        slope: -frame.angle,
+        x_height_mm: xh,
+        width,
+        points: word_points,
+    });
+}
+
+/// For each piece of a letter, whether it was written after the next letter started (an
+/// i-dot or t-bar added later).
+fn delayed_pieces(ink: &Ink, l: &RawLetter, next_start: Option<usize>) -> Vec<bool> {
+    let seg = &ink.segments[l.seg];
+    let mut delayed = Vec::new();
+    for r in &seg.ranges {
+        let is_delayed = next_start.is_some_and(|ns| r.from.stroke > ns);
+        for _ in ink.range_pieces(r) {
+            delayed.push(is_delayed);
+        }
+    }
+    delayed
+}
+
+/// A letter of a word as a training instance: its components (in the word frame) centred
+/// on its box, where the pen starts and where it leaves the main body.
+fn word_instance(
+    ch: char,
+    comps: Vec<Vec<Point>>,
+    delayed: Vec<bool>,
+    wb: Rect,
+    origin: String,
+) -> Instance {
+    let shift = Point::new(wb.center().x, 0.0);
+    let local: Vec<Vec<Point>> = comps
+        .iter()
+        .map(|c| c.iter().map(|&p| p - shift).collect())
+        .collect();
+    let main_last = (0..local.len())
+        .rev()
+        .find(|&i| !delayed[i])
+        .unwrap_or(local.len() - 1);
+    Instance {
+        ch,
+        context: Context::Word,
+        finish: *local[main_last].last().unwrap_or(&Point::ZERO),
+        start: *local[0].first().unwrap_or(&Point::ZERO),
+        components: local,
+        delayed,
+        origin,
+    }
+}
+
+/// Joins, ligature trajectories and gaps of every pair of neighbouring letters of a word.
+/// `letters` are the instance indices (None for letters left out), `frames` each letter's
+/// centring shift and box in the word frame.
+#[allow(clippy::type_complexity)]
+fn neighbours(
+    rw: &RawWord,
+    ink: &Ink,
+    frame: &WordFrame,
+    letters: &[Option<usize>],
+    frames: &[(Point, Rect)],
+    out: &Samples,
+) -> (Vec<bool>, Vec<Option<Vec<Point>>>, Vec<Option<f64>>) {
+    let n = rw.letters.len();
+    let mut joined = Vec::with_capacity(n.saturating_sub(1));
+    let mut ligatures = Vec::with_capacity(n.saturating_sub(1));
+    let mut gaps = Vec::with_capacity(n.saturating_sub(1));
+    for li in 0..n.saturating_sub(1) {
+        let (a, b) = (&rw.letters[li], &rw.letters[li + 1]);
+        let adjacent = ink.segments[b.seg].index == ink.segments[a.seg].index + 1;
+        // The stroke where a's main body ends: the last range that ends before b starts.
+        let a_end = a
+            .range_end_strokes
+            .iter()
+            .copied()
+            .filter(|&s| s <= b.first_stroke)
+            .max()
+            .unwrap_or(a.range_end_strokes[0]);
+        let is_joined = adjacent && a_end == b.first_stroke;
+        joined.push(is_joined);
+        let (Some(ia), Some(ib)) = (letters[li], letters[li + 1]) else {
+            // A letter left out: nothing to measure between it and its neighbour.
+            ligatures.push(None);
+            gaps.push(None);
+            continue;
+        };
+        let a_finish = out.instances[ia].finish + frames[li].0;
+        let b_start = out.instances[ib].start + frames[li + 1].0;
+        ligatures.push(is_joined.then(|| {
+            let lig_seg = ink.segments.iter().find(|s| {
+                s.kind == SegmentKind::Ligature
+                    && s.word == ink.segments[a.seg].word
+                    && s.index == ink.segments[a.seg].index
+            });
+            let mut path = vec![Point::ZERO];
+            if let Some(ls) = lig_seg {
+                for pc in ink.pieces(&ls.ranges) {
+                    path.extend(pc.iter().map(|&p| frame.to_word(p) - a_finish));
+                }
+            }
+            path.push(b_start - a_finish);
+            path
+        }));
+        gaps.push(adjacent.then(|| frames[li + 1].1.min.x - frames[li].1.max.x));
+    }
+    (joined, ligatures, gaps)
+}
+
+/// Where a word sat in its line (when its ink has lines): the box of all its ink, as the
+/// page places words by theirs (the letters' when the word's own ranges hold no points),
+/// and its baseline under its middle.
+fn word_place(rw: &RawWord, ink: &Ink) -> Option<WordPlace> {
+    let line = ink.words.get(rw.word).and_then(|span| span.line)?;
+    let ink_box = bounds(ink.pieces(&rw.ranges).into_iter().flatten());
+    let (b, hull_mm) = if ink_box.is_empty() {
+        let letters = rw.letters.iter().flat_map(|l| l.pieces.iter().flatten());
+        (
+            rw.letters.iter().fold(Rect::EMPTY, |b, l| b.union(&l.bbox)),
+            crate::geom::polyline::convex_hull(letters),
+        )
+    } else {
+        (
+            ink_box,
+            crate::geom::polyline::convex_hull(ink.pieces(&rw.ranges).into_iter().flatten()),
+        )
+    };
+    let cx = b.center().x;
+    Some(WordPlace {
+        ink: rw.ink,
+        line,
+        word: rw.word,
+        left_mm: b.min.x,
+        right_mm: b.max.x,
+        centre_mm: Point::new(cx, rw.baseline.at(cx)),
+        hull_mm,
+    })
+}
+
+/// One session of isolated characters: each character's ink and box, and the session's
+/// x-height (the median height of its x-height letters; 0 when it has none).
+type Session<'a> = (&'a Ink, Vec<(char, Vec<Vec<Point>>, Rect)>, f64);
+
+/// The isolated characters of one ink (segments outside words), with their ink.
+fn session(ink: &Ink) -> Option<Session<'_>> {
+    let geo: Vec<(char, Vec<Vec<Point>>, Rect)> = ink
+        .segments
+        .iter()
+        .filter(|s| s.kind == SegmentKind::Char && s.word.is_none())
+        .filter_map(|s| {
+            let c = single_char(s)?;
+            let pieces: Vec<Vec<Point>> = ink
+                .pieces(&s.ranges)
+                .into_iter()
+                .map(<[Point]>::to_vec)
+                .collect();
+            if pieces.is_empty() {
+                return None;
+            }
+            let b = bounds(pieces.iter().flatten());
+            Some((c, pieces, b))
+        })
+        .collect();
+    if geo.is_empty() {
+        return None;
+    }
+    let xh = median_of(
+        geo.iter()
+            .filter(|(c, _, _)| vertical(*c) == Vertical::XHeight)
+            .map(|(_, _, b)| b.height())
+            .filter(|h| *h > 0.0)
+            .collect(),
+    );
+    Some((ink, geo, xh))
+}
+
+/// The isolated characters of every ink, session by session, in style units: sized by
+/// their session's x-height (or, for a session without x-height letters, the writer's other
+/// sessions' or the words'), resting at the depth below the baseline their character shows
+/// in the writer's words (`depth`).
+fn isolated_samples(inks: &[Ink], depth: &BTreeMap<char, f64>, word_xh: f64, out: &mut Samples) {
+    let sessions: Vec<Session> = inks.iter().filter_map(session).collect();
     let known: Vec<f64> = sessions.iter().map(|s| s.2).filter(|x| *x > 0.0).collect();
     let session_default = if known.is_empty() {
         word_xh
     } else {
         median_of(known)
     };
+    let mut iso_xh = Vec::new();
     for (ink, geo, own_xh) in sessions {
         let xh = if own_xh > 0.0 {
             own_xh
@@ -639,28 +835,24 @@ pub fn extract(inks: &[Ink]) -> Samples {
                 .get(&c)
                 .copied()
                 .map_or_else(|| default_depth(c), |d| d.max(0.0));
-            let baseline = b.max.y - d * xh;
-            let centre = Point::new(b.center().x, baseline);
+            let centre = Point::new(b.center().x, b.max.y - d * xh);
             let all: Vec<Vec<Point>> = pieces
                 .iter()
                 .map(|pc| pc.iter().map(|&p| (p - centre) / xh).collect())
                 .collect();
             let (comps, _) = without_stubs(all, Vec::new());
-            let finish = *comps.last().and_then(|c| c.last()).unwrap_or(&Point::ZERO);
-            let start = *comps[0].first().unwrap_or(&Point::ZERO);
             out.instances.push(Instance {
                 ch: c,
                 context: Context::Isolated(ink.hand),
                 delayed: vec![false; comps.len()],
+                finish: *comps.last().and_then(|c| c.last()).unwrap_or(&Point::ZERO),
+                start: *comps[0].first().unwrap_or(&Point::ZERO),
                 components: comps,
-                finish,
-                start,
                 origin: source(ink),
             });
         }
     }
     out.isolated_x_height_mm = median_of(iso_xh);
-    out
 }
 
 /// A short name for where an ink came from.
@@ -766,7 +958,7 @@ mod tests {
         });
         ink.words[0].line = Some(0);
         let s = extract(&[ink]);
-        let p = s.words[0].place.expect("the word is in line 0");
+        let p = s.words[0].place.clone().expect("the word is in line 0");
         assert_eq!((p.ink, p.line, p.word), (0, 0, 0));
         // The letters span x = 0..5 mm; the baseline under x = 2.5 is 10 − 2.5 · tan 5°.
         assert!(

@@ -227,7 +227,14 @@ fn build_char(
                 .to_string()
         })
         .unwrap_or_default();
-    (CharModel { variants, source }, placed)
+    (
+        CharModel {
+            variants,
+            source,
+            borrowed: None,
+        },
+        placed,
+    )
 }
 
 /// Round to 1e-6 style units: keeps files compact; the JSON round trip stays exact.

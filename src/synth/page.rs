@@ -5,11 +5,14 @@
 
 use super::word::{CursiveMode, Letter, WordShape, compose};
 use crate::error::{Error, Result};
+use crate::geom::polyline::sheared_extent;
 use crate::geom::{Affine, Point, Rect};
 use crate::ink::{Ink, Page, PointRef, Range, Segment, SegmentKind, Span, Stroke};
 use crate::style::Style;
 use rand::Rng;
 use rand_distr::{Distribution, Normal};
+use std::borrow::Cow;
+use std::collections::VecDeque;
 
 /// Page margins in millimetres.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -183,7 +186,451 @@ fn list(chars: &[char]) -> String {
         .join(" ")
 }
 
-/// The pages of ink for a text.
+/// The style to write a text in: `style` itself, or, when characters are missing and the
+/// policy is [`MissingPolicy::Fallback`], a copy completed with them from `fallback`, fitted
+/// to the style's hand ([`crate::style::borrow::complete`]). Missing characters are an
+/// error unless the policy says otherwise.
+fn completed_style<'a>(
+    text: &str,
+    style: &'a Style,
+    fallback: Option<&Style>,
+    policy: MissingPolicy,
+) -> Result<Cow<'a, Style>> {
+    let missing = missing_chars(text, style);
+    if missing.is_empty() {
+        return Ok(Cow::Borrowed(style));
+    }
+    match policy {
+        MissingPolicy::Error => Err(Error::Invalid(format!(
+            "the style \"{}\" has no glyphs for {} (use --missing skip or --missing fallback)",
+            style.name,
+            list(&missing)
+        ))),
+        MissingPolicy::Skip => Ok(Cow::Borrowed(style)),
+        MissingPolicy::Fallback => {
+            let still: Vec<char> = missing
+                .iter()
+                .copied()
+                .filter(|c| !fallback.is_some_and(|f| f.has(*c)))
+                .collect();
+            if !still.is_empty() {
+                return Err(Error::Invalid(format!(
+                    "neither the style \"{}\" nor the built-in hands have glyphs for {} (use --missing skip)",
+                    style.name,
+                    list(&still)
+                )));
+            }
+            let mut completed = style.clone();
+            if let Some(f) = fallback {
+                crate::style::borrow::complete(&mut completed, &[f], &missing);
+            }
+            Ok(Cow::Owned(completed))
+        }
+    }
+}
+
+/// Where writing may go on the page, and the vertical room a line needs, in mm.
+#[derive(Clone, Copy, Debug)]
+struct Area {
+    left: f64,
+    right: f64,
+    top: f64,
+    bottom: f64,
+    /// x-height, mm.
+    size: f64,
+    /// Room above a baseline: ascenders and capitals, plus what slant and the word's size
+    /// and slope variation add.
+    ascent: f64,
+    /// Room below a baseline.
+    descent: f64,
+    /// Distance between baselines.
+    line_step: f64,
+}
+
+impl Area {
+    /// The printable area of the page options for a style; an error when it cannot hold a
+    /// line of writing at the asked size.
+    fn new(style: &Style, opts: &PageOptions) -> Result<Area> {
+        let size = opts.size_mm;
+        let m = opts.margins;
+        if !(size > 0.0 && size.is_finite()) {
+            return Err(Error::Invalid(format!(
+                "--size {size}: the x-height must be a positive number of mm"
+            )));
+        }
+        let l = &style.layout;
+        let area = Area {
+            left: m.left,
+            right: opts.paper.width - m.right,
+            top: m.top,
+            bottom: opts.paper.height - m.bottom,
+            size,
+            ascent: (l.ascender.max(l.capital) + 0.6) * size,
+            descent: (l.descender + 0.2) * size,
+            line_step: opts.line_spacing_mm.unwrap_or(l.line_spacing.mean * size),
+        };
+        if area.right - area.left < 4.0 * size
+            || area.bottom - area.top < area.ascent + area.descent
+        {
+            return Err(Error::Invalid(format!(
+                "the printable area ({:.0} × {:.0} mm) is too small for {size} mm writing",
+                area.right - area.left,
+                area.bottom - area.top
+            )));
+        }
+        Ok(area)
+    }
+
+    /// The first baseline of a page.
+    fn first_baseline(&self) -> f64 {
+        self.top + self.ascent
+    }
+
+    /// Whether a box lies inside the printable area.
+    fn holds(&self, b: &Rect) -> bool {
+        let area = Rect {
+            min: Point::new(self.left, self.top),
+            max: Point::new(self.right, self.bottom),
+        };
+        area.contains(b.min, 1e-9) && area.contains(b.max, 1e-9)
+    }
+}
+
+/// The distributions of the writer's (or the asked) spacing and line angles.
+struct Spacing {
+    /// Mean space between words, x-heights.
+    space_mean: f64,
+    /// Narrowest space between words, x-heights.
+    space_floor: f64,
+    word_space: Option<Normal<f64>>,
+    line_angle: Option<Normal<f64>>,
+    unit: Option<Normal<f64>>,
+    /// Mean word slope, degrees (bounded: a mis-measured slope must not tilt every word).
+    slope_mean: f64,
+}
+
+impl Spacing {
+    fn new(style: &Style, opts: &PageOptions) -> Result<Spacing> {
+        let l = &style.layout;
+        let size = opts.size_mm;
+        let (space_mean, space_sd) = match opts.word_spacing_mm {
+            Some(mm) if !(mm >= 0.0 && mm.is_finite()) => {
+                return Err(Error::Invalid(format!(
+                    "--word-spacing {mm}: the space between words must be a number of mm, 0 or more"
+                )));
+            }
+            Some(mm) => {
+                // The writer's variation relative to their mean space; the default's when
+                // that mean is too small to scale by.
+                let own = &l.word_space;
+                let relative = if own.mean > MIN_WORD_SPACE {
+                    own.sd / own.mean
+                } else {
+                    DEFAULT_SPACE_VARIATION
+                };
+                (mm / size, relative * mm / size)
+            }
+            None => (l.word_space.mean, l.word_space.sd),
+        };
+        // Asked for narrower, the floor gives way.
+        let space_floor = match opts.word_spacing_mm {
+            Some(_) => MIN_WORD_SPACE.min(space_mean),
+            None => MIN_WORD_SPACE,
+        };
+        Ok(Spacing {
+            space_mean,
+            space_floor,
+            word_space: Normal::new(space_mean, space_sd.max(1e-6)).ok(),
+            line_angle: Normal::new(l.line_angle_deg.mean, l.line_angle_deg.sd.max(1e-6)).ok(),
+            unit: Normal::new(0.0, 1.0).ok(),
+            slope_mean: l.word_slope_deg.mean.clamp(-5.0, 5.0),
+        })
+    }
+
+    fn unit<R: Rng + ?Sized>(&self, rng: &mut R) -> f64 {
+        self.unit.as_ref().map_or(0.0, |d| d.sample(rng))
+    }
+
+    /// A line's angle, radians.
+    fn line_angle<R: Rng + ?Sized>(&self, rng: &mut R) -> f64 {
+        self.line_angle
+            .as_ref()
+            .map_or(0.0, |d| d.sample(rng))
+            .to_radians()
+    }
+
+    /// The space after a word, x-heights.
+    fn word_space<R: Rng + ?Sized>(&self, rng: &mut R) -> f64 {
+        self.word_space
+            .as_ref()
+            .map_or(self.space_mean, |d| d.sample(rng))
+            .max(self.space_floor)
+    }
+}
+
+/// The page layout as it goes: pages done, the page being written, where the pen is.
+struct Writer<'a> {
+    text: &'a str,
+    style: &'a Style,
+    opts: &'a PageOptions,
+    area: Area,
+    spacing: Spacing,
+    pages: Vec<Ink>,
+    page: PageBuilder,
+    baseline: f64,
+    /// Left-margin drift, mm.
+    drift: f64,
+    /// Word size and slope deviations, carried from word to word.
+    size_dev: f64,
+    slope_dev: f64,
+    /// Where the next word starts, mm.
+    x: f64,
+    /// The current line's angle, radians.
+    angle: f64,
+    /// Tangent of the writer's slant, along which words are spaced.
+    lean: f64,
+    line_has_words: bool,
+}
+
+impl<'a> Writer<'a> {
+    fn new(text: &'a str, style: &'a Style, opts: &'a PageOptions) -> Result<Writer<'a>> {
+        let area = Area::new(style, opts)?;
+        Ok(Writer {
+            text,
+            style,
+            opts,
+            area,
+            spacing: Spacing::new(style, opts)?,
+            pages: Vec::new(),
+            page: PageBuilder::new(opts.paper, text, style),
+            baseline: area.first_baseline(),
+            drift: 0.0,
+            size_dev: 0.0,
+            slope_dev: 0.0,
+            x: area.left,
+            angle: 0.0,
+            lean: style.layout.slant_deg.to_radians().tan(),
+            line_has_words: false,
+        })
+    }
+
+    /// Finish the page and start a new one at its first baseline.
+    fn turn_page(&mut self) {
+        let done = std::mem::replace(
+            &mut self.page,
+            PageBuilder::new(self.opts.paper, self.text, self.style),
+        );
+        self.pages.push(done.finish());
+        self.baseline = self.area.first_baseline();
+    }
+
+    /// Move down a line (and to a new page when the line would not fit).
+    fn next_baseline(&mut self) {
+        self.baseline += self.area.line_step;
+        if self.baseline + self.area.descent > self.area.bottom {
+            self.turn_page();
+        }
+    }
+
+    /// The left margin drifts a little from line to line.
+    fn drift_margin<R: Rng + ?Sized>(&mut self, rng: &mut R) {
+        self.drift =
+            (self.drift + MARGIN_DRIFT_MM * self.spacing.unit(rng)).clamp(0.0, MARGIN_DRIFT_MAX_MM);
+    }
+
+    /// Write one line of the text (it may wrap into several).
+    fn write_line<R: Rng + ?Sized>(&mut self, line: &[(usize, char)], rng: &mut R) -> Result<()> {
+        let words = words_of(line);
+        if words.is_empty() {
+            // A blank line: vertical space, as in a letter.
+            self.next_baseline();
+            return Ok(());
+        }
+        let mut queue: VecDeque<Vec<(char, usize)>> = words.into_iter().map(|w| w.chars).collect();
+        self.x = self.area.left + self.drift;
+        self.angle = self.spacing.line_angle(rng);
+        self.line_has_words = false;
+        while let Some(word) = queue.pop_front() {
+            self.write_word(&word, &mut queue, rng)?;
+        }
+        self.page.end_line();
+        self.drift_margin(rng);
+        self.next_baseline();
+        Ok(())
+    }
+
+    /// The letters of a word the style can write, with their text positions (characters
+    /// left out under [`MissingPolicy::Skip`] are dropped). A letter the style borrowed
+    /// from another hand is not its writer's own, so it is never joined.
+    fn letters(&self, word: &[(char, usize)]) -> Vec<(Letter<'a>, usize)> {
+        let style = self.style;
+        word.iter()
+            .filter(|(c, _)| style.has(*c))
+            .map(|&(ch, i)| {
+                let own = style.char_model(ch).is_some_and(|m| m.borrowed.is_none());
+                (Letter { ch, style, own }, i)
+            })
+            .collect()
+    }
+
+    /// The next word's size and slope deviations (correlated with the previous word's).
+    fn vary_size_and_slope<R: Rng + ?Sized>(&mut self, rng: &mut R) {
+        let keep = (1.0 - CARRY * CARRY).sqrt();
+        self.size_dev = CARRY * self.size_dev + keep * SIGMA_HEIGHT * self.spacing.unit(rng);
+        self.slope_dev = CARRY * self.slope_dev + keep * SIGMA_SLOPE_DEG * self.spacing.unit(rng);
+    }
+
+    /// Compose a word and put it on the line, wrapping, splitting or turning the page as
+    /// it needs; a word that has to wait (the line wrapped, the page turned, or it was
+    /// split in two) goes back to the front of the queue.
+    fn write_word<R: Rng + ?Sized>(
+        &mut self,
+        word: &[(char, usize)],
+        queue: &mut VecDeque<Vec<(char, usize)>>,
+        rng: &mut R,
+    ) -> Result<()> {
+        let letters = self.letters(word);
+        if letters.is_empty() {
+            return Ok(());
+        }
+        let only: Vec<Letter> = letters.iter().map(|(l, _)| *l).collect();
+        let shape = compose(&only, self.opts.cursive, rng);
+        self.vary_size_and_slope(rng);
+        let scale = self.area.size * (1.0 + self.size_dev).clamp(0.8, 1.2);
+        let width = shape.bounds.width() * scale;
+        // Words are spaced along the writer's slant, as the spaces were measured: the
+        // word's extent along it starts at the pen.
+        let (lean_left, lean_right) = sheared_extent(shape.strokes.iter().flatten(), self.lean);
+        let area = self.area;
+        if width > area.right - area.left {
+            // A word longer than the line: split it where it must break.
+            let half = word.len() / 2;
+            if half == 0 {
+                return Err(Error::Invalid(
+                    "a single character is wider than the printable area".into(),
+                ));
+            }
+            queue.push_front(word[half..].to_vec());
+            queue.push_front(word[..half].to_vec());
+            return Ok(());
+        }
+        let right_end = self.x + (shape.bounds.max.x - lean_left) * scale;
+        if self.line_has_words && right_end > area.right {
+            // Wrap: this word starts the next line.
+            queue.push_front(word.to_vec());
+            self.wrap(rng);
+            return Ok(());
+        }
+        if !self.line_has_words && self.baseline + area.descent > area.bottom {
+            self.turn_page();
+        }
+        let Some((placement, _)) = self.fit(&shape, lean_left, scale, word, queue)? else {
+            return Ok(());
+        };
+        let indices: Vec<usize> = letters.iter().map(|(_, i)| *i).collect();
+        let word_text: String = letters.iter().map(|(l, _)| l.ch).collect();
+        self.page.add_word(&shape, &placement, &indices, &word_text);
+        self.line_has_words = true;
+        let space = self.spacing.word_space(rng) * scale;
+        self.x += (lean_right - lean_left) * scale + space;
+        Ok(())
+    }
+
+    /// End the line in the middle of the text's line: the next word starts a new one.
+    fn wrap<R: Rng + ?Sized>(&mut self, rng: &mut R) {
+        self.page.end_line();
+        self.baseline += self.area.line_step;
+        self.drift_margin(rng);
+        self.x = self.area.left + self.drift;
+        self.angle = self.spacing.line_angle(rng);
+        self.line_has_words = false;
+        if self.baseline + self.area.descent > self.area.bottom {
+            self.turn_page();
+        }
+    }
+
+    /// The word frame → page map of a word at the pen (scale, rotate by the line's angle
+    /// and the word's slope, move the left end of its baseline onto the line), and its box.
+    /// Near an edge, where a slanted word may poke out, it is written level and pulled in;
+    /// `None` when it has to wait for another line or page (it is back in the queue).
+    fn fit(
+        &mut self,
+        shape: &WordShape,
+        lean_left: f64,
+        scale: f64,
+        word: &[(char, usize)],
+        queue: &mut VecDeque<Vec<(char, usize)>>,
+    ) -> Result<Option<(Affine, Rect)>> {
+        let area = self.area;
+        let size = area.size;
+        let word_angle = self.angle + (self.spacing.slope_mean + self.slope_dev).to_radians();
+        // Rising to the right = counter-clockwise on the page.
+        let line_y = self.baseline - (self.x - area.left) * self.angle.tan();
+        let to_origin = Affine::scale(scale, scale)
+            .then(&Affine::translate(Point::new(-lean_left * scale, 0.0)));
+        let placement = to_origin
+            .then(&Affine::rotate(-word_angle))
+            .then(&Affine::translate(Point::new(self.x, line_y)));
+        let b = transformed_bounds(shape, &placement);
+        if area.holds(&b) {
+            return Ok(Some((placement, b)));
+        }
+        // Level, pulled in from the right edge, or (a descender swinging left under the
+        // slant) from the left one.
+        let level_at = |x: f64| to_origin.then(&Affine::translate(Point::new(x, self.baseline)));
+        let b = transformed_bounds(shape, &level_at(self.x));
+        let dx = if b.max.x > area.right {
+            area.right - b.max.x
+        } else {
+            (area.left - b.min.x).max(0.0)
+        };
+        let level = level_at(self.x + dx);
+        let b = transformed_bounds(shape, &level);
+        if b.min.y < area.top {
+            // Taller than the room above the first baseline: lower the line.
+            self.baseline += area.top - b.min.y + 0.1 * size;
+            queue.push_front(word.to_vec());
+            return Ok(None);
+        }
+        if b.max.y > area.bottom {
+            if self.page.is_empty() {
+                return Err(Error::Invalid(format!(
+                    "a word does not fit between the top and bottom margins at {size} mm (try a smaller --size or margins)"
+                )));
+            }
+            self.page.end_line();
+            self.turn_page();
+            self.x = area.left + self.drift;
+            self.line_has_words = false;
+            queue.push_front(word.to_vec());
+            return Ok(None);
+        }
+        if !area.holds(&b) {
+            if self.line_has_words {
+                queue.push_front(word.to_vec());
+                self.x = area.right + 1.0;
+                return Ok(None);
+            }
+            let text: String = word.iter().map(|(c, _)| c).collect();
+            return Err(Error::Invalid(format!(
+                "cannot fit the word \"{text}\" inside the margins at {size} mm (its box {:.1}..{:.1} × {:.1}..{:.1} mm, the area {:.1}..{:.1} × {:.1}..{:.1}; try a smaller --size or margins)",
+                b.min.x, b.max.x, b.min.y, b.max.y, area.left, area.right, area.top, area.bottom
+            )));
+        }
+        Ok(Some((level, b)))
+    }
+
+    fn finish(mut self) -> Vec<Ink> {
+        if !self.page.is_empty() || self.pages.is_empty() {
+            self.pages.push(self.page.finish());
+        }
+        self.pages
+    }
+}
+
+/// The pages of ink for a text: line by line, word by word, each word composed
+/// ([`compose`]) and placed on its line with the writer's size, slope and spacing
+/// variation; lines wrap at the right margin, pages turn at the bottom.
 pub fn lay_out<R: Rng + ?Sized>(
     text: &str,
     style: &Style,
@@ -191,276 +638,13 @@ pub fn lay_out<R: Rng + ?Sized>(
     opts: &PageOptions,
     rng: &mut R,
 ) -> Result<Vec<Ink>> {
-    let missing = missing_chars(text, style);
-    if !missing.is_empty() {
-        match opts.missing {
-            MissingPolicy::Error => {
-                return Err(Error::Invalid(format!(
-                    "the style \"{}\" has no glyphs for {} (use --missing skip or --missing fallback)",
-                    style.name,
-                    list(&missing)
-                )));
-            }
-            MissingPolicy::Fallback => {
-                let still: Vec<char> = missing
-                    .iter()
-                    .copied()
-                    .filter(|c| !fallback.is_some_and(|f| f.has(*c)))
-                    .collect();
-                if !still.is_empty() {
-                    return Err(Error::Invalid(format!(
-                        "neither the style \"{}\" nor the built-in style has glyphs for {} (use --missing skip)",
-                        style.name,
-                        list(&still)
-                    )));
-                }
-            }
-            MissingPolicy::Skip => {}
-        }
-    }
-    let size = opts.size_mm;
-    let m = opts.margins;
-    let (left, right) = (m.left, opts.paper.width - m.right);
-    let (top, bottom) = (m.top, opts.paper.height - m.bottom);
-    if !(size > 0.0 && size.is_finite()) {
-        return Err(Error::Invalid(format!(
-            "--size {size}: the x-height must be a positive number of mm"
-        )));
-    }
-    let l = &style.layout;
-    // Room above the first baseline: ascenders and capitals, plus what slant and the word's
-    // size and slope variation add.
-    let ascent = (l.ascender.max(l.capital) + 0.6) * size;
-    let descent = (l.descender + 0.2) * size;
-    let line_step = opts.line_spacing_mm.unwrap_or(l.line_spacing.mean * size);
-    if right - left < 4.0 * size || bottom - top < ascent + descent {
-        return Err(Error::Invalid(format!(
-            "the printable area ({:.0} × {:.0} mm) is too small for {size} mm writing",
-            right - left,
-            bottom - top
-        )));
-    }
-    let (space_mean, space_sd) = match opts.word_spacing_mm {
-        Some(mm) if !(mm >= 0.0 && mm.is_finite()) => {
-            return Err(Error::Invalid(format!(
-                "--word-spacing {mm}: the space between words must be a number of mm, 0 or more"
-            )));
-        }
-        Some(mm) => {
-            // The writer's variation relative to their mean space; the default's when that
-            // mean is too small to scale by.
-            let own = &l.word_space;
-            let relative = if own.mean > MIN_WORD_SPACE {
-                own.sd / own.mean
-            } else {
-                DEFAULT_SPACE_VARIATION
-            };
-            (mm / size, relative * mm / size)
-        }
-        None => (l.word_space.mean, l.word_space.sd),
-    };
-    // Asked for narrower, the floor gives way.
-    let space_floor = match opts.word_spacing_mm {
-        Some(_) => MIN_WORD_SPACE.min(space_mean),
-        None => MIN_WORD_SPACE,
-    };
-    let word_space = Normal::new(space_mean, space_sd.max(1e-6)).ok();
-    let line_angle = Normal::new(l.line_angle_deg.mean, l.line_angle_deg.sd.max(1e-6)).ok();
-    let unit = Normal::new(0.0, 1.0).ok();
-
+    let style = completed_style(text, style, fallback, opts.missing)?;
+    let mut writer = Writer::new(text, &style, opts)?;
     let chars: Vec<(usize, char)> = text.chars().enumerate().collect();
-    let mut pages = Vec::new();
-    let mut page = PageBuilder::new(opts.paper, text, style);
-    let mut baseline = top + ascent;
-    let mut drift = 0.0f64;
-    let mut size_dev = 0.0f64;
-    let mut slope_dev = 0.0f64;
-    let slope_mean = l.word_slope_deg.mean.clamp(-5.0, 5.0);
     for line in chars.split(|(_, c)| *c == '\n') {
-        let words = words_of(line);
-        if words.is_empty() {
-            // A blank line: vertical space, as in a letter.
-            baseline += line_step;
-            if baseline + descent > bottom {
-                pages.push(page.finish());
-                page = PageBuilder::new(opts.paper, text, style);
-                baseline = top + ascent;
-            }
-            continue;
-        }
-        let mut queue: std::collections::VecDeque<Vec<(char, usize)>> =
-            words.into_iter().map(|w| w.chars).collect();
-        let mut x = left + drift;
-        let mut angle = line_angle
-            .as_ref()
-            .map_or(0.0, |d| d.sample(rng))
-            .to_radians();
-        let mut line_has_words = false;
-        while let Some(word) = queue.pop_front() {
-            let letters: Vec<(Letter, usize)> = word
-                .iter()
-                .filter_map(|&(c, i)| {
-                    if style.has(c) {
-                        Some((
-                            Letter {
-                                ch: c,
-                                style,
-                                own: true,
-                            },
-                            i,
-                        ))
-                    } else {
-                        match (opts.missing, fallback) {
-                            (MissingPolicy::Fallback, Some(f)) if f.has(c) => Some((
-                                Letter {
-                                    ch: c,
-                                    style: f,
-                                    own: false,
-                                },
-                                i,
-                            )),
-                            _ => None,
-                        }
-                    }
-                })
-                .collect();
-            if letters.is_empty() {
-                continue;
-            }
-            let only: Vec<Letter> = letters.iter().map(|(l, _)| *l).collect();
-            let shape = compose(&only, opts.cursive, rng);
-            size_dev = CARRY * size_dev
-                + (1.0 - CARRY * CARRY).sqrt()
-                    * SIGMA_HEIGHT
-                    * unit.as_ref().map_or(0.0, |d| d.sample(rng));
-            slope_dev = CARRY * slope_dev
-                + (1.0 - CARRY * CARRY).sqrt()
-                    * SIGMA_SLOPE_DEG
-                    * unit.as_ref().map_or(0.0, |d| d.sample(rng));
-            let scale = size * (1.0 + size_dev).clamp(0.8, 1.2);
-            let width = shape.bounds.width() * scale;
-            if width > right - left {
-                // A word longer than the line: split it where it must break.
-                let half = word.len() / 2;
-                if half == 0 {
-                    return Err(Error::Invalid(
-                        "a single character is wider than the printable area".into(),
-                    ));
-                }
-                queue.push_front(word[half..].to_vec());
-                queue.push_front(word[..half].to_vec());
-                continue;
-            }
-            if line_has_words && x + width > right {
-                // Wrap: this word starts the next line.
-                queue.push_front(word);
-                page.end_line();
-                baseline += line_step;
-                drift = (drift + MARGIN_DRIFT_MM * unit.as_ref().map_or(0.0, |d| d.sample(rng)))
-                    .clamp(0.0, MARGIN_DRIFT_MAX_MM);
-                x = left + drift;
-                angle = line_angle
-                    .as_ref()
-                    .map_or(0.0, |d| d.sample(rng))
-                    .to_radians();
-                line_has_words = false;
-                if baseline + descent > bottom {
-                    pages.push(page.finish());
-                    page = PageBuilder::new(opts.paper, text, style);
-                    baseline = top + ascent;
-                }
-                continue;
-            }
-            if !line_has_words && baseline + descent > bottom {
-                pages.push(page.finish());
-                page = PageBuilder::new(opts.paper, text, style);
-                baseline = top + ascent;
-            }
-            let word_angle = angle + (slope_mean + slope_dev).to_radians();
-            // Word frame → page: scale, rotate (rising to the right = counter-clockwise on the
-            // page), then move the word's left end of baseline to (x, y on the line).
-            let line_y = baseline - (x - left) * angle.tan();
-            let mut placement = Affine::scale(scale, scale)
-                .then(&Affine::translate(Point::new(
-                    -shape.bounds.min.x * scale,
-                    0.0,
-                )))
-                .then(&Affine::rotate(-word_angle))
-                .then(&Affine::translate(Point::new(x, line_y)));
-            let mut b = transformed_bounds(&shape, &placement);
-            let area = Rect {
-                min: Point::new(left, top),
-                max: Point::new(right, bottom),
-            };
-            if !area.contains(b.min, 1e-9) || !area.contains(b.max, 1e-9) {
-                // Near an edge, a slanted word may poke out: write it level and pull it in.
-                let dx = (right - b.max.x).min(0.0);
-                placement = Affine::scale(scale, scale)
-                    .then(&Affine::translate(Point::new(
-                        -shape.bounds.min.x * scale,
-                        0.0,
-                    )))
-                    .then(&Affine::translate(Point::new(x + dx, baseline)));
-                b = transformed_bounds(&shape, &placement);
-                if b.min.y < top {
-                    // Taller than the room above the first baseline: lower the line.
-                    baseline += top - b.min.y + 0.1 * size;
-                    queue.push_front(word);
-                    continue;
-                }
-                if b.max.y > bottom {
-                    if page.is_empty() {
-                        return Err(Error::Invalid(format!(
-                            "a word does not fit between the top and bottom margins at {size} mm (try a smaller --size or margins)"
-                        )));
-                    }
-                    page.end_line();
-                    pages.push(
-                        std::mem::replace(&mut page, PageBuilder::new(opts.paper, text, style))
-                            .finish(),
-                    );
-                    baseline = top + ascent;
-                    x = left + drift;
-                    line_has_words = false;
-                    queue.push_front(word);
-                    continue;
-                }
-                if !area.contains(b.min, 1e-9) || !area.contains(b.max, 1e-9) {
-                    if line_has_words {
-                        queue.push_front(word);
-                        x = right + 1.0;
-                        continue;
-                    }
-                    return Err(Error::Invalid(format!(
-                        "cannot fit a word inside the margins at {size} mm (try a smaller --size or margins)"
-                    )));
-                }
-            }
-            let indices: Vec<usize> = letters.iter().map(|(_, i)| *i).collect();
-            let word_text: String = letters.iter().map(|(l, _)| l.ch).collect();
-            page.add_word(&shape, &placement, &indices, &word_text);
-            line_has_words = true;
-            let space = word_space
-                .as_ref()
-                .map_or(space_mean, |d| d.sample(rng))
-                .max(space_floor)
-                * scale;
-            x = b.max.x.max(x + width) + space;
-        }
-        page.end_line();
-        baseline += line_step;
-        drift = (drift + MARGIN_DRIFT_MM * unit.as_ref().map_or(0.0, |d| d.sample(rng)))
-            .clamp(0.0, MARGIN_DRIFT_MAX_MM);
-        if baseline + descent > bottom {
-            pages.push(page.finish());
-            page = PageBuilder::new(opts.paper, text, style);
-            baseline = top + ascent;
-        }
+        writer.write_line(line, rng)?;
     }
-    if !page.is_empty() || pages.is_empty() {
-        pages.push(page.finish());
-    }
-    Ok(pages)
+    Ok(writer.finish())
 }
 
 fn transformed_bounds(shape: &WordShape, m: &Affine) -> Rect {

@@ -593,7 +593,7 @@ mod tests {
 
     #[test]
     fn a_joined_letter_takes_a_form_the_writer_joined_with() {
-        let style = crate::style::builtin::style().expect("built-in style");
+        let style = crate::style::builtin::load("cursive").expect("the joined built-in hand");
         // Pairs whose learned joins were all written with fewer forms of the first letter
         // than it has: sampling alone would often pick a form the writer never joined from.
         let mut checked = 0;
@@ -639,7 +639,7 @@ mod tests {
 
     #[test]
     fn a_joined_pair_takes_forms_the_writer_joined_together() {
-        let style = crate::style::builtin::style().expect("built-in style");
+        let style = crate::style::builtin::load("cursive").expect("the joined built-in hand");
         let modelled = |ch: char, k: usize| is_modelled(&style, ch, k);
         // Pairs whose every learned join was written in forms the synthesis can sample, and
         // where sampling alone could pick another form of the second letter.
@@ -708,7 +708,7 @@ mod tests {
 
     #[test]
     fn joined_letters_are_spaced_by_the_joined_gap_within_the_stroke_s_stretch() {
-        let base = crate::style::builtin::style().expect("built-in style");
+        let base = crate::style::builtin::load("cursive").expect("the joined built-in hand");
         let with_gap = |mean: Option<f64>| {
             let mut s = base.clone();
             s.layout.join_bearings = Default::default();

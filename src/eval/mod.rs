@@ -4,6 +4,8 @@
 //! Everything is compared in style units (baseline y = 0, x-height 1), so that physical size
 //! does not matter but letter sizes inside words and spacing do.
 
+pub mod legibility;
+
 use crate::error::Result;
 use crate::geom::polyline::{bounds, resample_step};
 use crate::geom::{BSpline, Point};
@@ -443,15 +445,18 @@ pub fn real_letters(inks: &[Ink]) -> BTreeMap<char, Vec<Vec<Point>>> {
 }
 
 /// The spaces between consecutive words of each line of a written page, in page mm: from
-/// the rightmost point of one word's ink to the leftmost point of the next (the measure
-/// the page layout spaces words by). Words without ink are passed over.
-pub fn word_spaces_mm(ink: &Ink) -> Vec<f64> {
+/// the right end of one word's ink to the left end of the next, seen along a slant of
+/// `slant_deg` (the measure the page layout spaces words by: the style's slant). Words
+/// without ink are passed over.
+pub fn word_spaces_mm(ink: &Ink, slant_deg: f64) -> Vec<f64> {
+    let t = slant_deg.to_radians().tan();
     let words: Vec<_> = ink
         .words
         .iter()
         .filter_map(|w| {
-            let b = bounds(ink.pieces(&w.ranges).into_iter().flatten());
-            (!b.is_empty()).then_some((w.line, b.min.x, b.max.x))
+            let pieces = ink.pieces(&w.ranges);
+            let (lo, hi) = crate::geom::polyline::sheared_extent(pieces.into_iter().flatten(), t);
+            (lo.is_finite() && hi.is_finite()).then_some((w.line, lo, hi))
         })
         .collect();
     words

@@ -1,0 +1,323 @@
+//! The legibility benchmark (issue 15): an OCR engine (Tesseract) reads what autopen writes.
+//!
+//! 1. **Hands**: every built-in hand (and every style file given with `--style PATH`) writes
+//!    the benchmark's sentences ([`autopen::eval::legibility::SENTENCES`]: every capital,
+//!    digit and the common punctuation) as one line each, over several seeds; the reading's
+//!    character error rate (case-insensitive, spaces ignored) is printed per hand with its
+//!    median over the sentences, and the required characters read right less than half the
+//!    time in context.
+//! 2. **Writers**: per shared writer with segmented words, a style trained on the isolated
+//!    characters and every other word writes the held-out words' texts; the writer's own
+//!    held-out words are rendered the same way; both are read word by word. The two rates
+//!    are printed side by side.
+//!
+//! Images are autopen's own renderer at 40 px x-height with a 0.08 x-height black pen.
+//!
+//! Run: `cargo run --release --example bench_legibility -- [--seeds N] [--psm N]
+//! [--style PATH]... [--hands-only] [--writers-only] [--keep DIR]`. Tesseract must be
+//! installed (`apt-get install tesseract-ocr tesseract-ocr-eng`); it is not part of
+//! `cargo test`. With `AUTOPEN_VERBOSE` set, every reading is printed beside its text.
+
+use autopen::eval::legibility::{
+    SENTENCES, Tally, WRITTEN_LINE_X_HEIGHT, line_png, required_chars, written_line,
+};
+use autopen::eval::split_writer;
+use autopen::ink::read::{ReadOptions, read_paths};
+use autopen::style::Style;
+use autopen::style::samples::extract;
+use autopen::style::train::{TrainOptions, train};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::Mutex;
+
+/// Writers of the shared data with segmented words.
+const WRITERS: [&str; 12] = [
+    "hykim", "jhjung", "jhkim", "ktum", "scoh", "yklyu", "ykryu", "yslee", "jspark", "kclee",
+    "writer08", "writer01",
+];
+
+struct Args {
+    seeds: u64,
+    psm: u32,
+    styles: Vec<PathBuf>,
+    hands: bool,
+    writers: bool,
+    keep: Option<PathBuf>,
+}
+
+fn parse_args() -> Result<Args, String> {
+    let mut a = Args {
+        seeds: 3,
+        psm: 7,
+        styles: Vec::new(),
+        hands: true,
+        writers: true,
+        keep: None,
+    };
+    let mut it = std::env::args().skip(1);
+    while let Some(arg) = it.next() {
+        let mut value = |name: &str| it.next().ok_or(format!("{name} needs a value"));
+        match arg.as_str() {
+            "--seeds" => a.seeds = value("--seeds")?.parse().map_err(|e| format!("{e}"))?,
+            "--psm" => a.psm = value("--psm")?.parse().map_err(|e| format!("{e}"))?,
+            "--style" => a.styles.push(PathBuf::from(value("--style")?)),
+            "--keep" => a.keep = Some(PathBuf::from(value("--keep")?)),
+            "--hands-only" => a.writers = false,
+            "--writers-only" => a.hands = false,
+            other => return Err(format!("unknown argument {other:?}")),
+        }
+    }
+    Ok(a)
+}
+
+/// One image to read and the text it shows.
+struct Job {
+    group: String,
+    truth: String,
+    png: Vec<u8>,
+}
+
+/// Read every job's image with Tesseract, two at a time; returns the readings in order.
+fn read_all(jobs: &[Job], psm: u32, keep: Option<&Path>) -> Result<Vec<String>, String> {
+    let dir = std::env::temp_dir().join(format!("autopen-legibility-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).map_err(|e| e.to_string())?;
+    if let Some(k) = keep {
+        std::fs::create_dir_all(k).map_err(|e| e.to_string())?;
+    }
+    let verbose = std::env::var_os("AUTOPEN_VERBOSE").is_some();
+    let out = Mutex::new(vec![String::new(); jobs.len()]);
+    let next = Mutex::new(0usize);
+    let failure = Mutex::new(None::<String>);
+    std::thread::scope(|s| {
+        for _ in 0..2 {
+            s.spawn(|| {
+                loop {
+                    let i = {
+                        let mut n = next.lock().unwrap_or_else(|e| e.into_inner());
+                        let i = *n;
+                        *n += 1;
+                        i
+                    };
+                    let Some(job) = jobs.get(i) else { break };
+                    let file = dir.join(format!("{i}.png"));
+                    if let Err(e) = std::fs::write(&file, &job.png) {
+                        *failure.lock().unwrap_or_else(|e| e.into_inner()) = Some(e.to_string());
+                        break;
+                    }
+                    if let Some(k) = keep {
+                        let name: String = job
+                            .group
+                            .chars()
+                            .map(|c| if c.is_alphanumeric() { c } else { '_' })
+                            .collect();
+                        let _ = std::fs::copy(&file, k.join(format!("{name}-{i}.png")));
+                        let _ = std::fs::write(
+                            k.join(format!("{name}-{i}.txt")),
+                            format!("{}\n", job.truth),
+                        );
+                    }
+                    let res = Command::new("tesseract")
+                        .arg(&file)
+                        .arg("stdout")
+                        .args(["--psm", &psm.to_string(), "-l", "eng"])
+                        .env("OMP_THREAD_LIMIT", "1")
+                        .output();
+                    match res {
+                        Ok(o) if o.status.success() => {
+                            let text = String::from_utf8_lossy(&o.stdout).trim().to_string();
+                            if verbose {
+                                eprintln!("{} | {} | {}", job.group, job.truth, text);
+                            }
+                            out.lock().unwrap_or_else(|e| e.into_inner())[i] = text;
+                        }
+                        Ok(o) => {
+                            *failure.lock().unwrap_or_else(|e| e.into_inner()) =
+                                Some(String::from_utf8_lossy(&o.stderr).to_string());
+                            break;
+                        }
+                        Err(e) => {
+                            *failure.lock().unwrap_or_else(|e| e.into_inner()) = Some(format!(
+                                "tesseract could not be run ({e}); install it with `apt-get install tesseract-ocr tesseract-ocr-eng`"
+                            ));
+                            break;
+                        }
+                    }
+                }
+            });
+        }
+    });
+    let _ = std::fs::remove_dir_all(&dir);
+    if let Some(f) = failure.into_inner().unwrap_or_else(|e| e.into_inner()) {
+        return Err(f);
+    }
+    Ok(out.into_inner().unwrap_or_else(|e| e.into_inner()))
+}
+
+/// The hands to measure: the built-in ones, then the given style files.
+fn hands(extra: &[PathBuf]) -> Result<Vec<(String, Style)>, Box<dyn std::error::Error>> {
+    let mut out = Vec::new();
+    for (name, style) in autopen::style::builtin::all()? {
+        out.push((name.to_string(), style));
+    }
+    for p in extra {
+        out.push((p.display().to_string(), Style::load(p)?));
+    }
+    Ok(out)
+}
+
+fn hand_jobs(
+    hands: &[(String, Style)],
+    fallback: &Style,
+    seeds: u64,
+) -> Result<Vec<Job>, Box<dyn std::error::Error>> {
+    let mut jobs = Vec::new();
+    for (name, style) in hands {
+        for seed in 1..=seeds {
+            for text in SENTENCES {
+                let strokes = written_line(text, style, Some(fallback), seed)?;
+                jobs.push(Job {
+                    group: name.clone(),
+                    truth: text.to_string(),
+                    png: line_png(&strokes, WRITTEN_LINE_X_HEIGHT)?,
+                });
+            }
+        }
+    }
+    Ok(jobs)
+}
+
+fn print_hands(jobs: &[Job], readings: &[String], names: &[String]) {
+    println!(
+        "## Hands: {} sentences, every capital, digit and .,;:!?'\"-()/&@",
+        SENTENCES.len()
+    );
+    println!();
+    println!(
+        "| hand | CER (all) | median per sentence | required characters read right < 50% in context |"
+    );
+    println!("| --- | --- | --- | --- |");
+    for name in names {
+        let mut t = Tally::default();
+        for (j, r) in jobs.iter().zip(readings) {
+            if &j.group == name {
+                t.add(&j.truth, r);
+            }
+        }
+        let req = required_chars();
+        let worst: Vec<String> = t
+            .worst(0.5)
+            .into_iter()
+            .filter(|(c, _)| req.contains(c))
+            .map(|(c, s)| format!("{c} {:.0}%", 100.0 * s))
+            .collect();
+        println!(
+            "| {name} | {:.1}% | {:.1}% | {} |",
+            100.0 * t.error_rate(),
+            100.0 * t.median_rate(),
+            if worst.is_empty() {
+                "none".to_string()
+            } else {
+                worst.join(", ")
+            }
+        );
+    }
+    println!();
+}
+
+fn writer_jobs(
+    fallback: &Style,
+    seeds: u64,
+) -> Result<(Vec<Job>, Vec<String>), Box<dyn std::error::Error>> {
+    let data = autopen::data::shared_data_dir()
+        .ok_or("the shared data folder was not found (set AUTOPEN_DATA)")?;
+    let loaded = read_paths(&[data.join("unipen/data")], &ReadOptions::default())?;
+    let mut jobs = Vec::new();
+    let mut names = Vec::new();
+    for w in WRITERS {
+        let split = split_writer(w, &loaded.inks);
+        if split.held.is_empty() {
+            continue;
+        }
+        let style = train(&split.train, &TrainOptions::default())?;
+        let held = extract(&split.held);
+        names.push(w.to_string());
+        for word in &held.words {
+            let text: String = word.text.chars().filter(|c| !c.is_whitespace()).collect();
+            // Words of one character are a poor test (the OCR misreads even clean print
+            // alone); words with characters neither style writes cannot be compared.
+            if text.chars().count() < 2 || text.chars().any(|c| !style.has(c) && !fallback.has(c)) {
+                continue;
+            }
+            jobs.push(Job {
+                group: format!("{w}/real"),
+                truth: text.clone(),
+                png: line_png(&word.points, 1.0)?,
+            });
+            for seed in 1..=seeds {
+                let strokes = written_line(&text, &style, Some(fallback), seed)?;
+                jobs.push(Job {
+                    group: format!("{w}/ours"),
+                    truth: text.clone(),
+                    png: line_png(&strokes, WRITTEN_LINE_X_HEIGHT)?,
+                });
+            }
+        }
+    }
+    Ok((jobs, names))
+}
+
+fn print_writers(jobs: &[Job], readings: &[String], names: &[String]) {
+    println!("## Writers: held-out words, the writer's own against a style trained on the rest");
+    println!();
+    println!(
+        "| writer | words | real: CER | ours: CER | ours − real | real median | ours median |"
+    );
+    println!("| --- | --- | --- | --- | --- | --- | --- |");
+    for name in names {
+        let tally = |kind: &str| {
+            let mut t = Tally::default();
+            for (j, r) in jobs.iter().zip(readings) {
+                if j.group == format!("{name}/{kind}") {
+                    t.add(&j.truth, r);
+                }
+            }
+            t
+        };
+        let (real, ours) = (tally("real"), tally("ours"));
+        println!(
+            "| {name} | {} | {:.1}% | {:.1}% | {:+.1} | {:.1}% | {:.1}% |",
+            real.rates.len(),
+            100.0 * real.error_rate(),
+            100.0 * ours.error_rate(),
+            100.0 * (ours.error_rate() - real.error_rate()),
+            100.0 * real.median_rate(),
+            100.0 * ours.median_rate()
+        );
+    }
+    println!();
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let args = parse_args()?;
+    let t0 = std::time::Instant::now();
+    let fallback = autopen::style::builtin::style()?;
+    if args.hands {
+        let hands = hands(&args.styles)?;
+        let names: Vec<String> = hands.iter().map(|(n, _)| n.clone()).collect();
+        let jobs = hand_jobs(&hands, &fallback, args.seeds)?;
+        let readings = read_all(&jobs, args.psm, args.keep.as_deref())?;
+        print_hands(&jobs, &readings, &names);
+    }
+    if args.writers {
+        let (jobs, names) = writer_jobs(&fallback, args.seeds)?;
+        let readings = read_all(&jobs, args.psm, args.keep.as_deref())?;
+        print_writers(&jobs, &readings, &names);
+    }
+    println!(
+        "tesseract --psm {}, {} seeds, {:.0} s",
+        args.psm,
+        args.seeds,
+        t0.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
