@@ -30,6 +30,21 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         &mut rng,
     )?;
     print!("{report}");
+    println!();
+    println!(
+        "(c) realism: 5-fold cross-validated ROC AUC of a logistic regression telling synthesized in-word letters from the writer's held-out real ones (0.5: cannot tell); floor: the writer's training letters against the same held-out ones"
+    );
+    println!("{}", autopen::eval::realism::TABLE_HEADER);
+    let t1 = Instant::now();
+    for w in KAI_WRITERS {
+        let split = autopen::eval::split_writer(w, &loaded.inks);
+        let style = autopen::style::train::train(&split.train, &TrainOptions::default())?;
+        println!(
+            "{}",
+            autopen::eval::realism::writer_realism(&split, &style, &mut rng)?
+        );
+    }
+    println!("realism {:.2} s", t1.elapsed().as_secs_f64());
     println!(
         "read {:.2} s; whole evaluation with reading {:.2} s (seed {seed})",
         read,

@@ -47,6 +47,10 @@ pub struct TrainArgs {
     /// strokes) into this folder.
     #[arg(long, value_name = "DIR")]
     pub debug: Option<PathBuf>,
+    /// Leave the characters the writer never wrote out of the style, instead of borrowing
+    /// them from the built-in hands (fitted to this writer's slant and proportions).
+    #[arg(long)]
+    pub no_borrow: bool,
 }
 
 /// Arguments of `autopen style show`.
@@ -55,6 +59,9 @@ pub struct StyleShowArgs {
     /// A style file, or a built-in hand (`autopen style list`).
     #[arg(default_value = crate::style::builtin::DEFAULT)]
     pub style: String,
+    /// Also list every sample left out of training, with its place and the reason.
+    #[arg(long)]
+    pub left_out: bool,
 }
 
 /// Run `autopen train`.
@@ -109,10 +116,31 @@ pub fn run(a: TrainArgs) -> Result<()> {
         },
         name: a.name.clone(),
     };
-    let style = train(&loaded.inks, &opts)?;
+    let mut style = train(&loaded.inks, &opts)?;
+    if !a.no_borrow {
+        complete_from_builtin(&mut style)?;
+    }
     style.save(&a.output)?;
     print!("{}", crate::style::summary::summary(&style));
     println!("read {} files; wrote {}", loaded.files, a.output.display());
+    Ok(())
+}
+
+/// Complete a trained style with the characters every built-in hand writes (a-z, A-Z,
+/// 0-9 and common punctuation) that its writer never wrote, borrowed from the built-in
+/// hands most like it and fitted to it; says which.
+pub fn complete_from_builtin(style: &mut crate::style::Style) -> Result<()> {
+    let donors = crate::style::builtin::donors_for(style)?;
+    let refs: Vec<&crate::style::Style> = donors.iter().collect();
+    let borrowed =
+        crate::style::borrow::complete(style, &refs, &crate::eval::legibility::required_chars());
+    if !borrowed.is_empty() {
+        let list: String = borrowed.iter().collect();
+        eprintln!(
+            "borrowed {} characters the writer never wrote, fitted to this hand: {list} (--no-borrow leaves them out)",
+            borrowed.len()
+        );
+    }
     Ok(())
 }
 
@@ -120,6 +148,11 @@ pub fn run(a: TrainArgs) -> Result<()> {
 pub fn show(a: StyleShowArgs) -> Result<()> {
     let style = crate::cli::write::load_style(&a.style)?;
     print!("{}", crate::style::summary::summary(&style));
+    if a.left_out {
+        for l in &style.training.left_out {
+            println!("  left out: {l}");
+        }
+    }
     Ok(())
 }
 

@@ -5,6 +5,7 @@
 //! does not matter but letter sizes inside words and spacing do.
 
 pub mod legibility;
+pub mod realism;
 
 use crate::error::Result;
 use crate::geom::polyline::{bounds, resample_step};
@@ -53,26 +54,7 @@ pub fn centre_x(points: &[Point]) -> Vec<Point> {
     points.iter().map(|p| Point::new(p.x - cx, p.y)).collect()
 }
 
-/// Mean distance from each point of `a` to its nearest point of `b`.
-fn directed(a: &[Point], b: &[Point]) -> f64 {
-    if a.is_empty() || b.is_empty() {
-        return f64::INFINITY;
-    }
-    a.iter()
-        .map(|p| {
-            b.iter()
-                .map(|q| p.dist2(*q))
-                .fold(f64::INFINITY, f64::min)
-                .sqrt()
-        })
-        .sum::<f64>()
-        / a.len() as f64
-}
-
-/// Symmetric mean nearest-point (chamfer) distance.
-pub fn chamfer(a: &[Point], b: &[Point]) -> f64 {
-    0.5 * (directed(a, b) + directed(b, a))
-}
+pub use crate::geom::polyline::chamfer;
 
 /// Sum of nearest-point distances from `a` to `b`, stopping (with `None`) as soon as the
 /// partial sum exceeds `limit`.

@@ -90,6 +90,28 @@ pub fn bounds<'a>(points: impl IntoIterator<Item = &'a Point>) -> Rect {
     r
 }
 
+/// Mean distance from each point of `a` to its nearest point of `b`.
+fn directed(a: &[Point], b: &[Point]) -> f64 {
+    if a.is_empty() || b.is_empty() {
+        return f64::INFINITY;
+    }
+    a.iter()
+        .map(|p| {
+            b.iter()
+                .map(|q| p.dist2(*q))
+                .fold(f64::INFINITY, f64::min)
+                .sqrt()
+        })
+        .sum::<f64>()
+        / a.len() as f64
+}
+
+/// Symmetric mean nearest-point (chamfer) distance of two point sets (infinite when either
+/// is empty).
+pub fn chamfer(a: &[Point], b: &[Point]) -> f64 {
+    0.5 * (directed(a, b) + directed(b, a))
+}
+
 /// The horizontal extent `(min, max)` of points seen along a slant: of `x + y·t` for
 /// `t = tan(slant)` in a frame with y down, where a point higher up counts as further left
 /// by its height times `t`. Two neighbouring words of a slanted hand are as far apart as

@@ -145,24 +145,48 @@ fn ratio(to: Option<f64>, from: Option<f64>, line: f64) -> f64 {
     }
 }
 
-/// The map that fits a character of the donor to the receiver ([`Borrowing`]'s figures),
-/// for a character of the given vertical class.
-pub fn fitting(c: char, from: &Proportions, to: &Proportions, width: f64) -> (f64, f64, f64, f64) {
+/// How a borrowed shape is scaled vertically.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Zones {
+    /// As a whole (capitals, digits, and punctuation that rises to the cap height: quotes,
+    /// ! ? ( ) / & @), by the ratio of the two hands' capital (or digit) heights.
+    Whole,
+    /// Zone by zone: what rises above the x-height line by the ascender ratio, the x-height
+    /// zone left alone (a dash, a colon, the body of a b), what reaches below the baseline by
+    /// the descender ratio.
+    ByZone,
+}
+
+/// How far above the x-height line a character of another class must reach to be scaled
+/// as a whole (x-heights): a quotation mark or an exclamation mark stands at the cap
+/// height, a dash or a colon stays in the x-height zone.
+const RISES: f64 = 0.2;
+
+/// The map that fits a character of the donor to the receiver ([`Borrowing`]'s figures):
+/// `(width, height, depth, slant change)` and how the height applies, for a character whose
+/// donor shape reaches `top` x-heights above the baseline.
+pub fn fitting(
+    c: char,
+    top: f64,
+    from: &Proportions,
+    to: &Proportions,
+    width: f64,
+) -> (f64, f64, f64, f64, Zones) {
     let depth = ratio(to.descender, from.descender, 0.0);
     // A digit's height follows the receiver's digits, else its capitals (a digit is about as
     // tall as a capital in most hands); the digit's own proportion to the capital is kept.
     let capital = ratio(to.capital, from.capital, 0.0);
-    let height = match vertical(c) {
+    let (height, zones) = match vertical(c) {
         Vertical::Capital if c.is_ascii_digit() => match (to.digit, from.digit) {
-            (Some(_), Some(_)) => ratio(to.digit, from.digit, 0.0),
-            _ => capital,
+            (Some(_), Some(_)) => (ratio(to.digit, from.digit, 0.0), Zones::Whole),
+            _ => (capital, Zones::Whole),
         },
-        Vertical::Capital => capital,
-        Vertical::Ascender => ratio(to.ascender, from.ascender, 1.0),
-        // Punctuation that rises (quotes, ! ? ( ) / & @) reaches the cap height.
-        _ => ratio(to.capital, from.capital, 1.0),
+        Vertical::Capital => (capital, Zones::Whole),
+        Vertical::Ascender => (ratio(to.ascender, from.ascender, 1.0), Zones::ByZone),
+        Vertical::Other if top > 1.0 + RISES => (capital, Zones::Whole),
+        _ => (1.0, Zones::ByZone),
     };
-    (width, height, depth, to.slant_deg - from.slant_deg)
+    (width, height, depth, to.slant_deg - from.slant_deg, zones)
 }
 
 /// The point map of a fitting: out of the donor's slant, scaled, into the receiver's.
@@ -172,8 +196,8 @@ struct Fit {
     width: f64,
     height: f64,
     depth: f64,
-    /// Scale the whole height by `height` (capitals and digits) rather than only what is
-    /// above the x-height line.
+    /// Scale the whole height above the baseline by `height` rather than only what is above
+    /// the x-height line.
     uniform: bool,
 }
 
@@ -261,14 +285,17 @@ pub fn adapt(
     width: f64,
     spread: &spread::AffineSpread,
 ) -> CharModel {
-    let (width, height, depth, slant) = fitting(c, from, to, width);
+    let top = mean_shape(model).map_or(1.0, |s| {
+        -s.iter().map(|p| p.y).fold(f64::INFINITY, f64::min)
+    });
+    let (width, height, depth, slant, zones) = fitting(c, top, from, to, width);
     let fit = Fit {
         from_tan: from.slant_deg.to_radians().tan(),
         to_tan: to.slant_deg.to_radians().tan(),
         width,
         height,
         depth,
-        uniform: vertical(c) == Vertical::Capital,
+        uniform: zones == Zones::Whole,
     };
     let mut m = model.clone();
     for v in &mut m.variants {
@@ -355,13 +382,15 @@ fn credit_writers(style: &mut Style, donors: &[&Style], credit: &[(usize, String
         }
         let donor = donors[*k];
         let origin = donor.sources.iter().find(|s| &s.writer == writer);
+        let dataset = match origin {
+            // Borrowed by the donor too: the first hand it was borrowed from says it.
+            Some(o) if o.dataset.starts_with("borrowed") => o.dataset.clone(),
+            Some(o) => format!("borrowed from the \"{}\" hand: {}", donor.name, o.dataset),
+            None => format!("borrowed from the \"{}\" hand", donor.name),
+        };
         style.sources.push(Source {
             writer: writer.clone(),
-            dataset: format!(
-                "borrowed from the \"{}\" hand: {}",
-                donor.name,
-                origin.map_or("unknown", |s| s.dataset.as_str())
-            ),
+            dataset,
             license: origin.map_or_else(|| "unknown".to_string(), |s| s.license.clone()),
             characters: ch.clone(),
         });

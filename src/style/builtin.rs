@@ -105,3 +105,27 @@ pub fn all() -> Result<Vec<(&'static str, Style)>> {
 pub fn donors() -> Result<Vec<Style>> {
     HANDS.iter().map(Hand::style).collect()
 }
+
+/// The share of a style's adjacent letter pairs that its writer joined (0 when it saw no
+/// words).
+fn join_share(s: &Style) -> f64 {
+    let t = &s.training;
+    if t.adjacent_pairs == 0 {
+        0.0
+    } else {
+        t.joined_pairs as f64 / t.adjacent_pairs as f64
+    }
+}
+
+/// The built-in hands as donors for `style`, the most like it first: a joining writer
+/// borrows a letter from the joined hand before the printed one, a printing writer the
+/// other way round; then by slant. Digits and punctuation come from whichever hand wrote
+/// them itself ([`super::borrow::complete`] prefers a donor's own characters).
+pub fn donors_for(style: &Style) -> Result<Vec<Style>> {
+    let mut donors = donors()?;
+    let (share, slant) = (join_share(style), style.layout.slant_deg);
+    let unlike =
+        |d: &Style| (join_share(d) - share).abs() + (d.layout.slant_deg - slant).abs() / 90.0;
+    donors.sort_by(|a, b| unlike(a).total_cmp(&unlike(b)));
+    Ok(donors)
+}

@@ -7,6 +7,7 @@
 
 pub mod borrow;
 pub mod builtin;
+pub mod clean;
 pub mod drawn;
 pub mod joins;
 pub mod layout;

@@ -804,8 +804,10 @@ fn session(ink: &Ink) -> Option<Session<'_>> {
 /// The isolated characters of every ink, session by session, in style units: sized by
 /// their session's x-height (or, for a session without x-height letters, the writer's other
 /// sessions' or the words'), resting at the depth below the baseline their character shows
-/// in the writer's words (`depth`).
+/// in the writer's words (`depth`); those with a neighbour's stray stroke, or far off their
+/// character's other instances, are left out ([`super::clean`]).
 fn isolated_samples(inks: &[Ink], depth: &BTreeMap<char, f64>, word_xh: f64, out: &mut Samples) {
+    let first_isolated = out.instances.len();
     let sessions: Vec<Session> = inks.iter().filter_map(session).collect();
     let known: Vec<f64> = sessions.iter().map(|s| s.2).filter(|x| *x > 0.0).collect();
     let session_default = if known.is_empty() {
@@ -853,6 +855,7 @@ fn isolated_samples(inks: &[Ink], depth: &BTreeMap<char, f64>, word_xh: f64, out
         }
     }
     out.isolated_x_height_mm = median_of(iso_xh);
+    super::clean::clean_isolated(&mut out.instances, first_isolated, &mut out.skipped);
 }
 
 /// A short name for where an ink came from.

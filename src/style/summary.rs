@@ -68,6 +68,13 @@ pub fn summary(style: &Style) -> String {
         t.words,
         t.hand
     );
+    if !t.left_out.is_empty() {
+        let _ = writeln!(
+            s,
+            "left out of training: {} samples (`autopen style show --left-out` lists them)",
+            t.left_out.len()
+        );
+    }
     let l = &style.layout;
     let _ = writeln!(
         s,
@@ -145,6 +152,28 @@ pub fn summary(style: &Style) -> String {
         s,
         "per character: variants as origin×samples N=<control points per component> r=<modes>[+<modes lent by the hand's general variation>] (<variance explained>)"
     );
+    let borrowed: Vec<&str> = style
+        .chars
+        .iter()
+        .filter(|(_, m)| m.borrowed.is_some())
+        .map(|(c, _)| c.as_str())
+        .collect();
+    if !borrowed.is_empty() {
+        let own = style.chars.len() - borrowed.len();
+        let _ = writeln!(
+            s,
+            "borrowed: {} of {} characters were never written by {} and come from other hands, fitted to this one{}: {}",
+            borrowed.len(),
+            style.chars.len(),
+            style.writer,
+            if own == 0 {
+                " (ALL of them: this style has no characters of its own writer)"
+            } else {
+                ""
+            },
+            borrowed.concat()
+        );
+    }
     for (c, m) in &style.chars {
         let mut line = format!("  {c}:");
         for v in &m.variants {
@@ -164,6 +193,23 @@ pub fn summary(style: &Style) -> String {
             );
         }
         line.pop();
+        if let Some(b) = &m.borrowed {
+            let _ = write!(
+                line,
+                " — borrowed from {} ({}): width ×{:.2}, height ×{:.2}, depth ×{:.2}, slant {:+.1}°",
+                b.from, m.source, b.width, b.height, b.depth, b.slant_deg
+            );
+        } else if m
+            .variants
+            .iter()
+            .all(|v| v.count < crate::style::spread::MIN_VARIANT_COUNT)
+        {
+            let _ = write!(
+                line,
+                " — written only {} time(s): varies by the hand's general variation",
+                m.count()
+            );
+        }
         let _ = writeln!(s, "{line}");
     }
     s

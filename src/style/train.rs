@@ -66,6 +66,11 @@ pub struct TrainingRecord {
     pub adjacent_pairs: usize,
     /// Of those, written joined.
     pub joined_pairs: usize,
+    /// The samples left out of training, each with its place and the reason (a letter
+    /// mis-cut from its word, an isolated character with a neighbour's stray stroke or far
+    /// off its other instances).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub left_out: Vec<String>,
 }
 
 /// Longest stored joining trajectory, in points.
@@ -124,6 +129,7 @@ pub fn train(inks: &[Ink], opts: &TrainOptions) -> Result<Style> {
             .iter()
             .map(|w| w.joined.iter().filter(|j| **j).count())
             .sum(),
+        left_out: samples.skipped.clone(),
     };
     Ok(Style {
         format: FORMAT.to_string(),

@@ -159,6 +159,10 @@ pub struct Joined {
     pub residual: f64,
     /// Energy before and after (for diagnostics and tests).
     pub energy: (f64, f64),
+    /// The shape parameters the data term pulls towards: the mean of the writer's joined
+    /// instances' and the start sample's. How far the result's shape is from this one is
+    /// what the join forced on the letter.
+    pub anchor: Vec<f64>,
 }
 
 /// Optimize the first letter of a joined pair (Eq. 8). `betas` are shape parameters of the
@@ -252,6 +256,7 @@ pub fn optimize(v: &Variant, alpha0: &[f64], betas: &[&[f64]], target: JoinTarge
         ctrl,
         residual,
         energy: (e_start, e_end),
+        anchor,
     }
 }
 

@@ -186,26 +186,19 @@ pub fn compose_with<R: Rng + ?Sized>(
     optimize_joins: bool,
     rng: &mut R,
 ) -> WordShape {
-    let n = letters.len();
-    let usage = if n > 1 { Use::InWord } else { Use::Alone };
+    let usage = if letters.len() > 1 {
+        Use::InWord
+    } else {
+        Use::Alone
+    };
     // 1. A new shape for every character (Eq. 6).
     let mut glyphs: Vec<Option<Glyph>> = letters
         .iter()
         .map(|l| sample(l.style, l.ch, usage, rng))
         .collect();
-    // 2. Joins, decided per pair.
-    let mut joined: Vec<bool> = (0..n.saturating_sub(1))
-        .map(|p| {
-            let (a, b) = (&letters[p], &letters[p + 1]);
-            a.own
-                && b.own
-                && glyphs[p].is_some()
-                && glyphs[p + 1].is_some()
-                && decide_join(a.style, a.ch, b.ch, mode, rng)
-        })
-        .collect();
-    // 2b. The forms of joined letters.
-    let learned: Vec<(Vec<&JoinSample>, JoinSource)> = (0..n.saturating_sub(1))
+    // 2. Joins, decided per pair, and the forms of joined letters.
+    let mut joined = decide_joins(letters, &glyphs, mode, rng);
+    let learned: Vec<(Vec<&JoinSample>, JoinSource)> = (0..joined.len())
         .map(|p| {
             if joined[p] {
                 joins_for(letters[p].style, letters[p].ch, letters[p + 1].ch)
@@ -215,85 +208,209 @@ pub fn compose_with<R: Rng + ?Sized>(
         })
         .collect();
     let join_of_pair = join_forms(letters, &joined, &learned, &mut glyphs, rng);
-    // 3. Optimize joined letters right to left, so each is fitted to a final successor (Eq. 8);
-    //    remember the ligature used.
-    let mut ligature: Vec<Vec<Point>> = vec![Vec::new(); n.saturating_sub(1)];
-    for p in (0..n.saturating_sub(1)).rev() {
-        if !joined[p] {
-            continue;
+    // 3. Each joined letter fitted to its successor (Eq. 8), with its joining stroke.
+    let mut joins = Joins {
+        letters,
+        learned: &learned,
+        join_of_pair: &join_of_pair,
+        optimize: optimize_joins,
+    };
+    let mut ligature = joins.fit(&mut glyphs, &mut joined, rng);
+    // 4. Curves of every glyph; 5. where each goes; 6. the pen path.
+    let placed: Vec<Option<Placed>> = letters
+        .iter()
+        .zip(&glyphs)
+        .map(|(l, g)| placed_glyph(l, g.as_ref()?))
+        .collect();
+    let offsets = place_letters(letters, &placed, &joined, &mut ligature, rng);
+    let variants = glyphs
+        .iter()
+        .map(|g| g.as_ref().map(|g| g.variant))
+        .collect();
+    trace(
+        &placed,
+        &offsets,
+        &joined,
+        &ligature,
+        optimize_joins,
+        variants,
+    )
+}
+
+/// Which neighbours are joined: both letters the writer's own (not borrowed or from another
+/// style), both sampled, and the pair drawn with the writer's probability (or as `mode`
+/// says).
+fn decide_joins<R: Rng + ?Sized>(
+    letters: &[Letter<'_>],
+    glyphs: &[Option<Glyph>],
+    mode: CursiveMode,
+    rng: &mut R,
+) -> Vec<bool> {
+    (0..letters.len().saturating_sub(1))
+        .map(|p| {
+            let (a, b) = (&letters[p], &letters[p + 1]);
+            a.own
+                && b.own
+                && glyphs[p].is_some()
+                && glyphs[p + 1].is_some()
+                && decide_join(a.style, a.ch, b.ch, mode, rng)
+        })
+        .collect()
+}
+
+/// Most a join may leave any control point of its first letter away from both the shape
+/// it was sampled with and the form Eq. 8's data term pulls it to (the writer's joined
+/// instances), x-heights: what Eq. 8's change of shape parameters and the part of the
+/// closure the joining stroke cannot take forced on it. A writer lifts the pen rather than
+/// squash a letter into the next one's start (a t whose bar is pulled down to the foot of
+/// the next t reads as an x); beyond it the pair is written apart. Mean word chamfer to the
+/// writers' held-out words over seeds 1–10, summed over the 10 kai writers, for no limit,
+/// 0.4 and 0.5: 1.805, 1.780, 1.782; the cursive hand's error rate on the legibility
+/// benchmark (3 seeds): 65%, 42%, 49%. The distance from the sample alone (which refuses
+/// joins that move a letter to the writer's joined form) read no better and scored
+/// 1.780–1.792; from the data term's form alone, 1.777–1.795.
+pub const MAX_JOIN_DEFORMATION: f64 = 0.4;
+
+/// What fitting the joins of a word needs besides the glyphs.
+struct Joins<'a, 's> {
+    letters: &'a [Letter<'s>],
+    learned: &'a [(Vec<&'s JoinSample>, JoinSource)],
+    join_of_pair: &'a [Option<&'s JoinSample>],
+    optimize: bool,
+}
+
+impl Joins<'_, '_> {
+    /// Fit joined letters right to left, so that each is fitted to a final successor
+    /// (Eq. 8), and return each pair's joining stroke (relative to where its first letter
+    /// finishes). A join that would deform its first letter by more than
+    /// [`MAX_JOIN_DEFORMATION`] is dropped: the pair is written apart.
+    fn fit<R: Rng + ?Sized>(
+        &mut self,
+        glyphs: &mut [Option<Glyph>],
+        joined: &mut [bool],
+        rng: &mut R,
+    ) -> Vec<Vec<Point>> {
+        let mut ligature: Vec<Vec<Point>> = vec![Vec::new(); joined.len()];
+        for p in (0..joined.len()).rev() {
+            if !joined[p] {
+                continue;
+            }
+            match self.fit_pair(p, glyphs, rng) {
+                Some(lig) => ligature[p] = lig,
+                None => joined[p] = false,
+            }
         }
-        let style = letters[p].style;
-        let (Some(gi), Some(gn)) = (&glyphs[p], &glyphs[p + 1]) else {
-            joined[p] = false;
-            continue;
-        };
+        ligature
+    }
+
+    /// Fit the first letter of joined pair `p` to the second; its joining stroke, or `None`
+    /// when the pair cannot be joined (a letter missing, or the join would deform the first
+    /// letter too much).
+    fn fit_pair<R: Rng + ?Sized>(
+        &self,
+        p: usize,
+        glyphs: &mut [Option<Glyph>],
+        rng: &mut R,
+    ) -> Option<Vec<Point>> {
+        let style = self.letters[p].style;
+        let (gi, gn) = (glyphs[p].as_ref()?, glyphs[p + 1].as_ref()?);
         let (Some(vi), Some(vn)) = (variant_of(style, gi), variant_of(style, gn)) else {
-            continue;
+            // A variant the style does not have: joined as sampled.
+            return Some(Vec::new());
         };
-        let (samples, own_first) = (&learned[p].0, learned[p].1.own_first());
+        let (samples, own_first) = (&self.learned[p].0, self.learned[p].1.own_first());
         let betas: Vec<&[f64]> = samples
             .iter()
             .filter(|s| own_first && s.variant == gi.variant && s.beta.len() == gi.alpha.len())
             .map(|s| s.beta.as_slice())
             .collect();
-        let picked = join_of_pair[p].or_else(|| pick_ligature(samples, gi, own_first, rng));
+        let picked = self.join_of_pair[p].or_else(|| pick_ligature(samples, gi, own_first, rng));
         let path: Vec<Point> = match picked {
             Some(s) => s.path.clone(),
             None => vec![Point::ZERO, Point::new(0.05, 0.0)],
         };
-        let next_start_comp = vn.splines(&gn.ctrl);
-        let next_start = next_start_comp
-            .first()
-            .and_then(|s| s.ctrl.first().copied())
-            .unwrap_or_default();
-        let next_dir = next_start_comp
-            .first()
-            .map_or(Point::new(1.0, 0.0), |s| end_leg(&s.ctrl, false));
-        let lig_end = *path.last().unwrap_or(&Point::ZERO);
-        let lig_len = crate::geom::polyline::length(&path);
-        let angle = if lig_len > 0.15 {
-            end_leg(&path, false).angle()
-        } else {
-            next_dir.angle()
-        };
-        let target = JoinTarget {
-            end_y: next_start.y - lig_end.y,
-            angle,
-        };
-        if optimize_joins {
-            let result = optimize(vi, &gi.alpha, &betas, target);
-            if let Some(g) = glyphs[p].as_mut() {
-                g.alpha = result.alpha;
-                g.ctrl = result.ctrl;
-                ligature[p] = close_join(vi, &mut g.ctrl, &path, result.residual);
-            }
-        } else {
-            ligature[p] = path;
+        if !self.optimize {
+            return Some(path);
         }
-    }
-    // 4. Curves of every glyph.
-    let placed: Vec<Option<Placed>> = letters
-        .iter()
-        .zip(&glyphs)
-        .map(|(l, g)| {
-            let g = g.as_ref()?;
-            let v = variant_of(l.style, g)?;
-            let curves: Vec<Vec<Point>> = v
-                .splines(&g.ctrl)
+        let result = optimize(vi, &gi.alpha, &betas, join_target(vn, gn, &path));
+        let mut ctrl = result.ctrl;
+        let stroke = close_join(vi, &mut ctrl, &path, result.residual);
+        // What the join forced on the letter: how far it now is from both the shape it was
+        // sampled with and the form the data term pulls it to (the writer's joined
+        // instances with the sample). Moving a letter to how the writer joins it is Eq. 8's
+        // job, not a deformation.
+        let from = |shape: &[Point]| {
+            shape
                 .iter()
-                .map(|s| s.sample_step(CURVE_STEP))
-                .collect();
-            Some(Placed {
-                curves,
-                delayed: v.delayed.clone(),
-                main_last: main_last_component(v),
-                padding: v.padding.max(0.0),
-                mean_width: (l.style.layout.gap_compensation != Default::default())
-                    .then(|| v.mean_shape_width_at(CURVE_STEP)),
-            })
-        })
+                .zip(&ctrl)
+                .map(|(a, b)| a.dist(*b))
+                .fold(0.0, f64::max)
+        };
+        let moved = from(&gi.ctrl).min(from(&vi.control_points(&result.anchor)));
+        if moved > MAX_JOIN_DEFORMATION {
+            return None;
+        }
+        let g = glyphs[p].as_mut()?;
+        g.alpha = result.alpha;
+        g.ctrl = ctrl;
+        Some(stroke)
+    }
+}
+
+/// What a join asks of its first letter: to end at the height from which the joining
+/// stroke `path` reaches the next letter's start, leaving in the stroke's direction (the
+/// next letter's when the stroke is too short to have one).
+fn join_target(vn: &Variant, gn: &Glyph, path: &[Point]) -> JoinTarget {
+    let next_start_comp = vn.splines(&gn.ctrl);
+    let next_start = next_start_comp
+        .first()
+        .and_then(|s| s.ctrl.first().copied())
+        .unwrap_or_default();
+    let next_dir = next_start_comp
+        .first()
+        .map_or(Point::new(1.0, 0.0), |s| end_leg(&s.ctrl, false));
+    let lig_end = *path.last().unwrap_or(&Point::ZERO);
+    let angle = if crate::geom::polyline::length(path) > 0.15 {
+        end_leg(path, false).angle()
+    } else {
+        next_dir.angle()
+    };
+    JoinTarget {
+        end_y: next_start.y - lig_end.y,
+        angle,
+    }
+}
+
+/// A glyph's curves, sampled, with what placing it needs.
+fn placed_glyph(l: &Letter<'_>, g: &Glyph) -> Option<Placed> {
+    let v = variant_of(l.style, g)?;
+    let curves: Vec<Vec<Point>> = v
+        .splines(&g.ctrl)
+        .iter()
+        .map(|s| s.sample_step(CURVE_STEP))
         .collect();
-    // 5. Horizontal placement, left to right.
+    Some(Placed {
+        curves,
+        delayed: v.delayed.clone(),
+        main_last: main_last_component(v),
+        padding: v.padding.max(0.0),
+        mean_width: (l.style.layout.gap_compensation != Default::default())
+            .then(|| v.mean_shape_width_at(CURVE_STEP)),
+    })
+}
+
+/// The horizontal offset of every letter, left to right: an unjoined letter at the writer's
+/// gap after its neighbour (with per-letter bearings, noise, and what wide letters take
+/// back), a joined one where its joining stroke puts it, stretched towards the writer's
+/// joined gap (the stroke in `ligature` is bent to match).
+fn place_letters<R: Rng + ?Sized>(
+    letters: &[Letter<'_>],
+    placed: &[Option<Placed>],
+    joined: &[bool],
+    ligature: &mut [Vec<Point>],
+    rng: &mut R,
+) -> Vec<f64> {
+    let n = letters.len();
     let gap = letters
         .first()
         .map(|l| l.style.layout.letter_gap)
@@ -351,14 +468,25 @@ pub fn compose_with<R: Rng + ?Sized>(
         };
         prev = Some(i);
     }
-    // 6. The pen path.
+    offsets
+}
+
+/// The pen path of the placed letters: each joined pair on one stroke through its
+/// (smoothed) joining stroke, every other letter's components as strokes of their own, and
+/// the delayed strokes (i-dots, t-bars) after the word's main path, in letter order.
+fn trace(
+    placed: &[Option<Placed>],
+    offsets: &[f64],
+    joined: &[bool],
+    ligature: &[Vec<Point>],
+    optimize_joins: bool,
+    variants: Vec<Option<usize>>,
+) -> WordShape {
+    let n = placed.len();
     let mut shape = WordShape {
         chars: vec![Vec::new(); n],
-        joined: joined.clone(),
-        variants: glyphs
-            .iter()
-            .map(|g| g.as_ref().map(|g| g.variant))
-            .collect(),
+        joined: joined.to_vec(),
+        variants,
         ..Default::default()
     };
     let mut late: Vec<(usize, Vec<Point>)> = Vec::new();
@@ -374,29 +502,7 @@ pub fn compose_with<R: Rng + ?Sized>(
             }
             let continues = c == 0 && i > 0 && joined[i - 1] && open;
             if continues {
-                // The ligature of the previous pair, then this letter, on the same stroke.
-                let s = shape.strokes.len() - 1;
-                let stroke = &mut shape.strokes[s];
-                let finish = *stroke.last().unwrap_or(&Point::ZERO);
-                let arriving = travel_direction(stroke, true);
-                let leaving = travel_direction(&pts, false);
-                let lig = if optimize_joins {
-                    smooth_ligature(&ligature[i - 1], arriving, leaving)
-                } else {
-                    ligature[i - 1].clone()
-                };
-                if lig.len() > 2 {
-                    let from = stroke.len();
-                    stroke.extend(lig[1..lig.len() - 1].iter().map(|&q| finish + q));
-                    shape.ligatures.push((i - 1, (s, from, stroke.len() - 1)));
-                }
-                let from = stroke.len();
-                let skip = usize::from(
-                    pts.first()
-                        .is_some_and(|p| stroke.last().is_some_and(|q| q.dist(*p) < 1e-9)),
-                );
-                stroke.extend_from_slice(&pts[skip..]);
-                shape.chars[i].push((s, from.min(stroke.len() - 1), stroke.len() - 1));
+                continue_stroke(&mut shape, i, pts, &ligature[i - 1], optimize_joins);
             } else {
                 let s = shape.strokes.len();
                 let len = pts.len();
@@ -406,7 +512,6 @@ pub fn compose_with<R: Rng + ?Sized>(
             open = c == pl.main_last && joined.get(i).copied().unwrap_or(false);
         }
     }
-    // Delayed strokes (i-dots, t-bars) after the word's main path, in letter order.
     for (i, pts) in late {
         let s = shape.strokes.len();
         let len = pts.len();
@@ -415,6 +520,40 @@ pub fn compose_with<R: Rng + ?Sized>(
     }
     shape.bounds = crate::geom::polyline::bounds(shape.strokes.iter().flatten());
     shape
+}
+
+/// Letter `i`'s first component `pts` joined onto the word's last stroke: the previous
+/// pair's joining stroke `lig` (smoothed into both letters' directions when the joins were
+/// optimized), then the letter.
+fn continue_stroke(
+    shape: &mut WordShape,
+    i: usize,
+    pts: Vec<Point>,
+    lig: &[Point],
+    optimize_joins: bool,
+) {
+    let s = shape.strokes.len() - 1;
+    let stroke = &mut shape.strokes[s];
+    let finish = *stroke.last().unwrap_or(&Point::ZERO);
+    let arriving = travel_direction(stroke, true);
+    let leaving = travel_direction(&pts, false);
+    let lig = if optimize_joins {
+        smooth_ligature(lig, arriving, leaving)
+    } else {
+        lig.to_vec()
+    };
+    if lig.len() > 2 {
+        let from = stroke.len();
+        stroke.extend(lig[1..lig.len() - 1].iter().map(|&q| finish + q));
+        shape.ligatures.push((i - 1, (s, from, stroke.len() - 1)));
+    }
+    let from = stroke.len();
+    let skip = usize::from(
+        pts.first()
+            .is_some_and(|p| stroke.last().is_some_and(|q| q.dist(*p) < 1e-9)),
+    );
+    stroke.extend_from_slice(&pts[skip..]);
+    shape.chars[i].push((s, from.min(stroke.len() - 1), stroke.len() - 1));
 }
 
 /// Arc length over which a stroke's direction at its end is judged, x-heights.
@@ -623,15 +762,19 @@ mod tests {
                 own: true,
             });
             let mut rng = ChaCha8Rng::seed_from_u64(checked as u64);
+            let mut kept = 0;
             for _ in 0..20 {
                 let shape = compose(&letters, CursiveMode::Always, &mut rng);
-                assert!(shape.joined[0]);
+                // The form is chosen before the join is fitted; a join that would squash
+                // the letter is then dropped (MAX_JOIN_DEFORMATION), the form stays.
+                kept += usize::from(shape.joined[0]);
                 let v = shape.variants[0].expect("sampled");
                 assert!(
                     forms.contains(&v),
                     "{key}: variant {v}, joined from {forms:?}"
                 );
             }
+            assert!(kept >= 5, "{key}: only {kept} of 20 joined");
             checked += 1;
         }
         assert!(checked >= 10, "{checked}");
@@ -691,7 +834,6 @@ mod tests {
                     })
                     .collect();
                 let shape = compose(&letters, CursiveMode::Always, &mut rng);
-                assert!(shape.joined[0]);
                 let forms = (
                     shape.variants[0].expect("sampled"),
                     shape.variants[1].expect("sampled"),
@@ -704,6 +846,38 @@ mod tests {
             checked += 1;
         }
         assert!(checked >= 5, "{checked}");
+    }
+
+    #[test]
+    fn a_double_t_keeps_both_stems_tall() {
+        // The first t of "tt" joins from its bar; fitted to the second t's start it used to
+        // be squashed into a short cross that read as an x ("lexter"). A join that would
+        // deform a letter that much is written apart instead.
+        let style = crate::style::builtin::load("cursive").expect("the joined built-in hand");
+        let letters: Vec<Letter> = "letter"
+            .chars()
+            .map(|ch| Letter {
+                ch,
+                style: &style,
+                own: true,
+            })
+            .collect();
+        let mut short = 0;
+        for seed in 0..30 {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let shape = compose(&letters, CursiveMode::Always, &mut rng);
+            for k in [2, 3] {
+                let pts: Vec<Point> = shape.chars[k]
+                    .iter()
+                    .flat_map(|&(s, a, b)| shape.strokes[s][a..=b].to_vec())
+                    .collect();
+                let b = crate::geom::polyline::bounds(&pts);
+                if b.height() < 1.1 {
+                    short += 1;
+                }
+            }
+        }
+        assert!(short <= 2, "{short} of 60 t's squashed below 1.1 x-heights");
     }
 
     #[test]
