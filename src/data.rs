@@ -30,3 +30,21 @@ pub fn for_test(test: &str) -> Option<PathBuf> {
         }
     }
 }
+
+/// A style trained on one writer of the shared UNIPEN data, for a test (`None`, after
+/// printing why, when the data is absent outside CI; see [`for_test`]). Tests of the
+/// synthesis's mechanics use a fixed real writer (the joined kai writer `scoh`, say)
+/// rather than a built-in hand, which may be rebuilt from another writer.
+pub fn trained_for_test(test: &str, writer: &str) -> Option<crate::style::Style> {
+    let data = for_test(test)?;
+    let opts = crate::ink::read::ReadOptions {
+        writer: Some(writer.into()),
+        ..Default::default()
+    };
+    let ink = crate::ink::read::read_paths(&[data.join("unipen/data")], &opts)
+        .unwrap_or_else(|e| panic!("{test}: the shared data does not read: {e}"));
+    Some(
+        crate::style::train::train(&ink.inks, &Default::default())
+            .unwrap_or_else(|e| panic!("{test}: {writer} does not train: {e}")),
+    )
+}

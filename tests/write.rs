@@ -36,9 +36,10 @@ fn builtin_style() -> Style {
     builtin::style().expect("the committed built-in style loads")
 }
 
-/// The built-in hand that joins its letters.
-fn joined_hand() -> Style {
-    builtin::load("cursive").expect("the committed cursive hand loads")
+/// A hand that joins nearly every pair: the kai writer scoh, trained from the shared data
+/// (`None` when it is absent outside CI).
+fn joined_hand() -> Option<Style> {
+    autopen::data::trained_for_test("a joined hand", "scoh")
 }
 
 #[test]
@@ -245,7 +246,9 @@ fn json_output_parses_back_and_labels_every_character_once() {
 fn joins_are_continuous_and_smoother_than_naive_concatenation() {
     use autopen::synth::word::{Letter, compose_with};
     use rand::SeedableRng;
-    let style = joined_hand();
+    let Some(style) = joined_hand() else {
+        return;
+    };
     let words = [
         "minimum", "letter", "garden", "thank", "lovely", "dear", "morning", "stone", "answer",
         "hello",

@@ -25,7 +25,7 @@ pub struct WriteArgs {
     /// output. A text longer than a page writes one file per page (name-2.svg, …).
     #[arg(short, long, value_name = "FILE")]
     pub output: PathBuf,
-    /// Style: a built-in hand (print, cursive, kai-print; `autopen style list`) or a style
+    /// Style: a built-in hand (print, cursive, mixed; `autopen style list`) or a style
     /// file made by `autopen train`.
     #[arg(long, default_value = crate::style::builtin::DEFAULT, value_name = "NAME|PATH")]
     pub style: String,

@@ -31,7 +31,7 @@ pub const CREDIT: &str = "UNIPEN Consortium / International Unipen Foundation, U
 pub const HANDS: [Hand; 3] = [
     Hand {
         name: "print",
-        description: "printed, upright-leaning and clear; capitals, digits and punctuation of its own",
+        description: "printed, right-slanted and even; capitals, digits and punctuation of its own",
         writer: "writer08",
         source: "UNIPEN art (ART Ltd., Israel), art08trn/art08tst: 349 words in 68 lines",
         file: "config/styles/print.json",
@@ -39,19 +39,19 @@ pub const HANDS: [Hand; 3] = [
     },
     Hand {
         name: "cursive",
-        description: "joined cursive; digits and punctuation borrowed from print",
-        writer: "scoh",
-        source: "UNIPEN kai (KAIST AI Lab, Korea), scoh0-6: isolated letters and 111 joined words",
+        description: "joined cursive (three in four letter pairs joined); digits and punctuation borrowed from print",
+        writer: "jhkim",
+        source: "UNIPEN kai (KAIST AI Lab, Korea), jhkim: isolated letters (printed and cursive sessions) and 127 words",
         file: "config/styles/cursive.json",
         json: include_str!("../../config/styles/cursive.json"),
     },
     Hand {
-        name: "kai-print",
-        description: "printed, small and even; digits and punctuation borrowed from print",
-        writer: "yslee",
-        source: "UNIPEN kai (KAIST AI Lab, Korea), yslee: isolated letters and 172 words",
-        file: "config/styles/kai-print.json",
-        json: include_str!("../../config/styles/kai-print.json"),
+        name: "mixed",
+        description: "printed with some letters joined (one pair in four); digits and punctuation borrowed from print",
+        writer: "hykim",
+        source: "UNIPEN kai (KAIST AI Lab, Korea), hykim: isolated letters (printed and cursive sessions) and 111 words",
+        file: "config/styles/mixed.json",
+        json: include_str!("../../config/styles/mixed.json"),
     },
 ];
 

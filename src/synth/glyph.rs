@@ -48,10 +48,15 @@ pub fn is_modelled(style: &Style, ch: char, k: usize) -> bool {
 /// Pick a variant with the writer's own frequency, among those that suit the use and are
 /// built from at least [`MIN_VARIANT_COUNT`] instances; dropping first the count (a letter
 /// as the writer writes it inside words, even from few samples, is closer to their words
-/// than an isolated one) and then the use when no variant meets both.
+/// than an isolated one) and then the use when no variant meets both. A character the
+/// writer never wrote inside a word (a kai writer's capitals) takes, inside words, the
+/// form of the writer's printed session when there is one: of the forms they wrote alone,
+/// the one that reads (a cursive-session capital D is a loop that reads as a 2).
 pub fn choose_variant<R: Rng + ?Sized>(model: &CharModel, usage: Use, rng: &mut R) -> usize {
+    let in_words = model.variants.iter().any(|v| v.origin == Origin::Word);
     let suits = |v: &Variant| match usage {
-        Use::InWord => v.origin == Origin::Word,
+        Use::InWord if in_words => v.origin == Origin::Word,
+        Use::InWord => v.origin == Origin::Printed,
         Use::Alone => true,
     };
     let modelled = |v: &Variant| v.count >= MIN_VARIANT_COUNT;
@@ -139,5 +144,36 @@ impl Glyph {
     /// The glyph's splines, one per pen-down component.
     pub fn splines(&self, v: &Variant) -> Vec<BSpline> {
         v.splines(&self.ctrl)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    #[test]
+    fn a_capital_never_written_in_words_takes_the_printed_form_inside_words() {
+        let hand = crate::style::builtin::load("cursive").expect("the cursive hand");
+        let mut m = hand.char_model('D').expect("a D").clone();
+        let first = m.variants[0].clone();
+        let with = |origin: Origin| Variant {
+            origin,
+            count: 6,
+            ..first.clone()
+        };
+        m.variants = vec![with(Origin::Cursive), with(Origin::Printed)];
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        for _ in 0..50 {
+            assert_eq!(choose_variant(&m, Use::InWord, &mut rng), 1);
+        }
+        // Alone, both of the writer's forms are written, with their frequencies.
+        let alone: std::collections::BTreeSet<usize> = (0..50)
+            .map(|_| choose_variant(&m, Use::Alone, &mut rng))
+            .collect();
+        assert_eq!(alone.len(), 2);
+        // A letter the writer wrote inside words keeps its in-word form.
+        m.variants.push(with(Origin::Word));
+        assert_eq!(choose_variant(&m, Use::InWord, &mut rng), 2);
     }
 }

@@ -301,7 +301,9 @@ mod tests {
 
     #[test]
     fn a_join_is_closed_by_the_stroke_first_and_the_letter_for_the_rest() {
-        let style = crate::style::builtin::load("cursive").expect("the joined built-in hand");
+        let Some(style) = crate::data::trained_for_test("a joined hand", "scoh") else {
+            return;
+        };
         let v = &style.char_model('n').expect("n").variants[0];
         let ctrl = v.mean_control_points();
         let last = v.component_range(main_last_component(v)).end - 1;

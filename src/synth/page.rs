@@ -127,6 +127,12 @@ impl Default for PageOptions {
 /// Narrowest space between words, x-heights, however the draw falls (unless asked for
 /// narrower): words closer than this read as one.
 const MIN_WORD_SPACE: f64 = 0.4;
+/// Narrowest space between words as a share of the mean space (unless asked for
+/// narrower). The printed writer's spaces (ART writer08, 281 measured) run from 0.75 to
+/// 1.76 x-heights between their tenth and ninetieth percentiles around a median of 1.18;
+/// drawn from a normal distribution, one space in twenty fell under half an x-height and
+/// two words read as one.
+const MIN_SPACE_SHARE: f64 = 0.65;
 /// Deviation of the spaces between words relative to their mean, when `--word-spacing`
 /// sets the mean of a style whose own is too small to scale by (the default's 0.2 / 1.1).
 const DEFAULT_SPACE_VARIATION: f64 = 0.18;
@@ -332,10 +338,18 @@ impl Spacing {
             }
             None => (l.word_space.mean, l.word_space.sd),
         };
-        // Asked for narrower, the floor gives way.
+        // A space must read as one: wider than most of the writer's gaps between letters
+        // (their mean and two deviations; a printing writer's letters stand up to half an
+        // x-height apart), at least MIN_SPACE_SHARE of the mean space (the writer's
+        // narrowest tenth of spaces reads as words run together), and never under
+        // MIN_WORD_SPACE. Asked for narrower, the floor gives way.
+        let gap = &l.letter_gap;
+        let floor = MIN_WORD_SPACE
+            .max(gap.mean + 2.0 * gap.sd)
+            .max(MIN_SPACE_SHARE * space_mean);
         let space_floor = match opts.word_spacing_mm {
             Some(_) => MIN_WORD_SPACE.min(space_mean),
-            None => MIN_WORD_SPACE,
+            None => floor,
         };
         Ok(Spacing {
             space_mean,

@@ -215,6 +215,7 @@ pub fn compose_with<R: Rng + ?Sized>(
         join_of_pair: &join_of_pair,
         optimize: optimize_joins,
     };
+    let meant = joined.clone();
     let mut ligature = joins.fit(&mut glyphs, &mut joined, rng);
     // 4. Curves of every glyph; 5. where each goes; 6. the pen path.
     let placed: Vec<Option<Placed>> = letters
@@ -222,7 +223,7 @@ pub fn compose_with<R: Rng + ?Sized>(
         .zip(&glyphs)
         .map(|(l, g)| placed_glyph(l, g.as_ref()?))
         .collect();
-    let offsets = place_letters(letters, &placed, &joined, &mut ligature, rng);
+    let offsets = place_letters(letters, &placed, &joined, &meant, &mut ligature, rng);
     let variants = glyphs
         .iter()
         .map(|g| g.as_ref().map(|g| g.variant))
@@ -402,11 +403,15 @@ fn placed_glyph(l: &Letter<'_>, g: &Glyph) -> Option<Placed> {
 /// The horizontal offset of every letter, left to right: an unjoined letter at the writer's
 /// gap after its neighbour (with per-letter bearings, noise, and what wide letters take
 /// back), a joined one where its joining stroke puts it, stretched towards the writer's
-/// joined gap (the stroke in `ligature` is bent to match).
+/// joined gap (the stroke in `ligature` is bent to match). A pair `meant` to be joined
+/// whose join was dropped is spaced as the writer spaces joined letters: the writer would
+/// have joined them there, and the gap between unjoined letters of a writer who joins
+/// nearly everything is measured on the few pairs set apart on purpose.
 fn place_letters<R: Rng + ?Sized>(
     letters: &[Letter<'_>],
     placed: &[Option<Placed>],
     joined: &[bool],
+    meant: &[bool],
     ligature: &mut [Vec<Point>],
     rng: &mut R,
 ) -> Vec<f64> {
@@ -452,6 +457,10 @@ fn place_letters<R: Rng + ?Sized>(
                     } else {
                         by_stroke
                     }
+                } else if pi + 1 == i && meant[pi] && layout.join_gap.n > 0 {
+                    let g = layout.join_gap.mean
+                        + layout.join_bearings.between(letters[pi].ch, letters[i].ch);
+                    by_gap(g.max(MIN_GAP))
                 } else {
                     let bearing = layout.bearings.between(letters[pi].ch, letters[i].ch);
                     let noise = gap_dist.as_ref().map_or(0.0, |d| d.sample(rng));
@@ -732,7 +741,9 @@ mod tests {
 
     #[test]
     fn a_joined_letter_takes_a_form_the_writer_joined_with() {
-        let style = crate::style::builtin::load("cursive").expect("the joined built-in hand");
+        let Some(style) = crate::data::trained_for_test("a joined hand", "scoh") else {
+            return;
+        };
         // Pairs whose learned joins were all written with fewer forms of the first letter
         // than it has: sampling alone would often pick a form the writer never joined from.
         let mut checked = 0;
@@ -782,7 +793,9 @@ mod tests {
 
     #[test]
     fn a_joined_pair_takes_forms_the_writer_joined_together() {
-        let style = crate::style::builtin::load("cursive").expect("the joined built-in hand");
+        let Some(style) = crate::data::trained_for_test("a joined hand", "scoh") else {
+            return;
+        };
         let modelled = |ch: char, k: usize| is_modelled(&style, ch, k);
         // Pairs whose every learned join was written in forms the synthesis can sample, and
         // where sampling alone could pick another form of the second letter.
@@ -853,7 +866,9 @@ mod tests {
         // The first t of "tt" joins from its bar; fitted to the second t's start it used to
         // be squashed into a short cross that read as an x ("lexter"). A join that would
         // deform a letter that much is written apart instead.
-        let style = crate::style::builtin::load("cursive").expect("the joined built-in hand");
+        let Some(style) = crate::data::trained_for_test("a joined hand", "scoh") else {
+            return;
+        };
         let letters: Vec<Letter> = "letter"
             .chars()
             .map(|ch| Letter {
@@ -882,7 +897,9 @@ mod tests {
 
     #[test]
     fn joined_letters_are_spaced_by_the_joined_gap_within_the_stroke_s_stretch() {
-        let base = crate::style::builtin::load("cursive").expect("the joined built-in hand");
+        let Some(base) = crate::data::trained_for_test("a joined hand", "scoh") else {
+            return;
+        };
         let with_gap = |mean: Option<f64>| {
             let mut s = base.clone();
             s.layout.join_bearings = Default::default();
