@@ -182,6 +182,8 @@ fn box_with_ink_beyond_it_is_skipped_and_reported() {
         "page1-cell000-binarized",
         "page1-cell000-skeleton",
         "page1-cell000-traced",
+        // The skipped box: a picture of what was read, named in the warning.
+        "page1-cell001-skipped-outside",
     ] {
         let bytes = std::fs::read(dir.join(format!("{f}.png"))).unwrap();
         assert!(Gray::decode(&bytes).is_ok(), "{f}");
@@ -193,7 +195,9 @@ fn box_with_ink_beyond_it_is_skipped_and_reported() {
         .collect();
     assert_eq!(stray.len(), 1, "{warnings:?}");
     assert!(
-        stray[0].contains("stray.png") && stray[0].contains("box 'b' (#1)"),
+        stray[0].contains("stray.png")
+            && stray[0].contains("box 'b' (#1)")
+            && stray[0].contains("cell001-skipped-outside.png"),
         "{}",
         stray[0]
     );

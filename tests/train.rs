@@ -255,3 +255,64 @@ fn word_spaces_and_line_angles_are_learned_from_lines_of_text_and_written() {
         l.word_space.mean
     );
 }
+
+#[test]
+fn train_reads_scanned_sheet_pages_directly() {
+    // The README's `autopen train page1.png page2.jpg … -o me.json`: pages of the default
+    // sample sheet, their boxes filled with a writer's isolated characters, scanned (the
+    // simulator: a flatbed scan's tilt, blur, noise and JPEG-like grain), and trained on
+    // in one command, mixed with nothing else.
+    let Some(data) = autopen::data::for_test("train_reads_scanned_sheet_pages_directly") else {
+        return;
+    };
+    use autopen::scan::layout::{Paper, SheetLayout};
+    use autopen::scan::simulate::{ScanSim, fill_page, scan_page};
+    use rand::SeedableRng;
+    let loaded = read_paths(
+        &[data.join("unipen/data")],
+        &ReadOptions {
+            writer: Some("ElsbthEy".into()),
+            ..ReadOptions::default()
+        },
+    )
+    .unwrap();
+    let dir = std::env::temp_dir().join(format!("autopen-train-scan-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let sheet = SheetLayout::new(Paper::A4);
+    let mut pages = Vec::new();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+    for page in &sheet.pages {
+        let ink = fill_page(page, &loaded.inks, 1.2);
+        if ink.segments.is_empty() {
+            continue;
+        }
+        let img = scan_page(page, Some(&ink), &ScanSim::default(), &mut rng).unwrap();
+        let p = dir.join(format!("page-{}.png", page.number));
+        std::fs::write(&p, img.to_png().unwrap()).unwrap();
+        pages.push(p);
+    }
+    assert!(pages.len() >= 2, "the boxes fill at least two pages");
+    let style_path = dir.join("me.json");
+    let debug = dir.join("debug");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_autopen"))
+        .arg("train")
+        .args(&pages)
+        .args(["-o", style_path.to_str().unwrap(), "--debug"])
+        .arg(&debug)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    assert!(err.contains("scanned page(s)"), "{err}");
+    let style = Style::load(&style_path).unwrap();
+    let own = style
+        .chars
+        .values()
+        .filter(|m| m.borrowed.is_none())
+        .count();
+    // a-z, A-Z and 0-9 were asked for: nearly all are the writer's own.
+    assert!(own >= 55, "{own} characters of the writer's own");
+    // --debug: the stages of every page.
+    assert!(debug.join("page-1").join("page1-binarized.png").is_file());
+    std::fs::remove_dir_all(&dir).ok();
+}

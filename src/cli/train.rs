@@ -84,7 +84,36 @@ pub fn run(a: TrainArgs) -> Result<()> {
         include_dir: a.include_dir.clone(),
         lenient: a.lenient,
     };
-    let loaded = read_paths(&a.paths, &ropts)?;
+    let (images, others): (Vec<PathBuf>, Vec<PathBuf>) = a
+        .paths
+        .iter()
+        .cloned()
+        .partition(|p| p.is_file() && crate::scan::read::is_image(p));
+    let mut loaded = if others.is_empty() {
+        crate::ink::read::Loaded::default()
+    } else {
+        read_paths(&others, &ropts)?
+    };
+    if !images.is_empty() {
+        let sopts = crate::scan::read::ScanOptions {
+            debug: a.debug.clone(),
+            writer: a.writer.clone(),
+            ..Default::default()
+        };
+        let report = crate::scan::read::read_scans(&images, &sopts)?;
+        eprintln!(
+            "read {} scanned page(s): {} skipped boxes or lines{}",
+            report.inks.len(),
+            report.warnings.len(),
+            match &a.debug {
+                Some(d) => format!(" (pictures of every stage and skip in {})", d.display()),
+                None => String::new(),
+            }
+        );
+        loaded.warnings.extend(report.warnings);
+        loaded.files += report.inks.len();
+        loaded.inks.extend(report.inks);
+    }
     for w in &loaded.warnings {
         eprintln!("warning: {w}");
     }

@@ -498,9 +498,15 @@ fn read_cell(
         return Ok(CellInk::Skipped("is empty".into()));
     }
     if stray {
-        return Ok(CellInk::Skipped(format!(
+        let mut why = format!(
             "has ink outside the expected size (more than {CUT_MARGIN} mm beyond the printed area)"
-        )));
+        );
+        if let Some((dir, stem)) = &debug {
+            let p = dir.join(format!("{stem}-skipped-outside.png"));
+            crate::error::write_file(&p, mask.to_gray().to_png()?)?;
+            why.push_str(&format!("; see {}", p.display()));
+        }
+        return Ok(CellInk::Skipped(why));
     }
     let skel = super::skeleton::zhang_suen(&mask);
     let topts = TraceOptions {
@@ -690,8 +696,15 @@ pub fn read_located(
                 let a = match super::align::align_line(&cell.text, strokes, widths) {
                     Ok(a) => a,
                     Err(why) => {
+                        let picture = opts.debug.as_deref().map_or_else(String::new, |d| {
+                            format!(
+                                " (what was traced: {})",
+                                d.join(format!("page{}-cell{ci:03}-traced.png", page.number))
+                                    .display()
+                            )
+                        });
                         warnings.push(format!(
-                            "{name}: page {}: line \"{}\": {why}; skipped",
+                            "{name}: page {}: line \"{}\": {why}; skipped{picture}",
                             page.number, cell.text
                         ));
                         continue;
