@@ -7,7 +7,7 @@ use crate::geom::{Point, Rect};
 
 /// Version of this layout, printed in every page's id code. Change it whenever a position,
 /// size or text below changes, so that an old printed form is not cut with a new layout.
-pub const LAYOUT_VERSION: u8 = 1;
+pub const LAYOUT_VERSION: u8 = 2;
 
 /// Side of a (filled, square) registration mark, mm.
 pub const MARK_SIZE: f64 = 8.0;
@@ -39,10 +39,51 @@ const LABEL_ROOM: f64 = 6.0;
 /// Baseline and x-height line of a character box, below its top, mm.
 const BOX_BASELINE: f64 = 12.0;
 const BOX_XLINE: f64 = 8.0;
-/// Height of a word or paragraph writing line, and its baseline and x-height line, mm.
-const LINE_H: f64 = 14.0;
+/// Baseline and x-height line of a word or paragraph writing line, below its top, mm.
 const LINE_BASELINE: f64 = 9.0;
 const LINE_XLINE: f64 = 5.0;
+
+/// What changed between layout versions: the height of a writing line (room below its
+/// baseline for descenders) and how dark the printed prompts are.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Geometry {
+    /// Height of a word or paragraph writing line, mm.
+    pub line_h: f64,
+    /// Grey level of the printed labels and prompts (0 black – 1 white).
+    pub label_grey: f64,
+}
+
+impl Geometry {
+    /// The geometry of a layout version, `None` for a version this build does not know.
+    ///
+    /// Version 1 left 5 mm (and the 1.4 mm cut margin) below a line's baseline, and printed
+    /// the next line's prompt in dark grey just under it: a writer's descenders of 6–7 mm
+    /// ran into the prompt, and the prompt, read as ink, made the reader reject the line.
+    /// Version 2 leaves 7 mm and prints prompts in a drop-out grey that binarization leaves
+    /// out (lighter than [`super::read::ScanOptions::contrast`] of the paper), readable to the
+    /// writer but never ink to the reader.
+    pub fn of(version: u8) -> Option<Geometry> {
+        match version {
+            1 => Some(Self::V1),
+            2 => Some(Self::V2),
+            _ => None,
+        }
+    }
+
+    /// The geometry of [`LAYOUT_VERSION`].
+    pub fn current() -> Geometry {
+        Self::V2
+    }
+
+    const V1: Geometry = Geometry {
+        line_h: 14.0,
+        label_grey: 0.3,
+    };
+    const V2: Geometry = Geometry {
+        line_h: 16.0,
+        label_grey: 0.7,
+    };
+}
 
 /// How many times each isolated character is asked for.
 pub const REPEATS: usize = 2;
@@ -158,6 +199,8 @@ pub struct PageLayout {
     pub of: u8,
     /// The places to write on this page.
     pub cells: Vec<Cell>,
+    /// The layout version it was laid out by.
+    pub version: u8,
 }
 
 impl PageLayout {
@@ -174,10 +217,15 @@ impl PageLayout {
     /// The id code of this page.
     pub fn id(&self) -> SheetId {
         SheetId {
-            version: LAYOUT_VERSION,
+            version: self.version,
             paper: self.paper,
             page: self.number,
         }
+    }
+
+    /// Its version's geometry.
+    pub fn geometry(&self) -> Geometry {
+        Geometry::of(self.version).unwrap_or_else(Geometry::current)
     }
 }
 
@@ -284,6 +332,19 @@ impl SheetLayout {
         Self::custom(paper, &chars, word_lines, paragraph)
     }
 
+    /// The default form of an earlier (or this) layout version, as printed sheets of that
+    /// version were laid out; `None` for a version this build does not know.
+    pub fn of_version(paper: Paper, version: u8) -> Option<Self> {
+        let words: Vec<String> = DEFAULT_WORDS
+            .chunks(WORDS_PER_LINE)
+            .map(|c| c.join("  "))
+            .collect();
+        let paragraph: Vec<String> = DEFAULT_PARAGRAPH.iter().map(|s| s.to_string()).collect();
+        let chars: Vec<char> = (0..REPEATS).flat_map(|_| CHARACTERS.chars()).collect();
+        Geometry::of(version)
+            .map(|_| Self::custom_version(paper, version, &chars, &words, &paragraph))
+    }
+
     /// A form of this layout version with any boxes (one per character of `boxes`, in
     /// order), word lines and paragraph lines: the same geometry as the default form, only
     /// the texts differ. A form printed this way is read back by passing it as
@@ -294,6 +355,20 @@ impl SheetLayout {
         word_lines: &[String],
         paragraph: &[String],
     ) -> Self {
+        Self::custom_version(paper, LAYOUT_VERSION, boxes, word_lines, paragraph)
+    }
+
+    /// [`Self::custom`] in the geometry of layout `version` (the current one when unknown).
+    fn custom_version(
+        paper: Paper,
+        version: u8,
+        boxes: &[char],
+        word_lines: &[String],
+        paragraph: &[String],
+    ) -> Self {
+        let line_h = Geometry::of(version)
+            .unwrap_or_else(Geometry::current)
+            .line_h;
         let (w, h) = paper.size();
         let per_row = Self::boxes_per_row(paper);
         let chars = boxes;
@@ -317,7 +392,7 @@ impl SheetLayout {
             let height = LABEL_ROOM
                 + match b {
                     Block::Boxes(_) => BOX_H,
-                    Block::Line(..) => LINE_H,
+                    Block::Line(..) => line_h,
                 };
             if y + height > h - BOTTOM {
                 pages.push(Vec::new());
@@ -347,7 +422,7 @@ impl SheetLayout {
                     text,
                     rect: Rect {
                         min: Point::new(SIDE, top),
-                        max: Point::new(w - SIDE, top + LINE_H),
+                        max: Point::new(w - SIDE, top + line_h),
                     },
                     baseline: top + LINE_BASELINE,
                     x_line: top + LINE_XLINE,
@@ -367,6 +442,7 @@ impl SheetLayout {
                     number: i as u8 + 1,
                     of,
                     cells,
+                    version,
                 })
                 .collect(),
         }

@@ -55,6 +55,59 @@ impl Gray {
         Ok(out.into_inner())
     }
 
+    /// Encode as JPEG at `quality` (1–100), as a camera or a scanner app saves a page.
+    pub fn to_jpeg(&self, quality: u8) -> Result<Vec<u8>> {
+        let mut out = Vec::new();
+        let img =
+            image::GrayImage::from_raw(self.width as u32, self.height as u32, self.data.clone())
+                .ok_or_else(|| Error::Invalid("image buffer has the wrong size".into()))?;
+        image::codecs::jpeg::JpegEncoder::new_with_quality(&mut out, quality.clamp(1, 100))
+            .encode_image(&img)
+            .map_err(|e| Error::Invalid(format!("JPEG encoding failed: {e}")))?;
+        Ok(out)
+    }
+
+    /// The image shrunk so that its longer side is at most `max_side` pixels (each output
+    /// pixel the mean of the input pixels it covers); unchanged when already that small.
+    pub fn shrink_to(&self, max_side: usize) -> Gray {
+        let long = self.width.max(self.height);
+        if long <= max_side || max_side == 0 {
+            return self.clone();
+        }
+        let k = long as f64 / max_side as f64;
+        let (w, h) = (
+            ((self.width as f64 / k).round() as usize).max(1),
+            ((self.height as f64 / k).round() as usize).max(1),
+        );
+        let mut data = vec![0u8; w * h];
+        for y in 0..h {
+            let (y0, y1) = (
+                (y as f64 * k) as usize,
+                (((y + 1) as f64 * k) as usize).min(self.height),
+            );
+            for x in 0..w {
+                let (x0, x1) = (
+                    (x as f64 * k) as usize,
+                    (((x + 1) as f64 * k) as usize).min(self.width),
+                );
+                let mut sum = 0u64;
+                let mut n = 0u64;
+                for yy in y0..y1.max(y0 + 1).min(self.height) {
+                    for xx in x0..x1.max(x0 + 1).min(self.width) {
+                        sum += u64::from(self.data[yy * self.width + xx]);
+                        n += 1;
+                    }
+                }
+                data[y * w + x] = (sum / n.max(1)) as u8;
+            }
+        }
+        Gray {
+            width: w,
+            height: h,
+            data,
+        }
+    }
+
     /// The level at integer coordinates (clamped to the image).
     pub fn at(&self, x: isize, y: isize) -> u8 {
         let x = x.clamp(0, self.width as isize - 1) as usize;

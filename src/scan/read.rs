@@ -7,8 +7,8 @@
 use super::align::LetterWidths;
 use super::homography::Homography;
 use super::layout::{
-    CUT_MARGIN, Cell, CellKind, ID_BITS, LAYOUT_VERSION, PageLayout, Paper, SheetId, SheetLayout,
-    id_cell_centre, mark_centres,
+    CUT_MARGIN, Cell, CellKind, ID_BITS, ID_CELL, LAYOUT_VERSION, PageLayout, Paper, SheetId,
+    SheetLayout, id_cell_centre, mark_centres,
 };
 use super::raster::{Gray, Integral, Mask};
 use super::trace::{TraceOptions, trace};
@@ -182,13 +182,41 @@ pub fn check_exposure(img: &Gray, file: &Path) -> Result<()> {
     Ok(())
 }
 
-/// Find the four registration marks (image pixels: top-left, top-right, bottom-right,
-/// bottom-left).
-pub fn find_marks(img: &Gray, file: &Path) -> Result<[Point; 4]> {
+/// A dark, filled, squarish blob that may be a registration mark: its area and centre on
+/// the downsampled image.
+#[derive(Clone, Copy, Debug)]
+struct MarkCandidate {
+    area: usize,
+    centre: Point,
+}
+
+/// Find the four registration marks, in the order top-left, top-right, bottom-right,
+/// bottom-left of the image as the page lies (the id code then tells whether the page is
+/// turned). The marks are the four dark squares, alike in size, that make the best
+/// rectangle of the sheet's proportions, wherever they are in the picture: a photo may
+/// show the page turned by 25° and small in the frame. Dense writing can make a square
+/// blob too, so the plausible rectangles come best first and the caller keeps the first
+/// whose id code reads. When no four make one, the error names the corners (of the
+/// picture) where no mark was seen.
+pub fn find_marks(img: &Gray, file: &Path) -> Result<Vec<[Point; 4]>> {
     let f = (img.width.max(img.height) / 1000).max(1);
     let small = img.downsample(f);
+    let candidates = mark_candidates(&small);
+    let quads = plausible_rectangles(&candidates);
+    if quads.is_empty() {
+        return Err(missing_marks(&candidates, small.width, small.height, file));
+    }
+    let refine = |quad: [MarkCandidate; 4]| {
+        quad.map(|c| refine_mark(img, c.centre * f as f64, (c.area as f64).sqrt() * f as f64))
+    };
+    Ok(quads.into_iter().map(refine).collect())
+}
+
+/// Every dark blob of the (downsampled) image that could be a mark: darker than its
+/// surroundings, not touching the picture's border, about square, mostly filled.
+fn mark_candidates(small: &Gray) -> Vec<MarkCandidate> {
     let (w, h) = (small.width, small.height);
-    let it = Integral::new(&small);
+    let it = Integral::new(small);
     let r = (w.min(h) / 12).max(3) as isize;
     let mut mask = Mask::new(w, h);
     for y in 0..h {
@@ -197,20 +225,122 @@ pub fn find_marks(img: &Gray, file: &Path) -> Result<[Point; 4]> {
             mask.data[y * w + x] = (small.data[y * w + x] as f64) < 0.55 * m;
         }
     }
-    let comps = mask.components();
-    let mut found: [Option<(usize, Point)>; 4] = [None; 4];
-    for c in &comps {
+    let mut out = Vec::new();
+    for c in &mask.components() {
         let (x0, y0, x1, y1) = c.bbox;
         if x0 == 0 || y0 == 0 || x1 + 1 >= w || y1 + 1 >= h {
             continue;
         }
         let (bw, bh) = ((x1 - x0 + 1) as f64, (y1 - y0 + 1) as f64);
+        // A square turned by up to 45° fills half its box.
         let fill = c.area() as f64 / (bw * bh);
-        if bw < 4.0 || bh < 4.0 || !(0.6..=1.6).contains(&(bw / bh)) || fill < 0.6 {
+        if bw < 4.0 || bh < 4.0 || !(0.6..=1.6).contains(&(bw / bh)) || fill < 0.45 {
             continue;
         }
-        let cx = (x0 + x1) as f64 / 2.0;
-        let cy = (y0 + y1) as f64 / 2.0;
+        out.push(MarkCandidate {
+            area: c.area(),
+            centre: Point::new((x0 + x1) as f64 / 2.0, (y0 + y1) as f64 / 2.0),
+        });
+    }
+    out.sort_by_key(|c| std::cmp::Reverse(c.area));
+    out
+}
+
+/// How many of the largest candidates the rectangle search looks at.
+const MARK_SEARCH: usize = 10;
+
+/// How many rectangles of candidates `locate` tries before it gives up on a picture.
+const MARK_QUADS: usize = 6;
+
+/// The quadruples of candidates that could be the sheet's rectangle of marks (its side
+/// ratio, for A4 or Letter, seen in perspective: opposite sides alike, marks of similar
+/// size), best first, each ordered clockwise from the one nearest the picture's top-left.
+fn plausible_rectangles(candidates: &[MarkCandidate]) -> Vec<[MarkCandidate; 4]> {
+    let c: Vec<MarkCandidate> = candidates.iter().take(MARK_SEARCH).copied().collect();
+    let ratios: Vec<f64> = [Paper::A4, Paper::Letter]
+        .iter()
+        .map(|&p| {
+            let m = mark_centres(p);
+            m[0].dist(m[1]) / m[1].dist(m[2])
+        })
+        .collect();
+    let mut found: Vec<(f64, [MarkCandidate; 4])> = Vec::new();
+    let n = c.len();
+    for i in 0..n {
+        for j in i + 1..n {
+            for k in j + 1..n {
+                for l in k + 1..n {
+                    let quad = [c[i], c[j], c[k], c[l]];
+                    if let Some((score, ordered)) = rectangle_score(quad, &ratios)
+                        && score < 0.35
+                    {
+                        found.push((score, ordered));
+                    }
+                }
+            }
+        }
+    }
+    found.sort_by(|a, b| a.0.total_cmp(&b.0));
+    found.into_iter().take(MARK_QUADS).map(|(_, q)| q).collect()
+}
+
+/// How far four mark candidates are from the sheet's rectangle of marks (0: exactly one),
+/// with the candidates ordered clockwise (in the picture, y down) from the one nearest its
+/// top-left; `None` when they are not a convex quadrilateral of marks alike in size.
+fn rectangle_score(quad: [MarkCandidate; 4], ratios: &[f64]) -> Option<(f64, [MarkCandidate; 4])> {
+    let (amin, amax) = quad.iter().fold((usize::MAX, 0), |(lo, hi), c| {
+        (lo.min(c.area), hi.max(c.area))
+    });
+    if amax > 3 * amin.max(1) {
+        return None;
+    }
+    let centre = quad.iter().fold(Point::ZERO, |s, c| s + c.centre) / 4.0;
+    let mut q = quad;
+    // Clockwise on the picture (y down) is increasing angle.
+    q.sort_by(|a, b| {
+        (a.centre - centre)
+            .angle()
+            .total_cmp(&(b.centre - centre).angle())
+    });
+    let start = (0..4)
+        .min_by(|&a, &b| {
+            let s = |i: usize| q[i].centre.x + q[i].centre.y;
+            s(a).total_cmp(&s(b))
+        })
+        .unwrap_or(0);
+    q.rotate_left(start);
+    let side = |a: usize, b: usize| q[a].centre.dist(q[b].centre);
+    let (top, right, bottom, left) = (side(0, 1), side(1, 2), side(2, 3), side(3, 0));
+    // Convex: every turn the same way round.
+    let turns: Vec<f64> = (0..4)
+        .map(|i| {
+            let (a, b, c) = (q[i].centre, q[(i + 1) % 4].centre, q[(i + 2) % 4].centre);
+            (b - a).cross(c - b)
+        })
+        .collect();
+    if !(turns.iter().all(|t| *t > 0.0) || turns.iter().all(|t| *t < 0.0)) {
+        return None;
+    }
+    let unlike = |a: f64, b: f64| (a - b).abs() / (a + b).max(1e-9);
+    // Perspective makes opposite sides differ a little; a photo may show the page on its
+    // side, so the ratio is matched either way round.
+    let ratio = (top + bottom) / (left + right).max(1e-9);
+    let off = ratios
+        .iter()
+        .map(|&r| unlike(ratio, r).min(unlike(ratio, 1.0 / r)))
+        .fold(f64::INFINITY, f64::min);
+    let score = unlike(top, bottom) + unlike(left, right) + 2.0 * off;
+    Some((score, q))
+}
+
+/// The error for a picture where no four marks make the sheet's rectangle, naming the
+/// corners of the picture where no mark candidate was seen.
+fn missing_marks(candidates: &[MarkCandidate], w: usize, h: usize, file: &Path) -> Error {
+    let mut seen = [false; 4];
+    // Only blobs about the size of the largest: an id cell is no mark.
+    let largest = candidates.first().map_or(0, |c| c.area);
+    for c in candidates.iter().filter(|c| 4 * c.area >= largest) {
+        let (cx, cy) = (c.centre.x, c.centre.y);
         let left = cx < 0.35 * w as f64;
         let right = cx > 0.65 * w as f64;
         let top = cy < 0.35 * h as f64;
@@ -222,45 +352,19 @@ pub fn find_marks(img: &Gray, file: &Path) -> Result<[Point; 4]> {
             (true, _, _, true) => 3,
             _ => continue,
         };
-        if found[corner].is_none_or(|(a, _)| c.area() > a) {
-            found[corner] = Some((c.area(), Point::new(cx * f as f64, cy * f as f64)));
-        }
+        seen[corner] = true;
     }
-    let missing: Vec<&str> = (0..4)
-        .filter(|&i| found[i].is_none())
-        .map(|i| CORNERS[i])
-        .collect();
-    if !missing.is_empty() {
-        return Err(Error::parse(
-            file,
-            0,
-            format!(
-                "registration mark not found in the {} corner{}: is this an autopen sample sheet, with all four corners in the picture?",
-                missing.join(", "),
-                if missing.len() > 1 { "s" } else { "" }
-            ),
-        ));
-    }
-    let areas: Vec<f64> = found.iter().flatten().map(|(a, _)| *a as f64).collect();
-    let amax = areas.iter().cloned().fold(0.0, f64::max);
-    for (i, a) in areas.iter().enumerate() {
-        if *a < amax / 4.0 {
-            return Err(Error::parse(
-                file,
-                0,
-                format!(
-                    "registration mark not found in the {} corner (only a small blot there)",
-                    CORNERS[i]
-                ),
-            ));
-        }
-    }
-    let mut out = [Point::new(0.0, 0.0); 4];
-    for i in 0..4 {
-        let (area, c) = found[i].unwrap_or((0, Point::new(0.0, 0.0)));
-        out[i] = refine_mark(img, c, (area as f64).sqrt() * f as f64);
-    }
-    Ok(out)
+    let missing: Vec<&str> = (0..4).filter(|&i| !seen[i]).map(|i| CORNERS[i]).collect();
+    let message = if missing.is_empty() {
+        "registration marks not found: no four dark squares make the sheet's rectangle (is this an autopen sample sheet, with all four corners in the picture?)".to_string()
+    } else {
+        format!(
+            "registration mark not found in the {} corner{}: is this an autopen sample sheet, with all four corners in the picture?",
+            missing.join(", "),
+            if missing.len() > 1 { "s" } else { "" }
+        )
+    };
+    Error::parse(file, 0, message)
 }
 
 /// Centroid of the dark pixels of a mark, at full resolution.
@@ -318,15 +422,23 @@ fn read_id(img: &Gray, h: &Homography) -> Option<SheetId> {
     let levels: Vec<f64> = (0..ID_BITS)
         .map(|i| mean_at(id_cell_centre(i), 1.0))
         .collect();
+    // Each cell against the paper just above and below it: a shadow across the code makes
+    // the empty cells in it darker than the filled cells in the light.
+    let paper: Vec<f64> = (0..ID_BITS)
+        .map(|i| {
+            let c = id_cell_centre(i);
+            let off = Point::new(0.0, ID_CELL);
+            mean_at(c - off, 0.5).max(mean_at(c + off, 0.5))
+        })
+        .collect();
     let lo = levels.iter().cloned().fold(f64::INFINITY, f64::min);
     let hi = levels.iter().cloned().fold(0.0, f64::max);
     if hi - lo < 40.0 {
         return None;
     }
-    let t = (lo + hi) / 2.0;
     let mut bits = [false; ID_BITS];
-    for (b, v) in bits.iter_mut().zip(&levels) {
-        *b = *v < t;
+    for ((b, v), p) in bits.iter_mut().zip(&levels).zip(&paper) {
+        *b = *v < 0.6 * p;
     }
     SheetId::from_bits(&bits)
 }
@@ -334,11 +446,12 @@ fn read_id(img: &Gray, h: &Homography) -> Option<SheetId> {
 /// Find the page in an image: exposure, marks, homography and id.
 pub fn locate(img: &Gray, file: &Path) -> Result<Located> {
     check_exposure(img, file)?;
-    let marks = find_marks(img, file)?;
     // The page may be upright or turned by quarter turns (a phone photo): sheet corner i
     // is then image corner i + turn. The id code tells which, and the paper.
-    let tries = (0..4).flat_map(|turn| [(turn, Paper::A4), (turn, Paper::Letter)]);
-    for (turn, paper) in tries {
+    let tries = find_marks(img, file)?.into_iter().flat_map(|marks| {
+        (0..4).flat_map(move |turn| [(marks, turn, Paper::A4), (marks, turn, Paper::Letter)])
+    });
+    for (marks, turn, paper) in tries {
         let image_marks: [Point; 4] = std::array::from_fn(|i| marks[(i + turn) % 4]);
         let Some(h) = Homography::from_points(&mark_centres(paper), &image_marks) else {
             continue;
@@ -346,12 +459,12 @@ pub fn locate(img: &Gray, file: &Path) -> Result<Located> {
         if let Some(id) = read_id(img, &h)
             && id.paper == paper
         {
-            if id.version != LAYOUT_VERSION {
+            if super::layout::Geometry::of(id.version).is_none() {
                 return Err(Error::parse(
                     file,
                     0,
                     format!(
-                        "the sheet has layout version {}, this autopen reads version {LAYOUT_VERSION}: print a new sheet with `autopen sheet`",
+                        "the sheet has layout version {}, this autopen reads versions 1 to {LAYOUT_VERSION}: print a new sheet with `autopen sheet`",
                         id.version
                     ),
                 ));
@@ -497,7 +610,11 @@ fn read_cell(
     if (ink_px as f64) < opts.min_ink_mm2 * res * res {
         return Ok(CellInk::Skipped("is empty".into()));
     }
-    if stray {
+    // A box with ink reaching out of it holds a neighbour's stroke; a line's ink reaching
+    // out of its band is the writer's own long ascenders and descenders, read as far as the
+    // band goes (the band holds the room the sheet gives the writer; its neighbours' ink
+    // starts beyond it).
+    if stray && cell.kind == CellKind::Char {
         let mut why = format!(
             "has ink outside the expected size (more than {CUT_MARGIN} mm beyond the printed area)"
         );
@@ -570,9 +687,26 @@ pub fn read_page(img: &Gray, file: &Path, opts: &ScanOptions) -> Result<(Ink, Ve
                 ),
             ));
         }
+        Some(form)
+            if form
+                .pages
+                .first()
+                .is_some_and(|p| p.version != loc.id.version) =>
+        {
+            return Err(Error::parse(
+                file,
+                0,
+                format!(
+                    "wrong sheet id: the page has layout version {}, the form given is of version {}",
+                    loc.id.version,
+                    form.pages.first().map_or(0, |p| p.version)
+                ),
+            ));
+        }
         Some(form) => form,
         None => {
-            default_form = SheetLayout::new(loc.id.paper);
+            default_form = SheetLayout::of_version(loc.id.paper, loc.id.version)
+                .unwrap_or_else(|| SheetLayout::new(loc.id.paper));
             &default_form
         }
     };

@@ -61,6 +61,10 @@ pub struct RoundTripOptions {
     /// (shared by both styles); the figures pool all rounds. 1 is issue 3's measure; more
     /// rounds take the luck of one synthesis seed out of the ratio.
     pub score_rounds: usize,
+    /// Shrink words that would reach out of their line's band so that they fit (as a
+    /// careful writer keeps to the lines); `false` writes every word at `scale`, long
+    /// ascenders and descenders included, as writers do.
+    pub fit_words: bool,
 }
 
 impl Default for RoundTripOptions {
@@ -75,6 +79,7 @@ impl Default for RoundTripOptions {
             train: TrainOptions::default(),
             threads: 2,
             score_rounds: 1,
+            fit_words: true,
         }
     }
 }
@@ -211,11 +216,12 @@ pub fn fill_form(train_inks: &[Ink], opts: &RoundTripOptions) -> Result<FilledFo
             let (letters, joined) = word_letters(ink, w);
             let above = (baseline - b.min.y).max(1e-9);
             let below = (b.max.y - baseline).max(1e-9);
-            let scale = opts
-                .scale
-                .min(room_above / above)
-                .min(room_below / below)
-                .min(max_width / b.width().max(1e-9));
+            let scale = if opts.fit_words {
+                opts.scale.min(room_above / above).min(room_below / below)
+            } else {
+                opts.scale
+            }
+            .min(max_width / b.width().max(1e-9));
             words.push(LineWord {
                 text: span.text.clone(),
                 pieces,

@@ -14,7 +14,8 @@ use std::path::Path;
 pub const BORDER_GREY: f64 = 0.78;
 /// Grey level of the baseline and x-height guides.
 pub const GUIDE_GREY: f64 = 0.80;
-/// Grey level of the printed labels.
+/// Grey level of the sheet's title line (the labels' and prompts' is the layout
+/// version's, [`super::layout::Geometry::label_grey`]).
 pub const LABEL_GREY: f64 = 0.3;
 
 /// One thing printed on a page, in page millimetres.
@@ -84,9 +85,7 @@ pub fn page_shapes(page: &PageLayout) -> Vec<Shape> {
         size: 3.2,
         text: format!(
             "autopen sample sheet, page {} of {} (layout {})",
-            page.number,
-            page.of,
-            super::layout::LAYOUT_VERSION
+            page.number, page.of, page.version
         ),
         grey: LABEL_GREY,
     });
@@ -121,7 +120,7 @@ pub fn page_shapes(page: &PageLayout) -> Vec<Shape> {
                 3.0
             },
             text: cell.text.clone(),
-            grey: LABEL_GREY,
+            grey: page.geometry().label_grey,
         });
     }
     out

@@ -35,6 +35,14 @@ pub struct ScanSim {
     pub paper: f64,
     /// Brightness of the ink, 0 black – 1 white.
     pub ink: f64,
+    /// A shadow across the top-right corner (a hand or the phone over the page): how much
+    /// light it takes, 0 (none) – 1 (black).
+    pub shadow: f64,
+    /// Longest side of the delivered image, pixels (a small photo); `None`: the flat
+    /// page's resolution.
+    pub max_side: Option<usize>,
+    /// JPEG quality the image is saved at (1–100); `None`: lossless.
+    pub jpeg: Option<u8>,
 }
 
 impl Default for ScanSim {
@@ -51,6 +59,57 @@ impl Default for ScanSim {
             lighting: 0.35,
             paper: 0.93,
             ink: 0.12,
+            shadow: 0.0,
+            max_side: None,
+            jpeg: None,
+        }
+    }
+}
+
+impl ScanSim {
+    /// A flatbed scan: 300 dpi, square to the glass, sharp, even light, white paper.
+    pub fn flatbed() -> Self {
+        ScanSim {
+            rotation: 0.4,
+            perspective: 0.0,
+            blur: 0.6,
+            noise: 3.0,
+            lighting: 0.05,
+            paper: 0.97,
+            ..ScanSim::default()
+        }
+    }
+
+    /// A phone photo (12 MP): the page tilted about 12°, in perspective, uneven light,
+    /// soft focus, saved as JPEG at quality 80.
+    pub fn phone() -> Self {
+        ScanSim {
+            dpi: 360.0,
+            rotation: 12.0,
+            perspective: 0.03,
+            blur: 1.6,
+            noise: 7.0,
+            lighting: 0.5,
+            paper: 0.9,
+            jpeg: Some(80),
+            ..ScanSim::default()
+        }
+    }
+
+    /// A poor photo: tilted 25°, a shadow across a corner, 1500 pixels on its long side,
+    /// JPEG at quality 60.
+    pub fn poor_photo() -> Self {
+        ScanSim {
+            rotation: 25.0,
+            perspective: 0.04,
+            blur: 1.2,
+            noise: 6.0,
+            lighting: 0.45,
+            paper: 0.88,
+            shadow: 0.45,
+            max_side: Some(1500),
+            jpeg: Some(60),
+            ..ScanSim::default()
         }
     }
 }
@@ -192,7 +251,14 @@ pub fn distortion(width: usize, height: usize, sim: &ScanSim) -> Option<Homograp
         Point::new(0.0, 0.0),
         Point::new(0.0, 0.0),
     ];
-    let s = 0.94;
+    // Small enough that the turned page stays in the frame.
+    let (sa, ca) = (a.sin().abs(), a.cos().abs());
+    let (turned_w, turned_h) = (w * ca + h * sa, w * sa + h * ca);
+    let s = if 0.94 * turned_w <= w && 0.94 * turned_h <= h {
+        0.94
+    } else {
+        0.98 * (w / turned_w).min(h / turned_h)
+    };
     let to: Vec<Point> = corners
         .iter()
         .zip(push)
@@ -265,7 +331,13 @@ pub fn degrade(flat: &Gray, sim: &ScanSim, rng: &mut impl Rng) -> Result<Gray> {
             let (x, y) = ((i % w) as f64, (i / w) as f64);
             // Light falls off from the top-left corner, with a soft vignette.
             let d = ((x * x + y * y).sqrt() / diag).min(1.0);
-            let light = 1.0 - sim.lighting * (0.7 * d + 0.3 * d * d);
+            let mut light = 1.0 - sim.lighting * (0.7 * d + 0.3 * d * d);
+            // The shadow: beyond a line cutting off the top-right corner, with a soft edge.
+            if sim.shadow > 0.0 {
+                let across = (x / w as f64) - (y / h as f64) - 0.35;
+                let edge = (across / 0.04).clamp(-1.0, 1.0) * 0.5 + 0.5;
+                light *= 1.0 - sim.shadow * edge;
+            }
             (v as f64 * light * 255.0 + noise.sample(rng))
                 .round()
                 .clamp(0.0, 255.0) as u8
@@ -278,7 +350,8 @@ pub fn degrade(flat: &Gray, sim: &ScanSim, rng: &mut impl Rng) -> Result<Gray> {
     })
 }
 
-/// Render and degrade in one call.
+/// Render and degrade in one call, then deliver the image as `sim` says (shrunk to its
+/// size, saved as JPEG and read back).
 pub fn scan_page(
     page: &PageLayout,
     ink: Option<&Ink>,
@@ -286,7 +359,14 @@ pub fn scan_page(
     rng: &mut impl Rng,
 ) -> Result<Gray> {
     let flat = render_flat(page, ink, sim.dpi, sim.pen_width)?;
-    degrade(&flat, sim, rng)
+    let mut img = degrade(&flat, sim, rng)?;
+    if let Some(side) = sim.max_side {
+        img = img.shrink_to(side);
+    }
+    if let Some(q) = sim.jpeg {
+        img = Gray::decode(&img.to_jpeg(q)?).map_err(Error::Invalid)?;
+    }
+    Ok(img)
 }
 
 /// Place an isolated character's pen-down pieces (tablet units, y down) in a box the way a
