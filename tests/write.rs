@@ -164,9 +164,10 @@ fn a_thousand_words_stay_inside_the_margins_in_order() {
     let pages = write(&text, &style, None, &o).unwrap();
     assert!(pages.len() > 1, "1000 words need several A5 pages");
     let m = o.page.margins;
-    let mut next_index = 0;
     let mut words_seen = 0;
     for p in &pages {
+        // Positions count into the page's own part of the text.
+        let mut next_index = 0;
         let b = p.bounds();
         assert!(b.min.x >= m.left - 1e-9 && b.min.y >= m.top - 1e-9, "{b:?}");
         assert!(b.max.x <= o.page.paper.width - m.right + 1e-9, "{b:?}");
@@ -343,4 +344,98 @@ fn write_plot_streams_the_page_to_the_simulated_plotter() {
     let gcode = std::fs::read_to_string(&out).unwrap();
     assert!(gcode.lines().any(|l| l.starts_with("G1 ")));
     std::fs::remove_file(&out).ok();
+}
+
+#[test]
+fn pages_are_handed_out_as_they_are_laid_out_each_with_its_own_text() {
+    let style = builtin_style();
+    let mut text = String::new();
+    for k in 0..120 {
+        text.push_str(&format!(
+            "Letter {k}: the garden was full of light, and she wrote about it.\n"
+        ));
+    }
+    let opts = options(4);
+    let whole = write(&text, &style, None, &opts).unwrap();
+    assert!(whole.len() >= 3, "{} pages", whole.len());
+    let mut streamed: Vec<Ink> = Vec::new();
+    let mut seen: Vec<autopen::synth::page::Progress> = Vec::new();
+    autopen::synth::write_into(&text, &style, None, &opts, &mut |p: Ink, at| {
+        streamed.push(p);
+        seen.push(at);
+        Ok(())
+    })
+    .unwrap();
+    // The same pages as written all at once, handed out one by one as each is finished.
+    assert_eq!(streamed, whole);
+    let total = text.chars().count();
+    for (k, at) in seen.iter().enumerate() {
+        assert_eq!(at.pages, k + 1);
+        assert_eq!(at.chars_total, total);
+        assert!(k == 0 || at.chars_done >= seen[k - 1].chars_done);
+        assert!(at.chars_done < total || k + 1 == seen.len());
+    }
+    assert_eq!(seen.last().unwrap().chars_done, total);
+    // Each page carries only its part of the text, and its labels count into that part.
+    let mut carried = 0;
+    for page in &whole {
+        let own: Vec<char> = page.text.as_deref().unwrap().chars().collect();
+        assert!(
+            own.len() < total / 2,
+            "a page carries {} characters",
+            own.len()
+        );
+        carried += own.len();
+        for s in page.segments.iter().filter(|s| s.kind == SegmentKind::Char) {
+            assert_eq!(own[s.index].to_string(), s.text);
+        }
+        for w in &page.words {
+            let at: String = own[w.index..w.index + w.text.chars().count()]
+                .iter()
+                .collect();
+            assert_eq!(at, w.text);
+        }
+    }
+    assert!(carried >= total - 2 * whole.len() && carried <= total);
+}
+
+/// Run `autopen write` with extra arguments, returning (success, stderr).
+fn write_cli(extra: &[&str], out: &str) -> (bool, String) {
+    let exe = env!("CARGO_BIN_EXE_autopen");
+    let run = std::process::Command::new(exe)
+        .args(["write", "Dear Ada, thank you.", "-o", out])
+        .args(extra)
+        .output()
+        .unwrap();
+    (
+        run.status.success(),
+        String::from_utf8_lossy(&run.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn options_that_would_spoil_the_page_are_refused_by_name() {
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("card.png");
+    let png = png.to_str().unwrap();
+    for (args, named) in [
+        (&["--line-spacing", "0"][..], "--line-spacing"),
+        (&["--line-spacing", "NaN"][..], "--line-spacing"),
+        (&["--dpi", "0"][..], "--dpi"),
+        (&["--dpi", "100000"][..], "--dpi"),
+        (&["--pen-width=-1"][..], "--pen-width"),
+        (&["--size", "0"][..], "--size"),
+        (&["--size", "inf"][..], "--size"),
+        (&["--word-spacing=-2"][..], "--word-spacing"),
+        (&["--margins", "80"][..], "printable area"),
+        (&["--margins=-5"][..], "--margins"),
+    ] {
+        let (ok, err) = write_cli(args, png);
+        assert!(!ok, "{args:?} was accepted");
+        assert!(err.contains(named), "{args:?}: {err}");
+        assert!(!std::path::Path::new(png).exists(), "{args:?} wrote a file");
+    }
+    let (ok, err) = write_cli(&["--dpi", "150", "--line-spacing", "9"], png);
+    assert!(ok, "{err}");
+    assert!(std::path::Path::new(png).exists());
 }

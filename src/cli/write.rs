@@ -4,9 +4,9 @@ use crate::error::{Error, Result};
 use crate::ink::Ink;
 use crate::render::{Format, RenderOptions};
 use crate::style::Style;
-use crate::synth::page::{Margins, MissingPolicy, PageOptions};
+use crate::synth::page::{Margins, MissingPolicy, PageOptions, Progress};
 use crate::synth::word::CursiveMode;
-use crate::synth::{WriteOptions, write};
+use crate::synth::{WriteOptions, write_into};
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 
@@ -138,39 +138,57 @@ pub fn run(a: WriteArgs) -> Result<()> {
         cursive: a.cursive,
         missing: a.missing,
     };
-    let pages = write(
-        &text,
-        &style,
-        fallback.as_ref(),
-        &WriteOptions { seed: a.seed, page },
-    )?;
     let render = RenderOptions {
         pen_width: a.pen_width,
         dpi: a.dpi,
         ..Default::default()
     };
+    render.validate()?;
+    if a.plot && !is_gcode(&a.output) {
+        return Err(Error::Invalid(
+            "--plot streams G-code: give an output file ending in .gcode".into(),
+        ));
+    }
+    let opts = WriteOptions { seed: a.seed, page };
+    let mut bar = PageBar::new(text.chars().count());
+    let mut written = Vec::new();
     if a.output.as_os_str() == "-" {
         let mut out = std::io::stdout().lock();
-        for p in &pages {
-            out.write_all(crate::render::svg::to_string(p, &render).as_bytes())
-                .map_err(|e| Error::io("<stdout>", e))?;
-        }
+        write_into(
+            &text,
+            &style,
+            fallback.as_ref(),
+            &opts,
+            &mut |p: Ink, at| {
+                bar.update(at);
+                out.write_all(crate::render::svg::to_string(&p, &render).as_bytes())
+                    .map_err(|e| Error::io("<stdout>", e))
+            },
+        )?;
         return Ok(());
     }
-    let n = pages.len();
-    let mut written = Vec::with_capacity(n);
-    for (k, p) in pages.iter().enumerate() {
-        let path = page_path(&a.output, k, n);
-        save_page(p, &path, &a, &render)?;
-        eprintln!("wrote {}", path.display());
-        written.push(path);
-    }
+    let machine = if is_gcode(&a.output) {
+        Some(crate::machine::Machine::load(&a.port.machine)?)
+    } else {
+        None
+    };
+    write_into(
+        &text,
+        &style,
+        fallback.as_ref(),
+        &opts,
+        &mut |p: Ink, at: Progress| {
+            let path = page_path(&a.output, written.len(), at.pages.max(2));
+            save_page(&p, &path, machine.as_ref(), &render)?;
+            bar.println(&format!("wrote {}", path.display()));
+            bar.update(at);
+            written.push(path);
+            Ok(())
+        },
+    )?;
+    bar.finish();
+    let n = written.len();
     if a.plot {
-        if !is_gcode(&a.output) {
-            return Err(Error::Invalid(
-                "--plot streams G-code: give an output file ending in .gcode".into(),
-            ));
-        }
         for (k, path) in written.iter().enumerate() {
             if k > 0 && !a.sim {
                 eprintln!(
@@ -205,11 +223,16 @@ fn is_gcode(path: &Path) -> bool {
         .is_some_and(|e| e.eq_ignore_ascii_case("gcode") || e.eq_ignore_ascii_case("nc"))
 }
 
-fn save_page(p: &Ink, path: &Path, a: &WriteArgs, render: &RenderOptions) -> Result<()> {
-    if is_gcode(path) {
-        let machine = crate::machine::Machine::load(&a.port.machine)?;
+/// Write one page to `path` in the format its extension asks for (G-code for `machine`).
+fn save_page(
+    p: &Ink,
+    path: &Path,
+    machine: Option<&crate::machine::Machine>,
+    render: &RenderOptions,
+) -> Result<()> {
+    if let Some(machine) = machine {
         let program =
-            crate::gcode::emit::emit(p, &machine, &crate::gcode::emit::EmitOptions::default())?;
+            crate::gcode::emit::emit(p, machine, &crate::gcode::emit::EmitOptions::default())?;
         return crate::error::write_file(path, program.to_string());
     }
     match Format::from_path(path) {
@@ -218,5 +241,51 @@ fn save_page(p: &Ink, path: &Path, a: &WriteArgs, render: &RenderOptions) -> Res
             "{}: unknown output format (use .svg, .png, .json or .gcode)",
             path.display()
         ))),
+    }
+}
+
+/// Progress of a long text on a terminal: characters laid out, pages written, ETA.
+/// Hidden when standard error is not a terminal, and for texts of a page or less.
+struct PageBar {
+    bar: Option<indicatif::ProgressBar>,
+}
+
+impl PageBar {
+    /// Texts shorter than this are written without a bar.
+    const MIN_CHARS: usize = 5_000;
+
+    fn new(total: usize) -> PageBar {
+        use std::io::IsTerminal;
+        let bar = (total >= Self::MIN_CHARS && std::io::stderr().is_terminal()).then(|| {
+            let bar = indicatif::ProgressBar::new(total as u64);
+            bar.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "{bar:40} {percent}% of the text, {msg} ETA {eta}",
+                )
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            );
+            bar
+        });
+        PageBar { bar }
+    }
+
+    fn update(&mut self, at: Progress) {
+        if let Some(bar) = &self.bar {
+            bar.set_position(at.chars_done as u64);
+            bar.set_message(format!("{} pages", at.pages));
+        }
+    }
+
+    fn println(&self, line: &str) {
+        match &self.bar {
+            Some(bar) => bar.println(line),
+            None => eprintln!("{line}"),
+        }
+    }
+
+    fn finish(&mut self) {
+        if let Some(bar) = self.bar.take() {
+            bar.finish_and_clear();
+        }
     }
 }

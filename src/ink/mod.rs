@@ -1,10 +1,11 @@
 //! `Ink`: handwriting as pen-down strokes of points in millimetres, with labelled segments
 //! (characters and ligatures) over point ranges, grouped into words and lines.
 //!
-//! Every source of handwriting (UNIPEN, UJI Pen Characters, the native JSON format, scanned
+//! Every source of handwriting (UNIPEN, UJI Pen Characters, InkML, the native JSON format, scanned
 //! sheets, synthesis) produces an `Ink`; every consumer (training, rendering, G-code) reads
 //! one. Coordinates are page millimetres with y pointing down.
 
+pub mod inkml;
 pub mod json;
 pub mod read;
 pub mod svg_in;

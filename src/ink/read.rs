@@ -1,5 +1,5 @@
 //! Reading ink from files and folders in any supported format: UNIPEN, UJI Pen Characters
-//! v2 and the native `autopen-ink` JSON. The format is detected from each file's content.
+//! v2, InkML and the native `autopen-ink` JSON. The format is detected from each file's content.
 //!
 //! Folders are walked recursively in sorted order. Files under `include/` folders met
 //! during the walk are skipped (UNIPEN data files reach them through `.INCLUDE`), and so
@@ -8,7 +8,7 @@
 //! [`Ink`].
 
 use crate::error::{Error, Result};
-use crate::ink::{Ink, json, ujipen, unipen};
+use crate::ink::{Ink, inkml, json, ujipen, unipen};
 use std::path::{Path, PathBuf};
 
 /// A supported input format.
@@ -20,6 +20,8 @@ pub enum InputFormat {
     Ujipen,
     /// The native `autopen-ink` JSON.
     Json,
+    /// W3C InkML, as tablets and note apps export it.
+    Inkml,
 }
 
 /// How to read.
@@ -58,6 +60,8 @@ pub fn detect(text: &str) -> Option<InputFormat> {
         Some(InputFormat::Unipen)
     } else if ujipen::looks_like(text) {
         Some(InputFormat::Ujipen)
+    } else if inkml::looks_like(text) {
+        Some(InputFormat::Inkml)
     } else {
         None
     }
@@ -149,6 +153,7 @@ pub fn read_paths(paths: &[PathBuf], opts: &ReadOptions) -> Result<Loaded> {
     let mut unipen_files = Vec::new();
     let mut uji_files = Vec::new();
     let mut json_files = Vec::new();
+    let mut inkml_files = Vec::new();
     for (path, explicit) in files {
         let format = match opts.format {
             Some(f) => Some(f),
@@ -167,17 +172,18 @@ pub fn read_paths(paths: &[PathBuf], opts: &ReadOptions) -> Result<Loaded> {
             Some(InputFormat::Unipen) => unipen_files.push(path),
             Some(InputFormat::Ujipen) => uji_files.push(path),
             Some(InputFormat::Json) => json_files.push(path),
+            Some(InputFormat::Inkml) => inkml_files.push(path),
             None if explicit => {
                 return Err(Error::parse(
                     &path,
                     1,
-                    "not a recognised ink file (expected UNIPEN, UJI Pen Characters or autopen-ink JSON)",
+                    "not a recognised ink file (expected UNIPEN, UJI Pen Characters, InkML or autopen-ink JSON)",
                 ));
             }
             None => {}
         }
     }
-    loaded.files = unipen_files.len() + uji_files.len() + json_files.len();
+    loaded.files = unipen_files.len() + uji_files.len() + json_files.len() + inkml_files.len();
 
     if !unipen_files.is_empty() {
         let uopts = unipen::UnipenOptions {
@@ -194,8 +200,12 @@ pub fn read_paths(paths: &[PathBuf], opts: &ReadOptions) -> Result<Loaded> {
         loaded.inks.extend(inks);
         loaded.warnings.extend(w);
     }
-    for f in &json_files {
-        let ink = json::read(f)?;
+    for f in json_files.iter().chain(&inkml_files) {
+        let ink = if inkml_files.contains(f) {
+            inkml::read(f)?
+        } else {
+            json::read(f)?
+        };
         if opts
             .writer
             .as_ref()
@@ -242,6 +252,11 @@ mod tests {
             detect("\u{feff}.VERSION 1.0\r\n"),
             Some(InputFormat::Unipen)
         );
+        assert_eq!(
+            detect("<?xml version=\"1.0\"?>\n<ink xmlns=\"http://www.w3.org/2003/InkML\">"),
+            Some(InputFormat::Inkml)
+        );
+        assert_eq!(detect("<svg xmlns=\"http://www.w3.org/2000/svg\"/>"), None);
         assert_eq!(detect("hello"), None);
         assert_eq!(detect(""), None);
     }

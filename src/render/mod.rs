@@ -30,6 +30,41 @@ impl Default for RenderOptions {
     }
 }
 
+impl RenderOptions {
+    /// The lowest and highest PNG resolution, dpi (under 10 a letter is a pixel; over
+    /// 2400 an A4 page is a gigapixel image).
+    pub const DPI: std::ops::RangeInclusive<f64> = 10.0..=2400.0;
+    /// The thinnest and widest pen, mm.
+    pub const PEN_WIDTH: std::ops::RangeInclusive<f64> = 0.01..=10.0;
+
+    /// An error naming the option when a value is out of its range (or not a number).
+    pub fn validate(&self) -> Result<()> {
+        if !Self::DPI.contains(&self.dpi) {
+            return Err(Error::Invalid(format!(
+                "--dpi {}: the PNG resolution must be between {} and {} dots per inch",
+                self.dpi,
+                Self::DPI.start(),
+                Self::DPI.end()
+            )));
+        }
+        if !Self::PEN_WIDTH.contains(&self.pen_width) {
+            return Err(Error::Invalid(format!(
+                "--pen-width {}: the pen width must be between {} and {} mm",
+                self.pen_width,
+                Self::PEN_WIDTH.start(),
+                Self::PEN_WIDTH.end()
+            )));
+        }
+        if !(self.margin.is_finite() && self.margin >= 0.0) {
+            return Err(Error::Invalid(format!(
+                "margin {}: must be 0 mm or more",
+                self.margin
+            )));
+        }
+        Ok(())
+    }
+}
+
 /// The output formats, chosen by file extension.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Format {
@@ -84,6 +119,7 @@ pub fn canvas(ink: &Ink, margin: f64) -> (Point, Page) {
 
 /// Encode the ink in the given format.
 pub fn encode(ink: &Ink, format: Format, opts: &RenderOptions) -> Result<Vec<u8>> {
+    opts.validate()?;
     match format {
         Format::Svg => Ok(svg::to_string(ink, opts).into_bytes()),
         Format::Png => png::to_png(ink, opts),

@@ -4,21 +4,61 @@
 
 use super::{RenderOptions, canvas};
 use crate::ink::Ink;
-use std::fmt::Write;
-use svg::Document;
-use svg::node::element::{Group, Path};
 
 /// Number of decimals written for coordinates (1 µm).
 const DECIMALS: usize = 3;
 
 /// Format a coordinate compactly: fixed decimals, trailing zeros dropped.
 fn num(v: f64) -> String {
-    let s = format!("{v:.DECIMALS$}");
-    let s = s.trim_end_matches('0').trim_end_matches('.');
-    if s == "-0" {
-        "0".to_string()
-    } else {
-        s.to_string()
+    let mut s = String::new();
+    push_num(&mut s, v);
+    s
+}
+
+/// Append a coordinate to `out` with at most [`DECIMALS`] decimals, trailing zeros (and
+/// a trailing point) dropped, `-0` written as `0`. Integer arithmetic, not `format!` with
+/// a precision: that went through exact decimal expansion and took half the time of
+/// writing a long text as SVG.
+fn push_num(out: &mut String, v: f64) {
+    const SCALE: f64 = 1000.0;
+    const _: () = assert!(DECIMALS == 3, "SCALE must be 10^DECIMALS");
+    let scaled = (v * SCALE).round();
+    if !scaled.is_finite() || scaled.abs() >= 1e15 {
+        // Out of integer range (or not a number): the slow, general way.
+        let s = format!("{v:.DECIMALS$}");
+        out.push_str(s.trim_end_matches('0').trim_end_matches('.'));
+        return;
+    }
+    let n = scaled as i64;
+    if n < 0 {
+        out.push('-');
+    }
+    let a = n.unsigned_abs();
+    let (int, mut frac) = (a / 1000, a % 1000);
+    push_digits(out, int, 1);
+    if frac == 0 {
+        return;
+    }
+    out.push('.');
+    let mut digits = DECIMALS;
+    while frac % 10 == 0 {
+        frac /= 10;
+        digits -= 1;
+    }
+    push_digits(out, frac, digits);
+}
+
+/// Append the decimal digits of `n`, padded with leading zeros to at least `width`.
+fn push_digits(out: &mut String, mut n: u64, width: usize) {
+    let mut buf = [b'0'; 20];
+    let mut at = buf.len();
+    while n > 0 || buf.len() - at < width {
+        at -= 1;
+        buf[at] = b'0' + (n % 10) as u8;
+        n /= 10;
+    }
+    for &b in &buf[at..] {
+        out.push(b as char);
     }
 }
 
@@ -38,62 +78,60 @@ pub fn stroke_lines(ink: &Ink) -> Vec<Option<usize>> {
     out
 }
 
-/// The SVG document for an ink.
+/// The SVG document for an ink, written directly: the document is a fixed frame around
+/// one path per stroke, and a tree of elements built and then printed took as long as the
+/// synthesis of the text it showed.
 pub fn to_string(ink: &Ink, opts: &RenderOptions) -> String {
     let (origin, page) = canvas(ink, opts.margin);
-    let mut doc = Document::new()
-        .set("width", format!("{}mm", num(page.width)))
-        .set("height", format!("{}mm", num(page.height)))
-        .set(
-            "viewBox",
-            format!("0 0 {} {}", num(page.width), num(page.height)),
-        );
     let lines = stroke_lines(ink);
     let n_groups = ink.lines.len() + 1;
-    let mut groups: Vec<Group> = (0..n_groups)
-        .map(|g| {
-            let id = if g < ink.lines.len() {
-                format!("line-{}", g + 1)
-            } else {
-                "strokes".to_string()
-            };
-            Group::new()
-                .set("id", id)
-                .set("fill", "none")
-                .set("stroke", "black")
-                .set("stroke-width", num(opts.pen_width))
-                .set("stroke-linecap", "round")
-                .set("stroke-linejoin", "round")
-        })
-        .collect();
+    // The paths of each group (a line of text, then strokes outside any line).
+    let mut groups: Vec<String> = vec![String::new(); n_groups];
     for (i, stroke) in ink.strokes.iter().enumerate() {
         let Some(first) = stroke.points.first() else {
             continue;
         };
-        let mut d = String::new();
-        let _ = write!(
-            d,
-            "M{} {}",
-            num(first.x - origin.x),
-            num(first.y - origin.y)
-        );
+        let d = &mut groups[lines[i].unwrap_or(n_groups - 1)];
+        d.reserve(16 * stroke.points.len() + 16);
+        d.push_str("<path d=\"M");
+        push_num(d, first.x - origin.x);
+        d.push(' ');
+        push_num(d, first.y - origin.y);
         if stroke.points.len() == 1 {
             // A dot: a zero-length segment, drawn as a round cap.
             d.push_str(" l0 0");
         }
         for p in &stroke.points[1..] {
-            let _ = write!(d, " L{} {}", num(p.x - origin.x), num(p.y - origin.y));
+            d.push_str(" L");
+            push_num(d, p.x - origin.x);
+            d.push(' ');
+            push_num(d, p.y - origin.y);
         }
-        let g = lines[i].unwrap_or(n_groups - 1);
-        let group = std::mem::take(&mut groups[g]);
-        groups[g] = group.add(Path::new().set("d", d));
+        d.push_str("\"/>\n");
     }
-    for g in groups {
-        if !g.get_children().is_empty() {
-            doc = doc.add(g);
+    let mut out = String::with_capacity(groups.iter().map(String::len).sum::<usize>() + 512);
+    let (w, h) = (num(page.width), num(page.height));
+    out.push_str(&format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}mm\" height=\"{h}mm\" viewBox=\"0 0 {w} {h}\">\n"
+    ));
+    for (g, paths) in groups.iter().enumerate() {
+        if paths.is_empty() {
+            continue;
         }
+        let id = if g < ink.lines.len() {
+            format!("line-{}", g + 1)
+        } else {
+            "strokes".to_string()
+        };
+        out.push_str(&format!(
+            "<g id=\"{id}\" fill=\"none\" stroke=\"black\" stroke-width=\"{}\" stroke-linecap=\"round\" stroke-linejoin=\"round\">\n",
+            num(opts.pen_width)
+        ));
+        out.push_str(paths);
+        out.push_str("</g>\n");
     }
-    doc.to_string()
+    out.push_str("</svg>\n");
+    out
 }
 
 #[cfg(test)]
@@ -128,5 +166,24 @@ mod tests {
         assert_eq!(num(1.0), "1");
         assert_eq!(num(-0.0001), "0");
         assert_eq!(num(2.1234), "2.123");
+        assert_eq!(num(-12.5), "-12.5");
+        assert_eq!(num(0.05), "0.05");
+        assert_eq!(num(-0.007), "-0.007");
+        assert_eq!(num(100.0), "100");
+        assert_eq!(num(1e300), format!("{:.0}", 1e300));
+    }
+
+    #[test]
+    fn numbers_match_fixed_precision_formatting() {
+        // Away from exact ties, the integer formatter writes what `{:.3}` does.
+        let mut x = -250.0;
+        while x < 250.0 {
+            let v: f64 = x + 0.000_123;
+            let slow = format!("{v:.3}");
+            let slow = slow.trim_end_matches('0').trim_end_matches('.');
+            let slow = if slow == "-0" { "0" } else { slow };
+            assert_eq!(num(v), slow, "{v}");
+            x += 0.0173;
+        }
     }
 }

@@ -92,6 +92,28 @@ pub struct Variant {
     /// ([`super::spread::lend`]).
     #[serde(default, skip_serializing_if = "is_zero")]
     pub lent_modes: usize,
+    /// The mean shape's width at the synthesis sampling step, measured once: synthesis asks
+    /// for it at every letter it places. Not saved; a clone starts empty, so a variant
+    /// changed after cloning (a borrowed letter fitted to its receiver) measures anew.
+    #[serde(skip)]
+    pub width_cache: WidthCache,
+}
+
+/// A lazily measured width (with the sampling step it was measured at); see
+/// [`Variant::width_cache`]. Never part of a variant's identity: all caches compare equal.
+#[derive(Debug, Default)]
+pub struct WidthCache(std::sync::OnceLock<(f64, f64)>);
+
+impl Clone for WidthCache {
+    fn clone(&self) -> Self {
+        WidthCache::default()
+    }
+}
+
+impl PartialEq for WidthCache {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
 }
 
 /// Serde helper: leave a zero count out of the file.
@@ -153,6 +175,20 @@ impl Variant {
             .map(|s| s.sample_step(step))
             .collect();
         crate::geom::polyline::bounds(curves.iter().flatten()).width()
+    }
+
+    /// [`Self::mean_shape_width_at`], measured once per variant for the first step asked
+    /// (synthesis always asks at the same one) and remembered.
+    pub fn cached_mean_shape_width_at(&self, step: f64) -> f64 {
+        let &(at, width) = self
+            .width_cache
+            .0
+            .get_or_init(|| (step, self.mean_shape_width_at(step)));
+        if at == step {
+            width
+        } else {
+            self.mean_shape_width_at(step)
+        }
     }
 
     /// Total number of control points.
@@ -318,6 +354,7 @@ pub fn build_variant(instances: &[&Instance], opts: &ModelOptions) -> Variant {
         fit_rms: super::samples::median_of(std::mem::take(&mut rms_sorted)),
         padding: 0.0,
         lent_modes: 0,
+        width_cache: WidthCache::default(),
     };
     variant.padding = mean_width - variant.mean_shape_width();
     variant

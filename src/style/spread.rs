@@ -199,6 +199,7 @@ mod tests {
             fit_rms: 0.0,
             padding: 0.0,
             lent_modes: 0,
+            width_cache: Default::default(),
         }
     }
 

@@ -147,6 +147,104 @@ impl Linear {
     }
 }
 
+/// Eq. 8's energy of the first letter of a joined pair as a function of its shape
+/// parameters: the data term (distance from the anchor in standard deviations), the end
+/// direction against the joining stroke's, and the end height against the next letter's.
+struct JoinEnergy<'a> {
+    anchor: &'a [f64],
+    sd: Vec<f64>,
+    /// The last control point of the letter's main component.
+    p_last: Linear,
+    /// Up to three control points before it, nearest first.
+    prev: Vec<Linear>,
+    target: JoinTarget,
+    /// The unit vector of the target's direction.
+    toward: Point,
+}
+
+impl JoinEnergy<'_> {
+    /// The energy at `alpha`.
+    fn at(&self, alpha: &[f64]) -> f64 {
+        let data: f64 = (0..alpha.len()).map(|j| self.data_term(j, alpha[j])).sum();
+        let end = self.p_last.at(alpha);
+        let prev: Vec<Point> = self.prev.iter().map(|pl| pl.at(alpha)).collect();
+        data + self.end_terms(end, &prev)
+    }
+
+    fn data_term(&self, j: usize, x: f64) -> f64 {
+        (x - self.anchor[j]).powi(2) / (self.sd[j] * self.sd[j])
+    }
+
+    /// The direction and closure terms for the letter's end point and the points before it.
+    fn end_terms(&self, end: Point, prev: &[Point]) -> f64 {
+        let dir = prev
+            .iter()
+            .map(|&p| end - p)
+            .find(|d| d.norm() > 1e-6)
+            .unwrap_or(Point::new(1.0, 0.0));
+        // The angle from the target direction to `dir`, in (−π, π]: one atan2 of the
+        // cross and dot products instead of two angles and a wrap.
+        let Point { x: cos, y: sin } = self.toward;
+        let turn = (cos * dir.y - sin * dir.x).atan2(cos * dir.x + sin * dir.y);
+        GAMMA * turn.powi(2) + CLOSURE_WEIGHT * (end.y - self.target.end_y).powi(2)
+    }
+
+    /// The best value of parameter `j` with the others held (a golden-section search over
+    /// ±[`RANGE_SD`] deviations, widened to take in the current value, which is kept unless
+    /// the search finds lower energy). The points the energy depends on are linear in
+    /// each parameter, so they are taken apart once and every evaluation of the search is
+    /// a handful of operations.
+    fn best_along(&self, alpha: &[f64], j: usize) -> f64 {
+        let rest: f64 = (0..alpha.len())
+            .filter(|&k| k != j)
+            .map(|k| self.data_term(k, alpha[k]))
+            .sum();
+        let keep = alpha[j];
+        let without = |l: &Linear| l.at(alpha) - l.grads[j] * keep;
+        let (end0, end_grad) = (without(&self.p_last), self.p_last.grads[j]);
+        let prev: Vec<(Point, Point)> =
+            self.prev.iter().map(|l| (without(l), l.grads[j])).collect();
+        let mut prev_at = vec![Point::ZERO; prev.len()];
+        let mut eval = |x: f64| {
+            for (p, (base, grad)) in prev_at.iter_mut().zip(&prev) {
+                *p = *base + *grad * x;
+            }
+            rest + self.data_term(j, x) + self.end_terms(end0 + end_grad * x, &prev_at)
+        };
+        let sd = self.sd[j];
+        let (lo, hi) = ((-RANGE_SD * sd).min(keep), (RANGE_SD * sd).max(keep));
+        let keep_e = eval(keep);
+        let (best_x, best_f) = golden_section(lo, hi, &mut eval);
+        if best_f < keep_e { best_x } else { keep }
+    }
+}
+
+/// The lowest point of `f` on `[lo, hi]` found by [`LINE_STEPS`] steps of golden-section
+/// search, and its value.
+fn golden_section(mut lo: f64, mut hi: f64, f: &mut impl FnMut(f64) -> f64) -> (f64, f64) {
+    let phi = (5f64.sqrt() - 1.0) / 2.0;
+    let mut x1 = hi - phi * (hi - lo);
+    let mut x2 = lo + phi * (hi - lo);
+    let mut f1 = f(x1);
+    let mut f2 = f(x2);
+    for _ in 0..LINE_STEPS {
+        if f1 < f2 {
+            hi = x2;
+            x2 = x1;
+            f2 = f1;
+            x1 = hi - phi * (hi - lo);
+            f1 = f(x1);
+        } else {
+            lo = x1;
+            x1 = x2;
+            f1 = f2;
+            x2 = lo + phi * (hi - lo);
+            f2 = f(x2);
+        }
+    }
+    if f1 < f2 { (x1, f1) } else { (x2, f2) }
+}
+
 /// The result of a join optimization.
 #[derive(Clone, Debug)]
 pub struct Joined {
@@ -183,72 +281,29 @@ pub fn optimize(v: &Variant, alpha0: &[f64], betas: &[&[f64]], target: JoinTarge
             (sum + own) / (betas.len() + 1) as f64
         })
         .collect();
-    let p_last = Linear::new(v, last);
-    // The leg that defines the end direction: the last one, or the one before when the last
-    // control points coincide.
-    let prev_candidates: Vec<Linear> = (range.start..last)
-        .rev()
-        .take(3)
-        .map(|i| Linear::new(v, i))
-        .collect();
-    let sd: Vec<f64> = v.variances.iter().map(|l| l.max(1e-12).sqrt()).collect();
-    let energy = |alpha: &[f64]| -> f64 {
-        let mut e = 0.0;
-        for j in 0..r {
-            e += (alpha[j] - anchor[j]).powi(2) / (sd[j] * sd[j]);
-        }
-        let end = p_last.at(alpha);
-        let mut dir = Point::new(1.0, 0.0);
-        for pl in &prev_candidates {
-            let d = end - pl.at(alpha);
-            if d.norm() > 1e-6 {
-                dir = d;
-                break;
-            }
-        }
-        e += GAMMA * angle_diff(dir.angle(), target.angle).powi(2);
-        e += CLOSURE_WEIGHT * (end.y - target.end_y).powi(2);
-        e
+    let energy = JoinEnergy {
+        anchor: &anchor,
+        sd: v.variances.iter().map(|l| l.max(1e-12).sqrt()).collect(),
+        p_last: Linear::new(v, last),
+        // The leg that defines the end direction: the last one, or the one before when the
+        // last control points coincide.
+        prev: (range.start..last)
+            .rev()
+            .take(3)
+            .map(|i| Linear::new(v, i))
+            .collect(),
+        target,
+        toward: Point::new(target.angle.cos(), target.angle.sin()),
     };
     let mut alpha = alpha0.to_vec();
     alpha.resize(r, 0.0);
-    let e_start = energy(&alpha);
-    let phi = (5f64.sqrt() - 1.0) / 2.0;
+    let e_start = energy.at(&alpha);
     for _ in 0..SWEEPS {
         for j in 0..r {
-            let (mut lo, mut hi) = (-RANGE_SD * sd[j], RANGE_SD * sd[j]);
-            lo = lo.min(alpha[j]);
-            hi = hi.max(alpha[j]);
-            let eval = |x: f64, alpha: &mut Vec<f64>| {
-                alpha[j] = x;
-                energy(alpha)
-            };
-            let keep = alpha[j];
-            let keep_e = eval(keep, &mut alpha);
-            let mut x1 = hi - phi * (hi - lo);
-            let mut x2 = lo + phi * (hi - lo);
-            let mut f1 = eval(x1, &mut alpha);
-            let mut f2 = eval(x2, &mut alpha);
-            for _ in 0..LINE_STEPS {
-                if f1 < f2 {
-                    hi = x2;
-                    x2 = x1;
-                    f2 = f1;
-                    x1 = hi - phi * (hi - lo);
-                    f1 = eval(x1, &mut alpha);
-                } else {
-                    lo = x1;
-                    x1 = x2;
-                    f1 = f2;
-                    x2 = lo + phi * (hi - lo);
-                    f2 = eval(x2, &mut alpha);
-                }
-            }
-            let (best_x, best_f) = if f1 < f2 { (x1, f1) } else { (x2, f2) };
-            alpha[j] = if best_f < keep_e { best_x } else { keep };
+            alpha[j] = energy.best_along(&alpha, j);
         }
     }
-    let e_end = energy(&alpha);
+    let e_end = energy.at(&alpha);
     let ctrl = v.control_points(&alpha);
     let residual = target.end_y - ctrl[last].y;
     Joined {

@@ -32,6 +32,20 @@ pub fn write(
     fallback: Option<&Style>,
     opts: &WriteOptions,
 ) -> Result<Vec<Ink>> {
+    let mut pages = Vec::new();
+    write_into(text, style, fallback, opts, &mut pages)?;
+    Ok(pages)
+}
+
+/// [`write`], handing each page to `sink` as soon as it is laid out (with how far through
+/// the text it is), so that a long text is written in the memory of one page.
+pub fn write_into(
+    text: &str,
+    style: &Style,
+    fallback: Option<&Style>,
+    opts: &WriteOptions,
+    sink: &mut dyn page::PageSink,
+) -> Result<()> {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(opts.seed);
-    page::lay_out(text, style, fallback, &opts.page, &mut rng)
+    page::lay_out_into(text, style, fallback, &opts.page, &mut rng, sink)
 }

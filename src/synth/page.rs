@@ -253,15 +253,18 @@ struct Area {
     line_step: f64,
 }
 
+/// The largest x-height asked for, mm (letters a few centimetres high already fill A3).
+const MAX_SIZE_MM: f64 = 200.0;
+
 impl Area {
     /// The printable area of the page options for a style; an error when it cannot hold a
     /// line of writing at the asked size.
     fn new(style: &Style, opts: &PageOptions) -> Result<Area> {
         let size = opts.size_mm;
         let m = opts.margins;
-        if !(size > 0.0 && size.is_finite()) {
+        if !(size > 0.0 && size <= MAX_SIZE_MM) {
             return Err(Error::Invalid(format!(
-                "--size {size}: the x-height must be a positive number of mm"
+                "--size {size}: the x-height must be a positive number of mm, at most {MAX_SIZE_MM}"
             )));
         }
         let l = &style.layout;
@@ -275,6 +278,13 @@ impl Area {
             descent: (l.descender + 0.2) * size,
             line_step: opts.line_spacing_mm.unwrap_or(l.line_spacing.mean * size),
         };
+        if let Some(mm) = opts.line_spacing_mm
+            && !(mm.is_finite() && mm >= size)
+        {
+            return Err(Error::Invalid(format!(
+                "--line-spacing {mm}: lines closer than the x-height ({size} mm) would be written over each other"
+            )));
+        }
         if area.right - area.left < 4.0 * size
             || area.bottom - area.top < area.ascent + area.descent
         {
@@ -384,12 +394,18 @@ impl Spacing {
 
 /// The page layout as it goes: pages done, the page being written, where the pen is.
 struct Writer<'a> {
-    text: &'a str,
+    /// The text's characters, numbered.
+    chars: &'a [(usize, char)],
     style: &'a Style,
     opts: &'a PageOptions,
     area: Area,
     spacing: Spacing,
+    /// Pages finished and not yet handed to the sink.
     pages: Vec<Ink>,
+    /// How many pages have been finished.
+    pages_done: usize,
+    /// Characters of the text up to the end of the last finished page.
+    chars_done: usize,
     page: PageBuilder,
     baseline: f64,
     /// Left-margin drift, mm.
@@ -407,16 +423,22 @@ struct Writer<'a> {
 }
 
 impl<'a> Writer<'a> {
-    fn new(text: &'a str, style: &'a Style, opts: &'a PageOptions) -> Result<Writer<'a>> {
+    fn new(
+        chars: &'a [(usize, char)],
+        style: &'a Style,
+        opts: &'a PageOptions,
+    ) -> Result<Writer<'a>> {
         let area = Area::new(style, opts)?;
         Ok(Writer {
-            text,
+            chars,
             style,
             opts,
             area,
             spacing: Spacing::new(style, opts)?,
             pages: Vec::new(),
-            page: PageBuilder::new(opts.paper, text, style),
+            pages_done: 0,
+            chars_done: 0,
+            page: PageBuilder::new(opts.paper, style),
             baseline: area.first_baseline(),
             drift: 0.0,
             size_dev: 0.0,
@@ -432,10 +454,25 @@ impl<'a> Writer<'a> {
     fn turn_page(&mut self) {
         let done = std::mem::replace(
             &mut self.page,
-            PageBuilder::new(self.opts.paper, self.text, self.style),
+            PageBuilder::new(self.opts.paper, self.style),
         );
-        self.pages.push(done.finish());
+        self.chars_done = self.chars_done.max(done.end());
+        self.pages.push(done.finish(self.chars));
+        self.pages_done += 1;
         self.baseline = self.area.first_baseline();
+    }
+
+    /// Hand the finished pages to `sink`, with how far through the text they reach.
+    fn flush(&mut self, sink: &mut dyn PageSink) -> Result<()> {
+        for page in self.pages.drain(..) {
+            let progress = Progress {
+                chars_done: self.chars_done,
+                chars_total: self.chars.len(),
+                pages: self.pages_done,
+            };
+            sink.page(page, progress)?;
+        }
+        Ok(())
     }
 
     /// Move down a line (and to a new page when the line would not fit).
@@ -453,12 +490,17 @@ impl<'a> Writer<'a> {
     }
 
     /// Write one line of the text (it may wrap into several).
-    fn write_line<R: Rng + ?Sized>(&mut self, line: &[(usize, char)], rng: &mut R) -> Result<()> {
+    fn write_line<R: Rng + ?Sized>(
+        &mut self,
+        line: &[(usize, char)],
+        sink: &mut dyn PageSink,
+        rng: &mut R,
+    ) -> Result<()> {
         let words = words_of(line);
         if words.is_empty() {
             // A blank line: vertical space, as in a letter.
             self.next_baseline();
-            return Ok(());
+            return self.flush(sink);
         }
         let mut queue: VecDeque<Vec<(char, usize)>> = words.into_iter().map(|w| w.chars).collect();
         self.x = self.area.left + self.drift;
@@ -466,11 +508,12 @@ impl<'a> Writer<'a> {
         self.line_has_words = false;
         while let Some(word) = queue.pop_front() {
             self.write_word(&word, &mut queue, rng)?;
+            self.flush(sink)?;
         }
         self.page.end_line();
         self.drift_margin(rng);
         self.next_baseline();
-        Ok(())
+        self.flush(sink)
     }
 
     /// The letters of a word the style can write, with their text positions (characters
@@ -634,11 +677,49 @@ impl<'a> Writer<'a> {
         Ok(Some((level, b)))
     }
 
-    fn finish(mut self) -> Vec<Ink> {
-        if !self.page.is_empty() || self.pages.is_empty() {
-            self.pages.push(self.page.finish());
+    /// Finish the last page (an empty text still makes one, blank, page) and hand it over.
+    fn finish(mut self, sink: &mut dyn PageSink) -> Result<()> {
+        if !self.page.is_empty() || self.pages_done == 0 {
+            let last = std::mem::replace(
+                &mut self.page,
+                PageBuilder::new(self.opts.paper, self.style),
+            );
+            self.pages.push(last.finish(self.chars));
+            self.pages_done += 1;
         }
-        self.pages
+        self.chars_done = self.chars.len();
+        self.flush(sink)
+    }
+}
+
+/// How far a text has been laid out, given with every finished page.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Progress {
+    /// Characters of the text on the pages finished so far (counting spaces and line ends).
+    pub chars_done: usize,
+    /// Characters of the whole text.
+    pub chars_total: usize,
+    /// Pages finished so far, this one included.
+    pub pages: usize,
+}
+
+/// Where pages go as they are laid out, one at a time: the CLI writes each to its file and
+/// lets it go (a long text never has to fit in memory), [`lay_out`] collects them.
+pub trait PageSink {
+    /// Take a finished page.
+    fn page(&mut self, page: Ink, progress: Progress) -> Result<()>;
+}
+
+impl PageSink for Vec<Ink> {
+    fn page(&mut self, page: Ink, _: Progress) -> Result<()> {
+        self.push(page);
+        Ok(())
+    }
+}
+
+impl<F: FnMut(Ink, Progress) -> Result<()>> PageSink for F {
+    fn page(&mut self, page: Ink, progress: Progress) -> Result<()> {
+        self(page, progress)
     }
 }
 
@@ -652,13 +733,29 @@ pub fn lay_out<R: Rng + ?Sized>(
     opts: &PageOptions,
     rng: &mut R,
 ) -> Result<Vec<Ink>> {
+    let mut pages = Vec::new();
+    lay_out_into(text, style, fallback, opts, rng, &mut pages)?;
+    Ok(pages)
+}
+
+/// [`lay_out`], handing each page to `sink` as soon as it is full, so that memory stays
+/// that of one page however long the text. Each page's `text` is the part of the text on
+/// it, which its segments' positions count into.
+pub fn lay_out_into<R: Rng + ?Sized>(
+    text: &str,
+    style: &Style,
+    fallback: Option<&Style>,
+    opts: &PageOptions,
+    rng: &mut R,
+    sink: &mut dyn PageSink,
+) -> Result<()> {
     let style = completed_style(text, style, fallback, opts.missing)?;
-    let mut writer = Writer::new(text, &style, opts)?;
     let chars: Vec<(usize, char)> = text.chars().enumerate().collect();
+    let mut writer = Writer::new(&chars, &style, opts)?;
     for line in chars.split(|(_, c)| *c == '\n') {
-        writer.write_line(line, rng)?;
+        writer.write_line(line, sink, rng)?;
     }
-    Ok(writer.finish())
+    writer.finish(sink)
 }
 
 fn transformed_bounds(shape: &WordShape, m: &Affine) -> Rect {
@@ -677,21 +774,25 @@ fn transformed_bounds(shape: &WordShape, m: &Affine) -> Rect {
 struct PageBuilder {
     ink: Ink,
     line_words: Vec<usize>,
+    /// Text positions of the first and last character written on the page.
+    first: Option<usize>,
+    last: usize,
 }
 
 impl PageBuilder {
-    fn new(paper: Page, text: &str, style: &Style) -> PageBuilder {
+    fn new(paper: Page, style: &Style) -> PageBuilder {
         let ink = Ink {
             writer: Some(style.writer.clone()),
             source: Some(format!("autopen synthesis, style \"{}\"", style.name)),
             license: style.sources.first().map(|s| s.license.clone()),
             page: Some(paper),
-            text: Some(text.to_string()),
             ..Ink::default()
         };
         PageBuilder {
             ink,
             line_words: Vec::new(),
+            first: None,
+            last: 0,
         }
     }
 
@@ -708,6 +809,10 @@ impl PageBuilder {
         }
         if shape.strokes.is_empty() {
             return;
+        }
+        if let (Some(&a), Some(&b)) = (indices.first(), indices.last()) {
+            self.first = Some(self.first.map_or(a, |f| f.min(a)));
+            self.last = self.last.max(b);
         }
         let word_idx = self.ink.words.len();
         let range = |(s, a, b): (usize, usize, usize)| {
@@ -776,8 +881,33 @@ impl PageBuilder {
         self.line_words.clear();
     }
 
-    fn finish(mut self) -> Ink {
+    /// The text position just after the page's last character (0 for an empty page).
+    fn end(&self) -> usize {
+        if self.first.is_some() {
+            self.last + 1
+        } else {
+            0
+        }
+    }
+
+    /// The page, its `text` the part of the whole text on it (from its first character
+    /// to its last, spaces and line ends included) and every position counted into that.
+    fn finish(mut self, chars: &[(usize, char)]) -> Ink {
         self.end_line();
+        let first = self.first.unwrap_or(0);
+        let end = self.end();
+        self.ink.text = Some(
+            chars[first.min(chars.len())..end.min(chars.len())]
+                .iter()
+                .map(|(_, c)| c)
+                .collect(),
+        );
+        for seg in &mut self.ink.segments {
+            seg.index -= first.min(seg.index);
+        }
+        for span in self.ink.words.iter_mut().chain(self.ink.lines.iter_mut()) {
+            span.index -= first.min(span.index);
+        }
         self.ink
     }
 }

@@ -396,7 +396,7 @@ fn placed_glyph(l: &Letter<'_>, g: &Glyph) -> Option<Placed> {
         main_last: main_last_component(v),
         padding: v.padding.max(0.0),
         mean_width: (l.style.layout.gap_compensation != Default::default())
-            .then(|| v.mean_shape_width_at(CURVE_STEP)),
+            .then(|| v.cached_mean_shape_width_at(CURVE_STEP)),
     })
 }
 
