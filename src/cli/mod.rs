@@ -1,5 +1,6 @@
 //! The command line: thin wrappers that parse arguments and call the library.
 
+pub mod batch;
 pub mod coverage;
 pub mod gcode;
 pub mod import;
@@ -29,6 +30,8 @@ pub enum Command {
     Train(train::TrainArgs),
     /// Write text in a learned hand (SVG, PNG, JSON or G-code).
     Write(write::WriteArgs),
+    /// Mail merge: one letter (and envelope) per recipient of a CSV or JSON Lines list.
+    Batch(batch::BatchArgs),
     /// Inspect styles.
     #[command(subcommand)]
     Style(StyleCommand),
@@ -94,6 +97,7 @@ pub fn run(cli: Cli) -> crate::Result<()> {
     match cli.command {
         Command::Train(a) => train::run(a),
         Command::Write(a) => write::run(a),
+        Command::Batch(a) => batch::run(a),
         Command::Style(StyleCommand::Show(a)) => train::show(a),
         Command::Style(StyleCommand::List) => train::list(),
         Command::Import(a) => import::run(&a),

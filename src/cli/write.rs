@@ -75,17 +75,7 @@ pub struct WriteArgs {
 
 /// Load a style: a built-in hand by name (`autopen style list`), or a style file.
 pub fn load_style(spec: &str) -> Result<Style> {
-    if crate::style::builtin::hand(spec).is_some() {
-        return crate::style::builtin::load(spec);
-    }
-    let path = Path::new(spec);
-    if path.exists() {
-        return Style::load(path);
-    }
-    Err(Error::Invalid(format!(
-        "style \"{spec}\": no such file, and not a built-in hand (the built-in hands are {}; `autopen style list` describes them)",
-        crate::style::builtin::names().join(", ")
-    )))
+    crate::style::builtin::load_spec(spec)
 }
 
 /// The text to write, from the argument, a file or standard input.

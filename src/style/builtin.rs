@@ -85,6 +85,22 @@ pub fn load(name: &str) -> Result<Style> {
     }
 }
 
+/// A style by the name a user gives it: a built-in hand (`autopen style list`), or the
+/// path of a style file made by `autopen train`.
+pub fn load_spec(spec: &str) -> Result<Style> {
+    if hand(spec).is_some() {
+        return load(spec);
+    }
+    let path = std::path::Path::new(spec);
+    if path.exists() {
+        return Style::load(path);
+    }
+    Err(Error::Invalid(format!(
+        "style \"{spec}\": no such file, and not a built-in hand (the built-in hands are {}; `autopen style list` describes them)",
+        names().join(", ")
+    )))
+}
+
 /// The names of the built-in hands.
 pub fn names() -> Vec<&'static str> {
     HANDS.iter().map(|h| h.name).collect()
