@@ -14,6 +14,11 @@ pub mod unipen;
 use crate::geom::{Affine, Point, Rect};
 use serde::{Deserialize, Serialize};
 
+/// The largest coordinate magnitude, in millimetres, any reader accepts (10 m). Handwriting
+/// lives within a page; a value beyond this is a corrupt number (`1e308`), and letting it
+/// through overflows the geometry of training and synthesis into infinities and NaNs.
+pub const MAX_COORD_MM: f64 = 1e4;
+
 /// One pen-down trajectory.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Stroke {
@@ -307,6 +312,33 @@ impl Ink {
             if let Some(p) = s.points.iter().find(|p| !p.is_finite()) {
                 return Err(format!("strokes[{i}]: point {p:?} is not a finite number"));
             }
+            if let Some(p) = s
+                .points
+                .iter()
+                .find(|p| p.x.abs() > MAX_COORD_MM || p.y.abs() > MAX_COORD_MM)
+            {
+                return Err(format!(
+                    "strokes[{i}]: point ({}, {}) mm is absurdly far out (beyond {MAX_COORD_MM} mm)",
+                    p.x, p.y
+                ));
+            }
+            if let Some(t) = s
+                .times
+                .as_ref()
+                .and_then(|t| t.iter().find(|t| !t.is_finite()))
+            {
+                return Err(format!(
+                    "strokes[{i}]: time stamp {t} is not a finite number"
+                ));
+            }
+        }
+        if let Some(p) = &self.page
+            && !(p.width.is_finite() && p.height.is_finite() && p.width > 0.0 && p.height > 0.0)
+        {
+            return Err(format!(
+                "page: {} x {} mm is not a positive finite size",
+                p.width, p.height
+            ));
         }
         Ok(())
     }

@@ -127,25 +127,22 @@ pub fn align(reference: &[Descriptor], instance: &[Descriptor]) -> Vec<Vec<usize
     let mut from = vec![0u8; n * m];
     for i in 0..n {
         for j in 0..m {
+            // A NaN cost (non-finite descriptors) would make every comparison below false
+            // and walk the path off the matrix: count it as an impossible match instead.
             let c = descriptor_cost(&reference[i], &instance[j]);
+            let c = if c.is_nan() { f64::INFINITY } else { c };
             let (best, dir) = if i == 0 && j == 0 {
                 (0.0, 0)
+            } else if i == 0 {
+                // The first row and column have one way in only: whatever the costs, the
+                // backtrack must never step off the matrix.
+                (cost[j - 1], 3)
+            } else if j == 0 {
+                (cost[(i - 1) * m], 2)
             } else {
-                let diag = if i > 0 && j > 0 {
-                    cost[(i - 1) * m + j - 1]
-                } else {
-                    f64::INFINITY
-                };
-                let up = if i > 0 {
-                    cost[(i - 1) * m + j]
-                } else {
-                    f64::INFINITY
-                };
-                let left = if j > 0 {
-                    cost[i * m + j - 1]
-                } else {
-                    f64::INFINITY
-                };
+                let diag = cost[(i - 1) * m + j - 1];
+                let up = cost[(i - 1) * m + j];
+                let left = cost[i * m + j - 1];
                 // Prefer the diagonal on ties: one-to-one is the natural correspondence of
                 // equally parametrized splines.
                 if diag <= up && diag <= left {
@@ -275,5 +272,27 @@ mod tests {
         for (i, js) in m.iter().enumerate().skip(1) {
             assert!(js.contains(&(i + 1)), "{i}: {js:?}");
         }
+    }
+
+    #[test]
+    fn alignment_stays_inside_the_matrix_on_non_finite_descriptors() {
+        // A 1e308 coordinate makes scales infinite and descriptors NaN: the alignment must
+        // still pair every reference point with existing instance points.
+        let edge = shape();
+        let ctrl: Vec<Point> = edge.iter().step_by(4).copied().collect();
+        let mut bad = ctrl.clone();
+        bad[2] = Point::new(1e308, 3.0);
+        let mut bad_edge = edge.clone();
+        bad_edge[7] = Point::new(-1e308, f64::NAN);
+        for (a, b) in [(&ctrl, &bad), (&bad, &ctrl), (&bad, &bad)] {
+            let da = descriptors(a, &bad_edge);
+            let db = descriptors(b, &edge);
+            let m = align(&da, &db);
+            assert_eq!(m.len(), a.len());
+            assert!(m.iter().flatten().all(|&j| j < b.len()), "{m:?}");
+            assert!(m.iter().all(|js| !js.is_empty()));
+        }
+        let p = corresponding_points(&bad, &bad_edge, &ctrl, &edge);
+        assert_eq!(p.len(), bad.len());
     }
 }

@@ -78,6 +78,7 @@ const LIGATURE_POINTS: usize = 12;
 
 /// Train a style from ink (all of one writer).
 pub fn train(inks: &[Ink], opts: &TrainOptions) -> Result<Style> {
+    check_inks(inks)?;
     let mut samples = extract(inks);
     // Only isolated instances are filtered, and extraction lists all word letters before any
     // isolated character, so the words' instance indices stay valid.
@@ -94,7 +95,7 @@ pub fn train(inks: &[Ink], opts: &TrainOptions) -> Result<Style> {
                 .into(),
         ));
     }
-    let (mut chars, placement) = build_models(&samples, &opts.model);
+    let (mut chars, placement) = build_models(&samples, &opts.model)?;
     // Before the joins are learned: their β then have the lent modes' coordinates too.
     let spread =
         spread::measure(chars.values().flat_map(|m| &m.variants)).unwrap_or(spread::DEFAULT);
@@ -145,54 +146,88 @@ pub fn train(inks: &[Ink], opts: &TrainOptions) -> Result<Style> {
     })
 }
 
+/// Refuse ink whose references or numbers are broken (the readers check what they read;
+/// ink built in memory by a program gets the same guarantee here), naming its source.
+fn check_inks(inks: &[Ink]) -> Result<()> {
+    for (i, ink) in inks.iter().enumerate() {
+        ink.check().map_err(|m| {
+            let name = ink.source.clone().unwrap_or_else(|| format!("ink {i}"));
+            Error::Invalid(format!("{name}: {m}"))
+        })?;
+    }
+    Ok(())
+}
+
 /// Where each instance landed: (character, variant index, row in the variant's coords).
 type Placement = Vec<Option<(char, usize, usize)>>;
 
-/// A built character: its model and, per instance, (instance, variant, row).
-type BuiltChar = (char, CharModel, Vec<(usize, usize, usize)>);
-
-/// Build every character's variants (in parallel over characters).
+/// Build every character's variants (in parallel over characters). A worker that panics
+/// fails the whole training: a style silently missing the characters of that worker would
+/// otherwise be written (and completed by borrowing) as if nothing had happened.
 fn build_models(
     samples: &Samples,
     opts: &ModelOptions,
-) -> (BTreeMap<String, CharModel>, Placement) {
+) -> Result<(BTreeMap<String, CharModel>, Placement)> {
     let mut by_char: BTreeMap<char, Vec<usize>> = BTreeMap::new();
     for (i, inst) in samples.instances.iter().enumerate() {
         by_char.entry(inst.ch).or_default().push(i);
     }
     let jobs: Vec<(char, Vec<usize>)> = by_char.into_iter().collect();
-    let threads = std::thread::available_parallelism()
-        .map_or(1, |n| n.get())
-        .clamp(1, 8);
-    let chunk = jobs.len().div_ceil(threads).max(1);
-    let results: Vec<Vec<BuiltChar>> = std::thread::scope(|s| {
-        let handles: Vec<_> = jobs
-            .chunks(chunk)
-            .map(|part| {
-                s.spawn(move || {
-                    part.iter()
-                        .map(|(c, idx)| {
-                            let (model, placed) = build_char(&samples.instances, idx, opts);
-                            (*c, model, placed)
-                        })
-                        .collect::<Vec<_>>()
-                })
-            })
-            .collect();
-        handles
-            .into_iter()
-            .map(|h| h.join().unwrap_or_default())
-            .collect()
-    });
+    let results = parallel_map(&jobs, |(c, idx)| {
+        let (model, placed) = build_char(&samples.instances, idx, opts);
+        (*c, model, placed)
+    })
+    .map_err(|(part, why)| {
+        let names: String = jobs[part].iter().map(|(c, _)| *c).collect();
+        Error::Invalid(format!(
+            "training failed while modelling the characters `{names}`: {why} (a bug in autopen on this input: please report it)"
+        ))
+    })?;
     let mut chars = BTreeMap::new();
     let mut placement = vec![None; samples.instances.len()];
-    for (c, model, placed) in results.into_iter().flatten() {
+    for (c, model, placed) in results {
         for (inst, v, k) in placed {
             placement[inst] = Some((c, v, k));
         }
         chars.insert(c.to_string(), model);
     }
-    (chars, placement)
+    Ok((chars, placement))
+}
+
+/// `work` applied to every job on up to 8 threads, results in job order. When a worker
+/// panics, the error holds the range of jobs that worker had and the panic's message.
+fn parallel_map<J: Sync, R: Send>(
+    jobs: &[J],
+    work: impl Fn(&J) -> R + Sync,
+) -> std::result::Result<Vec<R>, (std::ops::Range<usize>, String)> {
+    let threads = std::thread::available_parallelism()
+        .map_or(1, |n| n.get())
+        .clamp(1, 8);
+    let chunk = jobs.len().div_ceil(threads).max(1);
+    let work = &work;
+    let joined: Vec<_> = std::thread::scope(|s| {
+        let handles: Vec<_> = jobs
+            .chunks(chunk)
+            .map(|part| s.spawn(move || part.iter().map(work).collect::<Vec<R>>()))
+            .collect();
+        handles.into_iter().map(|h| h.join()).collect()
+    });
+    let mut out = Vec::with_capacity(jobs.len());
+    for (k, r) in joined.into_iter().enumerate() {
+        match r {
+            Ok(part) => out.extend(part),
+            Err(payload) => {
+                let why = payload
+                    .downcast_ref::<&str>()
+                    .map(|s| s.to_string())
+                    .or_else(|| payload.downcast_ref::<String>().cloned())
+                    .unwrap_or_else(|| "a worker thread panicked".to_string());
+                let from = k * chunk;
+                return Err((from..(from + chunk).min(jobs.len()), why));
+            }
+        }
+    }
+    Ok(out)
 }
 
 /// Group a character's instances into variants and build each.
@@ -417,5 +452,26 @@ fn summarize_files(files: &[String]) -> String {
         0 => "unknown".into(),
         1..=3 => files.join(", "),
         n => format!("{}, … ({n} files)", files[..2].join(", ")),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_panicking_worker_is_an_error_naming_its_jobs() {
+        let jobs: Vec<usize> = (0..20).collect();
+        let ok = parallel_map(&jobs, |j| j * 2).unwrap();
+        assert_eq!(ok, (0..20).map(|j| j * 2).collect::<Vec<_>>());
+        let err = parallel_map(&jobs, |&j| {
+            if j == 13 {
+                panic!("boom at {j}");
+            }
+            j
+        })
+        .unwrap_err();
+        assert!(err.0.contains(&13), "{err:?}");
+        assert_eq!(err.1, "boom at 13");
     }
 }

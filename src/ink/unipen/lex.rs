@@ -101,6 +101,11 @@ const INTERPRETED: &[&str] = &[
     "DT",
 ];
 
+/// The largest magnitude a point number may have, in device units. Tablets record a few
+/// thousand units per page; anything beyond this (`1e308`) is corruption, and would turn
+/// into infinities in the geometry downstream.
+pub(crate) const MAX_RAW: f64 = 1e7;
+
 /// Parse a decimal number quickly (the common case is a small integer), falling back to the
 /// standard float parser for anything else.
 #[inline]
@@ -115,13 +120,13 @@ fn number(tok: &[u8]) -> Option<f64> {
             .iter()
             .fold(0i64, |acc, d| acc * 10 + i64::from(d - b'0'));
         let v = v as f64;
-        return Some(if neg { -v } else { v });
+        return Some(if neg { -v } else { v }).filter(|v| v.abs() <= MAX_RAW);
     }
     std::str::from_utf8(tok)
         .ok()?
         .parse::<f64>()
         .ok()
-        .filter(|v| v.is_finite())
+        .filter(|v| v.is_finite() && v.abs() <= MAX_RAW)
 }
 
 #[inline]
@@ -272,10 +277,16 @@ fn add_points(
             None => {
                 out.values.truncate(start);
                 let text = String::from_utf8_lossy(content);
+                let tok = String::from_utf8_lossy(tok);
+                let why = if tok.parse::<f64>().is_ok() {
+                    format!("is not a finite number within ±{MAX_RAW}")
+                } else {
+                    "is not a number".to_string()
+                };
                 return Err(format!(
-                    "bad point line `{}`: `{}` is not a number",
+                    "bad point line `{}`: `{}` {why}",
                     truncate(text.trim()),
-                    truncate(&String::from_utf8_lossy(tok))
+                    truncate(&tok)
                 ));
             }
         }
@@ -362,5 +373,8 @@ mod tests {
         assert_eq!(number(b"1.5e1"), Some(15.0));
         assert_eq!(number(b"x"), None);
         assert_eq!(number(b"nan"), None);
+        assert_eq!(number(b"1e308"), None);
+        assert_eq!(number(b"-999999999999999"), None);
+        assert_eq!(number(b"-0"), Some(-0.0));
     }
 }

@@ -204,6 +204,9 @@ fn read_with(
     let mut inks = Vec::with_capacity(groups.len());
     for docs in groups.values() {
         let (ink, w) = build::build(docs);
+        // Every number was bounded by the lexer; what a header does to them (a tiny
+        // resolution, a huge `.Y_DIM`) is checked on the result.
+        ink.check().map_err(|m| Error::parse(&docs[0].key, 0, m))?;
         warnings.extend(w);
         inks.push(ink);
     }

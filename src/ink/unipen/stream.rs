@@ -72,26 +72,49 @@ impl Cache {
 
     /// Resolve `.INCLUDE name` written in `here`: relative to the include folder, else to
     /// `here`'s folder. `Ok(None)` when no such file exists; the candidates looked at are
-    /// returned in the error message by the caller.
+    /// returned in the error message by the caller. A name that leads out of the data
+    /// ([`confined`]) is an error, and the file it names is never opened.
     fn resolve(&mut self, root: Option<&Path>, here: &Path, name: &str) -> Result<Option<PathBuf>> {
         let key = root.map(|r| (r.to_path_buf(), name.to_string()));
         if let Some(r) = key.as_ref().and_then(|k| self.resolved.get(k)) {
             return Ok(Some(r.clone()));
         }
-        let Some(found) = include_candidates(root, here, name)
-            .into_iter()
-            .find(|c| c.is_file())
-        else {
-            return Ok(None);
-        };
-        let canon = found.canonicalize().map_err(|e| Error::io(&found, e))?;
-        // Names found under the include folder mean the same file for every includer.
-        if let Some(k) = key
-            && found.starts_with(&k.0)
-        {
-            self.resolved.insert(k, canon.clone());
+        let mut escaped = None;
+        for found in include_candidates(root, here, name) {
+            let Ok(canon) = found.canonicalize() else {
+                continue; // no such file
+            };
+            if !canon.is_file() {
+                continue;
+            }
+            if !confined(&canon, root, here) {
+                escaped.get_or_insert(canon);
+                continue;
+            }
+            // Names found under the include folder mean the same file for every includer.
+            if let Some(k) = key
+                && found.starts_with(&k.0)
+            {
+                self.resolved.insert(k, canon.clone());
+            }
+            return Ok(Some(canon));
         }
-        Ok(Some(canon))
+        match escaped {
+            Some(outside) => Err(Error::parse(
+                here,
+                0,
+                format!(
+                    "`.INCLUDE {name}` leads out of the data ({}, outside {}): refused",
+                    outside.display(),
+                    allowed_roots(root, here)
+                        .iter()
+                        .map(|p| p.display().to_string())
+                        .collect::<Vec<_>>()
+                        .join(" and ")
+                ),
+            )),
+            None => Ok(None),
+        }
     }
 
     /// The `.WRITER_ID`s declared in `path` and, recursively, in what it includes; `None`
@@ -149,6 +172,31 @@ impl Cache {
         }
         Some(out)
     }
+}
+
+/// The folders an included file must lie in: the data root (the folder holding the
+/// `include` folder, or the include folder itself when it has another name) and the
+/// includer's own folder. Confinement is transitive: every file met was itself inside.
+fn allowed_roots(root: Option<&Path>, here: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    if let Some(r) = root {
+        let data_root = match r.file_name() {
+            Some(n) if n == "include" => r.parent().unwrap_or(r),
+            _ => r,
+        };
+        out.push(data_root.to_path_buf());
+    }
+    if let Some(dir) = here.parent() {
+        out.push(dir.canonicalize().unwrap_or_else(|_| dir.to_path_buf()));
+    }
+    out
+}
+
+/// True when the canonical path `canon` lies inside one of the [`allowed_roots`].
+fn confined(canon: &Path, root: Option<&Path>, here: &Path) -> bool {
+    allowed_roots(root, here)
+        .iter()
+        .any(|r| canon.starts_with(r))
 }
 
 fn include_candidates(root: Option<&Path>, here: &Path, name: &str) -> Vec<PathBuf> {
@@ -341,12 +389,18 @@ impl State {
     }
 }
 
+/// The first argument as a number, when it is finite and of a size a header can mean
+/// (resolutions and dimensions beyond [`lex::MAX_RAW`] are corruption).
 fn number_arg(args: &str) -> Option<f64> {
     args.split_ascii_whitespace()
         .next()
         .and_then(|t| t.parse::<f64>().ok())
-        .filter(|v| v.is_finite())
+        .filter(|v| v.is_finite() && v.abs() <= lex::MAX_RAW)
 }
+
+/// The fewest points per millimetre a resolution may declare (about 2.5 per inch): a
+/// smaller one would blow coordinates up beyond any page.
+const MIN_POINTS_PER_MM: f64 = 0.1;
 
 /// Interpret the top-level file `path` (canonical). Returns the document and the warnings
 /// of lenient mode.
@@ -450,6 +504,14 @@ fn walk(
                             st.fail(lenient, file, line, msg)?;
                             continue;
                         };
+                        let per_mm = if name.ends_with("_INCH") { v / 25.4 } else { v };
+                        if name.contains("_POINTS_PER_") && per_mm < MIN_POINTS_PER_MM {
+                            let msg = format!(
+                                "`.{name} {args}` is below {MIN_POINTS_PER_MM} points per mm: not a tablet's resolution"
+                            );
+                            st.fail(lenient, file, line, msg)?;
+                            continue;
+                        }
                         match *name {
                             "X_POINTS_PER_INCH" => st.x_res = Some(v / 25.4),
                             "Y_POINTS_PER_INCH" => st.y_res = Some(v / 25.4),
@@ -496,7 +558,17 @@ fn include(
     let Some(name) = args.split_ascii_whitespace().next() else {
         return Err(Error::parse(here, line, "`.INCLUDE` without a file name"));
     };
-    let Some(canon) = cache.resolve(opts.include_root, here, name)? else {
+    let resolved = cache
+        .resolve(opts.include_root, here, name)
+        .map_err(|e| match e {
+            Error::Parse { file, message, .. } => Error::Parse {
+                file,
+                line,
+                message,
+            },
+            other => other,
+        })?;
+    let Some(canon) = resolved else {
         let looked: Vec<String> = include_candidates(opts.include_root, here, name)
             .iter()
             .map(|c| c.display().to_string())
@@ -527,6 +599,17 @@ fn include(
             here,
             line,
             format!("includes nest deeper than {MAX_DEPTH} files"),
+        ));
+    }
+    // A file that is not UNIPEN is not read on: its content is never quoted in an error.
+    if !super::looks_like(&cache.text(&canon)?) {
+        return Err(Error::parse(
+            here,
+            line,
+            format!(
+                "included file `{name}` ({}) is not a UNIPEN file: it does not start with a `.KEYWORD` line",
+                canon.display()
+            ),
         ));
     }
     let lexed = cache.get(&canon, opts.lenient)?;
