@@ -15,8 +15,9 @@ pub enum Error {
         #[source]
         source: std::io::Error,
     },
-    /// Input was malformed at a known place.
-    #[error("{}:{line}: {message}", file.display())]
+    /// Input was malformed at a known place (`file:line: message`, or `file: message`
+    /// when the whole file or a named field of it is at fault).
+    #[error("{}{}: {message}", file.display(), line_suffix(*line))]
     Parse {
         /// The file (or a pseudo-name such as `<stdin>`).
         file: PathBuf,
@@ -46,6 +47,15 @@ impl Error {
             path: path.into(),
             source,
         }
+    }
+}
+
+/// `:line` for a parse error's place, nothing for line 0 (the whole file).
+fn line_suffix(line: usize) -> String {
+    if line == 0 {
+        String::new()
+    } else {
+        format!(":{line}")
     }
 }
 

@@ -272,6 +272,10 @@ fn short(s: &str) -> String {
     t
 }
 
+/// The largest coordinate magnitude accepted, in units (100 m at UJI's 100 units/mm):
+/// the characters are a few thousand units wide.
+const MAX_UNITS: u64 = 10_000_000;
+
 /// Parse `POINTS k # x1 y1 x2 y2 ...` into millimetres.
 fn points(line: &str, units: f64) -> std::result::Result<Vec<Point>, String> {
     let rest = line.strip_prefix("POINTS").unwrap_or(line);
@@ -282,17 +286,25 @@ fn points(line: &str, units: f64) -> std::result::Result<Vec<Point>, String> {
         .trim()
         .parse()
         .map_err(|_| format!("bad point count `{}`", count.trim()))?;
-    let mut nums = Vec::with_capacity(2 * k);
+    // The declared count only sizes the buffer as far as the line can hold numbers (one
+    // digit and a space each): `POINTS 4000000000` must not reserve 64 GB.
+    let mut nums = Vec::with_capacity(k.saturating_mul(2).min(coords.len() / 2 + 1));
     for t in coords.split_whitespace() {
         let v: i64 = t
             .parse()
             .map_err(|_| format!("`{}` is not an integer coordinate", short(t)))?;
+        if v.unsigned_abs() > MAX_UNITS {
+            return Err(format!(
+                "coordinate `{}` is beyond ±{MAX_UNITS} units: not a pen position",
+                short(t)
+            ));
+        }
         nums.push(v as f64 / units);
     }
     if nums.len() % 2 != 0 {
         return Err(format!("odd number of coordinates ({})", nums.len()));
     }
-    if nums.len() != 2 * k {
+    if nums.len() != k.saturating_mul(2) {
         return Err(format!(
             "POINTS declares {k} points but has {}",
             nums.len() / 2

@@ -7,6 +7,7 @@
 
 pub mod borrow;
 pub mod builtin;
+pub mod check;
 pub mod clean;
 pub mod drawn;
 pub mod joins;
@@ -72,7 +73,9 @@ impl CharModel {
 pub struct Style {
     /// Always [`FORMAT`].
     pub format: String,
-    /// Always [`VERSION`] for files this build writes.
+    /// Always [`VERSION`] for files this build writes (a file without one is read as the
+    /// current version: early files had none).
+    #[serde(default = "current_version")]
     pub version: u32,
     /// A short name for the style.
     pub name: String,
@@ -90,6 +93,11 @@ pub struct Style {
     pub layout: Layout,
     /// How the style was trained (options and counts), for the summary.
     pub training: train::TrainingRecord,
+}
+
+/// Serde default of [`Style::version`].
+fn current_version() -> u32 {
+    VERSION
 }
 
 impl Style {
@@ -137,17 +145,19 @@ impl Style {
         if h.format.as_deref() != Some(FORMAT) {
             return Err(Error::parse(file, 0, format!("not an {FORMAT} file")));
         }
-        if h.version != Some(VERSION) {
+        if let Some(v) = h.version
+            && v != VERSION
+        {
             return Err(Error::parse(
                 file,
                 0,
-                format!(
-                    "style version {:?} is not supported (this autopen reads {VERSION})",
-                    h.version
-                ),
+                format!("style version {v} is not supported (this autopen reads {VERSION})"),
             ));
         }
-        serde_json::from_str(text).map_err(json_err)
+        let mut style: Style = serde_json::from_str(text).map_err(json_err)?;
+        style.version = VERSION;
+        check::check(&style).map_err(|m| Error::parse(file, 0, m))?;
+        Ok(style)
     }
 
     /// Read a style file.

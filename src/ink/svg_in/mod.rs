@@ -23,6 +23,10 @@ use attr::{numbers, parse_transform};
 use path::parse_path;
 use xml::{Tag, Tags};
 
+/// The most points a drawing may flatten to (80 MB of points): plotter art has far fewer,
+/// and beyond this memory and time downstream grow without a useful result.
+const MAX_POINTS: usize = 5_000_000;
+
 /// Millimetres per CSS pixel (SVG user unit without a viewBox).
 const MM_PER_PX: f64 = 25.4 / 96.0;
 
@@ -50,6 +54,7 @@ pub fn from_str(text: &str, file: &Path, tolerance: f64) -> Result<Ink> {
     let mut stack: Vec<(String, Affine)> = Vec::new();
     let mut skip_depth: Option<usize> = None;
     let mut seen_svg = false;
+    let mut total = 0usize;
     for tag in Tags::new(text) {
         let tag = tag.map_err(|(line, m)| Error::parse(file, line, m))?;
         let err = |m: String| Error::parse(file, tag.line, m);
@@ -107,7 +112,8 @@ pub fn from_str(text: &str, file: &Path, tolerance: f64) -> Result<Ink> {
         let tol = tolerance / max_scale(&ctm).max(1e-12);
         let subpaths: Vec<Vec<Point>> = match tag.name.as_str() {
             "path" => match tag.attr("d") {
-                Some(d) => parse_path(d, tol).map_err(|m| err(format!("path data: {m}")))?,
+                Some(d) => parse_path(d, tol, MAX_POINTS.saturating_sub(total))
+                    .map_err(|m| err(format!("path data: {m}")))?,
                 None => Vec::new(),
             },
             "polyline" | "polygon" => {
@@ -133,6 +139,12 @@ pub fn from_str(text: &str, file: &Path, tolerance: f64) -> Result<Ink> {
             }
             _ => Vec::new(),
         };
+        total += subpaths.iter().map(Vec::len).sum::<usize>();
+        if total > MAX_POINTS {
+            return Err(err(format!(
+                "the drawing has more than {MAX_POINTS} points at a tolerance of {tolerance} mm (raise the tolerance or simplify it)"
+            )));
+        }
         for sp in subpaths {
             let pts: Vec<Point> = sp.iter().map(|&p| ctm.apply(p)).collect();
             let pts = dedup(&pts, 0.0);
@@ -144,6 +156,8 @@ pub fn from_str(text: &str, file: &Path, tolerance: f64) -> Result<Ink> {
     if !seen_svg {
         return Err(Error::parse(file, 1, "no <svg> element"));
     }
+    // Finite numbers can still be mapped out of every page by a transform or viewBox.
+    ink.check().map_err(|m| Error::parse(file, 0, m))?;
     Ok(ink)
 }
 

@@ -5,7 +5,9 @@ use super::attr::Scanner;
 use crate::geom::Point;
 
 /// Parse path data into subpaths of points (user units), curves flattened within `tol`.
-pub(super) fn parse_path(d: &str, tol: f64) -> Result<Vec<Vec<Point>>, String> {
+/// Fails once the flattened points exceed `budget` (huge curves at a fine tolerance would
+/// otherwise take gigabytes from a few kilobytes of text).
+pub(super) fn parse_path(d: &str, tol: f64, budget: usize) -> Result<Vec<Vec<Point>>, String> {
     let mut sc = Scanner::new(d);
     let mut out: Vec<Vec<Point>> = Vec::new();
     let mut cur: Vec<Point> = Vec::new();
@@ -20,7 +22,14 @@ pub(super) fn parse_path(d: &str, tol: f64) -> Result<Vec<Vec<Point>>, String> {
             out.push(std::mem::take(cur));
         }
     };
+    // Points in the finished subpaths.
+    let mut done = 0usize;
     loop {
+        if done + cur.len() > budget {
+            return Err(format!(
+                "flattens to more than {budget} points at this tolerance (raise the tolerance or simplify the drawing)"
+            ));
+        }
         sc.skip_separators();
         if sc.done() {
             break;
@@ -54,6 +63,7 @@ pub(super) fn parse_path(d: &str, tol: f64) -> Result<Vec<Vec<Point>>, String> {
         };
         match c.to_ascii_uppercase() {
             'M' => {
+                done += cur.len();
                 flush(&mut cur, &mut out);
                 pos = pt(&mut sc)?;
                 start = pos;
@@ -137,6 +147,7 @@ pub(super) fn parse_path(d: &str, tol: f64) -> Result<Vec<Vec<Point>>, String> {
                 if !cur.is_empty() {
                     cur.push(start);
                 }
+                done += cur.len();
                 flush(&mut cur, &mut out);
                 pos = start;
                 last_ctrl = None;
