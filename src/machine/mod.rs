@@ -152,6 +152,81 @@ pub struct Machine {
     pub pen: Pen,
 }
 
+/// Largest side of a work area, mm (10 m: beyond any pen plotter).
+const MAX_AREA: f64 = 10_000.0;
+/// Slowest feed a profile may set, mm/min: slower is not a working plotter, and a job's
+/// time estimate would run to years.
+const MIN_FEED: f64 = 1.0;
+/// Fastest feed a profile may set, mm/min (100 m/min).
+const MAX_FEED: f64 = 100_000.0;
+/// Smallest acceleration, mm/s²: below this the estimator's acceleration ramps span whole
+/// pages (real plotters use hundreds to thousands).
+const MIN_ACCELERATION: f64 = 1.0;
+/// Largest acceleration, mm/s².
+const MAX_ACCELERATION: f64 = 1_000_000.0;
+/// Longest pen dwell, seconds.
+const MAX_DWELL: f64 = 60.0;
+
+/// `v` finite, above `lo` (exclusive when `lo` is 0, inclusive otherwise) and at most `hi`.
+fn within(
+    key: &'static str,
+    v: f64,
+    lo: f64,
+    hi: f64,
+    unit: &str,
+) -> Result<(), (&'static str, String)> {
+    let above = if lo == 0.0 { v > 0.0 } else { v >= lo };
+    if v.is_finite() && above && v <= hi {
+        Ok(())
+    } else if lo == 0.0 {
+        Err((
+            key,
+            format!("must be a positive number of {unit}, at most {hi} (got {v})"),
+        ))
+    } else {
+        Err((key, format!("must be {lo} to {hi} {unit} (got {v})")))
+    }
+}
+
+/// A dwell: zero or a positive number of seconds up to [`MAX_DWELL`].
+fn dwell(key: &'static str, v: f64) -> Result<(), (&'static str, String)> {
+    if v.is_finite() && (0.0..=MAX_DWELL).contains(&v) {
+        Ok(())
+    } else {
+        Err((
+            key,
+            format!("must be zero or a positive number of seconds, at most {MAX_DWELL} (got {v})"),
+        ))
+    }
+}
+
+/// Verbatim G-code lines: each one non-empty ASCII line of at most [`MAX_LINE`] characters.
+fn gcode_lines(key: &'static str, ls: &[String]) -> Result<(), (&'static str, String)> {
+    for line in ls {
+        // Quote at most 40 characters: a line of a megabyte is not repeated in full.
+        let mut shown: String = line.chars().take(40).collect();
+        if shown.len() < line.len() {
+            shown.push_str("...");
+        }
+        if line.contains(['\n', '\r']) || line.trim() != line || line.is_empty() {
+            return Err((
+                key,
+                format!("\"{shown}\" must be one non-empty line without surrounding spaces"),
+            ));
+        }
+        if line.len() > MAX_LINE {
+            return Err((
+                key,
+                format!("\"{shown}\" is longer than {MAX_LINE} characters"),
+            ));
+        }
+        if !line.is_ascii() {
+            return Err((key, format!("\"{shown}\" is not plain ASCII")));
+        }
+    }
+    Ok(())
+}
+
 impl Machine {
     /// The names of the embedded profiles.
     pub fn builtin_names() -> Vec<&'static str> {
@@ -207,40 +282,21 @@ impl Machine {
         Ok(m)
     }
 
-    /// Check every value: positive sizes and feeds, pen lines that fit GRBL's line limit,
-    /// a park point inside the work area. The error is `(dotted key, message)`.
+    /// Check every value: sizes, feeds, accelerations and dwells finite and within what a
+    /// pen plotter can mean (a tiny acceleration would make time estimates crawl through
+    /// hours of simulated ramps; a 1e308 work area would make every bound meaningless), pen
+    /// lines that fit GRBL's line limit, a park point inside the work area. The error is
+    /// `(dotted key, message)`.
     pub fn validate(&self) -> Result<(), (&'static str, String)> {
-        fn positive(key: &'static str, v: f64) -> Result<(), (&'static str, String)> {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err((key, format!("must be a positive number of mm (got {v})")))
-            }
-        }
-        fn non_negative(key: &'static str, v: f64) -> Result<(), (&'static str, String)> {
-            if v.is_finite() && v >= 0.0 {
-                Ok(())
-            } else {
-                Err((key, format!("must be zero or a positive number (got {v})")))
-            }
-        }
-        fn lines(key: &'static str, ls: &[String]) -> Result<(), (&'static str, String)> {
-            for l in ls {
-                if l.contains(['\n', '\r']) || l.trim() != l || l.is_empty() {
-                    return Err((
-                        key,
-                        format!("\"{l}\" must be one non-empty line without surrounding spaces"),
-                    ));
-                }
-                if l.len() > MAX_LINE {
-                    return Err((key, format!("\"{l}\" is longer than {MAX_LINE} characters")));
-                }
-                if !l.is_ascii() {
-                    return Err((key, format!("\"{l}\" is not plain ASCII")));
-                }
-            }
-            Ok(())
-        }
+        self.validate_header()?;
+        self.validate_area()?;
+        self.validate_motion()?;
+        self.validate_pen()?;
+        self.validate_park()
+    }
+
+    /// Name, baud, precision and tolerance.
+    fn validate_header(&self) -> Result<(), (&'static str, String)> {
         if self.name.trim().is_empty() {
             return Err(("name", "must not be empty".into()));
         }
@@ -253,7 +309,7 @@ impl Machine {
                 format!("must be 0 to 6 decimals (got {})", self.precision),
             ));
         }
-        positive("tolerance", self.tolerance)?;
+        within("tolerance", self.tolerance, 0.0, 10.0, "mm")?;
         if self.tolerance <= self.rounding_error() {
             return Err((
                 "tolerance",
@@ -263,48 +319,95 @@ impl Machine {
                 ),
             ));
         }
-        positive("area.width", self.area.width)?;
-        positive("area.height", self.area.height)?;
-        positive("motion.draw_feed", self.motion.draw_feed)?;
-        positive("motion.travel_feed", self.motion.travel_feed)?;
-        positive("motion.acceleration", self.motion.acceleration[0])?;
-        positive("motion.acceleration", self.motion.acceleration[1])?;
-        positive("motion.max_feed", self.motion.max_feed[0])?;
-        positive("motion.max_feed", self.motion.max_feed[1])?;
-        positive("motion.junction_deviation", self.motion.junction_deviation)?;
-        let max = self.motion.max_feed[0].min(self.motion.max_feed[1]);
-        if self.motion.draw_feed > max {
+        Ok(())
+    }
+
+    /// The work area: positive, at most [`MAX_AREA`] mm a side.
+    fn validate_area(&self) -> Result<(), (&'static str, String)> {
+        within("area.width", self.area.width, 0.0, MAX_AREA, "mm")?;
+        within("area.height", self.area.height, 0.0, MAX_AREA, "mm")
+    }
+
+    /// Feeds, accelerations and the junction deviation in plotter ranges, the drawing feed
+    /// within the axes' limits.
+    fn validate_motion(&self) -> Result<(), (&'static str, String)> {
+        let m = &self.motion;
+        within(
+            "motion.draw_feed",
+            m.draw_feed,
+            MIN_FEED,
+            MAX_FEED,
+            "mm/min",
+        )?;
+        within(
+            "motion.travel_feed",
+            m.travel_feed,
+            MIN_FEED,
+            MAX_FEED,
+            "mm/min",
+        )?;
+        for a in m.acceleration {
+            within(
+                "motion.acceleration",
+                a,
+                MIN_ACCELERATION,
+                MAX_ACCELERATION,
+                "mm/s²",
+            )?;
+        }
+        for f in m.max_feed {
+            within("motion.max_feed", f, MIN_FEED, MAX_FEED, "mm/min")?;
+        }
+        within(
+            "motion.junction_deviation",
+            m.junction_deviation,
+            0.0,
+            10.0,
+            "mm",
+        )?;
+        let max = m.max_feed[0].min(m.max_feed[1]);
+        if m.draw_feed > max {
             return Err((
                 "motion.draw_feed",
                 format!(
                     "{} mm/min is faster than the axes' max_feed {max}",
-                    self.motion.draw_feed
+                    m.draw_feed
                 ),
             ));
         }
+        Ok(())
+    }
+
+    /// Pen commands present and one GRBL line each, the extra lines too, dwells bounded.
+    fn validate_pen(&self) -> Result<(), (&'static str, String)> {
         if self.pen.down.is_empty() {
             return Err(("pen.down", "needs at least one line".into()));
         }
         if self.pen.up.is_empty() {
             return Err(("pen.up", "needs at least one line".into()));
         }
-        lines("pen.down", &self.pen.down)?;
-        lines("pen.up", &self.pen.up)?;
-        lines("start", &self.start)?;
-        lines("end", &self.end)?;
-        non_negative("pen.down_dwell", self.pen.down_dwell)?;
-        non_negative("pen.up_dwell", self.pen.up_dwell)?;
-        if let Some(p) = self.park {
-            let bed = self.machine_to_bed(Point::new(p[0], p[1]));
-            if !p.iter().all(|v| v.is_finite()) || !self.in_area(bed) {
-                return Err((
-                    "park",
-                    format!(
-                        "[{}, {}] is outside the work area (machine coordinates)",
-                        p[0], p[1]
-                    ),
-                ));
-            }
+        gcode_lines("pen.down", &self.pen.down)?;
+        gcode_lines("pen.up", &self.pen.up)?;
+        gcode_lines("start", &self.start)?;
+        gcode_lines("end", &self.end)?;
+        dwell("pen.down_dwell", self.pen.down_dwell)?;
+        dwell("pen.up_dwell", self.pen.up_dwell)
+    }
+
+    /// The park point, when given: finite and inside the work area.
+    fn validate_park(&self) -> Result<(), (&'static str, String)> {
+        let Some(p) = self.park else {
+            return Ok(());
+        };
+        let finite = p.iter().all(|v| v.is_finite());
+        if !finite || !self.in_area(self.machine_to_bed(Point::new(p[0], p[1]))) {
+            return Err((
+                "park",
+                format!(
+                    "[{}, {}] is outside the work area (machine coordinates)",
+                    p[0], p[1]
+                ),
+            ));
         }
         Ok(())
     }

@@ -5,6 +5,11 @@
 use crate::{Error, Result};
 use std::path::Path;
 
+/// Largest side of an image that is read, pixels (a page scanned at 1200 dpi is 14,000).
+pub const MAX_SIDE: u32 = 20_000;
+/// Most memory decoding one image may take, bytes.
+pub const MAX_DECODE_BYTES: u64 = 768 << 20;
+
 /// An 8-bit grey image, row-major, 0 black – 255 white.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Gray {
@@ -32,10 +37,26 @@ impl Gray {
         Self::decode(&bytes).map_err(|m| Error::parse(path, 0, m))
     }
 
-    /// Decode PNG or JPEG bytes.
+    /// Decode PNG or JPEG bytes. The decoder's limits refuse an image whose header
+    /// declares more than [`MAX_SIDE`] pixels a side, or that would take more than
+    /// [`MAX_DECODE_BYTES`] to decode, before any pixel is allocated: a few kilobytes of
+    /// PNG can declare 100,000 × 100,000 pixels.
     pub fn decode(bytes: &[u8]) -> std::result::Result<Self, String> {
-        let img = image::load_from_memory(bytes)
+        let mut reader = image::ImageReader::new(std::io::Cursor::new(bytes))
+            .with_guessed_format()
             .map_err(|e| format!("not a readable PNG or JPEG image: {e}"))?;
+        let mut limits = image::Limits::default();
+        limits.max_image_width = Some(MAX_SIDE);
+        limits.max_image_height = Some(MAX_SIDE);
+        limits.max_alloc = Some(MAX_DECODE_BYTES);
+        reader.limits(limits);
+        let img = reader.decode().map_err(|e| match e {
+            image::ImageError::Limits(_) => format!(
+                "the image is too large to read (at most {MAX_SIDE} pixels a side and {} MB decoded): {e}",
+                MAX_DECODE_BYTES >> 20
+            ),
+            e => format!("not a readable PNG or JPEG image: {e}"),
+        })?;
         let g = img.to_luma8();
         let (w, h) = g.dimensions();
         Ok(Gray {
