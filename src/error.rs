@@ -76,3 +76,13 @@ pub fn read_text(path: &std::path::Path) -> Result<String> {
 pub fn write_file(path: &std::path::Path, contents: impl AsRef<[u8]>) -> Result<()> {
     std::fs::write(path, contents).map_err(|e| Error::io(path, e))
 }
+
+/// A number for an error message: plain when of ordinary size, in exponent form when huge
+/// or tiny (`1e308` rather than 309 digits).
+pub fn show_number(x: f64) -> String {
+    if x != 0.0 && x.is_finite() && !(1e-6..1e9).contains(&x.abs()) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}

@@ -319,7 +319,8 @@ impl Ink {
             {
                 return Err(format!(
                     "strokes[{i}]: point ({}, {}) mm is absurdly far out (beyond {MAX_COORD_MM} mm)",
-                    p.x, p.y
+                    crate::error::show_number(p.x),
+                    crate::error::show_number(p.y)
                 ));
             }
             if let Some(t) = s

@@ -181,10 +181,19 @@ fn within(
     } else if lo == 0.0 {
         Err((
             key,
-            format!("must be a positive number of {unit}, at most {hi} (got {v})"),
+            format!(
+                "must be a positive number of {unit}, at most {hi} (got {})",
+                crate::error::show_number(v)
+            ),
         ))
     } else {
-        Err((key, format!("must be {lo} to {hi} {unit} (got {v})")))
+        Err((
+            key,
+            format!(
+                "must be {lo} to {hi} {unit} (got {})",
+                crate::error::show_number(v)
+            ),
+        ))
     }
 }
 
@@ -195,7 +204,10 @@ fn dwell(key: &'static str, v: f64) -> Result<(), (&'static str, String)> {
     } else {
         Err((
             key,
-            format!("must be zero or a positive number of seconds, at most {MAX_DWELL} (got {v})"),
+            format!(
+                "must be zero or a positive number of seconds, at most {MAX_DWELL} (got {})",
+                crate::error::show_number(v)
+            ),
         ))
     }
 }

@@ -10,6 +10,7 @@ use super::joins::{Cursive, JoinSample, ZONES};
 use super::layout::{Bearings, Layout, Stat};
 use super::model::Variant;
 use super::{CharModel, Style};
+use crate::error::show_number as num;
 use crate::geom::Point;
 
 /// Most control points of one component (training uses at most 48).
@@ -143,7 +144,8 @@ fn check_modes(v: &Variant, n: usize) -> Check {
         .find(|(_, x)| !(x.is_finite() && **x >= 0.0 && **x <= MAX_SHAPE))
     {
         return Err(format!(
-            "variances[{k}] is {x} (a variance is a finite number from 0 to {MAX_SHAPE})"
+            "variances[{k}] is {} (a variance is a finite number from 0 to {MAX_SHAPE})",
+            num(*x)
         ));
     }
     for (k, c) in v.coords.iter().enumerate() {
@@ -269,7 +271,7 @@ fn check_layout(l: &Layout) -> Check {
     if l.slant_deg.abs() >= 80.0 {
         return Err(format!(
             "slant_deg {} is not a slant (|slant| < 80°)",
-            l.slant_deg
+            num(l.slant_deg)
         ));
     }
     for (name, s) in [
@@ -311,7 +313,8 @@ fn check_bearings(b: &Bearings) -> Check {
 fn shape_numbers(xs: &[f64]) -> Check {
     match xs.iter().enumerate().find(|(_, x)| bounded(**x).is_err()) {
         Some((i, x)) => Err(format!(
-            "[{i}] is {x} (not a finite number within ±{MAX_SHAPE})"
+            "[{i}] is {} (not a finite number within ±{MAX_SHAPE})",
+            num(*x)
         )),
         None => Ok(()),
     }
@@ -326,7 +329,8 @@ fn shape_points(ps: &[Point]) -> Check {
     {
         Some((i, p)) => Err(format!(
             "[{i}] is ({}, {}) (not finite numbers within ±{MAX_SHAPE})",
-            p.x, p.y
+            num(p.x),
+            num(p.y)
         )),
         None => Ok(()),
     }
@@ -337,7 +341,10 @@ fn bounded(x: f64) -> Check {
     if x.is_finite() && x.abs() <= MAX_SHAPE {
         Ok(())
     } else {
-        Err(format!("is {x} (not a finite number within ±{MAX_SHAPE})"))
+        Err(format!(
+            "is {} (not a finite number within ±{MAX_SHAPE})",
+            num(x)
+        ))
     }
 }
 
@@ -352,7 +359,7 @@ fn positive(x: f64) -> Check {
     if x > 0.0 {
         Ok(())
     } else {
-        Err(format!("is {x} (must be above 0)"))
+        Err(format!("is {} (must be above 0)", num(x)))
     }
 }
 
@@ -362,6 +369,6 @@ fn non_negative(x: f64) -> Check {
     if x >= 0.0 {
         Ok(())
     } else {
-        Err(format!("is {x} (must not be negative)"))
+        Err(format!("is {} (must not be negative)", num(x)))
     }
 }
