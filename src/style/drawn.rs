@@ -27,6 +27,9 @@ pub struct DrawnGlyphs {
     pub glyphs: BTreeMap<String, Vec<Vec<Vec<Point>>>>,
 }
 
+/// Largest coordinate of a drawn point, x-heights.
+const MAX_DRAWN: f64 = 100.0;
+
 impl DrawnGlyphs {
     /// Read a drawn-glyphs file; errors name the file and line.
     pub fn load(path: &Path) -> Result<DrawnGlyphs> {
@@ -45,6 +48,24 @@ impl DrawnGlyphs {
                     0,
                     format!(
                         "glyph {c:?}: one character, with instances of strokes of at least 2 points"
+                    ),
+                ));
+            }
+            // Shapes are in x-heights: a point beyond this is a corrupt number, and would
+            // overflow the model's fit into infinities.
+            let far = insts
+                .iter()
+                .flatten()
+                .flatten()
+                .find(|p| !(p.x.abs() <= MAX_DRAWN && p.y.abs() <= MAX_DRAWN));
+            if let Some(p) = far {
+                return Err(Error::parse(
+                    path,
+                    0,
+                    format!(
+                        "glyph {c:?}: point ({}, {}) is not finite or beyond ±{MAX_DRAWN} x-heights",
+                        crate::error::show_number(p.x),
+                        crate::error::show_number(p.y)
                     ),
                 ));
             }
@@ -164,6 +185,13 @@ mod tests {
         .unwrap();
         let e = DrawnGlyphs::load(&f).unwrap_err().to_string();
         assert!(e.contains("\"ab\""), "{e}");
+        std::fs::write(
+            &f,
+            r#"{"writer":"x","license":"y","glyphs":{"a":[[[[0,0],[1e308,1]]]]}}"#,
+        )
+        .unwrap();
+        let e = DrawnGlyphs::load(&f).unwrap_err().to_string();
+        assert!(e.contains("bad.json: glyph \"a\": point (1e308, 1)"), "{e}");
         std::fs::remove_dir_all(&dir).ok();
     }
 }
