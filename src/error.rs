@@ -15,8 +15,9 @@ pub enum Error {
         #[source]
         source: std::io::Error,
     },
-    /// Input was malformed at a known place.
-    #[error("{}:{line}: {message}", file.display())]
+    /// Input was malformed at a known place (`file:line: message`, or `file: message`
+    /// when the whole file or a named field of it is at fault).
+    #[error("{}{}: {message}", file.display(), line_suffix(*line))]
     Parse {
         /// The file (or a pseudo-name such as `<stdin>`).
         file: PathBuf,
@@ -49,6 +50,15 @@ impl Error {
     }
 }
 
+/// `:line` for a parse error's place, nothing for line 0 (the whole file).
+fn line_suffix(line: usize) -> String {
+    if line == 0 {
+        String::new()
+    } else {
+        format!(":{line}")
+    }
+}
+
 /// The library's result type.
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
@@ -65,4 +75,14 @@ pub fn read_text(path: &std::path::Path) -> Result<String> {
 /// Write a file, naming it on failure.
 pub fn write_file(path: &std::path::Path, contents: impl AsRef<[u8]>) -> Result<()> {
     std::fs::write(path, contents).map_err(|e| Error::io(path, e))
+}
+
+/// A number for an error message: plain when of ordinary size, in exponent form when huge
+/// or tiny (`1e308` rather than 309 digits).
+pub fn show_number(x: f64) -> String {
+    if x != 0.0 && x.is_finite() && !(1e-6..1e9).contains(&x.abs()) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
 }
