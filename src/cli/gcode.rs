@@ -79,11 +79,9 @@ pub fn read_input(path: &Path, flatten_tolerance: f64) -> Result<(Ink, bool)> {
 pub fn run(a: &GcodeArgs) -> Result<()> {
     let machine = Machine::load(&a.machine)?;
     let tol = a.tolerance.unwrap_or(machine.tolerance);
-    if !(tol.is_finite() && tol > 0.0) {
-        return Err(Error::Invalid(format!(
-            "--tolerance {tol}: must be a positive number of mm"
-        )));
-    }
+    machine
+        .check_tolerance(tol)
+        .map_err(|m| Error::Invalid(format!("--tolerance {m}")))?;
     let (ink, is_svg) = read_input(&a.input, tol / 4.0)?;
     let emit_tol = if is_svg { tol * 0.75 } else { tol };
     let opts = EmitOptions {

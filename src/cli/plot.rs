@@ -69,6 +69,10 @@ pub struct PlotArgs {
     /// Validate and estimate without any device: bounds, counts, time.
     #[arg(long, conflicts_with_all = ["sim", "resume"])]
     pub dry_run: bool,
+    /// Plot (or estimate) a file even though it looks truncated (no line end after its
+    /// last command) or leaves the pen down at the end.
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// Load a machine profile.
@@ -303,6 +307,9 @@ pub fn run(a: PlotArgs) -> crate::Result<()> {
     let m = machine(&a.port.machine)?;
     let text = crate::error::read_text(&a.input)?;
     let program = parse_program(&text, &a.input)?;
+    if !a.force {
+        crate::gcode::check::preflight(&text, &program, &profile::pen_model(&m), &a.input)?;
+    }
     let mut opts = options(&m, a.port.unlock);
     opts.flow = if a.send_wait {
         Flow::SendWait
@@ -357,8 +364,8 @@ fn dry_run(
             &a.input,
             program[i].number,
             format!(
-                "{:?} would be rejected: error:{code} ({})",
-                program[i].text,
+                "\"{}\" would be rejected: error:{code} ({})",
+                crate::gcode::parse::excerpt(&program[i].text),
                 grbl::error_message(code)
             ),
         ));

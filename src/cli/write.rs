@@ -192,6 +192,7 @@ pub fn run(a: WriteArgs) -> Result<()> {
                 capture: None,
                 sim_speed: None,
                 dry_run: false,
+                force: false,
             })?;
         }
     }

@@ -96,23 +96,76 @@ pub fn fit(points: &[Point], tol: f64) -> Vec<Piece> {
 /// The straight moves of a run, simplified, without its first point (already reached).
 fn push_lines(out: &mut Vec<Piece>, run: &[Point], tol: f64) {
     if run.len() >= 2 {
-        out.extend(simplify(run, tol)[1..].iter().map(|&p| Piece::Line(p)));
+        out.extend(
+            simplify_chunked(run, tol)[1..]
+                .iter()
+                .map(|&p| Piece::Line(p)),
+        );
     }
 }
 
-/// The longest arc starting at input point `i` that holds every point up to its end within
-/// `tol`, if one of at least [`MIN_POINTS`] points exists.
-fn longest_arc(points: &[Point], i: usize, tol: f64) -> Option<Arc> {
-    let mut best = None;
-    let mut j = i + MIN_POINTS - 1;
-    while j < points.len() {
-        match arc_through(points, i, j, tol) {
-            Some(a) => best = Some(a),
-            None => break,
-        }
-        j += 1;
+/// Most points simplified at once by [`simplify_chunked`].
+const SIMPLIFY_CHUNK: usize = 2048;
+
+/// [`simplify`] (Ramer–Douglas–Peucker) over chunks of [`SIMPLIFY_CHUNK`] points that share
+/// their ends: every dropped point is still within `tol` of the kept polyline, at the cost
+/// of one kept point per chunk, and the time stays linear where RDP on a whole zig-zag is
+/// quadratic.
+pub fn simplify_chunked(points: &[Point], tol: f64) -> Vec<Point> {
+    if points.len() <= SIMPLIFY_CHUNK {
+        return simplify(points, tol);
     }
-    best
+    let mut out = vec![points[0]];
+    let mut start = 0;
+    while start + 1 < points.len() {
+        let end = (start + SIMPLIFY_CHUNK).min(points.len() - 1);
+        out.extend_from_slice(&simplify(&points[start..=end], tol)[1..]);
+        start = end;
+    }
+    out
+}
+
+/// The longest arc starting at input point `i` that holds every point up to its end within
+/// `tol`, if one of at least [`MIN_POINTS`] points exists. The end is found by doubling the
+/// span while an arc fits and then bisecting between the last fit and the first miss, so
+/// that a long run costs `O(L log L)` checks of its points rather than `O(L²)`.
+fn longest_arc(points: &[Point], i: usize, tol: f64) -> Option<Arc> {
+    let last = points.len() - 1;
+    let mut j = i + MIN_POINTS - 1;
+    if j > last {
+        return None;
+    }
+    let mut best = arc_through(points, i, j, tol)?;
+    // gallop: double the span while an arc still fits
+    let mut miss = None;
+    while j < last {
+        let next = (i + 2 * (j - i)).min(last);
+        match arc_through(points, i, next, tol) {
+            Some(a) => {
+                best = a;
+                j = next;
+            }
+            None => {
+                miss = Some(next);
+                break;
+            }
+        }
+    }
+    // bisect between the last fit (j) and the first miss
+    if let Some(mut hi) = miss {
+        let mut lo = j;
+        while hi > lo + 1 {
+            let mid = lo + (hi - lo) / 2;
+            match arc_through(points, i, mid, tol) {
+                Some(a) => {
+                    best = a;
+                    lo = mid;
+                }
+                None => hi = mid,
+            }
+        }
+    }
+    Some(best)
 }
 
 /// An arc from point `i` to point `j` holding all points between within `tol`, trying the

@@ -16,10 +16,10 @@
 
 use super::arc::{self, Piece};
 use crate::error::{Error, Result};
-use crate::geom::polyline::{dedup, simplify};
+use crate::geom::polyline::dedup;
 use crate::geom::{Point, Rect};
 use crate::ink::Ink;
-use crate::machine::{Dialect, MAX_LINE, Machine};
+use crate::machine::{Dialect, MAX_JOIN_GAP, MAX_LINE, Machine};
 use std::fmt::Write;
 use std::path::Path;
 
@@ -195,7 +195,10 @@ impl Fmt {
     }
 }
 
-/// The emitter's running state: position, feed, output.
+/// The emitter's running state: position, feed, output. It is also the guard of the
+/// machine's safety: every move it writes is checked against the work area (on the
+/// coordinate grid), travel only happens with the pen up, and each path's index names the
+/// stroke when something cannot be honoured.
 struct Writer<'a> {
     machine: &'a Machine,
     fmt: Fmt,
@@ -205,14 +208,57 @@ struct Writer<'a> {
     /// The modal feed the controller holds, if known.
     feed: Option<f64>,
     pen_down: bool,
+    /// The work area in machine coordinates and on the grid (the grid points inside it).
+    area: Rect,
+    area_min: Grid,
+    area_max: Grid,
+    /// The stroke (index in the ink) the current path starts with, for errors.
+    stroke: Option<usize>,
     stats: Stats,
 }
 
-impl Writer<'_> {
+impl<'a> Writer<'a> {
+    fn new(machine: &'a Machine) -> Self {
+        let fmt = Fmt::new(machine.precision);
+        let area = machine.work_area();
+        // the grid points inside the area (a border off the grid moves inwards)
+        let area_min = Grid {
+            x: (area.min.x * fmt.scale - 1e-6).ceil() as i64,
+            y: (area.min.y * fmt.scale - 1e-6).ceil() as i64,
+        };
+        let area_max = Grid {
+            x: (area.max.x * fmt.scale + 1e-6).floor() as i64,
+            y: (area.max.y * fmt.scale + 1e-6).floor() as i64,
+        };
+        Writer {
+            machine,
+            fmt,
+            lines: Vec::new(),
+            pos: None,
+            feed: None,
+            pen_down: false,
+            area,
+            area_min,
+            area_max,
+            stroke: None,
+            stats: Stats {
+                draw_mm: 0.0,
+                travel_mm: 0.0,
+                pen_lifts: 0,
+                segments: 0,
+                arcs: 0,
+                lines: 0,
+                bytes: 0,
+                bounds: Rect::EMPTY,
+            },
+        }
+    }
+
     fn push(&mut self, line: String) -> Result<()> {
         if line.len() > MAX_LINE {
             return Err(Error::Invalid(format!(
-                "G-code line longer than {MAX_LINE} characters: {line}"
+                "G-code line longer than {MAX_LINE} characters: {}",
+                super::parse::excerpt(&line)
             )));
         }
         if let Some(f) = feed_word(&line) {
@@ -220,6 +266,40 @@ impl Writer<'_> {
         }
         self.lines.push(line);
         Ok(())
+    }
+
+    /// What is being written, for errors: the stroke, or the profile's own lines.
+    fn context(&self) -> String {
+        match self.stroke {
+            Some(i) => format!("stroke {i}"),
+            None => format!("machine {}", self.machine.name),
+        }
+    }
+
+    /// `p` on the coordinate grid, inside the work area: rounding may put a point on the
+    /// border one step out, which is moved back in; anything further out is an error that
+    /// names the stroke (the emitter never writes a move outside the area).
+    fn grid(&self, p: Point) -> Result<Grid> {
+        let g = self.fmt.grid(p);
+        let c = Grid {
+            x: g.x.clamp(self.area_min.x, self.area_max.x),
+            y: g.y.clamp(self.area_min.y, self.area_max.y),
+        };
+        if (g.x - c.x).abs() > 1 || (g.y - c.y).abs() > 1 || !p.is_finite() {
+            return Err(Error::Invalid(format!(
+                "{}: a move to machine ({:.4}, {:.4}) would leave the work area of {} \
+                 (X {:.3}..{:.3}, Y {:.3}..{:.3})",
+                self.context(),
+                p.x,
+                p.y,
+                self.machine.name,
+                self.area.min.x,
+                self.area.max.x,
+                self.area.min.y,
+                self.area.max.y
+            )));
+        }
+        Ok(c)
     }
 
     fn dwell(&mut self, seconds: f64) -> Result<()> {
@@ -274,9 +354,9 @@ impl Writer<'_> {
         self.fmt.int(g.y, out);
     }
 
-    /// Pen-up travel to `p` (nothing when already there).
+    /// Pen-up travel to `p` (nothing when already there); the pen is lifted first.
     fn travel(&mut self, p: Point) -> Result<()> {
-        let g = self.fmt.grid(p);
+        let g = self.grid(p)?;
         if self.pos == Some(g) {
             return Ok(());
         }
@@ -284,7 +364,7 @@ impl Writer<'_> {
         let mut l = String::from("G0");
         self.xy(g, &mut l);
         if self.machine.dialect == Dialect::Marlin {
-            self.feed_word(self.machine.motion.travel_feed, &mut l);
+            self.feed_word(self.machine.bounded_travel_feed(), &mut l);
         }
         let from = self
             .pos
@@ -296,7 +376,7 @@ impl Writer<'_> {
 
     /// A straight drawing move (nothing when it would not move).
     fn line_to(&mut self, p: Point) -> Result<()> {
-        let g = self.fmt.grid(p);
+        let g = self.grid(p)?;
         let Some(from) = self.pos else {
             return Err(Error::Invalid("drawing move before any travel".into()));
         };
@@ -315,20 +395,26 @@ impl Writer<'_> {
     }
 
     /// An arc move; falls back to `fallback` (straight moves through the arc's input points)
-    /// when rounding the end and centre would make the arc's radii disagree.
+    /// when rounding the end and centre would make the arc's radii disagree, or when the
+    /// arc would bulge out of the work area.
     fn arc_to(&mut self, a: &arc::Arc, fallback: &[Point], tol: f64) -> Result<()> {
         let Some(from) = self.pos else {
             return Err(Error::Invalid("drawing move before any travel".into()));
         };
-        let g = self.fmt.grid(a.end);
+        let g = self.grid(a.end)?;
         let start = self.fmt.point(from);
         let end = self.fmt.point(g);
         let ij = self.fmt.grid(a.center - start);
         let center = start + self.fmt.point(ij);
         let (r0, r1) = (start.dist(center), end.dist(center));
+        let rounded = arc::Arc { center, end, ..*a };
         // GRBL rejects arcs whose end radius differs by more than 0.005 mm (and 0.1 %).
-        if from == g || (r0 - r1).abs() > 0.002 || r0 < 10.0 * self.machine.rounding_error() {
-            for &p in &simplify(fallback, tol)[1..] {
+        if from == g
+            || (r0 - r1).abs() > 0.002
+            || r0 < 10.0 * self.machine.rounding_error()
+            || !rect_within(&arc_bounds(&rounded, start), &self.area)
+        {
+            for &p in &arc::simplify_chunked(fallback, tol)[1..] {
                 self.line_to(p)?;
             }
             return Ok(());
@@ -340,16 +426,107 @@ impl Writer<'_> {
         l.push_str(" J");
         self.fmt.int(ij.y, &mut l);
         self.feed_word(self.machine.motion.draw_feed, &mut l);
-        let rounded = arc::Arc { center, end, ..*a };
         self.stats.draw_mm += rounded.length();
-        for q in rounded.sample(start, 16) {
-            self.stats.bounds.include(q);
-        }
+        self.stats.bounds = self.stats.bounds.union(&arc_bounds(&rounded, start));
         self.stats.segments += 1;
         self.stats.arcs += 1;
         self.pos = Some(g);
         self.push(l)
     }
+
+    /// One of the profile's own `start`/`end` lines, checked first ([`check_profile_line`]);
+    /// a move it makes becomes the known position.
+    fn profile_line(&mut self, key: &str, line: &str) -> Result<()> {
+        if let Some(p) = check_profile_line(self.machine, key, line)? {
+            self.pos = Some(self.grid(p)?);
+        }
+        self.push(line.to_string())
+    }
+}
+
+/// True when `inner` lies inside `outer` (borders included).
+fn rect_within(inner: &Rect, outer: &Rect) -> bool {
+    inner.min.x >= outer.min.x
+        && inner.min.y >= outer.min.y
+        && inner.max.x <= outer.max.x
+        && inner.max.y <= outer.max.y
+}
+
+/// The rectangle an arc sweeps from `start` (both ends, and the extremes of the circle at
+/// the axis directions it passes, at the larger of its two radii).
+fn arc_bounds(a: &arc::Arc, start: Point) -> Rect {
+    let mut r = Rect::EMPTY;
+    r.include(start);
+    r.include(a.end);
+    let radius = start.dist(a.center).max(a.radius());
+    let a0 = (start - a.center).angle();
+    let (lo, hi) = if a.sweep >= 0.0 {
+        (a0, a0 + a.sweep)
+    } else {
+        (a0 + a.sweep, a0)
+    };
+    let quarter = std::f64::consts::FRAC_PI_2;
+    let mut k = (lo / quarter).ceil();
+    while k * quarter <= hi {
+        let t = k * quarter;
+        r.include(a.center + Point::new(t.cos(), t.sin()) * radius);
+        k += 1.0;
+    }
+    r
+}
+
+/// Check one of the profile's `start` or `end` lines (named by `key` in errors) before it is
+/// written: it must parse, keep millimetres and absolute coordinates (no `G20`, `G91`,
+/// `G92`, `G53`, `G28`, `G30`, no jog), not put the pen down (the emitter lifts it before
+/// the start lines and after the drawing), and any X/Y it moves to must lie in the work
+/// area. Returns the machine point it moves to, if it moves.
+fn check_profile_line(machine: &Machine, key: &str, line: &str) -> Result<Option<Point>> {
+    let bad = |why: &str| {
+        Error::Invalid(format!(
+            "machine {}: {key} line \"{}\" {why}",
+            machine.name,
+            super::parse::excerpt(line)
+        ))
+    };
+    let parsed = super::parse::parse_line(line).map_err(|e| bad(&e.to_string()))?;
+    if let Some(sys) = &parsed.system {
+        if sys.starts_with("$J") {
+            return Err(bad("jogs the machine, which the emitter cannot check"));
+        }
+        return Ok(None);
+    }
+    let norm = |l: &str| super::parse::normalize(l).unwrap_or_default();
+    if machine.pen.down.iter().any(|d| norm(d) == norm(line)) {
+        return Err(bad("puts the pen down outside a stroke"));
+    }
+    for (code, why) in [
+        (200, "switches to inches"),
+        (910, "switches to relative coordinates"),
+        (920, "redefines the coordinates"),
+        (530, "moves in raw machine coordinates"),
+        (280, "moves to a stored position"),
+        (300, "moves to a stored position"),
+    ] {
+        if parsed.has('G', code) {
+            return Err(bad(&format!(
+                "{why}, which the emitter cannot check against the work area"
+            )));
+        }
+    }
+    let (x, y) = (parsed.get('X'), parsed.get('Y'));
+    if x.is_none() && y.is_none() {
+        return Ok(None);
+    }
+    let (Some(x), Some(y)) = (x, y) else {
+        return Err(bad(
+            "moves only one of X and Y; give both so the move can be checked",
+        ));
+    };
+    let p = Point::new(x, y);
+    if !machine.work_area().contains(p, 0.0) {
+        return Err(bad("moves outside the work area"));
+    }
+    Ok(Some(p))
 }
 
 /// The value of an `F` word in a line, if it has one (pen commands may set the feed).
@@ -363,10 +540,18 @@ fn feed_word(line: &str) -> Option<f64> {
     rest[..end].parse().ok()
 }
 
+/// A stroke in machine coordinates with its index in the ink (for errors).
+struct MachineStroke {
+    index: usize,
+    points: Vec<Point>,
+}
+
 /// Check the ink against the work area and map it to machine coordinates: one point list
-/// per stroke (empty strokes dropped, exact repeats removed).
-fn to_machine(ink: &Ink, machine: &Machine, offset: Point) -> Result<Vec<Vec<Point>>> {
+/// per stroke (empty strokes dropped, exact repeats removed). A point outside the work area
+/// is an error naming the stroke and the point.
+fn to_machine(ink: &Ink, machine: &Machine, offset: Point) -> Result<Vec<MachineStroke>> {
     let map = machine.page_to_machine(offset);
+    let area = machine.work_area();
     let mut out = Vec::with_capacity(ink.strokes.len());
     for (si, s) in ink.strokes.iter().enumerate() {
         for (pi, p) in s.points.iter().enumerate() {
@@ -400,46 +585,72 @@ fn to_machine(ink: &Ink, machine: &Machine, offset: Point) -> Result<Vec<Vec<Poi
         if s.points.is_empty() {
             continue;
         }
-        let pts: Vec<Point> = s.points.iter().map(|&p| map.apply(p)).collect();
-        out.push(dedup(&pts, 0.0));
+        let pts: Vec<Point> = s
+            .points
+            .iter()
+            .map(|&p| clamp_into(&area, map.apply(p)))
+            .collect();
+        out.push(MachineStroke {
+            index: si,
+            points: dedup(&pts, 0.0),
+        });
     }
     Ok(out)
 }
 
-/// Join strokes into pen-down paths: a stroke starting within `tol` of the current path's
+/// `p` moved onto the nearest point of `area` when it lies outside. Projecting onto a
+/// rectangle brings a point closer to every point of it, so a faired or smoothed point
+/// clamped this way stays within its budget of the ink (which lies inside).
+fn clamp_into(area: &Rect, p: Point) -> Point {
+    Point::new(
+        p.x.clamp(area.min.x, area.max.x),
+        p.y.clamp(area.min.y, area.max.y),
+    )
+}
+
+/// A pen-down path: the strokes drawn in one go, named by the first one's index.
+struct PenPath {
+    stroke: usize,
+    points: Vec<Point>,
+}
+
+/// Join strokes into pen-down paths: a stroke starting within `gap` of the current path's
 /// end continues it.
-fn paths(strokes: Vec<Vec<Point>>, tol: f64, merge: bool) -> Vec<Vec<Point>> {
-    let mut out: Vec<Vec<Point>> = Vec::new();
+fn paths(strokes: Vec<MachineStroke>, gap: f64, merge: bool) -> Vec<PenPath> {
+    let mut out: Vec<PenPath> = Vec::new();
     for s in strokes {
         match out.last_mut() {
             Some(path)
                 if merge
                     && path
+                        .points
                         .last()
-                        .zip(s.first())
-                        .is_some_and(|(a, b)| a.dist(*b) <= tol) =>
+                        .zip(s.points.first())
+                        .is_some_and(|(a, b)| a.dist(*b) <= gap) =>
             {
-                let skip = usize::from(path.last() == s.first());
-                path.extend_from_slice(&s[skip..]);
+                let skip = usize::from(path.points.last() == s.points.first());
+                path.points.extend_from_slice(&s.points[skip..]);
             }
-            _ => out.push(s),
+            _ => out.push(PenPath {
+                stroke: s.index,
+                points: s.points,
+            }),
         }
     }
     out
 }
 
-/// Emit the G-code program that draws `ink` (page coordinates) on `machine`.
-pub fn emit(ink: &Ink, machine: &Machine, opts: &EmitOptions) -> Result<Program> {
+/// The checked tolerance to emit with: the option, else the profile's, within what the
+/// profile allows ([`Machine::check_tolerance`]); the smoothing share and the offset
+/// checked too.
+fn checked_tolerance(machine: &Machine, opts: &EmitOptions) -> Result<f64> {
     machine
         .validate()
         .map_err(|(k, m)| Error::Invalid(format!("machine {}: {k}: {m}", machine.name)))?;
     let tol = opts.tolerance.unwrap_or(machine.tolerance);
-    let slack = machine.rounding_error();
-    if !(tol.is_finite() && tol > slack) {
-        return Err(Error::Invalid(format!(
-            "tolerance {tol} mm: must be a number larger than the coordinate rounding ({slack:.4} mm)"
-        )));
-    }
+    machine
+        .check_tolerance(tol)
+        .map_err(|m| Error::Invalid(format!("tolerance: {m}")))?;
     if !(0.0..1.0).contains(&opts.smooth) {
         return Err(Error::Invalid(format!(
             "smoothing share {} must be at least 0 and below 1",
@@ -449,91 +660,105 @@ pub fn emit(ink: &Ink, machine: &Machine, opts: &EmitOptions) -> Result<Program>
     if !opts.offset.is_finite() {
         return Err(Error::Invalid("offset must be finite".into()));
     }
-    let strokes = to_machine(ink, machine, opts.offset)?;
-    // Simplification may use what the rounding of coordinates leaves of the tolerance.
-    let inner = tol - slack;
-    let paths = paths(strokes, inner, opts.merge);
+    Ok(tol)
+}
 
-    let mut w = Writer {
-        machine,
-        fmt: Fmt::new(machine.precision),
-        lines: Vec::new(),
-        pos: None,
-        feed: None,
-        pen_down: false,
-        stats: Stats {
-            draw_mm: 0.0,
-            travel_mm: 0.0,
-            pen_lifts: 0,
-            segments: 0,
-            arcs: 0,
-            lines: 0,
-            bytes: 0,
-            bounds: Rect::EMPTY,
-        },
-    };
+/// The header: millimetres, absolute coordinates (feed per minute on GRBL, the XY plane
+/// for arcs), the pen lifted (its state is unknown at the start; the lift is not counted),
+/// the profile's checked start lines, and the drawing feed.
+fn write_header(w: &mut Writer, opts: &EmitOptions) -> Result<()> {
     w.push("G21".into())?;
     w.push("G90".into())?;
-    if machine.dialect == Dialect::Grbl {
+    if w.machine.dialect == Dialect::Grbl {
         w.push("G94".into())?;
     }
     if opts.arcs {
         w.push("G17".into())?;
     }
-    for l in &machine.start {
-        w.push(l.clone())?;
-    }
-    // The pen's state is unknown at the start: lift it once, uncounted.
     w.pen(false)?;
     w.stats.pen_lifts = 0;
+    for l in &w.machine.start {
+        w.profile_line("start", l)?;
+    }
     let mut header_feed = String::from("G1");
-    w.feed_word(machine.motion.draw_feed, &mut header_feed);
-    w.push(header_feed)?;
+    w.feed_word(w.machine.motion.draw_feed, &mut header_feed);
+    if header_feed.len() > 2 {
+        w.push(header_feed)?;
+    }
+    Ok(())
+}
 
-    // the tolerance left after rounding goes to smoothing (or fairing), and the rest to
-    // simplification or arc fitting
-    let (budget, inner) = if opts.fair {
+/// How the tolerance left after rounding is shared: `(budget, inner)`, the budget going to
+/// fairing (or smoothing) and the rest to simplification or arc fitting.
+fn shares(inner: f64, opts: &EmitOptions) -> (f64, f64) {
+    if opts.fair {
         let simplify_tol = FAIR_SIMPLIFY.min(inner / 4.0);
         (inner - simplify_tol, simplify_tol)
     } else {
         (inner * opts.smooth, inner * (1.0 - opts.smooth))
+    }
+}
+
+/// One pen-down path: faired (or smoothed) and kept inside the work area, a pen-up travel
+/// to its start, the pen down, its moves (arcs, simplified or every point), the pen up.
+fn write_path(w: &mut Writer, path: &PenPath, opts: &EmitOptions, tols: (f64, f64)) -> Result<()> {
+    let (budget, inner) = tols;
+    w.stroke = Some(path.stroke);
+    let area = w.area;
+    let shaped = if opts.fair {
+        super::fair::fair(&path.points, budget, &super::fair::FairOptions::default())
+    } else if budget > 0.0 {
+        super::smooth::smooth(&path.points, budget, 40)
+    } else {
+        path.points.clone()
     };
-    let fair_opts = super::fair::FairOptions::default();
-    for path in &paths {
-        let smoothed;
-        let path = if opts.fair {
-            smoothed = super::fair::fair(path, budget, &fair_opts);
-            &smoothed
-        } else if budget > 0.0 {
-            smoothed = super::smooth::smooth(path, budget, 40);
-            &smoothed
-        } else {
-            path
-        };
-        w.travel(path[0])?;
-        w.pen(true)?;
-        w.stats.bounds.include(w.fmt.point(w.fmt.grid(path[0])));
-        if opts.arcs {
-            for piece in arc::fit(path, inner) {
-                match piece {
-                    Piece::Line(p) => w.line_to(p)?,
-                    Piece::Arc(a) => w.arc_to(&a, &path[a.from..=a.to], inner)?,
-                }
-            }
-        } else if opts.simplify {
-            for &p in &simplify(path, inner)[1..] {
-                w.line_to(p)?;
-            }
-        } else {
-            for &p in &path[1..] {
-                w.line_to(p)?;
+    let pts: Vec<Point> = shaped.into_iter().map(|p| clamp_into(&area, p)).collect();
+    w.travel(pts[0])?;
+    w.pen(true)?;
+    let first = w.grid(pts[0])?;
+    w.stats.bounds.include(w.fmt.point(first));
+    if opts.arcs {
+        for piece in arc::fit(&pts, inner) {
+            match piece {
+                Piece::Line(p) => w.line_to(p)?,
+                Piece::Arc(a) => w.arc_to(&a, &pts[a.from..=a.to], inner)?,
             }
         }
-        w.lift()?;
+    } else if opts.simplify {
+        for &p in &arc::simplify_chunked(&pts, inner)[1..] {
+            w.line_to(p)?;
+        }
+    } else {
+        for &p in &pts[1..] {
+            w.line_to(p)?;
+        }
     }
+    w.lift()
+}
+
+/// Emit the G-code program that draws `ink` (page coordinates) on `machine`.
+///
+/// Whatever the ink and options, the program starts by lifting the pen, travels only with
+/// the pen up, keeps every move (arcs and the profile's own lines included) inside the
+/// work area, and ends with the pen up; what cannot be honoured is an error naming the
+/// stroke or the option.
+pub fn emit(ink: &Ink, machine: &Machine, opts: &EmitOptions) -> Result<Program> {
+    let tol = checked_tolerance(machine, opts)?;
+    let strokes = to_machine(ink, machine, opts.offset)?;
+    // Simplification may use what the rounding of coordinates leaves of the tolerance.
+    let inner = tol - machine.rounding_error();
+    let paths = paths(strokes, inner.min(MAX_JOIN_GAP), opts.merge);
+
+    let mut w = Writer::new(machine);
+    write_header(&mut w, opts)?;
+    let tols = shares(inner, opts);
+    for path in &paths {
+        write_path(&mut w, path, opts, tols)?;
+    }
+    w.stroke = None;
     w.travel(machine.park_point())?;
     for l in &machine.end {
-        w.push(l.clone())?;
+        w.profile_line("end", l)?;
     }
     let mut stats = w.stats;
     stats.lines = w.lines.len();

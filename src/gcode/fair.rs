@@ -40,6 +40,19 @@ pub struct FairOptions {
     pub stiffness: f64,
     /// Most re-weighting rounds.
     pub rounds: usize,
+    /// Length (mm) of a straight segment kept on each side of its ends when the segment is
+    /// longer than twice this: its middle stays a single straight move between two pinned
+    /// points, and the path is faired in independent pieces. The fairing's influence
+    /// decays within a few `stiffness^(1/4)` samples (0.5 mm by default), so the pieces
+    /// join without a visible kink, and the work is proportional to the number of
+    /// segments, not to the path's length.
+    pub margin: f64,
+    /// Most samples solved at once: a longer piece is faired in windows of this many
+    /// samples overlapping by [`FairOptions::overlap`] on each side, so that memory stays
+    /// bounded and time linear on paths of any length.
+    pub window: usize,
+    /// Samples solved on each side of a window beyond the part kept from it.
+    pub overlap: usize,
 }
 
 impl Default for FairOptions {
@@ -50,40 +63,131 @@ impl Default for FairOptions {
             cusp_window: 0.5,
             stiffness: 1e4,
             rounds: 30,
+            margin: 2.0,
+            window: 4096,
+            overlap: 160,
         }
     }
 }
 
+/// Weight of a pinned sample (the ends and the cusps): it does not move.
+const PIN: f64 = 1e12;
+
 /// The path faired within `budget` mm (see the module documentation). Paths of fewer than
 /// three points, and a budget of zero, give the path back as it is.
+///
+/// Steps: cut the path into pieces at the middles of long straight segments, fair each
+/// piece on its own (in windows when it is long), and join the pieces.
 pub fn fair(points: &[Point], budget: f64, opts: &FairOptions) -> Vec<Point> {
     if points.len() < 3 || budget <= 0.0 || opts.step <= 0.0 {
         return points.to_vec();
     }
-    let anchors = densify(points, opts.step);
+    let mut out: Vec<Point> = Vec::with_capacity(points.len());
+    for piece in pieces(points, opts.margin.max(4.0 * opts.step)) {
+        let faired = fair_piece(piece, budget, opts);
+        // consecutive pieces share their cut point (pinned, so equal in both)
+        let skip = usize::from(out.last() == faired.first());
+        out.extend_from_slice(&faired[skip..]);
+    }
+    out
+}
+
+/// One piece of a path: its points, with the first and last replaced by cut points when
+/// the piece starts or ends inside a long segment.
+type Piece = Vec<Point>;
+
+/// The path cut into pieces at every segment longer than `2 margin`: a piece ends
+/// `margin` after the segment's start, the next begins `margin` before its end, and the
+/// straight run between is left to the join (pieces share no point then, so the run is one
+/// straight move).
+fn pieces(points: &[Point], margin: f64) -> Vec<Piece> {
+    let mut out = Vec::new();
+    let mut cur: Piece = vec![points[0]];
+    for w in points.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        let len = a.dist(b);
+        if len > 2.0 * margin {
+            let t = margin / len;
+            cur.push(a.lerp(b, t));
+            out.push(std::mem::take(&mut cur));
+            cur.push(a.lerp(b, 1.0 - t));
+        }
+        cur.push(b);
+    }
+    out.push(cur);
+    out
+}
+
+/// Fair one piece: sample it, find what stays put (its ends, its cusps), solve window by
+/// window with re-weighting, and clamp every sample to the budget.
+fn fair_piece(points: Piece, budget: f64, opts: &FairOptions) -> Vec<Point> {
+    if points.len() < 3 {
+        return points;
+    }
+    let anchors = densify(&points, opts.step);
     let n = anchors.len();
     if n < 5 {
         return anchors;
     }
-    // Pinned points: the ends and the cusps.
-    const PIN: f64 = 1e12;
+    let (w, bend) = pins(&anchors, opts);
+    let window = opts.window.max(4 * opts.overlap).max(16);
+    let mut x = Vec::with_capacity(n);
+    let mut start = 0;
+    while start < n {
+        let end = (start + window).min(n);
+        let lo = start.saturating_sub(opts.overlap);
+        let hi = (end + opts.overlap).min(n);
+        let solved = reweighted(
+            &anchors[lo..hi],
+            w[lo..hi].to_vec(),
+            &bend[lo..hi],
+            budget,
+            opts,
+        );
+        x.extend_from_slice(&solved[start - lo..end - lo]);
+        start = end;
+    }
+    for ((p, &a), &wi) in x.iter_mut().zip(&anchors).zip(&w) {
+        *p = if wi >= PIN {
+            a
+        } else {
+            clamp_to(a, *p, budget)
+        };
+    }
+    x
+}
+
+/// The initial weights (1, or [`PIN`] for the ends and the cusps) and where bending is
+/// measured (not across a cusp: each side is faired on its own).
+fn pins(anchors: &[Point], opts: &FairOptions) -> (Vec<f64>, Vec<bool>) {
+    let n = anchors.len();
     let mut w = vec![1.0; n];
     w[0] = PIN;
     w[n - 1] = PIN;
-    // no bending is measured across a cusp: each side is faired on its own
     let mut bend = vec![true; n];
-    for i in cusps(&anchors, opts.cusp_angle.to_radians(), opts.cusp_window) {
+    for i in cusps(anchors, opts.cusp_angle.to_radians(), opts.cusp_window) {
         w[i] = PIN;
         bend[i] = false;
     }
+    (w, bend)
+}
+
+/// Solve, then raise the weight of every sample that ended further than 0.9 of the budget
+/// from its anchor (aiming a little inside, so that the final clamp rarely acts) and solve
+/// again, for at most [`FairOptions::rounds`] rounds.
+fn reweighted(
+    anchors: &[Point],
+    mut w: Vec<f64>,
+    bend: &[bool],
+    budget: f64,
+    opts: &FairOptions,
+) -> Vec<Point> {
     let lam = opts.stiffness.max(0.0);
-    let solve = |w: &[f64]| solve(&anchors, w, &bend, lam);
-    let mut x = solve(&w);
+    let mut x = solve(anchors, &w, bend, lam);
     for _ in 0..opts.rounds {
         let mut over = false;
-        for i in 0..n {
+        for i in 0..anchors.len() {
             let d = x[i].dist(anchors[i]);
-            // aim a little inside the budget so the last clamp rarely acts
             if d > 0.9 * budget {
                 w[i] *= 3.0 * (d / budget).powi(2);
                 over = true;
@@ -92,14 +196,7 @@ pub fn fair(points: &[Point], budget: f64, opts: &FairOptions) -> Vec<Point> {
         if !over {
             break;
         }
-        x = solve(&w);
-    }
-    for ((p, &a), &wi) in x.iter_mut().zip(&anchors).zip(&w) {
-        *p = if wi >= PIN {
-            a
-        } else {
-            clamp_to(a, *p, budget)
-        };
+        x = solve(anchors, &w, bend, lam);
     }
     x
 }

@@ -171,11 +171,60 @@ pub struct ProgramLine {
     pub parsed: Line,
 }
 
+/// The lines of a text, each without its line end: LF, CRLF and CR alone all end a line
+/// (a file saved with old Mac line ends is not one long line). A text ending with a line
+/// end has no empty last line.
+pub fn split_lines(text: &str) -> impl Iterator<Item = &str> {
+    let bytes = text.as_bytes();
+    let mut start = 0;
+    let mut i = 0;
+    std::iter::from_fn(move || {
+        while i < bytes.len() {
+            let b = bytes[i];
+            if b == b'\n' || b == b'\r' {
+                let line = &text[start..i];
+                i += 1;
+                if b == b'\r' && bytes.get(i) == Some(&b'\n') {
+                    i += 1;
+                }
+                start = i;
+                return Some(line);
+            }
+            i += 1;
+        }
+        if start < bytes.len() {
+            let line = &text[start..];
+            start = bytes.len();
+            return Some(line);
+        }
+        None
+    })
+}
+
+/// Most characters of a line shown in an error message.
+pub const EXCERPT: usize = 80;
+
+/// A line shortened for an error message: at most [`EXCERPT`] characters, control
+/// characters shown as `?`, an ellipsis and the full length when it was cut.
+pub fn excerpt(line: &str) -> String {
+    let n = line.chars().count();
+    let shown: String = line
+        .chars()
+        .take(EXCERPT)
+        .map(|c| if c.is_control() { '?' } else { c })
+        .collect();
+    if n > EXCERPT {
+        format!("{shown}... ({n} characters)")
+    } else {
+        shown
+    }
+}
+
 /// Parse a whole program, dropping blank and comment-only lines; the first bad line gives
-/// an error naming `file` and its line.
+/// an error naming `file` and its line. Lines end with LF, CRLF or CR ([`split_lines`]).
 pub fn parse_program(text: &str, file: &std::path::Path) -> crate::Result<Vec<ProgramLine>> {
     let mut out = Vec::new();
-    for (i, raw) in text.lines().enumerate() {
+    for (i, raw) in split_lines(text).enumerate() {
         let parsed =
             parse_line(raw).map_err(|e| crate::Error::parse(file, i + 1, e.to_string()))?;
         if parsed.is_empty() {
@@ -219,6 +268,27 @@ mod tests {
         let l = parse_line("$j = g91 x1 f100").unwrap();
         assert_eq!(l.system.as_deref(), Some("$J=G91X1F100"));
         assert!(parse_line("  (only a comment) ").unwrap().is_empty());
+    }
+
+    #[test]
+    fn lines_end_with_lf_crlf_or_cr() {
+        let lines: Vec<&str> = split_lines("a\nb\r\nc\rd").collect();
+        assert_eq!(lines, ["a", "b", "c", "d"]);
+        let lines: Vec<&str> = split_lines("a\r\r\nb\n").collect();
+        assert_eq!(lines, ["a", "", "b"]);
+        assert_eq!(split_lines("").count(), 0);
+        let p = parse_program("G21\rG1 X1\rG1 Y2\r", std::path::Path::new("m.gcode")).unwrap();
+        assert_eq!(p.len(), 3);
+        assert_eq!(p[2].number, 3);
+    }
+
+    #[test]
+    fn excerpts_are_short() {
+        assert_eq!(excerpt("G1 X1"), "G1 X1");
+        let long = "G1 X1 ".repeat(10_000);
+        let e = excerpt(&long);
+        assert!(e.len() < 120 && e.contains("60000 characters"), "{e}");
+        assert_eq!(excerpt("a\u{0}b"), "a?b");
     }
 
     #[test]

@@ -7,7 +7,7 @@
 pub mod paper;
 
 use crate::error::{Error, Result};
-use crate::geom::{Affine, Point};
+use crate::geom::{Affine, Point, Rect};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -26,6 +26,17 @@ const BUILTIN: &[(&str, &str)] = &[
 
 /// GRBL's limit on the length of one line of G-code (characters, without the newline).
 pub const MAX_LINE: usize = 80;
+
+/// The largest tolerance (mm) the emitter accepts: fairing and simplification may move the
+/// pen this far from the ink, so beyond half a millimetre letters of a few millimetres
+/// lose their shape.
+pub const MAX_TOLERANCE: f64 = 0.5;
+
+/// The largest gap (mm) between one stroke's end and the next one's start that the
+/// emitter draws over without lifting the pen: about the width of a fine pen's line, so
+/// that the join is hidden in the line. Strokes further apart are always drawn apart,
+/// whatever the tolerance.
+pub const MAX_JOIN_GAP: f64 = 0.1;
 
 /// Which firmware family reads the program; decides the few commands that differ.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -358,6 +369,38 @@ impl Machine {
     /// True when a bed point lies in the work area.
     pub fn in_area(&self, bed: Point) -> bool {
         bed.x >= 0.0 && bed.y >= 0.0 && bed.x <= self.area.width && bed.y <= self.area.height
+    }
+
+    /// The work area in machine coordinates: every move of a program must stay inside it.
+    pub fn work_area(&self) -> Rect {
+        let map = self.bed_to_machine();
+        let mut r = Rect::EMPTY;
+        r.include(map.apply(Point::ZERO));
+        r.include(map.apply(Point::new(self.area.width, self.area.height)));
+        r
+    }
+
+    /// Check a tolerance (mm) against what this profile allows: more than the rounding of
+    /// its coordinates (or nothing would be left for simplification) and at most
+    /// [`MAX_TOLERANCE`]. The error says what the range is.
+    pub fn check_tolerance(&self, tol: f64) -> Result<(), String> {
+        let slack = self.rounding_error();
+        if tol.is_finite() && tol > slack && tol <= MAX_TOLERANCE {
+            Ok(())
+        } else {
+            Err(format!(
+                "{tol} mm is outside what {} allows: more than the coordinate rounding \
+                 ({slack:.4} mm) and at most {MAX_TOLERANCE} mm",
+                self.name
+            ))
+        }
+    }
+
+    /// The feed of pen-up travel, mm/min, bounded by the axes' `max_feed` (a profile may
+    /// ask for more than the machine can do; the program never does).
+    pub fn bounded_travel_feed(&self) -> f64 {
+        let max = self.motion.max_feed[0].min(self.motion.max_feed[1]);
+        self.motion.travel_feed.min(max)
     }
 
     /// The park point in machine coordinates (the origin unless the profile names one).
