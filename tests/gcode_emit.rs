@@ -339,3 +339,288 @@ fn dots_and_empty_ink() {
     assert_eq!(empty.stats.pen_lifts, 0);
     assert_eq!(replay(&empty.lines, &m).pen, vec![false]);
 }
+
+/// A square drawn exactly along the page's four edges (the work area's border).
+fn edge_square(m: &Machine) -> Ink {
+    let (w, h) = (m.area.width, m.area.height);
+    let mut ink = Ink::new();
+    // a staircase along the border, so that fairing wants to round it outwards too
+    let mut pts = Vec::new();
+    for k in 0..=40 {
+        pts.push(Point::new(
+            w * k as f64 / 40.0,
+            if k % 2 == 0 { 0.0 } else { 0.02 },
+        ));
+    }
+    pts.extend([Point::new(w, h), Point::new(0.0, h), Point::new(0.0, 0.3)]);
+    ink.strokes.push(Stroke::new(pts));
+    // a gentle curve touching the right edge
+    ink.strokes.push(Stroke::new(
+        (0..=60)
+            .map(|k| {
+                let a = std::f64::consts::PI * k as f64 / 60.0;
+                Point::new(w - 10.0 + 10.0 * a.sin(), h / 2.0 + 10.0 * a.cos())
+            })
+            .collect(),
+    ));
+    ink
+}
+
+#[test]
+fn strokes_on_the_page_edge_stay_inside_on_every_profile() {
+    use autopen::device::{profile, sim::Sim};
+    for name in ["grbl-servo", "grbl-z", "marlin-servo"] {
+        let m = builtin(name);
+        let ink = edge_square(&m);
+        for arcs in [false, true] {
+            let opts = EmitOptions {
+                arcs,
+                ..Default::default()
+            };
+            let p = emit(&ink, &m, &opts).unwrap();
+            let area = m.work_area();
+            let r = replay(&p.lines, &m);
+            assert!(
+                r.bounds.min.x >= area.min.x
+                    && r.bounds.min.y >= area.min.y
+                    && r.bounds.max.x <= area.max.x
+                    && r.bounds.max.y <= area.max.y,
+                "{name} arcs {arcs}: {:?} outside {:?}",
+                r.bounds,
+                area
+            );
+            // the program the simulator runs raises no soft-limit alarm
+            if name != "marlin-servo" {
+                let mut cfg = profile::sim_config(&m);
+                cfg.homing = false;
+                let e = Sim::estimate(cfg, &p.lines);
+                assert_eq!(e.alarm, None, "{name} arcs {arcs}");
+                assert!(e.errors.is_empty(), "{name}: {:?}", e.errors);
+            }
+        }
+    }
+}
+
+#[test]
+fn tolerances_beyond_the_profile_are_errors_and_far_strokes_are_never_joined() {
+    let m = builtin("grbl-servo");
+    let mut ink = Ink::new();
+    ink.strokes.push(Stroke::new(vec![
+        Point::new(10.0, 10.0),
+        Point::new(20.0, 10.0),
+    ]));
+    ink.strokes.push(Stroke::new(vec![
+        Point::new(20.3, 10.0),
+        Point::new(30.0, 10.0),
+    ]));
+    for tol in [5.0, 0.51, f64::INFINITY] {
+        let opts = EmitOptions {
+            tolerance: Some(tol),
+            ..Default::default()
+        };
+        let e = emit(&ink, &m, &opts).unwrap_err().to_string();
+        assert!(e.contains("tolerance") && e.contains("0.5 mm"), "{e}");
+    }
+    // the largest tolerance allowed still lifts the pen over a 0.3 mm gap
+    let opts = EmitOptions {
+        tolerance: Some(0.5),
+        ..Default::default()
+    };
+    let p = emit(&ink, &m, &opts).unwrap();
+    assert_eq!(p.stats.pen_lifts, 2, "{p}");
+}
+
+#[test]
+fn start_and_end_lines_are_checked_and_the_pen_is_up_first() {
+    let mut m = builtin("grbl-servo");
+    m.start = vec!["G0 X5 Y5".into()];
+    m.end = vec!["G0 X0 Y0".into()];
+    let p = emit(&one_stroke(), &m, &EmitOptions::default()).unwrap();
+    let up = p.lines.iter().position(|l| l == "M5").unwrap();
+    let start = p.lines.iter().position(|l| l == "G0 X5 Y5").unwrap();
+    assert!(up < start, "{p}");
+    assert_eq!(p.lines.last().map(String::as_str), Some("G0 X0 Y0"));
+    let cases = [
+        (vec!["G0 X500 Y5"], vec![], "outside the work area"),
+        (vec!["G20"], vec![], "inches"),
+        (vec!["G91"], vec![], "relative"),
+        (vec!["G28"], vec![], "stored position"),
+        (vec!["G0 X5"], vec![], "both"),
+        (vec![], vec!["M3 S30"], "pen down"),
+        (vec![], vec!["$J=G91 X10 F100"], "jogs"),
+    ];
+    for (start, end, why) in cases {
+        m.start = start.iter().map(|s| s.to_string()).collect();
+        m.end = end.iter().map(|s| s.to_string()).collect();
+        let e = emit(&one_stroke(), &m, &EmitOptions::default())
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(why) && e.contains("grbl-servo"), "{why}: {e}");
+    }
+}
+
+#[test]
+fn a_long_path_is_faired_in_linear_time() {
+    // 20,000 segments between pseudo-random points of the page: each segment is long, so
+    // the samples of a dense fairing would be millions (before: over 40 s and 690 MB)
+    let m = builtin("grbl-servo");
+    let mut seed: u64 = 7;
+    let mut next = move || {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let pts: Vec<Point> = (0..=20_000)
+        .map(|_| Point::new(10.0 + 280.0 * next(), 10.0 + 200.0 * next()))
+        .collect();
+    let mut ink = Ink::new();
+    ink.strokes.push(Stroke::new(pts.clone()));
+    let t = std::time::Instant::now();
+    let p = emit(&ink, &m, &EmitOptions::default()).unwrap();
+    let secs = t.elapsed().as_secs_f64();
+    assert!(secs < 5.0, "{secs} s");
+    // every corner of the ink is still within the tolerance of the plotted path
+    let r = replay(&p.lines, &m);
+    let map = m.page_to_machine(Point::ZERO);
+    for q in pts.iter().step_by(97) {
+        let d = gcode_support::distance_to_paths(map.apply(*q), &r.paths);
+        assert!(d <= m.tolerance + 1e-9, "{q:?} is {d} mm off");
+    }
+}
+
+fn autopen(args: &[&str]) -> (bool, String) {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_autopen"))
+        .args(args)
+        .output()
+        .expect("autopen runs");
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    (out.status.success(), text)
+}
+
+/// A small program from the emitter, as a file in `dir`.
+fn program_file(dir: &std::path::Path) -> (std::path::PathBuf, String) {
+    let m = builtin("grbl-servo");
+    let mut ink = one_stroke();
+    ink.strokes.push(Stroke::new(vec![
+        Point::new(40.0, 40.0),
+        Point::new(140.0, 30.0),
+        Point::new(180.0, 180.0),
+    ]));
+    let exact = EmitOptions {
+        fair: false,
+        ..Default::default()
+    };
+    let text = emit(&ink, &m, &exact).unwrap().to_string();
+    let path = dir.join("job.gcode");
+    std::fs::write(&path, &text).unwrap();
+    (path, text)
+}
+
+#[test]
+fn plot_refuses_truncated_files_and_a_pen_left_down() {
+    let dir = tempfile::tempdir().unwrap();
+    let (path, text) = program_file(dir.path());
+    let p = path.to_str().unwrap();
+    let (ok, out) = autopen(&["plot", p, "--dry-run"]);
+    assert!(ok, "{out}");
+    // cut in the middle of a drawing move: refused by dry-run and plot, unless --force
+    let cut_at = text.find("G1 X140").unwrap() + "G1 X140 Y1".len();
+    std::fs::write(&path, &text[..cut_at]).unwrap();
+    for extra in [&["--dry-run"][..], &["--sim"][..]] {
+        let mut args = vec!["plot", p];
+        args.extend_from_slice(extra);
+        let (ok, out) = autopen(&args);
+        assert!(!ok, "{out}");
+        assert!(
+            out.contains("truncated") && out.contains("--force"),
+            "{out}"
+        );
+        assert!(out.contains("\"G1 X140 Y1\""), "{out}");
+    }
+    // cut after a whole line while drawing: the pen stays down at the end
+    let cut_at = text.find("G1 X140").unwrap();
+    std::fs::write(&path, &text[..cut_at]).unwrap();
+    let (ok, out) = autopen(&["plot", p, "--dry-run"]);
+    assert!(
+        !ok && out.contains("pen down") && out.contains("--force"),
+        "{out}"
+    );
+    let (ok, out) = autopen(&["plot", p, "--dry-run", "--force"]);
+    assert!(ok, "{out}");
+    // CR-only and CRLF line ends read as lines; an error shows one shortened line
+    for eol in ["\r", "\r\n"] {
+        std::fs::write(&path, text.replace('\n', eol)).unwrap();
+        let (ok, out) = autopen(&["plot", p, "--dry-run"]);
+        assert!(ok, "{eol:?}: {out}");
+    }
+    let bad = text.replace('\n', "\r") + &"G1 X1 Y1 Q".repeat(10_000) + "\r";
+    std::fs::write(&path, bad).unwrap();
+    let (ok, out) = autopen(&["plot", p, "--dry-run"]);
+    assert!(
+        !ok && out.len() < 600,
+        "{} bytes: {}",
+        out.len(),
+        &out[..out.len().min(600)]
+    );
+}
+
+#[test]
+fn gcode_fails_when_it_cannot_honour_the_work_area() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut ink = one_stroke();
+    ink.strokes.push(Stroke::new(vec![
+        Point::new(10.0, 10.0),
+        Point::new(310.0, 10.0),
+    ]));
+    let input = dir.path().join("wide.json");
+    std::fs::write(&input, autopen::ink::json::to_string(&ink)).unwrap();
+    let out = dir.path().join("wide.gcode");
+    let (ok, text) = autopen(&[
+        "gcode",
+        input.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!ok && text.contains("stroke 1"), "{text}");
+    let (ok, text) = autopen(&[
+        "gcode",
+        input.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--tolerance",
+        "5",
+    ]);
+    assert!(!ok && text.contains("--tolerance"), "{text}");
+}
+
+#[test]
+fn a_tiny_acceleration_estimates_quickly() {
+    let dir = tempfile::tempdir().unwrap();
+    let (path, _) = program_file(dir.path());
+    let profile = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("config/machines/grbl-servo.toml"),
+    )
+    .unwrap()
+    .replace(
+        "acceleration = [800.0, 800.0]",
+        "acceleration = [1e-30, 1e-30]",
+    );
+    let slow = dir.path().join("slow.toml");
+    std::fs::write(&slow, profile).unwrap();
+    let t = std::time::Instant::now();
+    let (ok, out) = autopen(&[
+        "plot",
+        path.to_str().unwrap(),
+        "--dry-run",
+        "--machine",
+        slow.to_str().unwrap(),
+    ]);
+    // refused as a profile error, or estimated: either way at once
+    assert!(ok || out.contains("acceleration"), "{out}");
+    assert!(t.elapsed().as_secs_f64() < 5.0, "{:?}", t.elapsed());
+}

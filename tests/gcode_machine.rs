@@ -113,3 +113,23 @@ fn paper_sizes() {
     assert_eq!((c.width, c.height), (120.0, 80.0));
     assert!(paper::parse("a9").unwrap_err().to_string().contains("a9"));
 }
+
+#[test]
+fn tolerance_and_travel_feed_are_bounded_by_the_profile() {
+    let mut m = Machine::load("marlin-servo").unwrap();
+    assert!(m.check_tolerance(0.05).is_ok());
+    assert!(m.check_tolerance(autopen::machine::MAX_TOLERANCE).is_ok());
+    for bad in [0.0, 0.0005, 0.6, 5.0, f64::NAN] {
+        let e = m.check_tolerance(bad).unwrap_err();
+        assert!(e.contains("marlin-servo") && e.contains("0.5 mm"), "{e}");
+    }
+    m.motion.travel_feed = 20_000.0;
+    assert_eq!(m.bounded_travel_feed(), 9000.0);
+    let area = m.work_area();
+    assert_eq!((area.min.x, area.max.x), (0.0, 220.0));
+    let z = Machine::load("grbl-z").unwrap().work_area();
+    assert_eq!(
+        (z.min.x, z.max.x, z.min.y, z.max.y),
+        (-420.0, 0.0, -297.0, 0.0)
+    );
+}

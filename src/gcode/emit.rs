@@ -704,6 +704,9 @@ fn shares(inner: f64, opts: &EmitOptions) -> (f64, f64) {
 fn write_path(w: &mut Writer, path: &PenPath, opts: &EmitOptions, tols: (f64, f64)) -> Result<()> {
     let (budget, inner) = tols;
     w.stroke = Some(path.stroke);
+    if opts.fair && opts.simplify && !opts.arcs {
+        return write_faired_simplified(w, path, tols);
+    }
     let area = w.area;
     let shaped = if opts.fair {
         super::fair::fair(&path.points, budget, &super::fair::FairOptions::default())
@@ -730,6 +733,33 @@ fn write_path(w: &mut Writer, path: &PenPath, opts: &EmitOptions, tols: (f64, f6
         }
     } else {
         for &p in &pts[1..] {
+            w.line_to(p)?;
+        }
+    }
+    w.lift()
+}
+
+/// The default way of [`write_path`]: faired piece by piece ([`super::fair::fair_pieces`]),
+/// each piece kept in the work area and simplified as it comes, so that a long path never
+/// exists densely sampled as a whole.
+fn write_faired_simplified(w: &mut Writer, path: &PenPath, tols: (f64, f64)) -> Result<()> {
+    let (budget, inner) = tols;
+    let area = w.area;
+    let fair_opts = super::fair::FairOptions::default();
+    let mut started = false;
+    for piece in super::fair::fair_pieces(&path.points, budget, &fair_opts) {
+        let pts: Vec<Point> = piece.into_iter().map(|p| clamp_into(&area, p)).collect();
+        if !started {
+            w.travel(pts[0])?;
+            w.pen(true)?;
+            let first = w.grid(pts[0])?;
+            w.stats.bounds.include(w.fmt.point(first));
+            started = true;
+        } else {
+            // the straight run from the previous piece's end (or nothing: a shared point)
+            w.line_to(pts[0])?;
+        }
+        for &p in &arc::simplify_chunked(&pts, inner)[1..] {
             w.line_to(p)?;
         }
     }

@@ -79,17 +79,31 @@ const PIN: f64 = 1e12;
 /// Steps: cut the path into pieces at the middles of long straight segments, fair each
 /// piece on its own (in windows when it is long), and join the pieces.
 pub fn fair(points: &[Point], budget: f64, opts: &FairOptions) -> Vec<Point> {
-    if points.len() < 3 || budget <= 0.0 || opts.step <= 0.0 {
-        return points.to_vec();
-    }
     let mut out: Vec<Point> = Vec::with_capacity(points.len());
-    for piece in pieces(points, opts.margin.max(4.0 * opts.step)) {
-        let faired = fair_piece(piece, budget, opts);
+    for faired in fair_pieces(points, budget, opts) {
         // consecutive pieces share their cut point (pinned, so equal in both)
         let skip = usize::from(out.last() == faired.first());
         out.extend_from_slice(&faired[skip..]);
     }
     out
+}
+
+/// [`fair`] piece by piece, for callers that simplify each piece as it comes and so never
+/// hold the whole densely sampled path: the pieces in order, each starting where the
+/// previous one ended or at the start of the straight run between them.
+pub fn fair_pieces<'a>(
+    points: &'a [Point],
+    budget: f64,
+    opts: &'a FairOptions,
+) -> Box<dyn Iterator<Item = Vec<Point>> + 'a> {
+    if points.len() < 3 || budget <= 0.0 || opts.step <= 0.0 {
+        return Box::new(std::iter::once(points.to_vec()));
+    }
+    Box::new(
+        pieces(points, opts.margin.max(4.0 * opts.step))
+            .into_iter()
+            .map(move |piece| fair_piece(piece, budget, opts)),
+    )
 }
 
 /// One piece of a path: its points, with the first and last replaced by cut points when

@@ -34,6 +34,14 @@ impl Default for Limits {
 /// GRBL's minimum junction speed (mm/s).
 const MIN_JUNCTION_SPEED: f64 = 0.0;
 
+/// The least acceleration (mm/s²) a block is planned with. No plotter accelerates this
+/// slowly (a 300 mm move would take 18 minutes), but a profile may say so by mistake, and
+/// below it a block's time grows without bound: an estimate, which runs the clock in steps
+/// of an hour, would then take time in proportion to the hours simulated instead of to the
+/// program's length. With this floor every block of a work area's size finishes within a
+/// few of those steps, so estimates are linear in the program for any profile.
+pub const MIN_ACCELERATION: f64 = 1e-3;
+
 /// The largest value along `unit` that respects the per-axis `limits`
 /// (GRBL's `limit_value_by_axis_maximum`).
 pub fn limit_by_axis(limits: [f64; 3], unit: [f64; 3]) -> f64 {
@@ -280,7 +288,7 @@ impl Planner {
             return false;
         }
         let unit = [delta[0] / mm, delta[1] / mm, delta[2] / mm];
-        let acceleration = limit_by_axis(self.limits.accel, unit);
+        let acceleration = limit_by_axis(self.limits.accel, unit).max(MIN_ACCELERATION);
         let rapid_rate = limit_by_axis(self.limits.max_rate, unit) / 60.0;
         let nominal_speed = match feed {
             Some(f) => (f / 60.0).min(rapid_rate),
@@ -300,7 +308,7 @@ impl Planner {
                     for v in ju.iter_mut() {
                         *v /= n;
                     }
-                    let ja = limit_by_axis(self.limits.accel, ju);
+                    let ja = limit_by_axis(self.limits.accel, ju).max(MIN_ACCELERATION);
                     let sin_half = (0.5 * (1.0 - cos)).sqrt();
                     (MIN_JUNCTION_SPEED * MIN_JUNCTION_SPEED)
                         .max(ja * self.limits.junction_deviation * sin_half / (1.0 - sin_half))
@@ -550,6 +558,23 @@ mod tests {
         // Z: 10 mm/s, a = 100: accel 0.1 s, 0.5 mm each end
         let t = p.drain_time();
         assert!((t - (0.2 + 9.0 / 10.0)).abs() < 1e-9, "{t}");
+    }
+
+    #[test]
+    fn a_tiny_acceleration_still_plans_in_bounded_time() {
+        // 1e-30 mm/s² would make a 100 mm move take 2e16 s: planned at the floor instead,
+        // it takes 2 sqrt(d / a) = 632 s
+        let mut p = Planner::new(
+            Limits {
+                accel: [1e-30, 1e-30, 1e-30],
+                ..lim()
+            },
+            15,
+        );
+        p.push([0.0; 3], [100.0, 0.0, 0.0], Some(3000.0), true, false);
+        let t = p.drain_time();
+        let expected = 2.0 * (100.0 / MIN_ACCELERATION).sqrt();
+        assert!((t - expected).abs() < 1e-6 * expected, "{t} vs {expected}");
     }
 
     #[test]
