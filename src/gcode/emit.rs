@@ -13,6 +13,16 @@
 //! tolerance of the plotted path. Points outside the work area are an
 //! error before any line is produced. The output is deterministic: the same ink, profile and
 //! options give the same bytes.
+//!
+//! Machine safety is an invariant of the emitter, not a hope: faired and smoothed points
+//! are clamped into the work area (which keeps them within their budget of the ink, since
+//! the ink lies inside), an arc that would bulge out is written as lines, every written
+//! coordinate is checked on the grid, the profile's `start`/`end` lines are checked before
+//! they are written (no moves out of the area, no unit or mode changes, no pen-down), the
+//! pen is lifted before anything else and after the last stroke, travel lifts the pen
+//! first, the tolerance is bounded by the profile ([`Machine::check_tolerance`]) and
+//! strokes are joined with the pen down only across a gap of at most
+//! [`crate::machine::MAX_JOIN_GAP`].
 
 use super::arc::{self, Piece};
 use crate::error::{Error, Result};

@@ -16,6 +16,14 @@
 //! tolerance: short moves with small, evenly spread turns, which GRBL plans at nearly the
 //! full feed.
 //!
+//! Big paths: the work is linear in the number of segments, whatever their length. A
+//! segment longer than twice [`FairOptions::margin`] keeps its middle as one straight move
+//! between two pinned points, and the path is faired in pieces between such runs (the
+//! fairing's influence dies out within a millimetre, so the pieces join smoothly); a long
+//! piece is solved in overlapping windows of [`FairOptions::window`] samples, so memory
+//! stays bounded. The emitter simplifies each piece as it comes
+//! ([`fair_pieces`]).
+//!
 //! Fidelity: every sample stays within `budget` of its place on the ink, and the moves
 //! between samples stay within `budget` of the ink segment between those places (a
 //! segment between two points within `budget` of the ends of another segment lies within
