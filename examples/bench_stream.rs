@@ -78,10 +78,13 @@ fn page(data: &Path, width: f64, height: f64) -> Ink {
     out
 }
 
+/// Stream `prog` on a simulator; with `journal` (the G-code file and its text) the job
+/// journal is kept as `autopen plot` keeps it, so its cost shows in the wall time.
 fn stream_time(
     m: &Machine,
     prog: &[autopen::gcode::parse::ProgramLine],
     flow: Flow,
+    journal: Option<(&Path, &str)>,
 ) -> (f64, usize, f64) {
     let mut sim = Sim::new(profile::sim_config(m));
     let opts = StreamOptions {
@@ -91,7 +94,7 @@ fn stream_time(
     };
     let wall = Instant::now();
     let mut link = SimLink::new(&mut sim);
-    let r = stream::run_job(&mut link, prog, &opts, None, &mut stream::Quiet)
+    let r = stream::run_job(&mut link, prog, &opts, journal, &mut stream::Quiet)
         .expect("stream")
         .1;
     assert_eq!(r.outcome, Outcome::Completed);
@@ -144,16 +147,31 @@ fn main() {
     let mut cc_wall = Vec::new();
     let mut cc = (0.0, 0, 0.0);
     for _ in 0..3 {
-        cc = stream_time(&m, &prog, Flow::CharacterCounting);
+        cc = stream_time(&m, &prog, Flow::CharacterCounting, None);
         cc_wall.push(cc.2);
     }
-    let (sw_t, sw_max, sw_wall) = stream_time(&m, &prog, Flow::SendWait);
+    let (sw_t, sw_max, sw_wall) = stream_time(&m, &prog, Flow::SendWait, None);
+    // the same stream keeping the job journal (written durably, as `autopen plot` does)
+    let dir = tempfile::tempdir().expect("temporary folder");
+    let gpath = dir.path().join("page.gcode");
+    std::fs::write(&gpath, &text).expect("write G-code");
+    let mut jr_wall = Vec::new();
+    let mut jr = (0.0, 0, 0.0);
+    for _ in 0..3 {
+        jr = stream_time(
+            &m,
+            &prog,
+            Flow::CharacterCounting,
+            Some((gpath.as_path(), text.as_str())),
+        );
+        jr_wall.push(jr.2);
+    }
     println!(
         "character counting: {:.1} s simulated, {:.4}x pure motion, max {} bytes in flight  [simulated in {:.3} s wall, median of 3]",
         cc.0,
         cc.0 / pure,
         cc.1,
-        median(cc_wall)
+        median(cc_wall.clone())
     );
     println!(
         "send-wait:          {:.1} s simulated, {:.4}x pure motion, max {} bytes in flight  [simulated in {:.3} s wall]",
@@ -161,6 +179,20 @@ fn main() {
         sw_t / pure,
         sw_max,
         sw_wall
+    );
+    println!(
+        "with the journal:   {:.1} s simulated, {:.4}x pure motion  [simulated in {:.3} s wall, median of 3]",
+        jr.0,
+        jr.0 / pure,
+        median(jr_wall.clone())
+    );
+    // on a device the journal's writes take wall time from a plot that lasts its
+    // simulated time: their share of it is what journaling could slow streaming by
+    let cost = (median(jr_wall) - median(cc_wall)).max(0.0);
+    println!(
+        "journal cost: {:.3} s for the job, {:.3}% of its plot time",
+        cost,
+        100.0 * cost / jr.0
     );
     let dev = (pure - cc.0).abs() / cc.0;
     println!(

@@ -132,8 +132,18 @@ pub enum Response {
     MarlinStart,
     /// Anything else, kept verbatim.
     Other(String),
+    /// A line that has the form of an answer (`ok`, `error:`, `ALARM:`, `<…>`) but does
+    /// not parse, or a status report whose position is not a finite number of a plausible
+    /// size: a garbled line the streamer must not act on (kept verbatim, for the error).
+    Garbled(String),
 }
 
+/// Largest position magnitude (mm) a status report can plausibly give: a report beyond
+/// it is garbage on the wire, never a place for a resume to travel to.
+pub const MAX_POSITION: f64 = 1.0e5;
+
+/// Three coordinates, each finite and within [`MAX_POSITION`]: NaN, infinities and
+/// absurd values are refused, so they never reach a journal or a resume.
 fn parse_xyz(s: &str) -> Option<[f64; 3]> {
     let mut it = s.split(',').map(|v| v.trim().parse::<f64>());
     let x = it.next()?.ok()?;
@@ -142,7 +152,19 @@ fn parse_xyz(s: &str) -> Option<[f64; 3]> {
         Some(v) => v.ok()?,
         None => 0.0,
     };
-    Some([x, y, z])
+    let p = [x, y, z];
+    p.iter()
+        .all(|v| v.is_finite() && v.abs() <= MAX_POSITION)
+        .then_some(p)
+}
+
+/// Whether every position field of a status report body that is present parses (see
+/// [`parse_xyz`]).
+fn positions_valid(body: &str) -> bool {
+    body.split('|').skip(1).all(|f| match f.split_once(':') {
+        Some(("MPos" | "WPos" | "WCO", v)) => parse_xyz(v).is_some(),
+        _ => true,
+    })
 }
 
 /// Parse a status report body (between `<` and `>`).
@@ -190,18 +212,27 @@ pub fn parse_response(line: &str) -> Response {
     if l == "ok" {
         return Response::Ok;
     }
-    if let Some(n) = l.strip_prefix("error:")
-        && let Ok(n) = n.trim().parse()
-    {
-        return Response::Error(n);
+    if let Some(n) = l.strip_prefix("error:") {
+        return match n.trim().parse() {
+            Ok(n) => Response::Error(n),
+            Err(_) => Response::Garbled(l.to_string()),
+        };
     }
-    if let Some(n) = l.strip_prefix("ALARM:")
-        && let Ok(n) = n.trim().parse()
-    {
-        return Response::Alarm(n);
+    if let Some(n) = l.strip_prefix("ALARM:") {
+        return match n.trim().parse() {
+            Ok(n) => Response::Alarm(n),
+            Err(_) => Response::Garbled(l.to_string()),
+        };
     }
     if let Some(body) = l.strip_prefix('<').and_then(|s| s.strip_suffix('>')) {
-        return Response::Status(parse_status(body));
+        let st = parse_status(body);
+        if st.state.is_none() || !positions_valid(body) {
+            return Response::Garbled(l.to_string());
+        }
+        return Response::Status(st);
+    }
+    if l.starts_with('<') || l.starts_with("ok") {
+        return Response::Garbled(l.to_string());
     }
     if let Some(body) = l.strip_prefix("[MSG:").and_then(|s| s.strip_suffix(']')) {
         return Response::Message(body.to_string());
@@ -345,6 +376,31 @@ mod tests {
             parse_response("$110=500.000"),
             Response::Setting(110, "500.000".into())
         );
+    }
+
+    #[test]
+    fn garbled_answers_and_impossible_positions_are_not_acted_on() {
+        for l in [
+            "error:x",
+            "ALARM:",
+            "ok\u{fffd}",
+            "<Idle|MPos:NaN,0.000,0.000|FS:0,0>",
+            "<Run|MPos:1.000,inf,0.000>",
+            "<Idle|WPos:1e300,0,0>",
+            "<Idle|MPos:1.0,2.0,3.0|WCO:nan,0,0>",
+            "<Sleepy|MPos:1.0,2.0,3.0>",
+            "<Idle|MPos:1.0",
+        ] {
+            assert!(
+                matches!(parse_response(l), Response::Garbled(_)),
+                "{l}: {:?}",
+                parse_response(l)
+            );
+        }
+        assert!(matches!(
+            parse_response("<Idle|MPos:1.000,-2.500,0.000|FS:0,0>"),
+            Response::Status(_)
+        ));
     }
 
     #[test]

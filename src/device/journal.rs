@@ -1,6 +1,13 @@
 //! The job journal: a small JSON file beside the G-code (`FILE.gcode.journal`) that records
-//! how far a plot got, so `autopen plot --resume` can go on after a disconnect or power
-//! loss without skipping anything.
+//! how far a plot got, so `autopen plot --resume` can go on after a disconnect, a crash of
+//! the sender or a power loss without skipping anything.
+//!
+//! It is written durably (temporary file, fsync, rename, fsync of the folder) before any
+//! line is handed to the link that it does not already cover: `sent` is an upper bound
+//! reserved a few lines ahead, `acked` a lower bound, and the streamer never reserves
+//! past a line that ends where an earlier line of the window ends with motion in between,
+//! so the controller's position names the last executed line unambiguously. A sender
+//! killed at any moment therefore resumes exactly where the controller stopped.
 //!
 //! After a disconnect the controller keeps its state and executes what it received; the
 //! resume waits until it stands still and goes on after the line whose end point it
@@ -36,7 +43,8 @@ pub struct Journal {
     pub lines: usize,
     /// Index of the last line the controller acknowledged.
     pub acked: Option<usize>,
-    /// Index of the last line sent (the controller may have executed up to here).
+    /// Index of the last line that may have been sent (the controller may have executed
+    /// up to here): written before the line goes out, so never behind the truth.
     pub sent: Option<usize>,
     /// Index of the last line known to be executed: every line acknowledged when a status
     /// report said Idle (planner empty). The safe resume point after a power loss.
@@ -114,8 +122,19 @@ impl Journal {
         Ok(j)
     }
 
-    /// Write the journal (via a temporary file, so a crash never leaves half a journal).
+    /// Write the journal durably: to a temporary file that is synced to the disk, then
+    /// renamed over the journal, then the folder synced, so that neither a killed sender
+    /// nor a crash of the computer ever leaves half a journal or an older one than was
+    /// written.
     pub fn write(&self, path: &Path) -> Result<(), DeviceError> {
+        self.save(path, true)
+    }
+
+    /// Write the journal atomically (temporary file renamed over it); synced to the disk
+    /// only when `sync`. Unsynced, it still survives the sender being killed (the system
+    /// holds it), just not a crash of the computer itself.
+    pub fn save(&self, path: &Path, sync: bool) -> Result<(), DeviceError> {
+        use std::io::Write;
         let err = |e: std::io::Error| DeviceError::Journal {
             path: path.to_path_buf(),
             message: e.to_string(),
@@ -129,8 +148,30 @@ impl Journal {
             s.push(".tmp");
             PathBuf::from(s)
         };
-        std::fs::write(&tmp, text).map_err(err)?;
-        std::fs::rename(&tmp, path).map_err(err)
+        let mut f = std::fs::File::create(&tmp).map_err(err)?;
+        f.write_all(text.as_bytes()).map_err(err)?;
+        if sync {
+            f.sync_data().map_err(err)?;
+        }
+        drop(f);
+        std::fs::rename(&tmp, path).map_err(err)?;
+        if sync {
+            sync_folder(path);
+        }
+        Ok(())
+    }
+}
+
+/// Sync the folder holding `path`, so the rename that put the journal there survives a
+/// crash of the computer. Where folders cannot be opened or synced (not every system
+/// allows it) the rename is still atomic, which is what a killed sender needs.
+fn sync_folder(path: &Path) {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    if let Ok(d) = std::fs::File::open(dir) {
+        let _ = d.sync_all();
     }
 }
 

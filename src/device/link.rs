@@ -17,11 +17,39 @@ pub trait Link {
     fn name(&self) -> String;
 }
 
+/// Longest line a controller sends that the reader keeps (GRBL's longest, a full status
+/// report or a `$$` setting, is under 100 bytes): a longer one is noise, and keeping it
+/// would let a babbling device grow the reader without bound.
+pub const MAX_LINE: usize = 256;
+
 /// Splits a link's byte stream into lines (`\n`, dropping `\r`), keeping partial lines.
+///
+/// Bytes that no controller sends (control characters, bytes that are not UTF-8 text)
+/// and lines longer than [`MAX_LINE`] are not returned as lines: the first such fault is
+/// kept for [`LineReader::take_fault`], so a streamer can stop on it instead of waiting
+/// for an answer that was garbled.
 #[derive(Debug, Default)]
 pub struct LineReader {
     partial: Vec<u8>,
+    /// The partial line grew past [`MAX_LINE`]: its bytes are dropped up to the next `\n`.
+    overlong: bool,
     ready: std::collections::VecDeque<String>,
+    fault: Option<String>,
+}
+
+/// Up to 40 bytes of `raw`, printable, for an error message.
+fn excerpt(raw: &[u8]) -> String {
+    let head: String = raw
+        .iter()
+        .take(40)
+        .flat_map(|&b| std::ascii::escape_default(b))
+        .map(char::from)
+        .collect();
+    if raw.len() > 40 {
+        format!("\"{head}…\"")
+    } else {
+        format!("\"{head}\"")
+    }
 }
 
 impl LineReader {
@@ -34,17 +62,50 @@ impl LineReader {
     pub fn push(&mut self, data: &[u8]) {
         for &b in data {
             match b {
-                b'\n' => {
-                    let line = String::from_utf8_lossy(&self.partial).trim().to_string();
-                    self.partial.clear();
-                    if !line.is_empty() {
-                        self.ready.push_back(line);
-                    }
-                }
+                b'\n' => self.end_line(),
                 b'\r' => {}
+                _ if self.overlong => {}
+                _ if self.partial.len() >= MAX_LINE => {
+                    self.note_fault(format!(
+                        "a line longer than {MAX_LINE} bytes ({}…)",
+                        excerpt(&self.partial)
+                    ));
+                    self.partial.clear();
+                    self.overlong = true;
+                }
                 _ => self.partial.push(b),
             }
         }
+    }
+
+    /// A line ended: keep it when it is text, note the fault when it is not.
+    fn end_line(&mut self) {
+        let raw = std::mem::take(&mut self.partial);
+        if std::mem::take(&mut self.overlong) {
+            return;
+        }
+        let control = raw.iter().any(|&b| (b < 0x20 && b != b'\t') || b == 0x7f);
+        match std::str::from_utf8(&raw) {
+            Ok(text) if !control => {
+                let line = text.trim();
+                if !line.is_empty() {
+                    self.ready.push_back(line.to_string());
+                }
+            }
+            _ => self.note_fault(format!("bytes that are not text ({})", excerpt(&raw))),
+        }
+    }
+
+    fn note_fault(&mut self, what: String) {
+        if self.fault.is_none() {
+            self.fault = Some(what);
+        }
+    }
+
+    /// The first garbled input since the last call (bad bytes or an overlong line), if
+    /// any, described for an error message.
+    pub fn take_fault(&mut self) -> Option<String> {
+        self.fault.take()
     }
 
     /// The next complete line, if any.
@@ -102,5 +163,30 @@ mod tests {
         assert_eq!(r.next_line(), None);
         r.push(b">\n");
         assert_eq!(r.next_line().as_deref(), Some("<Idle>"));
+        assert_eq!(r.take_fault(), None);
+    }
+
+    #[test]
+    fn noise_and_overlong_lines_are_faults_not_lines_and_memory_stays_bounded() {
+        let mut r = LineReader::new();
+        r.push(b"o\xffk\n");
+        assert_eq!(r.next_line(), None);
+        let f = r.take_fault().unwrap();
+        assert!(f.contains("not text") && f.contains("\\xff"), "{f}");
+        r.push(b"\x01\x02ok\n");
+        assert_eq!(r.next_line(), None);
+        assert!(r.take_fault().is_some());
+        // 8 MB without a line end: kept to MAX_LINE, reported once, then resynchronised
+        let chunk = vec![b'A'; 1 << 16];
+        for _ in 0..128 {
+            r.push(&chunk);
+            assert!(r.partial.len() <= MAX_LINE);
+        }
+        let f = r.take_fault().unwrap();
+        assert!(f.contains("longer than 256"), "{f}");
+        assert_eq!(r.take_fault(), None);
+        r.push(b"AAA\nok\n");
+        assert_eq!(r.next_line().as_deref(), Some("ok"));
+        assert_eq!(r.next_line(), None);
     }
 }

@@ -79,6 +79,19 @@ pub enum DeviceError {
     /// No serial port could be chosen.
     #[error("{0}")]
     NoPort(String),
+    /// The controller sent something no controller sends (noise, bytes that are not
+    /// text, an overlong line, a garbled answer): sending stopped at once, since an
+    /// answer may have been lost; the controller still executes what it received.
+    #[error(
+        "{port}: the controller sent {message}; stopped sending (what it received is still \
+         executed): check the cable and the baud rate, then run again with --resume"
+    )]
+    Garbled {
+        /// The port path.
+        port: String,
+        /// What came.
+        message: String,
+    },
     /// A journal could not be used.
     #[error("{}: {message}", path.display())]
     Journal {

@@ -13,6 +13,7 @@ use super::grbl::{self, MachineState, Response, Status};
 use super::journal::Journal;
 use super::link::{LineReader, Link};
 use super::sim::{Dialect, PenModel};
+use std::collections::VecDeque;
 use std::path::PathBuf;
 use std::time::Duration;
 
@@ -76,11 +77,15 @@ pub struct StreamOptions {
     pub banner_timeout: f64,
     /// Seconds to wait for one acknowledgement before giving up.
     pub ack_timeout: f64,
+    /// Seconds without any answer to status polls after which the controller counts as
+    /// silent (GRBL answers `?` at once, in dwells, holds and alarms too).
+    pub silence_timeout: f64,
     /// Pen commands.
     pub pen: PenCommands,
     /// Journal file to keep up to date, with the program text it belongs to.
     pub journal: Option<PathBuf>,
-    /// Seconds of link time between journal writes.
+    /// Least seconds of link time between journal writes made for status reports alone
+    /// (a line to send not yet covered by the journal is always written first).
     pub journal_interval: f64,
 }
 
@@ -95,9 +100,10 @@ impl Default for StreamOptions {
             status_interval: 0.2,
             banner_timeout: 2.5,
             ack_timeout: 300.0,
+            silence_timeout: 4.0,
             pen: PenCommands::default(),
             journal: None,
-            journal_interval: 0.5,
+            journal_interval: 0.0,
         }
     }
 }
@@ -322,6 +328,8 @@ pub fn connect(
         wait_ok(link, reader, 2.0, "$X")?;
         status = query_status(link, reader, 1.0)?;
     }
+    // noise before the banner (a board booting, a stale line) is not the job's concern
+    let _ = reader.take_fault();
     Ok(Hello {
         version,
         reset,
@@ -439,24 +447,230 @@ pub fn send_commands(
     Ok(())
 }
 
+/// How many program lines past the next one to send a journal write reserves: enough
+/// that the journal is written once every few dozen lines, few enough that the window a
+/// resume searches stays short.
+const RESERVE_AHEAD: usize = 64;
+
+/// Most seconds between syncs of the journal to the disk for status reports alone.
+const SYNC_INTERVAL: f64 = 1.0;
+
+/// Two positions closer than this on both X and Y are the same place for a resume (the
+/// tolerance of [`resume_plan`]'s search), mm.
+const NEAR: f64 = 0.01;
+
+/// The journal as the streamer keeps it: the state in memory, the `sent` bound on disk,
+/// and for each job line the earlier lines a resume could mistake it for.
 struct Journaling {
     path: PathBuf,
     journal: Journal,
+    /// The `sent` bound on disk: lines up to it may go out without writing again.
+    reserved: Option<usize>,
+    /// Link time of the last write, and of the last one synced to the disk.
     last_write: f64,
+    last_sync: f64,
+    /// Seconds between writes for status reports alone.
+    interval: f64,
+    /// Per job line: the latest earlier line (as program index + 1, 0 for the start of
+    /// the program) ending at the same place with motion in between, if any.
+    clash: Vec<Option<usize>>,
 }
 
 impl Journaling {
-    fn save(&mut self, now: f64, force: bool, interval: f64) -> Result<(), DeviceError> {
-        if force || now - self.last_write >= interval {
-            self.journal.write(&self.path)?;
-            self.last_write = now;
+    fn new(path: PathBuf, journal: Journal, lines: &[JobLine], opts: &StreamOptions) -> Journaling {
+        Journaling {
+            path,
+            journal,
+            reserved: None,
+            last_write: f64::NEG_INFINITY,
+            last_sync: f64::NEG_INFINITY,
+            interval: opts.journal_interval,
+            clash: clashes(lines, opts.pen.model, opts.dialect),
+        }
+    }
+
+    /// Write the journal now (durably).
+    fn write(&mut self, now: f64) -> Result<(), DeviceError> {
+        self.journal.write(&self.path)?;
+        self.last_write = now;
+        self.last_sync = now;
+        Ok(())
+    }
+
+    /// Write the journal now for a status report: atomically, and synced to the disk
+    /// at most every [`SYNC_INTERVAL`] seconds (a killed sender loses nothing either
+    /// way; a crash of the computer at most that much of the positions).
+    fn write_status(&mut self, now: f64) -> Result<(), DeviceError> {
+        let sync = now - self.last_sync >= SYNC_INTERVAL;
+        self.journal.save(&self.path, sync)?;
+        self.last_write = now;
+        if sync {
+            self.last_sync = now;
+        }
+        Ok(())
+    }
+
+    /// Make sure the journal on disk covers job line `k` before it is sent: when it does
+    /// not, reserve up to [`RESERVE_AHEAD`] lines further (stopping before any line a
+    /// resume could mistake for an earlier one of the window) and write. False when line
+    /// `k` itself cannot be reserved until more lines are acknowledged (unless `force`:
+    /// nothing is in flight, so waiting would wait forever).
+    fn cover(
+        &mut self,
+        lines: &[JobLine],
+        k: usize,
+        force: bool,
+        now: f64,
+    ) -> Result<bool, DeviceError> {
+        let Some(idx) = lines[k].index else {
+            return Ok(true);
+        };
+        if self.reserved.is_some_and(|r| r >= idx) {
+            return Ok(true);
+        }
+        // a resume searches from the last acknowledged line on
+        let from = self.journal.acked.map_or(0, |a| a + 1);
+        let safe = |j: usize| self.clash[j].is_none_or(|c| c < from);
+        if !safe(k) && !force {
+            return Ok(false);
+        }
+        let mut hi = idx;
+        for (j, l) in lines.iter().enumerate().skip(k + 1).take(RESERVE_AHEAD) {
+            if !safe(j) {
+                break;
+            }
+            if let Some(i) = l.index {
+                hi = i;
+            }
+        }
+        self.journal.sent = Some(hi);
+        self.write(now)?;
+        self.reserved = Some(hi);
+        Ok(true)
+    }
+
+    /// Note an acknowledged program line (written with the next write).
+    fn acked(&mut self, l: &JobLine) {
+        if let Some(idx) = l.index {
+            self.journal.acked = Some(idx);
+            self.journal.acked_file_line = Some(l.file_line);
+        }
+    }
+
+    /// Note a status report: Idle means every acknowledged line was executed, and its
+    /// position is where a resume after a power loss goes on from. Written at once
+    /// (at most every `interval` seconds), so that only the motion after the last report
+    /// can be drawn twice.
+    fn status(&mut self, s: &Status, wco: [f64; 3], now: f64) -> Result<(), DeviceError> {
+        if s.state == Some(MachineState::Idle) {
+            self.journal.done = self.journal.acked;
+        }
+        if let Some(p) = s
+            .work_position(wco)
+            .filter(|p| p.iter().all(|v| v.is_finite()))
+        {
+            self.journal.seen = Some(p);
+        }
+        if now - self.last_write >= self.interval {
+            self.write_status(now)?;
         }
         Ok(())
     }
 }
 
+/// For each job line, the latest earlier line (program index + 1; 0 for the program's
+/// start) that ends at the same place on the page (within [`NEAR`]) with motion in
+/// between: a window of lines holding both would let a resume take one for the other.
+/// Lines the streamer adds (a resume's preamble) count as the program line before the
+/// first program line of the job.
+fn clashes(lines: &[JobLine], pen: PenModel, dialect: Dialect) -> Vec<Option<usize>> {
+    use std::collections::HashMap;
+    let texts: Vec<String> = lines.iter().map(|l| l.text.clone()).collect();
+    let tracked = super::sim::interp::track(&texts, pen, dialect);
+    let cell = |p: [f64; 3]| ((p[0] / NEAR).floor() as i64, (p[1] / NEAR).floor() as i64);
+    // per cell: (group, key) of the latest line ending there, and the latest key of
+    // another group
+    type Cells = HashMap<(i64, i64), ((usize, usize), Option<usize>)>;
+    let mut cells: Cells = HashMap::new();
+    let insert = |cells: &mut Cells, c: (i64, i64), group: usize, key: usize| {
+        let e = cells.entry(c).or_insert(((group, key), None));
+        if e.0.0 != group {
+            e.1 = Some(e.0.1);
+        }
+        e.0 = (group, key);
+    };
+    let first = lines.iter().find_map(|l| l.index);
+    let mut key = first.unwrap_or(0);
+    let mut group = 0usize;
+    let mut prev = [0.0; 3];
+    if first == Some(0) {
+        insert(&mut cells, cell(prev), group, 0);
+    }
+    let mut out = Vec::with_capacity(lines.len());
+    for (l, t) in lines.iter().zip(&tracked) {
+        let p = t.work;
+        if (p[0] - prev[0]).abs() >= NEAR || (p[1] - prev[1]).abs() >= NEAR {
+            group += 1;
+        }
+        prev = p;
+        if let Some(i) = l.index {
+            key = i + 1;
+        }
+        let (cx, cy) = cell(p);
+        let mut worst: Option<usize> = None;
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                if let Some(&((g, k), other)) = cells.get(&(cx + dx, cy + dy)) {
+                    let c = if g != group { Some(k) } else { other };
+                    worst = worst.max(c);
+                }
+            }
+        }
+        out.push(worst);
+        insert(&mut cells, (cx, cy), group, key);
+    }
+    out
+}
+
+/// The state of one streaming run, so that [`stream`] reads as its steps.
+struct Streamer<'a> {
+    link: &'a mut dyn Link,
+    reader: &'a mut LineReader,
+    lines: &'a [JobLine],
+    opts: &'a StreamOptions,
+    progress: &'a mut dyn Progress,
+    jr: Option<Journaling>,
+    report: StreamReport,
+    flow: Flow,
+    /// GRBL: real-time commands and status reports.
+    grbl_rt: bool,
+    t0: f64,
+    /// Job lines sent and not yet answered, with their byte counts.
+    inflight: VecDeque<(usize, usize)>,
+    used: usize,
+    next: usize,
+    next_poll: f64,
+    /// Link time of the last answer to a line.
+    last_answer: f64,
+    /// Link time of the last line received at all.
+    last_heard: f64,
+    control: Option<Control>,
+    holding: bool,
+    /// Every line answered and a status report says Idle since.
+    finished: bool,
+    /// The work coordinate offset, which GRBL reports only every few status reports.
+    wco: [f64; 3],
+}
+
 /// Stream `lines` over `link` (after [`connect`]). `journal` is the job's journal state
 /// when one is kept (it is updated and written to `opts.journal`).
+///
+/// Steps, until every line is answered and the machine is idle: act on a request from
+/// the progress (hold, resume, abort), send what fits (after the journal covers it),
+/// poll the status when due, read one answer and act on it, or, when none came, check
+/// that the controller still answers. A garbled answer, noise or an overlong line stops
+/// the run at once with [`DeviceError::Garbled`]; a controller that stops answering
+/// status polls for `opts.silence_timeout` seconds with [`DeviceError::Timeout`].
 pub fn stream(
     link: &mut dyn Link,
     reader: &mut LineReader,
@@ -465,304 +679,362 @@ pub fn stream(
     journal: Option<Journal>,
     progress: &mut dyn Progress,
 ) -> Result<StreamReport, DeviceError> {
-    let mut jr = match (journal, &opts.journal) {
-        (Some(j), Some(p)) => Some(Journaling {
-            path: p.clone(),
-            journal: j,
-            last_write: f64::NEG_INFINITY,
-        }),
-        _ => None,
-    };
-    let grbl_rt = opts.dialect == Dialect::Grbl;
-    let flow = if opts.dialect == Dialect::Marlin {
-        Flow::SendWait
-    } else {
-        opts.flow
-    };
-    let mut report = StreamReport {
-        outcome: Outcome::Completed,
-        sent: 0,
-        acked: 0,
-        last_acked: None,
-        last_sent: None,
-        skipped: Vec::new(),
-        messages: Vec::new(),
-        max_unacked: 0,
-        plot_time: 0.0,
-        last_status: None,
-    };
-    let t0 = link.now();
-    let mut inflight: std::collections::VecDeque<(usize, usize)> = Default::default();
-    let mut used = 0usize;
-    let mut next = 0usize;
-    let mut next_poll = t0;
-    let mut last_progress = t0;
-    let mut control: Option<Control> = None;
-    let mut holding = false;
-    // the work coordinate offset, which GRBL reports only every few status reports
-    let mut wco = [0.0; 3];
-
-    // End the job before its last line: journal where it stands and report.
-    macro_rules! end_early {
-        ($outcome:expr) => {{
-            report.outcome = $outcome;
-            if let Some(j) = jr.as_mut() {
-                j.save(link.now(), true, 0.0)?;
+    let mut s = Streamer::new(link, reader, lines, opts, journal, progress);
+    let outcome = match s.run() {
+        Ok(o) => o,
+        Err(DeviceError::Disconnected(_)) => Outcome::Disconnected,
+        Err(e) => {
+            // what was sent stays recorded for a resume; the error is what matters
+            if let Some(j) = s.jr.as_mut() {
+                let _ = j.write(s.link.now());
             }
-            report.plot_time = link.now() - t0;
-            return Ok(report);
-        }};
-    }
-    macro_rules! disconnected {
-        ($e:expr) => {
-            match $e {
-                Ok(v) => v,
-                Err(DeviceError::Disconnected(_)) => end_early!(Outcome::Disconnected),
-                Err(e) => return Err(e),
-            }
-        };
-    }
-
-    loop {
-        // user requests
-        if let Some(c) = control.take() {
-            match c {
-                Control::Hold if grbl_rt && !holding => {
-                    disconnected!(link.write(&[grbl::FEED_HOLD]));
-                    holding = true;
-                    progress.message("feed hold");
-                }
-                Control::Resume if grbl_rt && holding => {
-                    disconnected!(link.write(&[grbl::CYCLE_START]));
-                    holding = false;
-                    progress.message("resumed");
-                }
-                Control::Abort => {
-                    disconnected!(stop_job(link, reader, opts, &mut report));
-                    end_early!(Outcome::Aborted);
-                }
-                _ => {}
-            }
+            return Err(e);
         }
-        // send what fits
-        while next < lines.len() && !holding {
-            let len = lines[next].text.len() + 1;
-            let fits = match flow {
-                Flow::SendWait => inflight.is_empty(),
-                Flow::CharacterCounting => inflight.is_empty() || used + len <= opts.rx_buffer,
+    };
+    s.finish(outcome)
+}
+
+impl<'a> Streamer<'a> {
+    fn new(
+        link: &'a mut dyn Link,
+        reader: &'a mut LineReader,
+        lines: &'a [JobLine],
+        opts: &'a StreamOptions,
+        journal: Option<Journal>,
+        progress: &'a mut dyn Progress,
+    ) -> Self {
+        let jr = match (journal, &opts.journal) {
+            (Some(j), Some(p)) => Some(Journaling::new(p.clone(), j, lines, opts)),
+            _ => None,
+        };
+        let t0 = link.now();
+        Streamer {
+            jr,
+            report: StreamReport {
+                outcome: Outcome::Completed,
+                sent: 0,
+                acked: 0,
+                last_acked: None,
+                last_sent: None,
+                skipped: Vec::new(),
+                messages: Vec::new(),
+                max_unacked: 0,
+                plot_time: 0.0,
+                last_status: None,
+            },
+            flow: if opts.dialect == Dialect::Marlin {
+                Flow::SendWait
+            } else {
+                opts.flow
+            },
+            grbl_rt: opts.dialect == Dialect::Grbl,
+            t0,
+            inflight: VecDeque::new(),
+            used: 0,
+            next: 0,
+            next_poll: t0,
+            last_answer: t0,
+            last_heard: t0,
+            control: None,
+            holding: false,
+            finished: false,
+            wco: [0.0; 3],
+            link,
+            reader,
+            lines,
+            opts,
+            progress,
+        }
+    }
+
+    /// The run's steps, until an outcome.
+    fn run(&mut self) -> Result<Outcome, DeviceError> {
+        loop {
+            if let Some(o) = self.apply_control()? {
+                return Ok(o);
+            }
+            self.send_what_fits()?;
+            if self.all_answered() && (self.finished || !self.grbl_rt) {
+                return Ok(Outcome::Completed);
+            }
+            self.poll_when_due()?;
+            match self.read_answer()? {
+                Some(line) => {
+                    if let Some(o) = self.on_answer(&line)? {
+                        return Ok(o);
+                    }
+                }
+                None => self.check_alive()?,
+            }
+            self.ask_progress();
+        }
+    }
+
+    fn all_answered(&self) -> bool {
+        self.next >= self.lines.len() && self.inflight.is_empty()
+    }
+
+    /// Act on the last request of the progress: hold, resume, or abort the job.
+    fn apply_control(&mut self) -> Result<Option<Outcome>, DeviceError> {
+        match self.control.take() {
+            Some(Control::Hold) if self.grbl_rt && !self.holding => {
+                self.link.write(&[grbl::FEED_HOLD])?;
+                self.holding = true;
+                self.progress.message("feed hold");
+            }
+            Some(Control::Resume) if self.grbl_rt && self.holding => {
+                self.link.write(&[grbl::CYCLE_START])?;
+                self.holding = false;
+                self.progress.message("resumed");
+            }
+            Some(Control::Abort) => {
+                stop_job(self.link, self.reader, self.opts, &mut self.report)?;
+                return Ok(Some(Outcome::Aborted));
+            }
+            _ => {}
+        }
+        Ok(None)
+    }
+
+    /// Send the lines that fit the flow control, in one write, once the journal covers
+    /// them.
+    fn send_what_fits(&mut self) -> Result<(), DeviceError> {
+        let mut bytes = Vec::new();
+        while self.next < self.lines.len() && !self.holding {
+            let l = &self.lines[self.next];
+            let len = l.text.len() + 1;
+            let fits = match self.flow {
+                Flow::SendWait => self.inflight.is_empty(),
+                Flow::CharacterCounting => {
+                    self.inflight.is_empty() || self.used + len <= self.opts.rx_buffer
+                }
             };
             if !fits {
                 break;
             }
-            let mut bytes = lines[next].text.clone().into_bytes();
+            if let Some(j) = self.jr.as_mut()
+                && !j.cover(
+                    self.lines,
+                    self.next,
+                    self.inflight.is_empty(),
+                    self.link.now(),
+                )?
+            {
+                break;
+            }
+            bytes.extend_from_slice(l.text.as_bytes());
             bytes.push(b'\n');
-            disconnected!(link.write(&bytes));
-            inflight.push_back((next, len));
-            used += len;
-            report.max_unacked = report.max_unacked.max(used);
-            report.sent += 1;
-            if let Some(i) = lines[next].index {
-                report.last_sent = Some(i);
-                if let Some(j) = jr.as_mut() {
-                    j.journal.sent = Some(i);
-                }
+            self.inflight.push_back((self.next, len));
+            self.used += len;
+            self.report.max_unacked = self.report.max_unacked.max(self.used);
+            self.report.sent += 1;
+            if let Some(i) = l.index {
+                self.report.last_sent = Some(i);
             }
-            next += 1;
+            self.next += 1;
         }
-        if next >= lines.len() && inflight.is_empty() {
-            break;
+        if !bytes.is_empty() {
+            self.link.write(&bytes)?;
         }
-        let now = link.now();
-        if grbl_rt && now >= next_poll {
-            disconnected!(link.write(&[grbl::STATUS_QUERY]));
-            next_poll = now + opts.status_interval;
+        Ok(())
+    }
+
+    /// Ask for a status report when one is due (GRBL).
+    fn poll_when_due(&mut self) -> Result<(), DeviceError> {
+        let now = self.link.now();
+        if self.grbl_rt && now >= self.next_poll {
+            self.link.write(&[grbl::STATUS_QUERY])?;
+            self.next_poll = now + self.opts.status_interval;
         }
-        let wait = if grbl_rt {
-            (next_poll - link.now()).max(0.001)
+        Ok(())
+    }
+
+    /// Read one line until the next poll is due; a garbled input is an error.
+    fn read_answer(&mut self) -> Result<Option<String>, DeviceError> {
+        let wait = if self.grbl_rt {
+            (self.next_poll - self.link.now()).max(0.001)
         } else {
-            opts.status_interval
+            self.opts.status_interval
         };
-        let line = disconnected!(reader.read_line(link, secs(wait)));
-        let Some(line) = line else {
-            if link.now() - last_progress > opts.ack_timeout && !holding {
-                return Err(DeviceError::Timeout {
-                    port: link.name(),
-                    seconds: opts.ack_timeout,
-                    what: "acknowledgement".into(),
-                });
-            }
-            control = progress.update(&ProgressInfo {
-                acked: report.acked,
-                total: lines.len(),
-                elapsed: link.now() - t0,
-                status: report.last_status.clone(),
-                holding,
+        let line = self.reader.read_line(self.link, secs(wait))?;
+        if let Some(what) = self.reader.take_fault() {
+            return Err(self.garbled(&what));
+        }
+        if line.is_some() {
+            self.last_heard = self.link.now();
+        }
+        Ok(line)
+    }
+
+    /// The error for a garbled input: sending stops (the controller still executes what
+    /// it received, so the journal resumes exactly).
+    fn garbled(&self, what: &str) -> DeviceError {
+        DeviceError::Garbled {
+            port: self.link.name(),
+            message: what.to_string(),
+        }
+    }
+
+    /// Nothing came: fail when the controller stopped answering status polls (GRBL
+    /// always answers `?`, in a dwell, a hold or an alarm too) or, without status
+    /// reports, no line was answered for `opts.ack_timeout`.
+    fn check_alive(&mut self) -> Result<(), DeviceError> {
+        let now = self.link.now();
+        if self.grbl_rt && now - self.last_heard > self.opts.silence_timeout {
+            return Err(DeviceError::Timeout {
+                port: self.link.name(),
+                seconds: now - self.last_heard,
+                what: "status report: the controller stopped answering".into(),
             });
-            continue;
+        }
+        if !self.inflight.is_empty()
+            && now - self.last_answer > self.opts.ack_timeout
+            && !self.holding
+        {
+            return Err(DeviceError::Timeout {
+                port: self.link.name(),
+                seconds: self.opts.ack_timeout,
+                what: "acknowledgement".into(),
+            });
+        }
+        Ok(())
+    }
+
+    /// Tell the progress where the job is and take its request.
+    fn ask_progress(&mut self) {
+        self.control = self.progress.update(&ProgressInfo {
+            acked: self.report.acked,
+            total: self.lines.len(),
+            elapsed: self.link.now() - self.t0,
+            status: self.report.last_status.clone(),
+            holding: self.holding,
+        });
+    }
+
+    /// Act on one line from the controller; `Some` ends the run.
+    fn on_answer(&mut self, line: &str) -> Result<Option<Outcome>, DeviceError> {
+        let r = match grbl::parse_response(line) {
+            // Marlin's advanced `ok N… P… B…`
+            Response::Garbled(t) if !self.grbl_rt && t.starts_with("ok ") => Response::Ok,
+            r => r,
         };
-        match grbl::parse_response(&line) {
-            Response::Ok => {
-                last_progress = link.now();
-                if let Some((i, len)) = inflight.pop_front() {
-                    used -= len;
-                    report.acked += 1;
-                    if let Some(idx) = lines[i].index {
-                        report.last_acked = Some(idx);
-                        if let Some(j) = jr.as_mut() {
-                            j.journal.acked = Some(idx);
-                            j.journal.acked_file_line = Some(lines[i].file_line);
-                            j.save(link.now(), false, opts.journal_interval)?;
-                        }
-                    }
-                }
-            }
-            Response::Error(code) => {
-                last_progress = link.now();
-                let Some((i, len)) = inflight.pop_front() else {
-                    report.messages.push(format!("unexpected error:{code}"));
-                    continue;
-                };
-                used -= len;
-                report.acked += 1;
-                let l = &lines[i];
-                if let Some(idx) = l.index {
-                    report.last_acked = Some(idx);
-                    if let Some(j) = jr.as_mut() {
-                        j.journal.acked = Some(idx);
-                        j.journal.acked_file_line = Some(l.file_line);
-                    }
-                }
-                match opts.on_error {
-                    OnError::Skip => {
-                        progress.message(&format!(
-                            "line {}: {:?}: error:{code} ({}); skipped",
-                            l.file_line,
-                            l.text,
-                            grbl::error_message(code)
-                        ));
-                        report.skipped.push((l.file_line, l.text.clone(), code));
-                    }
-                    OnError::Stop => {
-                        let (file_line, text) = (l.file_line, l.text.clone());
-                        disconnected!(stop_job(link, reader, opts, &mut report));
-                        report.outcome = Outcome::Rejected {
-                            line: file_line,
-                            text,
-                            code,
-                        };
-                        if let Some(j) = jr.as_mut() {
-                            j.save(link.now(), true, 0.0)?;
-                        }
-                        report.plot_time = link.now() - t0;
-                        return Ok(report);
-                    }
-                }
-            }
+        match r {
+            Response::Ok => self.on_ok(),
+            Response::Error(code) => return self.on_error(code),
             Response::Alarm(code) => {
-                report.outcome = Outcome::Alarm(code);
-                progress.message(&format!("ALARM:{code} ({})", grbl::alarm_message(code)));
-                if let Some(j) = jr.as_mut() {
-                    j.save(link.now(), true, 0.0)?;
-                }
-                report.plot_time = link.now() - t0;
-                return Ok(report);
+                self.progress
+                    .message(&format!("ALARM:{code} ({})", grbl::alarm_message(code)));
+                return Ok(Some(Outcome::Alarm(code)));
             }
-            Response::Status(s) => {
-                if let Some(o) = s.wco {
-                    wco = o;
-                }
-                if let Some(j) = jr.as_mut() {
-                    // Idle: the planner is empty, so every acknowledged line has been executed
-                    if s.state == Some(MachineState::Idle) {
-                        j.journal.done = j.journal.acked;
-                    }
-                    if let Some(p) = s.work_position(wco) {
-                        j.journal.seen = Some(p);
-                    }
-                }
-                if let Some(st) = s.state {
-                    // the controller's word counts: a hold in Idle is ignored by GRBL
-                    holding = matches!(st, MachineState::Hold(_));
-                }
-                report.last_status = Some(s);
-            }
-            Response::Banner(_) | Response::MarlinStart => {
-                report.outcome = Outcome::Reset;
-                if let Some(j) = jr.as_mut() {
-                    j.save(link.now(), true, 0.0)?;
-                }
-                report.plot_time = link.now() - t0;
-                return Ok(report);
-            }
+            Response::Status(s) => self.on_status(s)?,
+            Response::Banner(_) | Response::MarlinStart => return Ok(Some(Outcome::Reset)),
             Response::Message(m) | Response::Feedback(m) => {
-                progress.message(&m);
-                report.messages.push(m);
+                self.progress.message(&m);
+                self.report.messages.push(m);
+            }
+            Response::Garbled(t) => {
+                return Err(self.garbled(&format!("a garbled answer {t:?}")));
+            }
+            // GRBL sends nothing else but the echo of its startup lines
+            Response::Other(t) if self.grbl_rt && !t.starts_with('>') => {
+                let t: String = t.chars().take(40).collect();
+                return Err(self.garbled(&format!("{t:?}, which GRBL never sends")));
             }
             Response::Setting(..) | Response::Other(_) => {}
         }
-        control = progress.update(&ProgressInfo {
-            acked: report.acked,
-            total: lines.len(),
-            elapsed: link.now() - t0,
-            status: report.last_status.clone(),
-            holding,
-        });
+        Ok(None)
     }
-    // everything acknowledged: wait for the motion to finish
-    if grbl_rt {
-        loop {
-            let s = disconnected!(query_status(link, reader, 1.0));
-            if let Some(s) = s {
-                let idle = s.state == Some(MachineState::Idle);
-                if let Some(st) = s.state {
-                    holding = matches!(st, MachineState::Hold(_));
-                }
-                report.last_status = Some(s);
-                if idle {
-                    break;
-                }
+
+    /// `ok`: the oldest line in flight is accepted.
+    fn on_ok(&mut self) {
+        self.last_answer = self.link.now();
+        if let Some((i, len)) = self.inflight.pop_front() {
+            self.used -= len;
+            self.report.acked += 1;
+            let l = &self.lines[i];
+            if let Some(idx) = l.index {
+                self.report.last_acked = Some(idx);
             }
-            let c = progress.update(&ProgressInfo {
-                acked: report.acked,
-                total: lines.len(),
-                elapsed: link.now() - t0,
-                status: report.last_status.clone(),
-                holding,
-            });
-            match c {
-                Some(Control::Abort) => {
-                    disconnected!(stop_job(link, reader, opts, &mut report));
-                    end_early!(Outcome::Aborted);
-                }
-                Some(Control::Hold) => {
-                    disconnected!(link.write(&[grbl::FEED_HOLD]));
-                    holding = true;
-                    progress.message("feed hold");
-                }
-                Some(Control::Resume) => {
-                    disconnected!(link.write(&[grbl::CYCLE_START]));
-                    holding = false;
-                    progress.message("resumed");
-                }
-                None => {}
-            }
-            let wait_until = link.now() + opts.status_interval;
-            while link.now() < wait_until {
-                if disconnected!(reader.read_until(link, wait_until)).is_none() {
-                    break;
-                }
+            if let Some(j) = self.jr.as_mut() {
+                j.acked(l);
             }
         }
     }
-    report.plot_time = link.now() - t0;
-    if let Some(j) = jr.as_mut() {
-        j.journal.complete = report.outcome == Outcome::Completed;
-        if j.journal.complete {
-            j.journal.done = j.journal.acked;
+
+    /// `error:N`: the oldest line in flight is rejected; skip it or stop the job.
+    fn on_error(&mut self, code: u8) -> Result<Option<Outcome>, DeviceError> {
+        self.last_answer = self.link.now();
+        let Some((i, len)) = self.inflight.pop_front() else {
+            self.report
+                .messages
+                .push(format!("unexpected error:{code}"));
+            return Ok(None);
+        };
+        self.used -= len;
+        self.report.acked += 1;
+        let l = &self.lines[i];
+        if let Some(idx) = l.index {
+            self.report.last_acked = Some(idx);
         }
-        j.save(link.now(), true, 0.0)?;
+        if let Some(j) = self.jr.as_mut() {
+            j.acked(l);
+        }
+        match self.opts.on_error {
+            OnError::Skip => {
+                self.progress.message(&format!(
+                    "line {}: {:?}: error:{code} ({}); skipped",
+                    l.file_line,
+                    l.text,
+                    grbl::error_message(code)
+                ));
+                self.report
+                    .skipped
+                    .push((l.file_line, l.text.clone(), code));
+                Ok(None)
+            }
+            OnError::Stop => {
+                let (line, text) = (l.file_line, l.text.clone());
+                stop_job(self.link, self.reader, self.opts, &mut self.report)?;
+                Ok(Some(Outcome::Rejected { line, text, code }))
+            }
+        }
     }
-    Ok(report)
+
+    /// A status report: the journal notes it; the controller's word on holding counts.
+    fn on_status(&mut self, s: Status) -> Result<(), DeviceError> {
+        if let Some(o) = s.wco {
+            self.wco = o;
+        }
+        if let Some(j) = self.jr.as_mut() {
+            j.status(&s, self.wco, self.link.now())?;
+        }
+        if let Some(st) = s.state {
+            // a hold in Idle is ignored by GRBL
+            self.holding = matches!(st, MachineState::Hold(_));
+        }
+        // every line answered and then Idle: the motion is over
+        if self.all_answered() && s.state == Some(MachineState::Idle) {
+            self.finished = true;
+        }
+        self.report.last_status = Some(s);
+        Ok(())
+    }
+
+    /// End the run: record the outcome and the time, and write the journal (complete
+    /// when every line was executed).
+    fn finish(mut self, outcome: Outcome) -> Result<StreamReport, DeviceError> {
+        let now = self.link.now();
+        self.report.plot_time = now - self.t0;
+        if let Some(j) = self.jr.as_mut() {
+            j.journal.complete = outcome == Outcome::Completed;
+            if j.journal.complete {
+                j.journal.done = j.journal.acked;
+            }
+            j.write(now)?;
+        }
+        self.report.outcome = outcome;
+        Ok(self.report)
+    }
 }
 
 /// Stop a job safely: feed hold, wait until stopped, soft reset, wait for the banner, pen
@@ -822,6 +1094,8 @@ pub struct ResumePlan {
     pub preamble: Vec<String>,
     /// How the resume point was found.
     pub how: String,
+    /// Where the preamble takes the head (work coordinates, mm), when it travels.
+    pub at: Option<[f64; 3]>,
 }
 
 fn fmt_num(v: f64) -> String {
@@ -860,8 +1134,11 @@ pub fn resume_plan(
         None => "from the beginning (machine position unknown)".into(),
     };
     if let (Some(p), Some(hi)) = (work_position, hi) {
-        // executed lines lie between the last known executed and the last sent
-        let from = journal.done.or(lo).unwrap_or(0);
+        // with the controller's state kept, it executed every line it received: the last
+        // one lies between the last acknowledged and the last (possibly) sent, and the
+        // streamer reserved no window where two such lines end at the same place with
+        // motion between
+        let from = lo.or(journal.done).unwrap_or(0);
         let near = |w: [f64; 3]| (0..2).all(|k| (w[k] - p[k]).abs() < 0.01);
         let start_matches = lo.is_none() && near([0.0; 3]);
         let mut found = None;
@@ -917,6 +1194,7 @@ pub fn resume_plan(
             start,
             preamble: Vec::new(),
             how,
+            at: None,
         };
     };
     let mut plan = preamble_at(&tracked[d], tracked[d].work, pen);
@@ -977,6 +1255,7 @@ fn preamble_at(st: &super::sim::interp::Tracked, at: [f64; 3], pen: &PenCommands
         start: 0,
         preamble: pre,
         how: String::new(),
+        at: Some(at),
     }
 }
 
@@ -1082,7 +1361,30 @@ pub fn resume_job(
     let texts: Vec<String> = program.iter().map(|l| l.text.clone()).collect();
     let plan = resume_plan(&texts, &journal, pos, &opts.pen, opts.dialect);
     progress.message(&format!("resuming {}", plan.how));
+    let journal = restart_journal(journal, &plan, program, &jpath)?;
     let lines = resume_lines(program, &plan);
     let report = stream(link, &mut reader, &lines, &opts, Some(journal), progress)?;
     Ok((plan, report))
+}
+
+/// The journal of a resumed job before its first line goes out: every line before the
+/// resume point counts as executed, nothing later as sent, and the head as where the
+/// preamble takes it. Written at once, so that a resume interrupted in its turn starts
+/// from this plan rather than from the older run's window.
+fn restart_journal(
+    mut journal: Journal,
+    plan: &ResumePlan,
+    program: &[crate::gcode::parse::ProgramLine],
+    path: &std::path::Path,
+) -> Result<Journal, DeviceError> {
+    let before = plan.start.checked_sub(1);
+    journal.acked = before;
+    journal.sent = before;
+    journal.done = before;
+    journal.acked_file_line = before.and_then(|i| program.get(i)).map(|l| l.number);
+    if plan.at.is_some() {
+        journal.seen = plan.at;
+    }
+    journal.write(path)?;
+    Ok(journal)
 }

@@ -18,6 +18,32 @@ pub mod planner;
 pub mod pty;
 
 pub use config::{Dialect, PenModel, SimConfig};
+
+/// Faults a misbehaving controller shows, injected into a [`Sim`] with
+/// [`Sim::inject`] so that tests can watch the streamer cope. Each is keyed on the count
+/// of lines the controller has answered (`ok` or `error:N`), and fires once; without
+/// faults the simulator is an exact GRBL 1.1.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Faults {
+    /// After answering this many lines, send these bytes (noise on the line).
+    pub noise: Option<(u64, Vec<u8>)>,
+    /// The answer to this line (1-based) is these bytes instead of `ok` (a garbled `ok`).
+    pub garbled_ok: Option<(u64, Vec<u8>)>,
+    /// After answering this many lines, send one line of this many bytes.
+    pub overlong: Option<(u64, usize)>,
+    /// After answering this many lines, send nothing more, ever (a hung controller).
+    pub silent_after: Option<u64>,
+    /// After answering this many lines, status reports give `NaN` positions.
+    pub nan_status_after: Option<u64>,
+    /// After answering this many lines, raise this alarm (a hard limit, say): motion
+    /// stops at once and the controller waits for a reset.
+    pub alarm_after: Option<(u64, u8)>,
+    /// Reject the line with this number (1-based count of lines received) with this error.
+    pub error_on: Option<(u64, u8)>,
+    /// After answering this many lines, reset itself (a brown-out): banner, and ALARM:3
+    /// when it was moving.
+    pub reset_after: Option<u64>,
+}
 pub use interp::Modal;
 
 use crate::device::grbl::{self, MachineState};
@@ -146,6 +172,14 @@ pub struct Sim {
     last_error: Option<u8>,
     log_lines: bool,
     executed: Vec<String>,
+    faults: Faults,
+    /// Lines answered and received, for the faults.
+    answered: u64,
+    received: u64,
+    silent: bool,
+    nan_status: bool,
+    /// Virtual time of the first fault that fired.
+    fault_time: Option<f64>,
 }
 
 impl Sim {
@@ -180,6 +214,12 @@ impl Sim {
             last_error: None,
             log_lines: false,
             executed: Vec::new(),
+            faults: Faults::default(),
+            answered: 0,
+            received: 0,
+            silent: false,
+            nan_status: false,
+            fault_time: None,
         };
         // GRBL with homing enabled starts locked; Marlin has no such lock
         if s.cfg.homing && s.cfg.dialect == Dialect::Grbl {
@@ -187,6 +227,16 @@ impl Sim {
         }
         s.banner();
         s
+    }
+
+    /// Misbehave as `faults` say (see [`Faults`]).
+    pub fn inject(&mut self, faults: Faults) {
+        self.faults = faults;
+    }
+
+    /// Virtual time at which the first injected fault fired, if one did.
+    pub fn fault_time(&self) -> Option<f64> {
+        self.fault_time
     }
 
     /// The configuration.
@@ -538,10 +588,16 @@ impl Sim {
     }
 
     fn emit(&mut self, text: &str) {
+        self.emit_bytes(text.as_bytes());
+    }
+
+    fn emit_bytes(&mut self, bytes: &[u8]) {
+        if self.silent {
+            return;
+        }
         let one_way = self.cfg.latency / 2.0;
         let bt = self.cfg.byte_time();
-        self.to_host
-            .send(self.now, one_way, bt, text.as_bytes(), None);
+        self.to_host.send(self.now, one_way, bt, bytes, None);
     }
 
     fn banner(&mut self) {
@@ -635,7 +691,11 @@ impl Sim {
         if self.cfg.dialect == Dialect::Marlin {
             return;
         }
-        let p = self.position();
+        let p = if self.nan_status {
+            [f64::NAN; 3]
+        } else {
+            self.position()
+        };
         let mut s = format!(
             "<{}|MPos:{:.3},{:.3},{:.3}",
             self.state().as_grbl(),
@@ -698,11 +758,78 @@ impl Sim {
 
     fn respond_ok(&mut self) {
         self.stats.ok += 1;
-        self.emit("ok\r\n");
+        self.answered += 1;
+        match self.faults.garbled_ok.take() {
+            Some((k, bytes)) if k == self.answered => {
+                self.note_fault();
+                self.emit_bytes(&bytes);
+            }
+            other => {
+                self.faults.garbled_ok = other;
+                self.emit("ok\r\n");
+            }
+        }
+        self.after_answer();
+    }
+
+    fn note_fault(&mut self) {
+        self.fault_time.get_or_insert(self.now);
+    }
+
+    /// The injected faults due once `self.answered` lines are answered.
+    fn after_answer(&mut self) {
+        let n = self.answered;
+        let due = |k: &Option<u64>| k.is_some_and(|k| k <= n);
+        if let Some((k, bytes)) = self.faults.noise.take() {
+            if k <= n {
+                self.note_fault();
+                self.emit_bytes(&bytes);
+            } else {
+                self.faults.noise = Some((k, bytes));
+            }
+        }
+        if let Some((k, len)) = self.faults.overlong
+            && k <= n
+        {
+            self.faults.overlong = None;
+            self.note_fault();
+            let mut line = vec![b'A'; len];
+            line.extend_from_slice(b"\r\n");
+            self.emit_bytes(&line);
+        }
+        if due(&self.faults.nan_status_after) {
+            self.faults.nan_status_after = None;
+            self.note_fault();
+            self.nan_status = true;
+        }
+        if let Some((k, code)) = self.faults.alarm_after
+            && k <= n
+        {
+            self.faults.alarm_after = None;
+            self.note_fault();
+            self.idle_pos = self.planner.clear(self.idle_pos);
+            self.modal.set_position(self.idle_pos);
+            self.ops.clear();
+            self.line_ok_pending = false;
+            self.raise_alarm(code);
+            self.emit("[MSG:Reset to continue]\r\n");
+            self.critical = true;
+        }
+        if due(&self.faults.reset_after) {
+            self.faults.reset_after = None;
+            self.note_fault();
+            self.soft_reset();
+        }
+        if due(&self.faults.silent_after) {
+            self.faults.silent_after = None;
+            self.note_fault();
+            self.silent = true;
+        }
     }
 
     fn respond_error(&mut self, code: u8) {
         self.stats.errors += 1;
+        self.answered += 1;
         self.last_error = Some(code);
         match self.cfg.dialect {
             Dialect::Grbl => self.emit(&format!("error:{code}\r\n")),
@@ -710,6 +837,7 @@ impl Sim {
                 self.emit(&format!("echo:{}\r\nok\r\n", grbl::error_message(code)));
             }
         }
+        self.after_answer();
     }
 
     fn execute_line(&mut self, raw: &[u8]) {
@@ -723,6 +851,14 @@ impl Sim {
         }
         if norm.is_empty() {
             return self.respond_ok();
+        }
+        self.received += 1;
+        if let Some((k, code)) = self.faults.error_on
+            && k == self.received
+        {
+            self.faults.error_on = None;
+            self.note_fault();
+            return self.respond_error(code);
         }
         if self.log_lines {
             self.executed.push(norm.clone());
@@ -1129,6 +1265,9 @@ impl Sim {
     pub fn estimate(cfg: SimConfig, lines: &[String]) -> Estimate {
         let mut sim = Sim::new(cfg);
         sim.to_host.queue.clear();
+        // a machine with homing starts locked in alarm (every line error:9): a plot
+        // begins after homing or an unlock, so the estimate does too
+        sim.alarm = None;
         let mut errors = Vec::new();
         for (i, l) in lines.iter().enumerate() {
             if let Some(code) = sim.feed_direct(l) {
