@@ -140,3 +140,48 @@ fn bad_gcode_names_file_and_line() {
         "{err}"
     );
 }
+
+#[test]
+fn the_grbl_z_profile_dry_runs_what_autopen_gcode_writes() {
+    // grbl-z homes, so its controller starts locked in alarm; a dry run (a plot begins
+    // after homing) must not reject every line with error:9
+    let dir = tempfile::tempdir().unwrap();
+    let ink_path = dir.path().join("ink.json");
+    let mut ink = autopen::ink::Ink::new();
+    ink.strokes = vec![
+        autopen::ink::Stroke::new(vec![
+            Point::new(0.0, 0.0),
+            Point::new(10.0, 5.0),
+            Point::new(20.0, 0.0),
+        ]),
+        autopen::ink::Stroke::new(vec![Point::new(5.0, 10.0), Point::new(15.0, 12.0)]),
+    ];
+    autopen::ink::json::write(&ink, &ink_path).unwrap();
+    let g = dir.path().join("z.gcode");
+    let made = exe()
+        .arg("gcode")
+        .arg(&ink_path)
+        .args(["--machine", "grbl-z", "-o"])
+        .arg(&g)
+        .output()
+        .unwrap();
+    assert!(
+        made.status.success(),
+        "{}",
+        String::from_utf8_lossy(&made.stderr)
+    );
+    let dry = exe()
+        .arg("plot")
+        .arg(&g)
+        .args(["--machine", "grbl-z", "--dry-run"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&dry.stderr);
+    assert!(dry.status.success(), "{err}");
+    let out = String::from_utf8_lossy(&dry.stdout);
+    assert!(
+        out.contains("pen lifts") && !out.contains("drawing 0.0 mm"),
+        "{out}"
+    );
+    assert!(out.contains("estimated plot time"), "{out}");
+}

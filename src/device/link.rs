@@ -67,7 +67,7 @@ impl LineReader {
                 _ if self.overlong => {}
                 _ if self.partial.len() >= MAX_LINE => {
                     self.note_fault(format!(
-                        "a line longer than {MAX_LINE} bytes ({}…)",
+                        "a line longer than {MAX_LINE} bytes ({})",
                         excerpt(&self.partial)
                     ));
                     self.partial.clear();

@@ -884,7 +884,7 @@ impl<'a> Streamer<'a> {
             return Err(DeviceError::Timeout {
                 port: self.link.name(),
                 seconds: now - self.last_heard,
-                what: "status report: the controller stopped answering".into(),
+                what: "status polls: the controller stopped answering".into(),
             });
         }
         if !self.inflight.is_empty()
