@@ -224,6 +224,11 @@ fn outside(cfg: &SimConfig, p: [f64; 3]) -> bool {
 }
 
 /// Interpret one normalised G-code line into operations (or a GRBL error number).
+///
+/// Steps, in GRBL's order of execution: the modal G words (units, distance, motion, and
+/// the one non-modal command), the feed, the pen (spindle, servo, program end), the
+/// target of the axis words, the non-modal command if any (dwell, offsets), then the
+/// motion itself within the soft limits.
 pub(crate) fn gcode_line(
     m: &mut Modal,
     cfg: &SimConfig,
@@ -233,8 +238,41 @@ pub(crate) fn gcode_line(
     let line = parse_line(text).map_err(|e| e.grbl_code())?;
     check_words(&line, cfg.dialect)?;
     let mut ops = Vec::new();
-    let unit = |m: &Modal| if m.metric { 1.0 } else { 25.4 };
-    // non-modal and modal settings, in GRBL's order of execution
+    let (nonmodal, machine_coords) = set_modes(m, &line);
+    set_feed(m, &line)?;
+    pen_changes(m, cfg, &line, &mut ops)?;
+    let axes: Vec<(usize, f64)> = ['X', 'Y', 'Z']
+        .iter()
+        .enumerate()
+        .filter_map(|(i, &c)| line.get(c).map(|v| (i, v * unit(m))))
+        .collect();
+    let target = target_of(m, &axes, current, machine_coords);
+    if let Some(code) = nonmodal {
+        return nonmodal_command(m, cfg, &line, code, &axes, current, ops);
+    }
+    if axes.is_empty() {
+        if matches!(m.motion, 2 | 3) && (line.get('I').is_some() || line.get('J').is_some()) {
+            return Err(26);
+        }
+        return Ok(ops);
+    }
+    if outside(cfg, target) {
+        ops.push(Op::SoftLimit);
+        return Ok(ops);
+    }
+    motion(m, cfg, &line, current, target, &mut ops)?;
+    m.position = target;
+    Ok(ops)
+}
+
+/// Millimetres per program unit.
+fn unit(m: &Modal) -> f64 {
+    if m.metric { 1.0 } else { 25.4 }
+}
+
+/// The line's G words: units, distance mode and motion mode change `m`; the non-modal
+/// command (G4, G10, G28, G92, G92.1, as code × 10) and G53 are returned.
+fn set_modes(m: &mut Modal, line: &Line) -> (Option<u32>, bool) {
     let mut nonmodal = None;
     let mut machine_coords = false;
     for w in &line.words {
@@ -252,53 +290,28 @@ pub(crate) fn gcode_line(
             _ => {}
         }
     }
+    (nonmodal, machine_coords)
+}
+
+/// The line's `F` word, in mm/min (error 4 when not positive).
+fn set_feed(m: &mut Modal, line: &Line) -> Result<(), u8> {
     if let Some(f) = line.get('F') {
         if f <= 0.0 {
             return Err(4);
         }
         m.feed = Some(f * unit(m));
     }
-    // pen / spindle
+    Ok(())
+}
+
+/// The line's M words and `S`: spindle on/off (the servo pen), `M280` servo angle,
+/// `M400`, program end, `M114`; a pen change synchronises with motion first.
+fn pen_changes(m: &mut Modal, cfg: &SimConfig, line: &Line, ops: &mut Vec<Op>) -> Result<(), u8> {
     let was_down = m.pen_down(cfg);
     let mut spindle_changed = false;
     for w in &line.words {
         if w.letter == 'M' {
-            match w.code10().unwrap_or(0) {
-                30 | 40 => {
-                    spindle_changed |= !m.spindle_on;
-                    m.spindle_on = true;
-                }
-                50 => {
-                    spindle_changed |= m.spindle_on;
-                    m.spindle_on = false;
-                }
-                4000 => ops.push(Op::Sync),
-                2800 => {
-                    let a = line.get('S').ok_or(28u8)?;
-                    ops.push(Op::Sync);
-                    m.servo = Some(a);
-                    spindle_changed = true;
-                }
-                20 | 300 => {
-                    // program end: GRBL resets some modal state after the motion finishes
-                    ops.push(Op::Sync);
-                    m.spindle_on = false;
-                    m.absolute = true;
-                    m.motion = 1;
-                    spindle_changed = true;
-                }
-                1140 => {
-                    let p = m.position;
-                    ops.push(Op::Sync);
-                    ops.push(Op::Output(format!(
-                        "X:{:.2} Y:{:.2} Z:{:.2} E:0.00\r\n",
-                        p[0] - m.work_offset()[0],
-                        p[1] - m.work_offset()[1],
-                        p[2] - m.work_offset()[2]
-                    )));
-                }
-                _ => {}
-            }
+            spindle_changed |= m_word(m, line, w.code10().unwrap_or(0), ops)?;
         }
     }
     if let Some(s) = line.get('S')
@@ -320,15 +333,67 @@ pub(crate) fn gcode_line(
             ops.push(Op::Pen(now_down));
         }
     }
-    // axis words
-    let axes: Vec<(usize, f64)> = ['X', 'Y', 'Z']
-        .iter()
-        .enumerate()
-        .filter_map(|(i, &c)| line.get(c).map(|v| (i, v * unit(m))))
-        .collect();
+    Ok(())
+}
+
+/// One M word (code × 10); true when it changes the spindle or servo.
+fn m_word(m: &mut Modal, line: &Line, code10: u32, ops: &mut Vec<Op>) -> Result<bool, u8> {
+    Ok(match code10 {
+        30 | 40 => {
+            let changed = !m.spindle_on;
+            m.spindle_on = true;
+            changed
+        }
+        50 => {
+            let changed = m.spindle_on;
+            m.spindle_on = false;
+            changed
+        }
+        4000 => {
+            ops.push(Op::Sync);
+            false
+        }
+        2800 => {
+            let a = line.get('S').ok_or(28u8)?;
+            ops.push(Op::Sync);
+            m.servo = Some(a);
+            true
+        }
+        20 | 300 => {
+            // program end: GRBL resets some modal state after the motion finishes
+            ops.push(Op::Sync);
+            m.spindle_on = false;
+            m.absolute = true;
+            m.motion = 1;
+            true
+        }
+        1140 => {
+            let p = m.position;
+            let o = m.work_offset();
+            ops.push(Op::Sync);
+            ops.push(Op::Output(format!(
+                "X:{:.2} Y:{:.2} Z:{:.2} E:0.00\r\n",
+                p[0] - o[0],
+                p[1] - o[1],
+                p[2] - o[2]
+            )));
+            false
+        }
+        _ => false,
+    })
+}
+
+/// Where the axis words take the tool, machine mm: machine coordinates (G53), absolute
+/// in the work coordinates, or relative to `current`.
+fn target_of(
+    m: &Modal,
+    axes: &[(usize, f64)],
+    current: [f64; 3],
+    machine_coords: bool,
+) -> [f64; 3] {
     let offset = m.work_offset();
     let mut target = current;
-    for &(i, v) in &axes {
+    for &(i, v) in axes {
         target[i] = if machine_coords {
             v
         } else if m.absolute {
@@ -337,8 +402,22 @@ pub(crate) fn gcode_line(
             current[i] + v
         };
     }
-    match nonmodal {
-        Some(40) => {
+    target
+}
+
+/// A non-modal command (code × 10): G4 dwell, G10 L2/L20 and G92/G92.1 offsets; G28 is
+/// not supported. Returns the line's operations.
+fn nonmodal_command(
+    m: &mut Modal,
+    cfg: &SimConfig,
+    line: &Line,
+    code: u32,
+    axes: &[(usize, f64)],
+    current: [f64; 3],
+    mut ops: Vec<Op>,
+) -> Result<Vec<Op>, u8> {
+    match code {
+        40 => {
             let p = match cfg.dialect {
                 Dialect::Grbl => line.get('P').ok_or(28u8)?,
                 Dialect::Marlin => match (line.get('P'), line.get('S')) {
@@ -354,9 +433,8 @@ pub(crate) fn gcode_line(
             if p > 0.0 {
                 ops.push(Op::Dwell(p));
             }
-            return Ok(ops);
         }
-        Some(100) => {
+        100 => {
             let l = line.get('L').ok_or(28u8)?;
             let p = line.get('P').unwrap_or(0.0);
             if (l - 20.0).abs() > 1e-9 && (l - 2.0).abs() > 1e-9 {
@@ -365,41 +443,38 @@ pub(crate) fn gcode_line(
             if p > 1.0 {
                 return Err(29);
             }
-            for &(i, v) in &axes {
+            for &(i, v) in axes {
                 m.wcs[i] = if (l - 20.0).abs() < 1e-9 {
                     current[i] - m.g92[i] - v
                 } else {
                     v
                 };
             }
-            return Ok(ops);
         }
-        Some(920) => {
+        920 => {
             if axes.is_empty() {
                 return Err(26);
             }
-            for &(i, v) in &axes {
+            for &(i, v) in axes {
                 m.g92[i] = current[i] - m.wcs[i] - v;
             }
-            return Ok(ops);
         }
-        Some(921) => {
-            m.g92 = [0.0; 3];
-            return Ok(ops);
-        }
-        Some(280) => return Err(20),
-        _ => {}
+        921 => m.g92 = [0.0; 3],
+        _ => return Err(20),
     }
-    if axes.is_empty() {
-        if matches!(m.motion, 2 | 3) && (line.get('I').is_some() || line.get('J').is_some()) {
-            return Err(26);
-        }
-        return Ok(ops);
-    }
-    if outside(cfg, target) {
-        ops.push(Op::SoftLimit);
-        return Ok(ops);
-    }
+    Ok(ops)
+}
+
+/// The motion of the line to `target` in the current motion mode: a rapid, a feed move,
+/// or an arc split into straight moves (each within the soft limits).
+fn motion(
+    m: &Modal,
+    cfg: &SimConfig,
+    line: &Line,
+    current: [f64; 3],
+    target: [f64; 3],
+    ops: &mut Vec<Op>,
+) -> Result<(), u8> {
     let draw = m.pen_down(cfg);
     match m.motion {
         0 => ops.push(Op::Plan {
@@ -448,8 +523,7 @@ pub(crate) fn gcode_line(
         }
         _ => return Err(31),
     }
-    m.position = target;
-    Ok(ops)
+    Ok(())
 }
 
 /// Points along an arc in the XY plane from `start` to `end` around `start + offset`,
