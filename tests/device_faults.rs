@@ -290,7 +290,7 @@ fn a_sender_killed_at_random_moments_resumes_drawing_nothing_twice_and_missing_n
         // a resume first waits 2.5 s for a banner, then resets the (idle) controller: most
         // kills land in the streaming after that, some in the connection
         let connect = if resume { 2.6 } else { 0.0 };
-        let at = Duration::from_secs_f64(connect + rng.random_range(-0.3..2.0));
+        let at = Duration::from_secs_f64((connect + rng.random_range(-0.3..2.0f64)).max(0.02));
         let t = Instant::now();
         let mut status = None;
         while t.elapsed() < at || kills >= KILLS {

@@ -1,8 +1,8 @@
 //! `autopen sim --pty`: run the simulated plotter on a pseudo-terminal for any G-code sender.
 
 use crate::device::profile;
-use crate::device::sim::Sim;
 use crate::device::sim::pty::Pty;
+use crate::device::sim::{Faults, Sim};
 use std::sync::atomic::AtomicBool;
 
 /// Arguments of `autopen sim`.
@@ -21,6 +21,51 @@ pub struct SimArgs {
     /// every few seconds to this file (SVG, PNG or JSON by extension).
     #[arg(long)]
     pub capture: Option<std::path::PathBuf>,
+    /// Misbehave, to try a sender: `noise:K`, `garbled-ok:K`, `overlong:K[:BYTES]`,
+    /// `silent:K`, `nan-status:K`, `alarm:K:N`, `error:K:N`, `reset:K` (K: after that many
+    /// answered lines; for `error`, on that line). Repeatable.
+    #[arg(long = "fault", value_name = "FAULT")]
+    pub faults: Vec<String>,
+}
+
+/// Parse `--fault` specifications into the simulator's [`Faults`].
+pub fn parse_faults(specs: &[String]) -> crate::Result<Faults> {
+    let mut f = Faults::default();
+    for spec in specs {
+        let bad = |why: &str| crate::Error::Invalid(format!("--fault {spec:?}: {why}"));
+        let mut parts = spec.split(':');
+        let kind = parts.next().unwrap_or_default();
+        let nums: Vec<u64> = parts
+            .map(|p| {
+                p.trim()
+                    .parse::<u64>()
+                    .map_err(|_| bad("not a whole number"))
+            })
+            .collect::<crate::Result<_>>()?;
+        let k = *nums.first().ok_or_else(|| bad("needs a line count K"))?;
+        let code = || -> crate::Result<u8> {
+            let n = *nums.get(1).ok_or_else(|| bad("needs a code N"))?;
+            u8::try_from(n).map_err(|_| bad("the code is at most 255"))
+        };
+        match kind {
+            "noise" => {
+                let noise = (0..4096u32).map(|i| (i.wrapping_mul(7919) % 251) as u8);
+                f.noise = Some((k, noise.collect()));
+            }
+            "garbled-ok" => f.garbled_ok = Some((k, b"o\xffk\r\n".to_vec())),
+            "overlong" => {
+                let len = nums.get(1).copied().unwrap_or(65_536).min(64 << 20);
+                f.overlong = Some((k, len as usize));
+            }
+            "silent" => f.silent_after = Some(k),
+            "nan-status" => f.nan_status_after = Some(k),
+            "alarm" => f.alarm_after = Some((k, code()?)),
+            "error" => f.error_on = Some((k, code()?)),
+            "reset" => f.reset_after = Some(k),
+            _ => return Err(bad("unknown fault")),
+        }
+    }
+    Ok(f)
 }
 
 /// Run `autopen sim`.
@@ -38,6 +83,7 @@ pub fn run(a: SimArgs) -> crate::Result<()> {
     }
     let m = crate::machine::Machine::load(&a.machine)?;
     let mut sim = Sim::new(profile::sim_config(&m));
+    sim.inject(parse_faults(&a.faults)?);
     let mut pty = Pty::open()?;
     println!("{}", pty.path());
     println!(
@@ -69,4 +115,20 @@ pub fn run(a: SimArgs) -> crate::Result<()> {
         },
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fault_specifications() {
+        let f = parse_faults(&["error:12:20".into(), "silent:40".into()]).unwrap();
+        assert_eq!(f.error_on, Some((12, 20)));
+        assert_eq!(f.silent_after, Some(40));
+        for bad in ["error:12", "alarm:x:1", "bogus:1", "noise", "error:1:999"] {
+            let e = parse_faults(&[bad.to_string()]).unwrap_err().to_string();
+            assert!(e.contains(bad), "{e}");
+        }
+    }
 }
