@@ -111,14 +111,53 @@ pub fn page_path(out: &Path, k: usize, n: usize) -> PathBuf {
 
 /// Run `autopen write`.
 pub fn run(a: WriteArgs) -> Result<()> {
-    let text = input_text(&a)?;
-    let text = text.replace("\r\n", "\n");
+    let text = input_text(&a)?.replace("\r\n", "\n");
     let style = load_style(&a.style)?;
     let fallback = if a.missing == MissingPolicy::Fallback {
         Some(crate::style::builtin::style()?)
     } else {
         None
     };
+    let (opts, render) = options(&a)?;
+    if a.plot && !is_gcode(&a.output) {
+        return Err(Error::Invalid(
+            "--plot streams G-code: give an output file ending in .gcode".into(),
+        ));
+    }
+    let mut bar = PageBar::new(text.chars().count());
+    if a.output.as_os_str() == "-" {
+        let mut out = std::io::stdout().lock();
+        let mut sink = |p: Ink, at| {
+            bar.update(at);
+            out.write_all(crate::render::svg::to_string(&p, &render).as_bytes())
+                .map_err(|e| Error::io("<stdout>", e))
+        };
+        return write_into(&text, &style, fallback.as_ref(), &opts, &mut sink);
+    }
+    let machine = if is_gcode(&a.output) {
+        Some(crate::machine::Machine::load(&a.port.machine)?)
+    } else {
+        None
+    };
+    let mut written = Vec::new();
+    let mut sink = |p: Ink, at: Progress| {
+        let path = page_path(&a.output, written.len(), at.pages.max(2));
+        save_page(&p, &path, machine.as_ref(), &render)?;
+        bar.println(&format!("wrote {}", path.display()));
+        bar.update(at);
+        written.push(path);
+        Ok(())
+    };
+    write_into(&text, &style, fallback.as_ref(), &opts, &mut sink)?;
+    bar.finish();
+    if a.plot {
+        plot_pages(&a, &written)?;
+    }
+    Ok(())
+}
+
+/// The synthesis and rendering options of the arguments, checked.
+fn options(a: &WriteArgs) -> Result<(WriteOptions, RenderOptions)> {
     let page = PageOptions {
         paper: crate::machine::paper::parse(&a.paper)?,
         margins: Margins::parse(&a.margins)?,
@@ -134,75 +173,36 @@ pub fn run(a: WriteArgs) -> Result<()> {
         ..Default::default()
     };
     render.validate()?;
-    if a.plot && !is_gcode(&a.output) {
-        return Err(Error::Invalid(
-            "--plot streams G-code: give an output file ending in .gcode".into(),
-        ));
-    }
-    let opts = WriteOptions { seed: a.seed, page };
-    let mut bar = PageBar::new(text.chars().count());
-    let mut written = Vec::new();
-    if a.output.as_os_str() == "-" {
-        let mut out = std::io::stdout().lock();
-        write_into(
-            &text,
-            &style,
-            fallback.as_ref(),
-            &opts,
-            &mut |p: Ink, at| {
-                bar.update(at);
-                out.write_all(crate::render::svg::to_string(&p, &render).as_bytes())
-                    .map_err(|e| Error::io("<stdout>", e))
-            },
-        )?;
-        return Ok(());
-    }
-    let machine = if is_gcode(&a.output) {
-        Some(crate::machine::Machine::load(&a.port.machine)?)
-    } else {
-        None
-    };
-    write_into(
-        &text,
-        &style,
-        fallback.as_ref(),
-        &opts,
-        &mut |p: Ink, at: Progress| {
-            let path = page_path(&a.output, written.len(), at.pages.max(2));
-            save_page(&p, &path, machine.as_ref(), &render)?;
-            bar.println(&format!("wrote {}", path.display()));
-            bar.update(at);
-            written.push(path);
-            Ok(())
-        },
-    )?;
-    bar.finish();
+    Ok((WriteOptions { seed: a.seed, page }, render))
+}
+
+/// `--plot`: stream the written G-code pages one after another, asking for fresh paper
+/// between them on a real plotter.
+fn plot_pages(a: &WriteArgs, written: &[PathBuf]) -> Result<()> {
     let n = written.len();
-    if a.plot {
-        for (k, path) in written.iter().enumerate() {
-            if k > 0 && !a.sim {
-                eprintln!(
-                    "page {} of {n}: put in a fresh sheet and press Enter",
-                    k + 1
-                );
-                let mut line = String::new();
-                std::io::stdin()
-                    .read_line(&mut line)
-                    .map_err(|e| Error::io("<stdin>", e))?;
-            }
-            crate::cli::plot::run(crate::cli::plot::PlotArgs {
-                input: path.clone(),
-                port: a.port.clone(),
-                send_wait: false,
-                on_error: crate::cli::plot::OnErrorArg::Stop,
-                resume: false,
-                sim: a.sim,
-                capture: None,
-                sim_speed: None,
-                dry_run: false,
-                force: false,
-            })?;
+    for (k, path) in written.iter().enumerate() {
+        if k > 0 && !a.sim {
+            eprintln!(
+                "page {} of {n}: put in a fresh sheet and press Enter",
+                k + 1
+            );
+            let mut line = String::new();
+            std::io::stdin()
+                .read_line(&mut line)
+                .map_err(|e| Error::io("<stdin>", e))?;
         }
+        crate::cli::plot::run(crate::cli::plot::PlotArgs {
+            input: path.clone(),
+            port: a.port.clone(),
+            send_wait: false,
+            on_error: crate::cli::plot::OnErrorArg::Stop,
+            resume: false,
+            sim: a.sim,
+            capture: None,
+            sim_speed: None,
+            dry_run: false,
+            force: false,
+        })?;
     }
     Ok(())
 }

@@ -128,7 +128,31 @@ fn walk(dir: &Path, out: &mut Vec<PathBuf>) -> Result<()> {
 /// Read ink from files and folders (see the module documentation). Fails on the first bad
 /// file (naming it and the line) unless `opts.lenient`; fails when nothing is found.
 pub fn read_paths(paths: &[PathBuf], opts: &ReadOptions) -> Result<Loaded> {
-    // (path, given explicitly)
+    let files = by_format(collect_files(paths)?, opts)?;
+    let mut loaded = Loaded {
+        files: files.count(),
+        ..Loaded::default()
+    };
+    files.read_into(opts, &mut loaded)?;
+    if loaded.inks.is_empty() {
+        let list: Vec<String> = paths.iter().map(|p| p.display().to_string()).collect();
+        let who = opts
+            .writer
+            .as_ref()
+            .map_or_else(String::new, |w| format!(" of writer `{w}`"));
+        return Err(Error::Invalid(format!(
+            "no ink{who} found in {} ({} ink files read)",
+            list.join(", "),
+            loaded.files
+        )));
+    }
+    Ok(loaded)
+}
+
+/// The files named and those in the folders named (walked), sorted, each once, with
+/// whether it was named explicitly (an explicit file that is not ink is an error; a file
+/// met in a folder that is not ink is passed over).
+fn collect_files(paths: &[PathBuf]) -> Result<Vec<(PathBuf, bool)>> {
     let mut files: Vec<(PathBuf, bool)> = Vec::new();
     for p in paths {
         let meta = std::fs::metadata(p).map_err(|e| Error::io(p, e))?;
@@ -148,12 +172,63 @@ pub fn read_paths(paths: &[PathBuf], opts: &ReadOptions) -> Result<Loaded> {
     }
     files.sort();
     files.dedup_by(|a, b| a.0 == b.0);
+    Ok(files)
+}
 
-    let mut loaded = Loaded::default();
-    let mut unipen_files = Vec::new();
-    let mut uji_files = Vec::new();
-    let mut json_files = Vec::new();
-    let mut inkml_files = Vec::new();
+/// The ink files of a read, by format.
+#[derive(Default)]
+struct ByFormat {
+    unipen: Vec<PathBuf>,
+    uji: Vec<PathBuf>,
+    json: Vec<PathBuf>,
+    inkml: Vec<PathBuf>,
+}
+
+impl ByFormat {
+    fn count(&self) -> usize {
+        self.unipen.len() + self.uji.len() + self.json.len() + self.inkml.len()
+    }
+
+    /// Read every file, UNIPEN first (its files annotate each other), then UJI, JSON and
+    /// InkML; files of another writer than `opts.writer` are left out.
+    fn read_into(&self, opts: &ReadOptions, loaded: &mut Loaded) -> Result<()> {
+        if !self.unipen.is_empty() {
+            let uopts = unipen::UnipenOptions {
+                include_dir: opts.include_dir.clone(),
+                writer: opts.writer.clone(),
+                lenient: opts.lenient,
+            };
+            let r = unipen::read_files(&self.unipen, &uopts)?;
+            loaded.inks.extend(r.inks);
+            loaded.warnings.extend(r.warnings);
+        }
+        for f in &self.uji {
+            let (inks, w) = ujipen::read(f, opts.writer.as_deref(), opts.lenient)?;
+            loaded.inks.extend(inks);
+            loaded.warnings.extend(w);
+        }
+        let single = self
+            .json
+            .iter()
+            .map(|f| json::read(f))
+            .chain(self.inkml.iter().map(|f| inkml::read(f)));
+        for ink in single {
+            let ink = ink?;
+            if opts
+                .writer
+                .as_ref()
+                .is_none_or(|w| ink.writer.as_ref() == Some(w))
+            {
+                loaded.inks.push(ink);
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Sort the files by their format (detected from their content unless `opts.format`).
+fn by_format(files: Vec<(PathBuf, bool)>, opts: &ReadOptions) -> Result<ByFormat> {
+    let mut out = ByFormat::default();
     for (path, explicit) in files {
         let format = match opts.format {
             Some(f) => Some(f),
@@ -169,10 +244,10 @@ pub fn read_paths(paths: &[PathBuf], opts: &ReadOptions) -> Result<Loaded> {
             },
         };
         match format {
-            Some(InputFormat::Unipen) => unipen_files.push(path),
-            Some(InputFormat::Ujipen) => uji_files.push(path),
-            Some(InputFormat::Json) => json_files.push(path),
-            Some(InputFormat::Inkml) => inkml_files.push(path),
+            Some(InputFormat::Unipen) => out.unipen.push(path),
+            Some(InputFormat::Ujipen) => out.uji.push(path),
+            Some(InputFormat::Json) => out.json.push(path),
+            Some(InputFormat::Inkml) => out.inkml.push(path),
             None if explicit => {
                 return Err(Error::parse(
                     &path,
@@ -183,50 +258,7 @@ pub fn read_paths(paths: &[PathBuf], opts: &ReadOptions) -> Result<Loaded> {
             None => {}
         }
     }
-    loaded.files = unipen_files.len() + uji_files.len() + json_files.len() + inkml_files.len();
-
-    if !unipen_files.is_empty() {
-        let uopts = unipen::UnipenOptions {
-            include_dir: opts.include_dir.clone(),
-            writer: opts.writer.clone(),
-            lenient: opts.lenient,
-        };
-        let r = unipen::read_files(&unipen_files, &uopts)?;
-        loaded.inks.extend(r.inks);
-        loaded.warnings.extend(r.warnings);
-    }
-    for f in &uji_files {
-        let (inks, w) = ujipen::read(f, opts.writer.as_deref(), opts.lenient)?;
-        loaded.inks.extend(inks);
-        loaded.warnings.extend(w);
-    }
-    for f in json_files.iter().chain(&inkml_files) {
-        let ink = if inkml_files.contains(f) {
-            inkml::read(f)?
-        } else {
-            json::read(f)?
-        };
-        if opts
-            .writer
-            .as_ref()
-            .is_none_or(|w| ink.writer.as_ref() == Some(w))
-        {
-            loaded.inks.push(ink);
-        }
-    }
-    if loaded.inks.is_empty() {
-        let list: Vec<String> = paths.iter().map(|p| p.display().to_string()).collect();
-        let who = opts
-            .writer
-            .as_ref()
-            .map_or_else(String::new, |w| format!(" of writer `{w}`"));
-        return Err(Error::Invalid(format!(
-            "no ink{who} found in {} ({} ink files read)",
-            list.join(", "),
-            loaded.files
-        )));
-    }
-    Ok(loaded)
+    Ok(out)
 }
 
 #[cfg(test)]
