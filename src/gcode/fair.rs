@@ -71,7 +71,7 @@ impl Default for FairOptions {
             cusp_window: 0.5,
             stiffness: 1e4,
             rounds: 30,
-            margin: 2.0,
+            margin: 1.5,
             window: 4096,
             overlap: 160,
         }
@@ -447,6 +447,49 @@ mod tests {
         let tip = Point::new(1.5, 3.0);
         assert!(f.contains(&tip), "the tip moved");
         assert!(max_turn(&f) > 2.0, "{}", max_turn(&f));
+    }
+
+    #[test]
+    fn windows_and_pieces_give_the_curve_of_one_solve() {
+        // a wavy staircase 60 mm long: about 1,200 samples, solved in windows of 256
+        let q = |v: f64| (v / 0.2).round() * 0.2;
+        let ink: Vec<Point> = (0..=600)
+            .map(|k| {
+                let x = k as f64 * 0.1;
+                Point::new(x, q(2.0 * (x / 3.0).sin()))
+            })
+            .collect();
+        let whole = FairOptions {
+            window: usize::MAX / 8,
+            ..Default::default()
+        };
+        let windowed = FairOptions {
+            window: 256,
+            overlap: 160,
+            ..Default::default()
+        };
+        let (a, b) = (fair(&ink, 0.15, &whole), fair(&ink, 0.15, &windowed));
+        assert_eq!(a.len(), b.len());
+        let worst = a
+            .iter()
+            .zip(&b)
+            .map(|(p, q)| p.dist(*q))
+            .fold(0.0, f64::max);
+        assert!(worst < 1e-3, "windows differ by {worst} mm");
+        // long straight segments are kept as single moves between pinned cut points
+        let zig = vec![
+            Point::new(0.0, 0.0),
+            Point::new(50.0, 1.0),
+            Point::new(0.0, 2.0),
+            Point::new(50.0, 3.0),
+        ];
+        let f = fair(&zig, 0.05, &FairOptions::default());
+        assert!(f.len() < 400, "{} samples for 150 mm", f.len());
+        for p in &f {
+            assert!(point_polyline_distance(*p, &zig) <= 0.05 + 1e-9);
+        }
+        assert_eq!(f[0], zig[0]);
+        assert_eq!(*f.last().unwrap(), zig[3]);
     }
 
     #[test]
