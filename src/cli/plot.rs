@@ -282,7 +282,8 @@ fn outcome(report: &StreamReport, file: &std::path::Path) -> crate::Result<()> {
             file: file.to_path_buf(),
             line: *line,
             message: format!(
-                "{text:?} rejected: error:{code} ({}); job stopped, pen up",
+                "{:?} rejected: error:{code} ({}); job stopped, pen up",
+                crate::gcode::parse::excerpt(text),
                 grbl::error_message(*code)
             ),
         }),
