@@ -47,10 +47,6 @@ pub(super) fn per_stroke(ink: &Ink, ranges: &[Range]) -> Vec<Range> {
     out
 }
 
-fn contains(ranges: &[Range], p: PointRef) -> bool {
-    ranges.iter().any(|r| r.from <= p && p <= r.to)
-}
-
 /// Horizontal extent (min x, max x) of some ranges of `ink`.
 fn x_extent(ink: &Ink, ranges: &[Range]) -> Option<(f64, f64)> {
     let mut out: Option<(f64, f64)> = None;
@@ -134,9 +130,13 @@ pub(crate) fn build(docs: &[Doc]) -> (Ink, Vec<String>) {
     chars.sort_by_key(|c| first(&c.ranges));
     words.sort_by_key(|w| first(&w.ranges));
     lines.sort_by_key(|l| first(&l.ranges));
-    for c in &mut chars {
-        let p = first(&c.ranges);
-        c.word = words.iter().position(|w| contains(&w.ranges, p));
+    let word_spans: Vec<&[Range]> = words.iter().map(|w| w.ranges.as_slice()).collect();
+    let char_firsts: Vec<PointRef> = chars.iter().map(|c| first(&c.ranges)).collect();
+    for (c, w) in chars
+        .iter_mut()
+        .zip(first_containing(&word_spans, &char_firsts))
+    {
+        c.word = w;
     }
 
     // Ligatures: a mark inside one stroke, right between the end of one letter and the
@@ -177,20 +177,22 @@ pub(crate) fn build(docs: &[Doc]) -> (Ink, Vec<String>) {
     let mut dropped = 0;
     let extents: Vec<Option<(f64, f64)>> =
         chars.iter().map(|c| x_extent(&ink, &c.ranges)).collect();
-    for m in delayed {
-        let p = first(&m);
-        if chars.iter().any(|c| contains(&c.ranges, p)) {
+    // Which letter and which word each delayed stroke starts in, found for all at once
+    // (a file of many marks and many letters must not cost their product).
+    let mark_firsts: Vec<PointRef> = delayed.iter().map(|m| first(m)).collect();
+    let char_spans: Vec<&[Range]> = chars.iter().map(|c| c.ranges.as_slice()).collect();
+    let in_char = first_containing(&char_spans, &mark_firsts);
+    let in_word = first_containing(&word_spans, &mark_firsts);
+    let letters_of = letters_by_word(&chars, words.len());
+    for (k, m) in delayed.into_iter().enumerate() {
+        let p = mark_firsts[k];
+        if in_char[k].is_some() {
             continue; // already part of a letter: nothing to add, nothing to count twice
         }
         let candidates: Vec<usize> = if words.is_empty() {
             preceding_run(&chars, &extents, p)
         } else {
-            match words.iter().position(|w| contains(&w.ranges, p)) {
-                Some(w) => (0..chars.len())
-                    .filter(|&i| chars[i].word == Some(w))
-                    .collect(),
-                None => Vec::new(),
-            }
+            in_word[k].map_or_else(Vec::new, |w| letters_of[w].clone())
         };
         let target = x_extent(&ink, &m).and_then(|(lo, hi)| {
             let overlapping: Vec<(usize, f64)> = candidates
@@ -250,9 +252,17 @@ pub(crate) fn build(docs: &[Doc]) -> (Ink, Vec<String>) {
             units.push((first(&c.ranges), Unit::Char(i)));
         }
     }
+    let mut held: Vec<PointRef> = words
+        .iter()
+        .map(|w| first(&w.ranges))
+        .chain(chars.iter().map(|c| first(&c.ranges)))
+        .collect();
+    held.sort_unstable();
     for (i, l) in lines.iter().enumerate() {
-        let holds = words.iter().any(|w| contains(&l.ranges, first(&w.ranges)))
-            || chars.iter().any(|c| contains(&l.ranges, first(&c.ranges)));
+        let holds = l.ranges.iter().any(|r| {
+            let at = held.partition_point(|p| *p < r.from);
+            held.get(at).is_some_and(|p| *p <= r.to)
+        });
         if !holds {
             units.push((first(&l.ranges), Unit::Line(i)));
         }
@@ -289,7 +299,8 @@ pub(crate) fn build(docs: &[Doc]) -> (Ink, Vec<String>) {
         let spelled: Vec<char> = word.label.text.chars().collect();
         let mut cursor = 0;
         let mut mismatch = false;
-        for c in chars.iter_mut().filter(|c| c.word == Some(w)) {
+        for &i in &letters_of[w] {
+            let c = &mut chars[i];
             let ct: Vec<char> = c.text.chars().collect();
             let found =
                 (cursor..spelled.len()).find(|&p| !ct.is_empty() && spelled[p..].starts_with(&ct));
@@ -317,6 +328,9 @@ pub(crate) fn build(docs: &[Doc]) -> (Ink, Vec<String>) {
         }
     }
 
+    let line_spans: Vec<&[Range]> = lines.iter().map(|l| l.ranges.as_slice()).collect();
+    let word_firsts: Vec<PointRef> = words.iter().map(|w| first(&w.ranges)).collect();
+    let line_of_word = first_containing(&line_spans, &word_firsts);
     ink.words = words
         .iter()
         .enumerate()
@@ -324,26 +338,33 @@ pub(crate) fn build(docs: &[Doc]) -> (Ink, Vec<String>) {
             text: w.label.text.clone(),
             index: word_index[i],
             ranges: w.ranges.clone(),
-            line: lines
-                .iter()
-                .position(|l| contains(&l.ranges, first(&w.ranges))),
+            line: line_of_word[i],
         })
         .collect();
+    // The first character position inside each line: of its words, and of the letters
+    // that start inside it (a range minimum over the letters in writing order).
+    let mut first_word_index = vec![None; lines.len()];
+    for w in &ink.words {
+        if let Some(slot) = w.line.and_then(|l| first_word_index.get_mut(l)) {
+            *slot = Some(slot.map_or(w.index, |x: usize| x.min(w.index)));
+        }
+    }
+    let mut letters: Vec<(PointRef, usize)> =
+        chars.iter().map(|c| (first(&c.ranges), c.index)).collect();
+    letters.sort_unstable();
+    let letter_min = RangeMin::new(letters.iter().map(|l| l.1).collect());
     ink.lines = lines
         .iter()
         .enumerate()
         .map(|(i, l)| {
-            let inner = ink
-                .words
-                .iter()
-                .filter(|w| w.line == Some(i))
-                .map(|w| w.index)
-                .chain(
-                    chars
-                        .iter()
-                        .filter(|c| contains(&l.ranges, first(&c.ranges)))
-                        .map(|c| c.index),
-                )
+            let in_letters = l.ranges.iter().filter_map(|r| {
+                let a = letters.partition_point(|x| x.0 < r.from);
+                let b = letters.partition_point(|x| x.0 <= r.to);
+                letter_min.min(a, b)
+            });
+            let inner = first_word_index[i]
+                .into_iter()
+                .chain(in_letters)
                 .chain(line_self_index[i])
                 .min()
                 .unwrap_or(0);
@@ -381,6 +402,83 @@ pub(crate) fn build(docs: &[Doc]) -> (Ink, Vec<String>) {
         ink.text = Some(text);
     }
     (ink, warnings)
+}
+
+/// For each query point, the index of the first span (in `spans` order) one of whose ranges
+/// contains it, as `spans.iter().position(|s| contains(s, q))` would find, in
+/// O((spans + queries) log) instead of their product: a sweep over the points in order
+/// with the open ranges in a heap by span index, ranges ended before the point dropped as
+/// they reach its top.
+pub(super) fn first_containing(spans: &[&[Range]], queries: &[PointRef]) -> Vec<Option<usize>> {
+    use std::cmp::Reverse;
+    let mut starts: Vec<(PointRef, PointRef, usize)> = spans
+        .iter()
+        .enumerate()
+        .flat_map(|(i, rs)| rs.iter().map(move |r| (r.from, r.to, i)))
+        .collect();
+    starts.sort_unstable_by_key(|s| s.0);
+    let mut order: Vec<usize> = (0..queries.len()).collect();
+    order.sort_unstable_by_key(|&q| queries[q]);
+    let mut open = std::collections::BinaryHeap::new();
+    let mut next = 0;
+    let mut out = vec![None; queries.len()];
+    for q in order {
+        let p = queries[q];
+        while let Some(&(from, to, i)) = starts.get(next)
+            && from <= p
+        {
+            open.push(Reverse((i, to)));
+            next += 1;
+        }
+        while open.peek().is_some_and(|Reverse((_, to))| *to < p) {
+            open.pop();
+        }
+        out[q] = open.peek().map(|Reverse((i, _))| *i);
+    }
+    out
+}
+
+/// Minimum of any slice of a list in constant time (a sparse table: the minimum of every
+/// run of 2^k values).
+struct RangeMin {
+    levels: Vec<Vec<usize>>,
+}
+
+impl RangeMin {
+    fn new(values: Vec<usize>) -> RangeMin {
+        let mut levels = vec![values];
+        let mut width = 1;
+        while 2 * width <= levels[0].len() {
+            let prev = &levels[levels.len() - 1];
+            let next: Vec<usize> = (0..prev.len() - width)
+                .map(|i| prev[i].min(prev[i + width]))
+                .collect();
+            levels.push(next);
+            width *= 2;
+        }
+        RangeMin { levels }
+    }
+
+    /// The minimum of values `a..b`, `None` when the slice is empty.
+    fn min(&self, a: usize, b: usize) -> Option<usize> {
+        if a >= b || b > self.levels[0].len() {
+            return None;
+        }
+        let k = (usize::BITS - 1 - (b - a).leading_zeros()) as usize;
+        let level = &self.levels[k];
+        Some(level[a].min(level[b - (1 << k)]))
+    }
+}
+
+/// The letters of each word (indices into `chars`, in order).
+pub(super) fn letters_by_word(chars: &[Char], words: usize) -> Vec<Vec<usize>> {
+    let mut out = vec![Vec::new(); words];
+    for (i, c) in chars.iter().enumerate() {
+        if let Some(w) = c.word.and_then(|w| out.get_mut(w)) {
+            w.push(i);
+        }
+    }
+    out
 }
 
 /// Ranges sorted, with ranges that touch or overlap inside one stroke joined (a letter's
@@ -446,5 +544,44 @@ mod tests {
             merged(vec![r(0, 0, 0, 4), r(0, 6, 0, 7)]),
             [r(0, 0, 0, 4), r(0, 6, 0, 7)]
         );
+    }
+
+    fn contains(ranges: &[Range], p: PointRef) -> bool {
+        ranges.iter().any(|r| r.from <= p && p <= r.to)
+    }
+
+    #[test]
+    fn first_containing_matches_the_linear_search() {
+        // Overlapping, nested, backwards and multi-range spans, queries in any order.
+        let spans: Vec<Vec<Range>> = vec![
+            vec![r(0, 5, 0, 9)],
+            vec![r(0, 0, 2, 3), r(4, 0, 4, 1)],
+            vec![r(1, 0, 1, 2)],
+            vec![r(3, 5, 3, 1)],
+            vec![r(0, 7, 0, 7), r(3, 0, 5, 0)],
+        ];
+        let refs: Vec<&[Range]> = spans.iter().map(Vec::as_slice).collect();
+        let mut queries = Vec::new();
+        for s in 0..6 {
+            for p in (0..11).rev() {
+                queries.push(PointRef::new(s, p));
+            }
+        }
+        let fast = first_containing(&refs, &queries);
+        for (q, got) in queries.iter().zip(&fast) {
+            let want = spans.iter().position(|s| contains(s, *q));
+            assert_eq!(*got, want, "{q:?}");
+        }
+    }
+
+    #[test]
+    fn range_minimum_matches_the_slice_minimum() {
+        let values = vec![5, 3, 8, 1, 9, 2, 7, 7, 4, 6, 0];
+        let rm = RangeMin::new(values.clone());
+        for a in 0..=values.len() {
+            for b in a..=values.len() {
+                assert_eq!(rm.min(a, b), values[a..b].iter().min().copied(), "{a}..{b}");
+            }
+        }
     }
 }
