@@ -1011,3 +1011,33 @@ fn text_that_is_not_utf8_names_its_line() {
         "{err}"
     );
 }
+
+#[test]
+fn a_big_unipen_file_reads_in_near_linear_time() {
+    // 100,000 one-letter components, each an `i` in 50,000 two-letter words in 100 lines:
+    // 7 MB that took 49 s when every letter searched every word and every i every letter.
+    let mut text = String::from(".VERSION 1.0\n.X_POINTS_PER_MM 10\n");
+    let n = 100_000;
+    for _ in 0..n {
+        text.push_str(".PEN_DOWN\n 1 2\n 3 4\n");
+    }
+    for i in 0..n {
+        text.push_str(&format!(".SEGMENT CHARACTER {i} OK \"i\"\n"));
+    }
+    for i in (0..n).step_by(2) {
+        text.push_str(&format!(".SEGMENT WORD {i}-{} OK \"ii\"\n", i + 1));
+    }
+    for i in (0..n).step_by(1000) {
+        text.push_str(&format!(".SEGMENT TEXT {i}-{} OK \"line\"\n", i + 999));
+    }
+    let start = Instant::now();
+    let read = unipen::read_str(&text, Path::new("big.dat"), &Default::default()).expect("reads");
+    let took = start.elapsed();
+    let ink = &read.inks[0];
+    assert_eq!(
+        (ink.segments.len(), ink.words.len(), ink.lines.len()),
+        (n, n / 2, 100)
+    );
+    assert!(ink.words.iter().all(|w| w.line.is_some()));
+    assert!(took < Duration::from_secs(5), "{took:?}");
+}

@@ -41,6 +41,13 @@ fn own_pieces(text: &str) -> usize {
 /// horizontally) and move it to the i; the nearest dot wins. Returns how many dots moved.
 pub(super) fn reclaim_dots(ink: &Ink, chars: &mut [Char]) -> usize {
     let mut moved = 0;
+    // Donors are looked for among the letters of the i's own word only.
+    let words = chars
+        .iter()
+        .filter_map(|c| c.word)
+        .max()
+        .map_or(0, |w| w + 1);
+    let letters_of = super::build::letters_by_word(chars, words);
     for k in 0..chars.len() {
         if !matches!(chars[k].text.as_str(), "i" | "j") || chars[k].word.is_none() {
             continue;
@@ -55,8 +62,10 @@ pub(super) fn reclaim_dots(ink: &Ink, chars: &mut [Char]) -> usize {
         }
         let centre = body.center().x;
         let mut best: Option<(usize, Range, f64)> = None;
-        for (d, donor) in chars.iter().enumerate() {
-            if d == k || donor.word != chars[k].word {
+        let same_word = chars[k].word.and_then(|w| letters_of.get(w));
+        for &d in same_word.into_iter().flatten() {
+            let donor = &chars[d];
+            if d == k {
                 continue;
             }
             let pieces = per_stroke(ink, &donor.ranges);
