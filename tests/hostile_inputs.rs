@@ -559,6 +559,24 @@ fn mutated_svg_never_panics() {
 }
 
 #[test]
+fn mutated_inkml_never_panics() {
+    let read = |b: &[u8]| -> Result<(), Error> {
+        autopen::ink::inkml::parse(&lossy(b), Path::new("mutant.inkml")).map(|_| ())
+    };
+    let seeds: Vec<String> = ["line.inkml", "tablet.inkml"]
+        .iter()
+        .map(|f| {
+            text_of(
+                &Path::new(env!("CARGO_MANIFEST_DIR"))
+                    .join("tests/fixtures/inkml")
+                    .join(f),
+            )
+        })
+        .collect();
+    assert_no_failures(run_corpus("inkml", &texts(seeds), 800, 4_000, &read));
+}
+
+#[test]
 fn mutated_styles_load_or_fail_and_what_loads_writes() {
     let options = autopen::synth::WriteOptions {
         seed: 7,
