@@ -468,3 +468,39 @@ fn resume_without_a_known_position_starts_after_the_last_executed_line() {
     assert!(travel < down);
     assert_eq!(p.preamble.last().unwrap(), "G1 F3000");
 }
+
+#[test]
+fn a_job_that_ends_with_the_pen_down_is_left_with_the_pen_up() {
+    // What `autopen plot --force` lets through: the last pen command lowers the pen.
+    let mut sim = Sim::new(SimConfig::default());
+    let pen = StreamOptions::default().pen;
+    let mut text = String::from("G21\nG90\n");
+    for l in &pen.down {
+        text.push_str(l);
+        text.push('\n');
+    }
+    text.push_str("G1 X10 Y5 F1000\n");
+    let r = run(
+        &mut sim,
+        &text,
+        &StreamOptions::default(),
+        &mut stream::Quiet,
+    );
+    assert_eq!(r.outcome, Outcome::Completed);
+    assert!(!sim.pen_is_down(), "the pen was left on the paper");
+    assert!(
+        r.messages.iter().any(|m| m.contains("lifted")),
+        "{:?}",
+        r.messages
+    );
+    // A job that ends with the pen up is not touched.
+    let mut sim = Sim::new(SimConfig::default());
+    let r = run(
+        &mut sim,
+        &program(2),
+        &StreamOptions::default(),
+        &mut stream::Quiet,
+    );
+    assert!(!r.messages.iter().any(|m| m.contains("lifted")));
+    assert_eq!(sim.stats().pen_lifts, 2);
+}

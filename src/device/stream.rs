@@ -691,7 +691,31 @@ pub fn stream(
             return Err(e);
         }
     };
+    if outcome == Outcome::Completed && leaves_pen_down(lines, &opts.pen.model) {
+        // A file plotted with --force that ends with the pen down: never leave the pen
+        // resting on the paper (it bleeds a dot while the sheet is changed).
+        send_commands(s.link, s.reader, &opts.pen.up, opts.ack_timeout)?;
+        s.report
+            .messages
+            .push("the job ended with the pen down: lifted it".into());
+    }
     s.finish(outcome)
+}
+
+/// Whether a job's lines leave the pen down at their end.
+fn leaves_pen_down(lines: &[JobLine], pen: &PenModel) -> bool {
+    let program: Vec<crate::gcode::parse::ProgramLine> = lines
+        .iter()
+        .filter_map(|l| {
+            let parsed = crate::gcode::parse::parse_line(&l.text).ok()?;
+            Some(crate::gcode::parse::ProgramLine {
+                number: l.file_line,
+                text: l.text.clone(),
+                parsed,
+            })
+        })
+        .collect();
+    crate::gcode::check::pen_down_at_end(&program, pen).is_some()
 }
 
 impl<'a> Streamer<'a> {
