@@ -26,7 +26,8 @@ pub struct Cli {
 /// The subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
-    /// Learn a handwriting style from samples (UNIPEN, UJI Pen Characters, autopen-ink JSON).
+    /// Learn a handwriting style from samples (UNIPEN, UJI Pen Characters, InkML, autopen-ink
+    /// JSON, or scans and photos of the filled sample sheet).
     Train(train::TrainArgs),
     /// Write text in a learned hand (SVG, PNG, JSON or G-code).
     Write(write::WriteArgs),
@@ -37,8 +38,8 @@ pub enum Command {
     Style(StyleCommand),
     /// Convert or preview an ink file (native JSON) as SVG, PNG or JSON.
     Render(RenderArgs),
-    /// Read handwriting samples (UNIPEN, UJI Pen Characters, autopen-ink JSON) and report or
-    /// save them.
+    /// Read handwriting samples (UNIPEN, UJI Pen Characters, InkML, autopen-ink JSON) and
+    /// report or save them.
     Import(import::ImportArgs),
     /// Make the printable sample sheet (SVG or PDF) a writer fills in by hand.
     Sheet(sheet::SheetArgs),
