@@ -61,15 +61,34 @@ impl BSpline {
         }
     }
 
-    /// `count` points at evenly spaced parameters (first and last included).
+    /// `count` points at evenly spaced parameters (first and last included), the same as
+    /// [`Self::eval`] at each (up to rounding): the knot differences of a span are worked
+    /// out once for all the points in it, so each point costs multiplications only
+    /// (synthesis samples every letter it writes).
     pub fn sample(&self, count: usize) -> Vec<Point> {
-        match count {
-            0 => Vec::new(),
-            1 => vec![self.eval(0.0)],
-            _ => (0..count)
-                .map(|i| self.eval(i as f64 / (count - 1) as f64))
-                .collect(),
+        let n = self.ctrl.len();
+        if count <= 1 || n < 2 {
+            return (0..count).map(|_| self.eval(0.0)).collect();
         }
+        let p = self.degree();
+        let mut span_basis: Option<SpanBasis> = None;
+        (0..count)
+            .map(|i| {
+                let t = i as f64 / (count - 1) as f64;
+                let span = span_of(n, p, t);
+                let sb = match span_basis {
+                    Some(sb) if sb.span == span => sb,
+                    _ => SpanBasis::new(n, p, span),
+                };
+                span_basis = Some(sb);
+                let basis = sb.at(t);
+                let mut out = Point::ZERO;
+                for (j, b) in basis.iter().enumerate().take(p + 1) {
+                    out += self.ctrl[span - p + j] * *b;
+                }
+                out
+            })
+            .collect()
     }
 
     /// Points along the curve about `step` apart (judged from the control polygon, which is
@@ -136,17 +155,79 @@ fn knot(n: usize, p: usize, i: usize) -> f64 {
     }
 }
 
-/// The non-zero basis functions at `t` (The NURBS Book, algorithm A2.2, restated): fills
-/// `out[0..=p]` with `N_{span−p+j, p}(t)` and returns `span`.
-fn basis_functions(n: usize, p: usize, t: f64, out: &mut [f64; MAX_DEGREE + 1]) -> usize {
+/// The knot span of `t` for `n` control points of degree `p`.
+fn span_of(n: usize, p: usize, t: f64) -> usize {
     let t = t.clamp(0.0, 1.0);
-    let span = if t >= 1.0 {
+    if t >= 1.0 {
         n - 1
     } else {
         // Interior knots are uniform: the span follows from t directly.
         let segments = n - p;
         p + ((t * segments as f64).floor() as usize).min(segments - 1)
-    };
+    }
+}
+
+/// What the basis functions of one knot span need besides `t`: the knots around it and the
+/// reciprocals of the recurrence's denominators (which are knot differences, the same for
+/// every `t` in the span).
+#[derive(Clone, Copy, Debug)]
+struct SpanBasis {
+    span: usize,
+    p: usize,
+    /// `knot(span + 1 − j)` and `knot(span + j)`, for j = 1..=p.
+    left_knot: [f64; MAX_DEGREE + 1],
+    right_knot: [f64; MAX_DEGREE + 1],
+    /// `1 / (knot(span + r + 1) − knot(span + 1 − j + r))` (0 for a zero difference).
+    recip: [[f64; MAX_DEGREE + 1]; MAX_DEGREE + 1],
+}
+
+impl SpanBasis {
+    fn new(n: usize, p: usize, span: usize) -> SpanBasis {
+        let mut sb = SpanBasis {
+            span,
+            p,
+            left_knot: [0.0; MAX_DEGREE + 1],
+            right_knot: [0.0; MAX_DEGREE + 1],
+            recip: [[0.0; MAX_DEGREE + 1]; MAX_DEGREE + 1],
+        };
+        for j in 1..=p {
+            sb.left_knot[j] = knot(n, p, span + 1 - j);
+            sb.right_knot[j] = knot(n, p, span + j);
+            for r in 0..j {
+                let d = knot(n, p, span + r + 1) - knot(n, p, span + 1 + r - j);
+                sb.recip[j][r] = if d != 0.0 { 1.0 / d } else { 0.0 };
+            }
+        }
+        sb
+    }
+
+    /// `N_{span−p+j, p}(t)` for j = 0..=p (the recurrence of [`basis_functions`]).
+    fn at(&self, t: f64) -> [f64; MAX_DEGREE + 1] {
+        let t = t.clamp(0.0, 1.0);
+        let mut out = [0.0; MAX_DEGREE + 1];
+        let mut left = [0.0; MAX_DEGREE + 1];
+        let mut right = [0.0; MAX_DEGREE + 1];
+        out[0] = 1.0;
+        for j in 1..=self.p {
+            left[j] = t - self.left_knot[j];
+            right[j] = self.right_knot[j] - t;
+            let mut saved = 0.0;
+            for r in 0..j {
+                let temp = out[r] * self.recip[j][r];
+                out[r] = saved + right[r + 1] * temp;
+                saved = left[j - r] * temp;
+            }
+            out[j] = saved;
+        }
+        out
+    }
+}
+
+/// The non-zero basis functions at `t` (The NURBS Book, algorithm A2.2, restated): fills
+/// `out[0..=p]` with `N_{span−p+j, p}(t)` and returns `span`.
+fn basis_functions(n: usize, p: usize, t: f64, out: &mut [f64; MAX_DEGREE + 1]) -> usize {
+    let t = t.clamp(0.0, 1.0);
+    let span = span_of(n, p, t);
     let mut left = [0.0; MAX_DEGREE + 1];
     let mut right = [0.0; MAX_DEGREE + 1];
     out[0] = 1.0;
@@ -378,6 +459,23 @@ pub fn basis_row(n: usize, t: f64) -> DVector<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn sampling_by_span_matches_evaluation_point_by_point() {
+        for n in 2..12 {
+            let ctrl: Vec<Point> = (0..n)
+                .map(|i| Point::new(i as f64 * 0.7, ((i * 7919) % 13) as f64 * 0.3))
+                .collect();
+            let s = BSpline::new(ctrl);
+            for count in [2, 3, 17, 101] {
+                let fast = s.sample(count);
+                for (i, q) in fast.iter().enumerate() {
+                    let p = s.eval(i as f64 / (count - 1) as f64);
+                    assert!(p.dist(*q) < 1e-12, "n {n} count {count} i {i}: {p:?} {q:?}");
+                }
+            }
+        }
+    }
     use std::f64::consts::PI;
 
     fn circle_arc(n: usize, r: f64) -> Vec<Point> {

@@ -93,6 +93,31 @@ pub struct Style {
     pub layout: Layout,
     /// How the style was trained (options and counts), for the summary.
     pub training: train::TrainingRecord,
+    /// The joins by the start group of their second letter, built on first use: synthesis
+    /// looks for joins like a pair's at every pair without joins of its own. Not saved; a
+    /// clone starts empty (so a copy whose joins are changed indexes them anew).
+    #[serde(skip)]
+    pub join_index: JoinIndex,
+}
+
+/// For each start group, the pairs whose second letter starts in it: (first letter, its
+/// finish group, the pair's key in [`Style::joins`]), in key order.
+pub type JoinsByStart = std::collections::HashMap<u8, Vec<(char, Option<u8>, String)>>;
+
+/// The lazily built [`JoinsByStart`] of a style; all indexes compare equal.
+#[derive(Debug, Default)]
+pub struct JoinIndex(std::sync::OnceLock<JoinsByStart>);
+
+impl Clone for JoinIndex {
+    fn clone(&self) -> Self {
+        JoinIndex::default()
+    }
+}
+
+impl PartialEq for JoinIndex {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
 }
 
 /// Serde default of [`Style::version`].
@@ -115,7 +140,28 @@ impl Style {
             joins: BTreeMap::new(),
             layout: layout::measure(&samples::Samples::default()),
             training: train::TrainingRecord::default(),
+            join_index: JoinIndex::default(),
         }
+    }
+
+    /// [`JoinsByStart`] of this style's joins, built on first use.
+    pub fn joins_by_start(&self) -> &JoinsByStart {
+        self.join_index.0.get_or_init(|| {
+            let mut index = JoinsByStart::new();
+            for k in self.joins.keys() {
+                let mut it = k.chars();
+                let (Some(x), Some(y)) = (it.next(), it.next()) else {
+                    continue;
+                };
+                if let Some(sy) = self.cursive.start(y) {
+                    index
+                        .entry(sy)
+                        .or_default()
+                        .push((x, self.cursive.finish(x), k.clone()));
+                }
+            }
+            index
+        })
     }
 
     /// The model of a character, if the style has it.

@@ -143,6 +143,7 @@ pub fn train(inks: &[Ink], opts: &TrainOptions) -> Result<Style> {
         joins,
         layout,
         training: record,
+        join_index: Default::default(),
     })
 }
 

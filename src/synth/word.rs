@@ -122,21 +122,18 @@ pub fn joins_for(style: &Style, a: char, b: char) -> (Vec<&JoinSample>, JoinSour
         return (j.iter().collect(), JoinSource::Pair);
     }
     let c = &style.cursive;
-    let sb = c.start(b);
     let fa = c.finish(a);
     let mut same_first = Vec::new();
     let mut same_groups = Vec::new();
-    for (k, samples) in &style.joins {
-        let mut it = k.chars();
-        let (Some(x), Some(y)) = (it.next(), it.next()) else {
+    let candidates = c.start(b).and_then(|sb| style.joins_by_start().get(&sb));
+    for (x, fx, key) in candidates.into_iter().flatten() {
+        let Some(samples) = style.joins.get(key) else {
             continue;
         };
-        if sb.is_some() && c.start(y) == sb {
-            if x == a {
-                same_first.extend(samples.iter());
-            } else if fa.is_some() && c.finish(x) == fa {
-                same_groups.extend(samples.iter());
-            }
+        if *x == a {
+            same_first.extend(samples.iter());
+        } else if fa.is_some() && *fx == fa {
+            same_groups.extend(samples.iter());
         }
     }
     if same_first.is_empty() {
