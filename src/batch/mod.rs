@@ -413,12 +413,8 @@ fn save_row(p: &RowPlan, w: &Written, opts: &BatchOptions, out: &Path) -> Result
     };
     let n = w.pages.len();
     for (k, page) in w.pages.iter().enumerate() {
-        let stem = if n == 1 || k == 0 {
-            "letter".to_string()
-        } else {
-            format!("letter-{}", k + 1)
-        };
-        save(page, &stem)?;
+        let stem = crate::render::page_path(Path::new("letter"), k);
+        save(page, &stem.to_string_lossy())?;
     }
     if let Some(e) = &w.envelope {
         save(e, "envelope")?;

@@ -96,19 +96,6 @@ fn input_text(a: &WriteArgs) -> Result<String> {
     }
 }
 
-/// The file name of page `k` (0-based) of `n`.
-pub fn page_path(out: &Path, k: usize, n: usize) -> PathBuf {
-    if n <= 1 || k == 0 {
-        return out.to_path_buf();
-    }
-    let stem = out.file_stem().and_then(|s| s.to_str()).unwrap_or("page");
-    let name = match out.extension().and_then(|e| e.to_str()) {
-        Some(ext) => format!("{stem}-{}.{ext}", k + 1),
-        None => format!("{stem}-{}", k + 1),
-    };
-    out.with_file_name(name)
-}
-
 /// Run `autopen write`.
 pub fn run(a: WriteArgs) -> Result<()> {
     let text = input_text(&a)?.replace("\r\n", "\n");
@@ -141,7 +128,7 @@ pub fn run(a: WriteArgs) -> Result<()> {
     };
     let mut written = Vec::new();
     let mut sink = |p: Ink, at: Progress| {
-        let path = page_path(&a.output, written.len(), at.pages.max(2));
+        let path = crate::render::page_path(&a.output, written.len());
         save_page(&p, &path, machine.as_ref(), &render)?;
         bar.println(&format!("wrote {}", path.display()));
         bar.update(at);

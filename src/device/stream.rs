@@ -972,28 +972,14 @@ impl<'a> Streamer<'a> {
     /// `ok`: the oldest line in flight is accepted.
     fn on_ok(&mut self) {
         self.last_answer = self.link.now();
-        if let Some((i, len)) = self.inflight.pop_front() {
-            self.used -= len;
-            self.report.acked += 1;
-            let l = &self.lines[i];
-            if let Some(idx) = l.index {
-                self.report.last_acked = Some(idx);
-            }
-            if let Some(j) = self.jr.as_mut() {
-                j.acked(l);
-            }
-        }
+        self.answer_oldest();
     }
 
-    /// `error:N`: the oldest line in flight is rejected; skip it or stop the job.
-    fn on_error(&mut self, code: u8) -> Result<Option<Outcome>, DeviceError> {
-        self.last_answer = self.link.now();
-        let Some((i, len)) = self.inflight.pop_front() else {
-            self.report
-                .messages
-                .push(format!("unexpected error:{code}"));
-            return Ok(None);
-        };
+    /// The oldest line in flight was answered (`ok` or `error:N`): free its bytes of the
+    /// receive buffer and count it acknowledged, in the report and the journal. Its index
+    /// into the job's lines, `None` when nothing was in flight.
+    fn answer_oldest(&mut self) -> Option<usize> {
+        let (i, len) = self.inflight.pop_front()?;
         self.used -= len;
         self.report.acked += 1;
         let l = &self.lines[i];
@@ -1003,6 +989,19 @@ impl<'a> Streamer<'a> {
         if let Some(j) = self.jr.as_mut() {
             j.acked(l);
         }
+        Some(i)
+    }
+
+    /// `error:N`: the oldest line in flight is rejected; skip it or stop the job.
+    fn on_error(&mut self, code: u8) -> Result<Option<Outcome>, DeviceError> {
+        self.last_answer = self.link.now();
+        let Some(i) = self.answer_oldest() else {
+            self.report
+                .messages
+                .push(format!("unexpected error:{code}"));
+            return Ok(None);
+        };
+        let l = &self.lines[i];
         match self.opts.on_error {
             OnError::Skip => {
                 self.progress.message(&format!(

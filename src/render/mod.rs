@@ -127,6 +127,21 @@ pub fn encode(ink: &Ink, format: Format, opts: &RenderOptions) -> Result<Vec<u8>
     }
 }
 
+/// The file of page `k` (0-based) of a text written to `out`: `out` itself for the first
+/// page, `name-2.ext`, `name-3.ext`, … for the next (pages are written as they are laid
+/// out, before their number is known).
+pub fn page_path(out: &Path, k: usize) -> std::path::PathBuf {
+    if k == 0 {
+        return out.to_path_buf();
+    }
+    let stem = out.file_stem().and_then(|s| s.to_str()).unwrap_or("page");
+    let name = match out.extension().and_then(|e| e.to_str()) {
+        Some(ext) => format!("{stem}-{}.{ext}", k + 1),
+        None => format!("{stem}-{}", k + 1),
+    };
+    out.with_file_name(name)
+}
+
 /// Write the ink to `path` in the format its extension names.
 pub fn save(ink: &Ink, path: &Path, opts: &RenderOptions) -> Result<()> {
     let format = Format::from_path(path).ok_or_else(|| {
