@@ -15,6 +15,7 @@ pub mod eval;
 pub mod gcode;
 pub mod geom;
 pub mod ink;
+pub mod job;
 pub mod machine;
 pub mod pairs;
 pub mod render;

@@ -9,6 +9,7 @@
 //! does not fit the paper is found too). [`write`] then writes the rows one at a time.
 
 pub mod envelope;
+pub mod manifest;
 pub mod recipients;
 pub mod template;
 
@@ -19,6 +20,7 @@ use crate::style::Style;
 use crate::synth::page::{MissingPolicy, PageOptions};
 use crate::synth::{WriteOptions, write as write_text};
 pub use envelope::Envelope;
+pub use manifest::{Manifest, ManifestRow, Sheet};
 pub use recipients::{Recipients, Row};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -301,43 +303,6 @@ pub fn check(plans: &[RowPlan], styles: &Styles, opts: &BatchOptions) -> Vec<Pro
         .collect()
 }
 
-/// One row of the manifest.
-#[derive(Clone, Debug, serde::Serialize)]
-pub struct ManifestRow {
-    /// The row's number in the list (1-based) and the line it starts on.
-    pub row: usize,
-    /// Line of the recipient list.
-    pub line: usize,
-    /// The row's folder, relative to the batch folder.
-    pub folder: String,
-    /// Seed and style it was written with.
-    pub seed: u64,
-    /// The style.
-    pub style: String,
-    /// Files written, relative to the batch folder (letter pages first, then the envelope).
-    pub files: Vec<String>,
-    /// Letter pages.
-    pub pages: usize,
-    /// Characters written (letter and envelope, not counting spaces).
-    pub characters: usize,
-    /// Length of all ink, mm.
-    pub ink_mm: f64,
-    /// Estimated plot time of the G-code files, seconds (with G-code output).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub plot_s: Option<f64>,
-}
-
-/// The batch's manifest (`manifest.json` in the batch folder).
-#[derive(Clone, Debug, serde::Serialize)]
-pub struct Manifest {
-    /// The format of this file.
-    pub format: &'static str,
-    /// The batch seed.
-    pub seed: u64,
-    /// The rows, in list order.
-    pub rows: Vec<ManifestRow>,
-}
-
 /// Told about every row as it is written.
 pub trait BatchProgress {
     /// Row `done` of `total` is written.
@@ -372,13 +337,12 @@ pub fn write(
         rows.push(row);
     }
     let manifest = Manifest {
-        format: "autopen-batch-1",
+        format: manifest::FORMAT.into(),
         seed: opts.seed,
+        machine: opts.machine.as_ref().map(|m| m.name.clone()),
         rows,
     };
-    let json = serde_json::to_string_pretty(&manifest)
-        .map_err(|e| Error::Invalid(format!("manifest: {e}")))?;
-    crate::error::write_file(&out.join("manifest.json"), json)?;
+    manifest.save(&out.join(manifest::FILE))?;
     contact_sheets(&firsts, out)?;
     Ok(manifest)
 }
@@ -388,7 +352,7 @@ fn save_row(p: &RowPlan, w: &Written, opts: &BatchOptions, out: &Path) -> Result
     let dir = out.join(&p.folder);
     std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
     let mut files = Vec::new();
-    let mut plot_s = opts.machine.as_ref().map(|_| 0.0);
+    let mut sheets = Vec::new();
     let mut save = |ink: &Ink, stem: &str| -> Result<()> {
         for f in &opts.formats {
             let name = format!("{stem}.{}", extension(*f));
@@ -405,9 +369,11 @@ fn save_row(p: &RowPlan, w: &Written, opts: &BatchOptions, out: &Path) -> Result
             let lines: Vec<String> = text.lines().map(str::to_string).collect();
             let e =
                 crate::device::sim::Sim::estimate(crate::device::profile::sim_config(m), &lines);
-            if let Some(t) = plot_s.as_mut() {
-                *t += e.time;
-            }
+            sheets.push(Sheet {
+                file: format!("{}/{name}", p.folder),
+                lines: lines.len(),
+                plot_s: (e.time * 10.0).round() / 10.0,
+            });
         }
         Ok(())
     };
@@ -443,7 +409,11 @@ fn save_row(p: &RowPlan, w: &Written, opts: &BatchOptions, out: &Path) -> Result
         pages: n,
         characters,
         ink_mm: (ink_mm * 10.0).round() / 10.0,
-        plot_s: plot_s.map(|t| t.round()),
+        plot_s: opts
+            .machine
+            .as_ref()
+            .map(|_| sheets.iter().map(|s| s.plot_s).sum::<f64>().round()),
+        sheets,
     })
 }
 

@@ -2,12 +2,9 @@
 //! without a device (`--dry-run`), resume an interrupted job (`--resume`).
 
 use crate::device::keys::{self, Key, KeySource};
-use crate::device::sim::{Sim, SimLink};
-use crate::device::stream::{
-    self, Control, Flow, OnError, Outcome, Progress, ProgressInfo, StreamOptions, StreamReport,
-};
-use crate::device::{DeviceError, grbl, port, profile};
-use crate::gcode::parse::parse_program;
+use crate::device::port;
+use crate::device::stream::{Control, Flow, OnError, Progress, ProgressInfo, StreamOptions};
+use crate::job::{JobSettings, PlotJob, Session, Start};
 use crate::machine::Machine;
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -82,38 +79,19 @@ pub fn machine(name: &str) -> crate::Result<Machine> {
 
 /// Stream options for a machine.
 pub fn options(m: &Machine, unlock: bool) -> StreamOptions {
-    StreamOptions {
-        dialect: profile::dialect(m),
-        pen: profile::pen_commands(m),
-        unlock,
-        ..Default::default()
-    }
+    crate::job::stream_options(m, unlock)
 }
 
-/// Open the port the arguments name (`auto`: choose among the system's ports).
+/// Open the port the arguments name (`auto`: choose among the system's ports, asking on a
+/// terminal when several could be the plotter).
 pub fn open_port(a: &PortArgs, m: &Machine) -> crate::Result<port::SerialLink> {
-    let path = if a.port == "auto" {
-        let ports = port::list()?;
-        match port::choose(&ports) {
-            Ok(p) => p,
-            Err(candidates) if candidates.is_empty() => {
-                return Err(DeviceError::NoPort(
-                    "no serial port found (is the plotter plugged in? try `autopen ports`)".into(),
-                )
-                .into());
-            }
-            Err(candidates) => ask_port(&candidates)?,
-        }
-    } else {
-        a.port.clone()
-    };
-    Ok(port::SerialLink::open(&path, a.baud.unwrap_or(m.baud))?)
+    crate::job::open_port(&a.port, a.baud, m, &mut ask_port)
 }
 
 fn ask_port(candidates: &[port::PortInfo]) -> crate::Result<String> {
     if !std::io::stdin().is_terminal() {
         let list: Vec<String> = candidates.iter().map(|p| p.path.clone()).collect();
-        return Err(DeviceError::NoPort(format!(
+        return Err(crate::device::DeviceError::NoPort(format!(
             "several serial ports could be the plotter ({}); choose one with --port",
             list.join(", ")
         ))
@@ -256,133 +234,64 @@ impl Progress for TermProgress {
     }
 }
 
-fn describe(report: &StreamReport) -> String {
-    let mut s = format!(
-        "{} lines sent, {} acknowledged, {:.1} s",
-        report.sent, report.acked, report.plot_time
-    );
-    if let Some(st) = &report.last_status
-        && let Some(p) = st.work_position([0.0; 3])
-    {
-        s.push_str(&format!("; head at X{:.3} Y{:.3}", p[0], p[1]));
-    }
-    s
-}
-
-/// The outcome as a result: `Ok` for a completed job, an error saying where it stopped.
-fn outcome(report: &StreamReport, file: &std::path::Path) -> crate::Result<()> {
-    let f = file.display();
-    match &report.outcome {
-        Outcome::Completed => Ok(()),
-        Outcome::Aborted => Err(crate::Error::Invalid(format!(
-            "{f}: stopped on request, pen up ({}); continue with --resume",
-            describe(report)
-        ))),
-        Outcome::Rejected { line, text, code } => Err(crate::Error::Parse {
-            file: file.to_path_buf(),
-            line: *line,
-            message: format!(
-                "{:?} rejected: error:{code} ({}); job stopped, pen up",
-                crate::gcode::parse::excerpt(text),
-                grbl::error_message(*code)
-            ),
-        }),
-        Outcome::Alarm(code) => Err(crate::Error::Invalid(format!(
-            "{f}: ALARM:{code} ({}) ({})",
-            grbl::alarm_message(*code),
-            describe(report)
-        ))),
-        Outcome::Disconnected => Err(crate::Error::Invalid(format!(
-            "{f}: the connection was lost ({}); reconnect and run again with --resume",
-            describe(report)
-        ))),
-        Outcome::Reset => Err(crate::Error::Invalid(format!(
-            "{f}: the controller reset during the job ({}); check it, then --resume",
-            describe(report)
-        ))),
+/// The job settings the arguments ask for.
+fn settings(a: &PlotArgs) -> JobSettings {
+    JobSettings {
+        flow: if a.send_wait {
+            Flow::SendWait
+        } else {
+            Flow::CharacterCounting
+        },
+        on_error: match a.on_error {
+            OnErrorArg::Stop => OnError::Stop,
+            OnErrorArg::Skip => OnError::Skip,
+        },
+        unlock: a.port.unlock,
+        force: a.force,
+        no_journal: a.sim,
     }
 }
 
-/// Run `autopen plot`.
+/// Run `autopen plot`: plan the job, then estimate it, simulate it, or connect to the
+/// plotter and stream (or resume) it.
 pub fn run(a: PlotArgs) -> crate::Result<()> {
     let m = machine(&a.port.machine)?;
-    let text = crate::error::read_text(&a.input)?;
-    let program = parse_program(&text, &a.input)?;
-    if !a.force {
-        crate::gcode::check::preflight(&text, &program, &profile::pen_model(&m), &a.input)?;
-    }
-    let mut opts = options(&m, a.port.unlock);
-    opts.flow = if a.send_wait {
-        Flow::SendWait
-    } else {
-        Flow::CharacterCounting
-    };
-    opts.on_error = match a.on_error {
-        OnErrorArg::Stop => OnError::Stop,
-        OnErrorArg::Skip => OnError::Skip,
-    };
+    let job = PlotJob::load(&a.input, &m, &settings(&a))?;
     if a.dry_run {
-        return dry_run(&a, &m, &program);
+        return dry_run(&job);
     }
     if a.sim {
-        return sim_plot(&a, &m, &program, &opts);
+        return sim_plot(&a, &job);
     }
     if a.capture.is_some() {
         return Err(crate::Error::Invalid("--capture needs --sim".into()));
     }
     let mut link = open_port(&a.port, &m)?;
-    let mut progress = TermProgress::new(program.len());
-    let report = if a.resume {
-        let (plan, r) =
-            stream::resume_job(&mut link, &program, &opts, (&a.input, &text), &mut progress)?;
-        progress.message(&format!("resumed at program line {}", plan.start + 1));
-        r
+    let mut progress = TermProgress::new(job.lines());
+    let mut session = Session::connect(&mut link, &job.options, &mut progress)?;
+    let start = if a.resume {
+        Start::Resume
     } else {
-        stream::run_job(
-            &mut link,
-            &program,
-            &opts,
-            Some((&a.input, &text)),
-            &mut progress,
-        )?
-        .1
+        Start::Fresh
     };
+    let report = job.run(&mut session, start, &mut progress)?;
+    if let Some(plan) = &report.resumed {
+        progress.message(&format!("resumed at program line {}", plan.start + 1));
+    }
     progress.finish();
-    outcome(&report, &a.input)?;
-    println!("{}: plotted: {}", a.input.display(), describe(&report));
+    let report = report.check()?;
+    println!("{}: plotted: {}", a.input.display(), report.describe());
     Ok(())
 }
 
-fn dry_run(
-    a: &PlotArgs,
-    m: &Machine,
-    program: &[crate::gcode::parse::ProgramLine],
-) -> crate::Result<()> {
-    let lines: Vec<String> = program.iter().map(|l| l.text.clone()).collect();
-    let e = Sim::estimate(profile::sim_config(m), &lines);
-    if let Some(&(i, code)) = e.errors.first() {
-        return Err(crate::Error::parse(
-            &a.input,
-            program[i].number,
-            format!(
-                "\"{}\" would be rejected: error:{code} ({})",
-                crate::gcode::parse::excerpt(&program[i].text),
-                grbl::error_message(code)
-            ),
-        ));
-    }
-    if let Some(code) = e.alarm {
-        return Err(crate::Error::Invalid(format!(
-            "{}: would raise ALARM:{code} ({})",
-            a.input.display(),
-            grbl::alarm_message(code)
-        )));
-    }
+/// `--dry-run`: the estimate, printed.
+fn dry_run(job: &PlotJob) -> crate::Result<()> {
+    let e = job.estimate()?;
     println!(
         "{}: {} lines for {}; drawing {:.1} mm, travel {:.1} mm, {} pen lifts",
-        a.input.display(),
-        program.len(),
-        m.name,
+        job.file.display(),
+        job.lines(),
+        job.machine.name,
         e.draw_mm,
         e.travel_mm,
         e.pen_lifts
@@ -396,7 +305,6 @@ fn dry_run(
     println!("estimated plot time: {}", hms(e.time));
     Ok(())
 }
-
 /// Seconds as `1h02m03s` / `2m03.4s`.
 pub fn hms(t: f64) -> String {
     let h = (t / 3600.0).floor();
@@ -411,54 +319,43 @@ pub fn hms(t: f64) -> String {
     }
 }
 
-fn sim_plot(
-    a: &PlotArgs,
-    m: &Machine,
-    program: &[crate::gcode::parse::ProgramLine],
-    opts: &StreamOptions,
-) -> crate::Result<()> {
-    if let Some(s) = a.sim_speed
-        && !(s.is_finite() && s > 0.0)
-    {
-        return Err(crate::Error::Invalid(format!(
-            "--sim-speed {s}: must be a positive number"
-        )));
-    }
-    let mut sim = Sim::new(profile::sim_config(m));
-    let report = {
-        let mut link = SimLink::new(&mut sim);
-        if let Some(s) = a.sim_speed {
-            link = link.paced(s);
-        }
-        let mut progress = TermProgress::new(program.len());
-        // no journal: the simulator cannot be resumed after the process ends
-        let r = stream::run_job(&mut link, program, opts, None, &mut progress)?;
-        progress.finish();
-        r.1
-    };
-    outcome(&report, &a.input)?;
+/// `--sim`: the job on the simulator, its figures printed and its drawing saved.
+fn sim_plot(a: &PlotArgs, job: &PlotJob) -> crate::Result<()> {
+    let mut progress = TermProgress::new(job.lines());
+    let (report, sim) = job.simulate(a.sim_speed, &mut progress)?;
+    progress.finish();
+    let report = report.check()?;
     let st = sim.stats();
     println!(
         "{}: simulated {}: drawing {:.1} mm, travel {:.1} mm, {} pen lifts, plot time {} ({} lines, up to {} bytes in flight)",
         a.input.display(),
-        m.name,
+        job.machine.name,
         st.draw_mm,
         st.travel_mm,
         st.pen_lifts,
-        hms(report.plot_time),
-        report.acked,
-        report.max_unacked
+        hms(report.stream.plot_time),
+        report.stream.acked,
+        report.stream.max_unacked
     );
     if let Some(path) = &a.capture {
-        let mut ink = sim.drawing();
-        // machine coordinates back to the bed, page orientation (y down)
-        for s in &mut ink.strokes {
-            for p in &mut s.points {
-                *p = m.machine_to_bed(*p);
-            }
-        }
-        crate::render::save(&ink, path, &crate::render::RenderOptions::default())?;
+        save_drawing(&sim, &job.machine, path)?;
         println!("drawing saved to {}", path.display());
     }
     Ok(())
+}
+
+/// The simulator's drawing saved (SVG, PNG or JSON by extension), in bed coordinates with
+/// the page upright (y down).
+pub fn save_drawing(
+    sim: &crate::device::sim::Sim,
+    m: &Machine,
+    path: &std::path::Path,
+) -> crate::Result<()> {
+    let mut ink = sim.drawing();
+    for s in &mut ink.strokes {
+        for p in &mut s.points {
+            *p = m.machine_to_bed(*p);
+        }
+    }
+    crate::render::save(&ink, path, &crate::render::RenderOptions::default())
 }

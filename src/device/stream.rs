@@ -1321,9 +1321,8 @@ pub fn job_lines(program: &[crate::gcode::parse::ProgramLine]) -> Vec<JobLine> {
         .collect()
 }
 
-/// Connect and stream a whole program: the one call `autopen plot` and `autopen write
-/// --plot` make. With `source` (the G-code file and its text) a journal is kept at
-/// `opts.journal` (or beside the file) from the first line on.
+/// Connect and stream a whole program. With `source` (the G-code file and its text) a
+/// journal is kept at `opts.journal` (or beside the file) from the first line on.
 pub fn run_job(
     link: &mut dyn Link,
     program: &[crate::gcode::parse::ProgramLine],
@@ -1336,6 +1335,20 @@ pub fn run_job(
     for m in &hello.messages {
         progress.message(m);
     }
+    let report = stream_program(link, &mut reader, program, opts, source, progress)?;
+    Ok((hello, report))
+}
+
+/// Stream a whole program on a connected controller (after [`connect`]), keeping a
+/// journal when `source` (the G-code file and its text) is given.
+pub fn stream_program(
+    link: &mut dyn Link,
+    reader: &mut LineReader,
+    program: &[crate::gcode::parse::ProgramLine],
+    opts: &StreamOptions,
+    source: Option<(&std::path::Path, &str)>,
+    progress: &mut dyn Progress,
+) -> Result<StreamReport, DeviceError> {
     let mut opts = opts.clone();
     let journal = source.map(|(path, text)| {
         if opts.journal.is_none() {
@@ -1343,15 +1356,7 @@ pub fn run_job(
         }
         Journal::new(path, text, program.len())
     });
-    let report = stream(
-        link,
-        &mut reader,
-        &job_lines(program),
-        &opts,
-        journal,
-        progress,
-    )?;
-    Ok((hello, report))
+    stream(link, reader, &job_lines(program), &opts, journal, progress)
 }
 
 /// Connect and continue an interrupted job from its journal (see [`resume_plan`]).
@@ -1362,12 +1367,27 @@ pub fn resume_job(
     source: (&std::path::Path, &str),
     progress: &mut dyn Progress,
 ) -> Result<(ResumePlan, StreamReport), DeviceError> {
-    let mut opts = opts.clone();
+    // refuse a completed or foreign journal before touching the controller
+    journal_to_resume(opts, source)?;
+    let mut reader = LineReader::new();
+    let hello = connect(link, &mut reader, opts)?;
+    let pos = hello
+        .status
+        .as_ref()
+        .and_then(|s| s.work_position([0.0; 3]));
+    resume_program(link, &mut reader, pos, program, opts, source, progress)
+}
+
+/// The journal a resume of `source` continues (at `opts.journal`, or beside the file),
+/// refused when it belongs to another file or its job already completed.
+pub fn journal_to_resume(
+    opts: &StreamOptions,
+    source: (&std::path::Path, &str),
+) -> Result<(PathBuf, Journal), DeviceError> {
     let jpath = opts
         .journal
         .clone()
         .unwrap_or_else(|| super::journal::path_for(source.0));
-    opts.journal = Some(jpath.clone());
     let journal = Journal::read(&jpath, source.1)?;
     if journal.complete {
         return Err(DeviceError::Journal {
@@ -1375,18 +1395,29 @@ pub fn resume_job(
             message: "the job already completed; nothing to resume".into(),
         });
     }
-    let mut reader = LineReader::new();
-    let hello = connect(link, &mut reader, &opts)?;
-    let pos = hello
-        .status
-        .as_ref()
-        .and_then(|s| s.work_position([0.0; 3]));
+    Ok((jpath, journal))
+}
+
+/// Continue an interrupted job on a connected controller whose head stands at
+/// `position` (work coordinates from a status report; `None` when unknown).
+pub fn resume_program(
+    link: &mut dyn Link,
+    reader: &mut LineReader,
+    position: Option<[f64; 3]>,
+    program: &[crate::gcode::parse::ProgramLine],
+    opts: &StreamOptions,
+    source: (&std::path::Path, &str),
+    progress: &mut dyn Progress,
+) -> Result<(ResumePlan, StreamReport), DeviceError> {
+    let (jpath, journal) = journal_to_resume(opts, source)?;
+    let mut opts = opts.clone();
+    opts.journal = Some(jpath.clone());
     let texts: Vec<String> = program.iter().map(|l| l.text.clone()).collect();
-    let plan = resume_plan(&texts, &journal, pos, &opts.pen, opts.dialect);
+    let plan = resume_plan(&texts, &journal, position, &opts.pen, opts.dialect);
     progress.message(&format!("resuming {}", plan.how));
     let journal = restart_journal(journal, &plan, program, &jpath)?;
     let lines = resume_lines(program, &plan);
-    let report = stream(link, &mut reader, &lines, &opts, Some(journal), progress)?;
+    let report = stream(link, reader, &lines, &opts, Some(journal), progress)?;
     Ok((plan, report))
 }
 

@@ -155,6 +155,10 @@ pub struct Machine {
     /// Extra lines at the very end of the program, verbatim.
     #[serde(default)]
     pub end: Vec<String>,
+    /// Lines that load a fresh sheet on a machine with an automatic feeder, verbatim: a
+    /// batch sends them between sheets instead of asking for a paper change (empty: ask).
+    #[serde(default)]
+    pub feeder: Vec<String>,
     /// Work area and coordinate mapping.
     pub area: Area,
     /// Feeds and limits.
@@ -413,6 +417,7 @@ impl Machine {
         gcode_lines("pen.up", &self.pen.up)?;
         gcode_lines("start", &self.start)?;
         gcode_lines("end", &self.end)?;
+        gcode_lines("feeder", &self.feeder)?;
         dwell("pen.down_dwell", self.pen.down_dwell)?;
         dwell("pen.up_dwell", self.pen.up_dwell)
     }
