@@ -10,6 +10,7 @@
 
 pub mod envelope;
 pub mod manifest;
+pub mod plot;
 pub mod recipients;
 pub mod template;
 

@@ -10,20 +10,27 @@ use std::path::PathBuf;
 /// Arguments of `autopen batch`.
 #[derive(Debug, clap::Args)]
 #[command(
+    args_conflicts_with_subcommands = true,
+    subcommand_negates_reqs = true,
     after_help = "The template is text with {field} placeholders, {field|default} for a default; the \
 recipients a CSV file with a header row (RFC 4180 quoting) or JSON Lines. Columns named style, \
 seed, paper and size override the options for their row. Each row is written with its own seed, \
 derived from --seed and the row, into its own folder, with manifest.json and contact.png.\n\n\
-Examples:\n  autopen batch letter.txt people.csv -o out/ --dry-run\n  autopen batch letter.txt people.csv -o out/ --format svg,png\n  autopen batch card.txt people.csv -o out/ --paper a6-landscape --max-pages 1 \\\n      --envelope c6 --address address.txt --return-address \"A. Writer, 1 Lane, Town\"\n  autopen batch letter.txt people.jsonl -o out/ --gcode --machine grbl-servo"
+Examples:\n  autopen batch letter.txt people.csv -o out/ --dry-run\n  autopen batch letter.txt people.csv -o out/ --format svg,png\n  autopen batch card.txt people.csv -o out/ --paper a6-landscape --max-pages 1 \\\n      --envelope c6 --address address.txt --return-address \"A. Writer, 1 Lane, Town\"\n  autopen batch letter.txt people.jsonl -o out/ --gcode --machine grbl-servo\n  autopen batch plot out/ --port /dev/ttyUSB0      (then --resume, --redo 7)"
 )]
 pub struct BatchArgs {
+    /// `batch plot`: plot a written batch.
+    #[command(subcommand)]
+    pub action: Option<BatchAction>,
     /// The letter template (UTF-8 text with {field} placeholders).
-    pub template: PathBuf,
+    #[arg(required = true)]
+    pub template: Option<PathBuf>,
     /// The recipients: CSV with a header row, or JSON Lines (.jsonl).
-    pub recipients: PathBuf,
+    #[arg(required = true)]
+    pub recipients: Option<PathBuf>,
     /// The batch folder (one folder per row inside, manifest.json, contact.png).
-    #[arg(short, long, value_name = "DIR")]
-    pub output: PathBuf,
+    #[arg(short, long, value_name = "DIR", required = true)]
+    pub output: Option<PathBuf>,
     /// Check every row (fields, characters, fit) and list the problems; write nothing.
     #[arg(long)]
     pub dry_run: bool,
@@ -75,10 +82,25 @@ pub struct BatchArgs {
     pub overwrite: bool,
 }
 
+/// What `autopen batch` does besides writing.
+#[derive(Debug, clap::Subcommand)]
+pub enum BatchAction {
+    /// Plot a written batch (G-code) on one plotter, sheet by sheet, with a paper change
+    /// between sheets, a batch journal, --resume and --redo.
+    Plot(super::batch_plot::BatchPlotArgs),
+}
+
 /// Run `autopen batch`.
 pub fn run(a: BatchArgs) -> Result<()> {
-    let letter = Template::parse(&crate::error::read_text(&a.template)?, &a.template)?;
-    let list = batch::recipients::read(&a.recipients)?;
+    if let Some(BatchAction::Plot(p)) = a.action {
+        return super::batch_plot::run(p);
+    }
+    let missing = |what: &str| Error::Invalid(format!("autopen batch: {what} is required"));
+    let template = a.template.clone().ok_or_else(|| missing("TEMPLATE"))?;
+    let recipients = a.recipients.clone().ok_or_else(|| missing("RECIPIENTS"))?;
+    let output = a.output.clone().ok_or_else(|| missing("--output"))?;
+    let letter = Template::parse(&crate::error::read_text(&template)?, &template)?;
+    let list = batch::recipients::read(&recipients)?;
     let opts = options(&a)?;
     let (plans, mut problems) = batch::plan(&letter, &list, &opts);
     let styles = batch::Styles::load(&plans, a.missing)?;
@@ -87,7 +109,7 @@ pub fn run(a: BatchArgs) -> Result<()> {
     problems.extend(batch::check(&plans, &styles, &opts));
     problems.sort_by_key(|p| p.row);
     for p in &problems {
-        eprintln!("{}: {p}", a.recipients.display());
+        eprintln!("{}: {p}", recipients.display());
     }
     if !problems.is_empty() {
         let rows: std::collections::BTreeSet<usize> = problems.iter().map(|p| p.row).collect();
@@ -101,7 +123,7 @@ pub fn run(a: BatchArgs) -> Result<()> {
         println!("{} rows checked: every one can be written", list.rows.len());
         return Ok(());
     }
-    let out = batch::prepare_output(&a.output, a.overwrite)?;
+    let out = batch::prepare_output(&output, a.overwrite)?;
     let bar = indicatif::ProgressBar::new(plans.len() as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} rows, ETA {eta} {msg}")

@@ -1,6 +1,7 @@
 //! The command line: thin wrappers that parse arguments and call the library.
 
 pub mod batch;
+pub mod batch_plot;
 pub mod coverage;
 pub mod gcode;
 pub mod import;

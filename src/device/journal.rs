@@ -134,32 +134,37 @@ impl Journal {
     /// only when `sync`. Unsynced, it still survives the sender being killed (the system
     /// holds it), just not a crash of the computer itself.
     pub fn save(&self, path: &Path, sync: bool) -> Result<(), DeviceError> {
-        use std::io::Write;
-        let err = |e: std::io::Error| DeviceError::Journal {
+        let err = |message: String| DeviceError::Journal {
             path: path.to_path_buf(),
-            message: e.to_string(),
+            message,
         };
-        let text = serde_json::to_string_pretty(self).map_err(|e| DeviceError::Journal {
-            path: path.to_path_buf(),
-            message: e.to_string(),
-        })?;
-        let tmp = {
-            let mut s = path.as_os_str().to_owned();
-            s.push(".tmp");
-            PathBuf::from(s)
-        };
-        let mut f = std::fs::File::create(&tmp).map_err(err)?;
-        f.write_all(text.as_bytes()).map_err(err)?;
-        if sync {
-            f.sync_data().map_err(err)?;
-        }
-        drop(f);
-        std::fs::rename(&tmp, path).map_err(err)?;
-        if sync {
-            sync_folder(path);
-        }
-        Ok(())
+        let text = serde_json::to_string_pretty(self).map_err(|e| err(e.to_string()))?;
+        replace_file(path, text.as_bytes(), sync).map_err(|e| err(e.to_string()))
     }
+}
+
+/// Replace the file at `path` with `bytes` atomically: written to a temporary file beside
+/// it, synced to the disk when `sync`, renamed over it, and the folder synced, so that a
+/// killed process never leaves half a file, and (synced) neither does a crash of the
+/// computer. The job journal and the batch journal are kept this way.
+pub fn replace_file(path: &Path, bytes: &[u8], sync: bool) -> std::io::Result<()> {
+    use std::io::Write;
+    let tmp = {
+        let mut s = path.as_os_str().to_owned();
+        s.push(".tmp");
+        PathBuf::from(s)
+    };
+    let mut f = std::fs::File::create(&tmp)?;
+    f.write_all(bytes)?;
+    if sync {
+        f.sync_data()?;
+    }
+    drop(f);
+    std::fs::rename(&tmp, path)?;
+    if sync {
+        sync_folder(path);
+    }
+    Ok(())
 }
 
 /// Sync the folder holding `path`, so the rename that put the journal there survives a
