@@ -205,7 +205,9 @@ fn reweighted(
     opts: &FairOptions,
 ) -> Vec<Point> {
     let lam = opts.stiffness.max(0.0);
-    let mut x = solve(anchors, &w, bend, lam);
+    let mut bands = Bands::default();
+    let mut x = Vec::with_capacity(anchors.len());
+    bands.solve(anchors, &w, bend, lam, &mut x);
     for _ in 0..opts.rounds {
         let mut over = false;
         for i in 0..anchors.len() {
@@ -218,7 +220,7 @@ fn reweighted(
         if !over {
             break;
         }
-        x = solve(anchors, &w, bend, lam);
+        bands.solve(anchors, &w, bend, lam, &mut x);
     }
     x
 }
@@ -238,8 +240,9 @@ fn densify(points: &[Point], step: f64) -> Vec<Point> {
 }
 
 /// The turn at each point between the directions to the points `window` mm before and
-/// after it (0 within `window` of the ends), radians.
-fn turns(p: &[Point], s: &[f64], window: f64) -> Vec<f64> {
+/// after it (0 within `window` of the ends), radians; `None` where `wanted` says no
+/// (counted as 0, so that an angle is worked out only where it is looked at).
+fn turns(p: &[Point], s: &[f64], window: f64, wanted: impl Fn(usize) -> bool) -> Vec<f64> {
     let n = p.len();
     let total = s[n - 1];
     let mut turn = vec![0.0; n];
@@ -254,6 +257,9 @@ fn turns(p: &[Point], s: &[f64], window: f64) -> Vec<f64> {
         while hi < n - 1 && s[hi] - s[i] < window {
             hi += 1;
         }
+        if !wanted(i) {
+            continue;
+        }
         let (a, b) = (p[i] - p[lo], p[hi] - p[i]);
         turn[i] = a.cross(b).atan2(a.dot(b)).abs();
     }
@@ -267,8 +273,9 @@ fn turns(p: &[Point], s: &[f64], window: f64) -> Vec<f64> {
 fn cusps(p: &[Point], limit: f64, window: f64) -> Vec<usize> {
     let n = p.len();
     let s = crate::geom::polyline::arc_lengths(p);
-    let turn = turns(p, &s, window);
-    let half = turns(p, &s, window / 2.0);
+    let turn = turns(p, &s, window, |_| true);
+    // the half-window turn matters only where the whole one is over the limit
+    let half = turns(p, &s, window / 2.0, |i| turn[i] > limit);
     let sharp = |i: usize| turn[i] > limit && half[i] >= 0.75 * turn[i];
     let mut out = Vec::new();
     let mut j0 = 0;
@@ -295,80 +302,118 @@ fn cusps(p: &[Point], limit: f64, window: f64) -> Vec<usize> {
     out
 }
 
-/// Solve `(diag(w) + lam DᵀD) x = diag(w) a` for both coordinates, `D` the second
-/// differences centred on the points where `bend` is true: a symmetric positive definite
-/// pentadiagonal system, factored once (LDLᵀ) and solved per coordinate.
-fn solve(a: &[Point], w: &[f64], bend: &[bool], lam: f64) -> Vec<Point> {
-    let n = a.len();
-    // the bands of the matrix: m0[i] = M[i][i], m1[i] = M[i][i+1], m2[i] = M[i][i+2]
-    let mut m0 = w.to_vec();
-    let mut m1 = vec![0.0; n];
-    let mut m2 = vec![0.0; n];
-    // each second difference x[r] - 2 x[r+1] + x[r+2] adds lam * c cᵀ, c = (1, -2, 1)
-    for r in 0..n.saturating_sub(2) {
-        if !bend[r + 1] {
-            continue;
+/// The bands of the fairing system and of its factorization, kept between the solves of
+/// the re-weighting rounds so that a round allocates nothing.
+#[derive(Default)]
+struct Bands {
+    /// The matrix: `m0[i] = M[i][i]`, `m1[i] = M[i][i+1]`, `m2[i] = M[i][i+2]`.
+    m0: Vec<f64>,
+    m1: Vec<f64>,
+    m2: Vec<f64>,
+    /// LDLᵀ: `d` the diagonal, `L` unit lower with `l1[i] = L[i+1][i]`, `l2[i] = L[i+2][i]`.
+    d: Vec<f64>,
+    l1: Vec<f64>,
+    l2: Vec<f64>,
+}
+
+impl Bands {
+    /// The matrix `diag(w) + lam DᵀD`, `D` the second differences centred on the points
+    /// where `bend` is true: each `x[r] - 2 x[r+1] + x[r+2]` adds `lam c cᵀ`, `c = (1, -2, 1)`.
+    fn assemble(&mut self, w: &[f64], bend: &[bool], lam: f64) {
+        let n = w.len();
+        self.m0.clear();
+        self.m0.extend_from_slice(w);
+        for v in [&mut self.m1, &mut self.m2] {
+            v.clear();
+            v.resize(n, 0.0);
         }
-        m0[r] += lam;
-        m0[r + 1] += 4.0 * lam;
-        m0[r + 2] += lam;
-        m1[r] -= 2.0 * lam;
-        m1[r + 1] -= 2.0 * lam;
-        m2[r] += lam;
-    }
-    // LDLᵀ, L unit lower with bands l1[i] = L[i+1][i], l2[i] = L[i+2][i]
-    let mut d = vec![0.0; n];
-    let mut l1 = vec![0.0; n];
-    let mut l2 = vec![0.0; n];
-    for i in 0..n {
-        let mut v = m0[i];
-        if i >= 1 {
-            v -= l1[i - 1] * l1[i - 1] * d[i - 1];
-        }
-        if i >= 2 {
-            v -= l2[i - 2] * l2[i - 2] * d[i - 2];
-        }
-        d[i] = v;
-        if i + 1 < n {
-            let mut u = m1[i];
-            if i >= 1 {
-                u -= l2[i - 1] * l1[i - 1] * d[i - 1];
+        for r in 0..n.saturating_sub(2) {
+            if !bend[r + 1] {
+                continue;
             }
-            l1[i] = u / v;
-        }
-        if i + 2 < n {
-            l2[i] = m2[i] / v;
+            self.m0[r] += lam;
+            self.m0[r + 1] += 4.0 * lam;
+            self.m0[r + 2] += lam;
+            self.m1[r] -= 2.0 * lam;
+            self.m1[r + 1] -= 2.0 * lam;
+            self.m2[r] += lam;
         }
     }
-    let back = |rhs: Vec<f64>| -> Vec<f64> {
-        let mut z = rhs;
+
+    /// Factor the assembled matrix (symmetric positive definite, pentadiagonal) as LDLᵀ.
+    fn factor(&mut self) {
+        let n = self.m0.len();
+        for v in [&mut self.d, &mut self.l1, &mut self.l2] {
+            v.clear();
+            v.resize(n, 0.0);
+        }
+        let (d, l1, l2) = (&mut self.d, &mut self.l1, &mut self.l2);
         for i in 0..n {
+            let mut v = self.m0[i];
             if i >= 1 {
-                z[i] -= l1[i - 1] * z[i - 1];
+                v -= l1[i - 1] * l1[i - 1] * d[i - 1];
             }
             if i >= 2 {
-                z[i] -= l2[i - 2] * z[i - 2];
+                v -= l2[i - 2] * l2[i - 2] * d[i - 2];
             }
-        }
-        for (zi, di) in z.iter_mut().zip(&d) {
-            *zi /= di;
-        }
-        for i in (0..n).rev() {
+            d[i] = v;
             if i + 1 < n {
-                z[i] -= l1[i] * z[i + 1];
+                let mut u = self.m1[i];
+                if i >= 1 {
+                    u -= l2[i - 1] * l1[i - 1] * d[i - 1];
+                }
+                l1[i] = u / v;
             }
             if i + 2 < n {
-                z[i] -= l2[i] * z[i + 2];
+                l2[i] = self.m2[i] / v;
             }
         }
-        z
-    };
-    let xs = back(a.iter().zip(w).map(|(p, w)| w * p.x).collect());
-    let ys = back(a.iter().zip(w).map(|(p, w)| w * p.y).collect());
-    xs.into_iter()
-        .zip(ys)
-        .map(|(x, y)| Point::new(x, y))
-        .collect()
+    }
+
+    /// Solve `L D Lᵀ z = rhs` in place, both coordinates at once.
+    fn substitute(&self, z: &mut [Point]) {
+        let n = z.len();
+        let (d, l1, l2) = (&self.d, &self.l1, &self.l2);
+        for i in 1..n {
+            let mut v = z[i] - z[i - 1] * l1[i - 1];
+            if i >= 2 {
+                v = v - z[i - 2] * l2[i - 2];
+            }
+            z[i] = v;
+        }
+        for (zi, di) in z.iter_mut().zip(d) {
+            *zi = Point::new(zi.x / di, zi.y / di);
+        }
+        for i in (0..n).rev() {
+            let mut v = z[i];
+            if i + 1 < n {
+                v = v - z[i + 1] * l1[i];
+            }
+            if i + 2 < n {
+                v = v - z[i + 2] * l2[i];
+            }
+            z[i] = v;
+        }
+    }
+
+    /// Solve `(diag(w) + lam DᵀD) x = diag(w) a` into `x` (see [`Bands::assemble`]).
+    fn solve(&mut self, a: &[Point], w: &[f64], bend: &[bool], lam: f64, x: &mut Vec<Point>) {
+        self.assemble(w, bend, lam);
+        self.factor();
+        x.clear();
+        x.extend(a.iter().zip(w).map(|(p, w)| Point::new(w * p.x, w * p.y)));
+        self.substitute(x);
+    }
+}
+
+/// Solve `(diag(w) + lam DᵀD) x = diag(w) a` for both coordinates, `D` the second
+/// differences centred on the points where `bend` is true: a symmetric positive definite
+/// pentadiagonal system, factored once (LDLᵀ) and solved for both coordinates.
+#[cfg(test)]
+fn solve(a: &[Point], w: &[f64], bend: &[bool], lam: f64) -> Vec<Point> {
+    let mut x = Vec::new();
+    Bands::default().solve(a, w, bend, lam, &mut x);
+    x
 }
 
 #[cfg(test)]

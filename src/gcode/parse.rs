@@ -92,6 +92,13 @@ impl LineError {
 
 /// Strip comments and whitespace and upper-case the rest, as GRBL's line reader does.
 pub fn normalize(text: &str) -> Result<String, LineError> {
+    // the usual line (autopen's own, a CAM program's) is already normal: printable ASCII
+    // without spaces, lower case or comments, taken as it is
+    let plain =
+        |b: u8| (0x21..=0x7e).contains(&b) && !b.is_ascii_lowercase() && b != b'(' && b != b';';
+    if text.bytes().all(plain) {
+        return Ok(text.to_string());
+    }
     let mut out = String::with_capacity(text.len());
     let mut in_paren = false;
     for c in text.chars() {

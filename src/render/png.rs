@@ -5,6 +5,9 @@ use crate::error::{Error, Result};
 use crate::ink::Ink;
 use tiny_skia::{LineCap, LineJoin, Paint, PathBuilder, Pixmap, Stroke, Transform};
 
+/// The ink's colour (a dark blue-black), drawn on white.
+const INK: [u8; 3] = [20, 20, 40];
+
 /// The largest image side we render, in pixels (a sanity limit against absurd `--dpi`).
 pub const MAX_SIDE: u32 = 20_000;
 
@@ -23,7 +26,7 @@ pub fn to_pixmap(ink: &Ink, opts: &RenderOptions) -> Result<Pixmap> {
         Pixmap::new(w, h).ok_or_else(|| Error::Invalid(format!("cannot make a {w}×{h} image")))?;
     pixmap.fill(tiny_skia::Color::WHITE);
     let mut paint = Paint::default();
-    paint.set_color_rgba8(20, 20, 40, 255);
+    paint.set_color_rgba8(INK[0], INK[1], INK[2], 255);
     paint.anti_alias = true;
     let stroke = Stroke {
         width: (opts.pen_width * px_per_mm).max(1.0) as f32,
@@ -58,11 +61,45 @@ pub fn to_pixmap(ink: &Ink, opts: &RenderOptions) -> Result<Pixmap> {
     Ok(pixmap)
 }
 
-/// Render the ink and encode it as PNG bytes.
+/// Render the ink and encode it as PNG bytes (see [`encode_indexed`]).
 pub fn to_png(ink: &Ink, opts: &RenderOptions) -> Result<Vec<u8>> {
-    to_pixmap(ink, opts)?
-        .encode_png()
-        .map_err(|e| Error::Invalid(format!("PNG encoding failed: {e}")))
+    encode_indexed(&to_pixmap(ink, opts)?)
+}
+
+/// Encode a pixmap drawn by [`to_pixmap`] as an 8-bit palette PNG. One ink colour drawn
+/// over white (source-over, anti-aliased) leaves every pixel on the blend `white (1 − a) +
+/// ink a`, so a palette of 256 coverages `a` holds every colour within two levels (the renderer rounds each channel on its own), and
+/// a quarter of the RGBA data goes through the compressor (a contact sheet of 48 pages
+/// encodes several times faster, and the file is smaller).
+fn encode_indexed(pm: &Pixmap) -> Result<Vec<u8>> {
+    let blend = |c: u8, a: f64| (255.0 + (f64::from(c) - 255.0) * a).round() as u8;
+    let palette: Vec<u8> = (0..256)
+        .flat_map(|k| {
+            let a = f64::from(k) / 255.0;
+            INK.map(|c| blend(c, a))
+        })
+        .collect();
+    // the coverage from the red channel, which runs from 255 (paper) to INK[0] (ink)
+    let span = f64::from(255 - INK[0]);
+    let indices: Vec<u8> = pm
+        .pixels()
+        .iter()
+        .map(|p| (f64::from(255 - p.red()) / span * 255.0).round().min(255.0) as u8)
+        .collect();
+    let fail = |e: String| Error::Invalid(format!("PNG encoding failed: {e}"));
+    let mut out = Vec::new();
+    {
+        let mut enc = ::png::Encoder::new(&mut out, pm.width(), pm.height());
+        enc.set_color(::png::ColorType::Indexed);
+        enc.set_depth(::png::BitDepth::Eight);
+        enc.set_palette(palette);
+        enc.set_compression(::png::Compression::Fast);
+        let mut w = enc.write_header().map_err(|e| fail(e.to_string()))?;
+        w.write_image_data(&indices)
+            .map_err(|e| fail(e.to_string()))?;
+        w.finish().map_err(|e| fail(e.to_string()))?;
+    }
+    Ok(out)
 }
 
 #[cfg(test)]
@@ -70,6 +107,43 @@ mod tests {
     use super::*;
     use crate::geom::Point;
     use crate::ink::{Page, Stroke};
+
+    #[test]
+    fn the_palette_png_decodes_to_the_drawn_colours_within_two_levels() {
+        let mut ink = Ink::new();
+        ink.page = Some(Page {
+            width: 30.0,
+            height: 20.0,
+        });
+        for k in 0..6 {
+            let y = 3.0 + 2.7 * f64::from(k);
+            ink.strokes.push(Stroke::new(vec![
+                Point::new(2.0, y),
+                Point::new(28.0, y + 3.1),
+                Point::new(15.0, 1.0),
+            ]));
+        }
+        let opts = RenderOptions {
+            dpi: 300.0,
+            pen_width: 0.4,
+            margin: 0.0,
+        };
+        let pm = to_pixmap(&ink, &opts).unwrap();
+        let png = to_png(&ink, &opts).unwrap();
+        let back = image::load_from_memory(&png).unwrap().to_rgba8();
+        assert_eq!((back.width(), back.height()), (pm.width(), pm.height()));
+        let mut worst = 0;
+        let mut inked = 0;
+        for (p, q) in pm.pixels().iter().zip(back.pixels()) {
+            let want = [p.red(), p.green(), p.blue()];
+            for c in 0..3 {
+                worst = worst.max(want[c].abs_diff(q.0[c]));
+            }
+            inked += usize::from(p.red() < 128);
+        }
+        assert!(inked > 500, "{inked} dark pixels");
+        assert!(worst <= 2, "a colour is {worst} levels off");
+    }
 
     #[test]
     fn draws_dark_pixels_where_the_ink_is() {
