@@ -377,7 +377,7 @@ impl Bands {
         for i in 1..n {
             let mut v = z[i] - z[i - 1] * l1[i - 1];
             if i >= 2 {
-                v = v - z[i - 2] * l2[i - 2];
+                v -= z[i - 2] * l2[i - 2];
             }
             z[i] = v;
         }
@@ -387,10 +387,10 @@ impl Bands {
         for i in (0..n).rev() {
             let mut v = z[i];
             if i + 1 < n {
-                v = v - z[i + 1] * l1[i];
+                v -= z[i + 1] * l1[i];
             }
             if i + 2 < n {
-                v = v - z[i + 2] * l2[i];
+                v -= z[i + 2] * l2[i];
             }
             z[i] = v;
         }
