@@ -136,8 +136,8 @@ mod tests {
         let mut inked = 0;
         for (p, q) in pm.pixels().iter().zip(back.pixels()) {
             let want = [p.red(), p.green(), p.blue()];
-            for c in 0..3 {
-                worst = worst.max(want[c].abs_diff(q.0[c]));
+            for (w, got) in want.iter().zip(&q.0) {
+                worst = worst.max(w.abs_diff(*got));
             }
             inked += usize::from(p.red() < 128);
         }
