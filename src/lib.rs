@@ -6,6 +6,7 @@
 //! [`synth`] writes text in a style onto a page (again an `Ink`), and [`render`] / `gcode` /
 //! `device` turn that page into files or plotter motion.
 
+pub mod align;
 pub mod batch;
 pub mod cli;
 pub mod data;

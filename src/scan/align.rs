@@ -162,48 +162,10 @@ pub fn align_line(
         return Err("the line has no text".into());
     }
     let strokes: Vec<Vec<Point>> = strokes.into_iter().filter(|s| !s.is_empty()).collect();
-    // Clusters of horizontally overlapping strokes.
-    let mut order: Vec<usize> = (0..strokes.len()).collect();
     let spans: Vec<(f64, f64)> = strokes.iter().map(|s| x_span(s)).collect();
-    order.sort_by(|&a, &b| spans[a].0.total_cmp(&spans[b].0));
-    let mut clusters: Vec<(f64, f64, Vec<usize>)> = Vec::new();
-    for k in order {
-        let (a, b) = spans[k];
-        match clusters.last_mut() {
-            Some(c) if a <= c.1 => {
-                c.1 = c.1.max(b);
-                c.2.push(k);
-            }
-            _ => clusters.push((a, b, vec![k])),
-        }
-    }
-    if clusters.len() < words.len() {
-        return Err(format!(
-            "found {} separate pieces of ink for {} words",
-            clusters.len(),
-            words.len()
-        ));
-    }
-    // Word boundaries: the widest gaps.
-    let mut gaps: Vec<(f64, usize)> = (1..clusters.len())
-        .map(|k| (clusters[k].0 - clusters[k - 1].1, k))
-        .collect();
-    gaps.sort_by(|a, b| b.0.total_cmp(&a.0));
-    let mut cuts: Vec<usize> = gaps[..words.len() - 1].iter().map(|g| g.1).collect();
-    cuts.sort();
-    let mut groups: Vec<Vec<usize>> = Vec::new();
-    let mut pieces: Vec<usize> = Vec::new();
-    let mut start = 0;
-    for &c in cuts.iter().chain(std::iter::once(&clusters.len())) {
-        pieces.push(c - start);
-        let mut g: Vec<usize> = clusters[start..c]
-            .iter()
-            .flat_map(|c| c.2.clone())
-            .collect();
-        g.sort_by(|&a, &b| spans[a].0.total_cmp(&spans[b].0));
-        groups.push(g);
-        start = c;
-    }
+    let found = crate::align::core::word_groups(&spans, words.len())?;
+    let pieces: Vec<usize> = found.iter().map(|g| g.clusters).collect();
+    let groups: Vec<Vec<usize>> = found.into_iter().map(|g| g.strokes).collect();
     // Does the writer print this line? Count the letter pairs that stand on separate ink
     // (gaps between a word's clusters) against all pairs of the line's words.
     let (mut pairs, mut separate) = (0usize, 0usize);
@@ -287,60 +249,33 @@ fn cut_positions(wc: &[f64], hist: &[usize], x0: f64, width: f64, bin: f64) -> V
             d * d
         }
     };
-    const INF: f64 = f64::INFINITY;
-    // best[k][b]: cheapest placement of cuts 0..=k with cut k in bin b (letters 0..=k).
-    let mut best = vec![vec![INF; nb]; n - 1];
-    let mut from = vec![vec![usize::MAX; nb]; n - 1];
-    for (b, v) in best[0].iter_mut().enumerate() {
-        *v = at(b) + letter(0, x0, x_of(b));
-    }
-    for k in 1..n - 1 {
-        let (done, rest) = best.split_at_mut(k);
-        let prev = &done[k - 1];
-        for (b, v) in rest[0].iter_mut().enumerate() {
-            let (mut m, mut arg) = (INF, usize::MAX);
-            for (j, &p) in prev[..b].iter().enumerate() {
-                if p == INF {
-                    continue;
-                }
-                let c = p + letter(k, x_of(j), x_of(b));
-                if c < m {
-                    m = c;
-                    arg = j;
-                }
-            }
-            if m < INF {
-                *v = m + at(b);
-                from[k][b] = arg;
-            }
-        }
-    }
-    // The last letter runs to the word's end.
-    let end = (0..nb)
-        .filter(|&b| best[n - 2][b] < INF)
-        .map(|b| (b, best[n - 2][b] + letter(n - 1, x_of(b), x0 + width)))
-        .filter(|(_, c)| c.is_finite())
-        .min_by(|a, b| a.1.total_cmp(&b.1))
-        .map(|(b, _)| b);
-    let Some(mut b) = end else {
-        // Too narrow for the letters: proportional cuts.
-        let mut acc = 0.0;
-        return wc[..n - 1]
-            .iter()
-            .map(|w| {
-                acc += w;
-                x0 + acc * unit
-            })
-            .collect();
+    // Positions: 0 is the word's left end, 1..=nb the bins, nb + 1 its right end.
+    let x_at = |p: usize| match p {
+        0 => x0,
+        p if p > nb => x0 + width,
+        p => x_of(p - 1),
     };
-    let mut cuts = vec![0.0; n - 1];
-    for k in (0..n - 1).rev() {
-        cuts[k] = x_of(b);
-        if k > 0 {
-            b = from[k][b];
+    let found = crate::align::core::best_partition(
+        n,
+        nb + 1,
+        |k, a, b| letter(k, x_at(a), x_at(b)),
+        |p| at(p - 1),
+        |_, b| 0..b,
+    );
+    match found {
+        Some((cuts, _)) => cuts.into_iter().map(|p| x_at(p)).collect(),
+        None => {
+            // Too narrow for the letters: proportional cuts.
+            let mut acc = 0.0;
+            wc[..n - 1]
+                .iter()
+                .map(|w| {
+                    acc += w;
+                    x0 + acc * unit
+                })
+                .collect()
         }
     }
-    cuts
 }
 
 /// Cut the word's strokes (`ws`, the last strokes of `out`, and their deslanted copies)

@@ -1,0 +1,194 @@
+//! The core both transcript aligners share (tablet ink, [`super::ink`]; scanned lines,
+//! [`crate::scan::align`]): a line's ink split into its transcript's words at the widest
+//! gaps ([`word_groups`]), and a word cut into its letters by dynamic programming over cut
+//! candidates ([`best_partition`]): every letter scored by its own two cuts, so one letter
+//! that comes out wide does not push every later cut off its place. What a candidate is
+//! (a column of a scan, a point on the pen path) and what a letter costs (its width against
+//! the writer's, its shape against the writer's own letters) is the caller's.
+
+use std::ops::Range;
+
+/// The strokes of one word of a line, as [`word_groups`] found them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct WordGroup {
+    /// The strokes (indices into the line's strokes), by their left ends.
+    pub strokes: Vec<usize>,
+    /// How many separate pieces of ink (clusters of strokes overlapping in x) it holds.
+    pub clusters: usize,
+}
+
+/// Split a line's strokes, given as their horizontal extents `(left, right)`, into `words`
+/// words: strokes that overlap in x are one cluster, and the words are separated at the
+/// `words - 1` widest gaps between clusters. Fails with a message when there are fewer
+/// clusters than words (the ink cannot hold the text).
+pub fn word_groups(spans: &[(f64, f64)], words: usize) -> Result<Vec<WordGroup>, String> {
+    if words == 0 {
+        return Err("the line has no text".into());
+    }
+    let clusters = clusters(spans);
+    if clusters.len() < words {
+        return Err(format!(
+            "found {} separate pieces of ink for {} words",
+            clusters.len(),
+            words
+        ));
+    }
+    let mut gaps: Vec<(f64, usize)> = (1..clusters.len())
+        .map(|k| (clusters[k].0 - clusters[k - 1].1, k))
+        .collect();
+    gaps.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let mut cuts: Vec<usize> = gaps[..words - 1].iter().map(|g| g.1).collect();
+    cuts.sort_unstable();
+    let mut out = Vec::with_capacity(words);
+    let mut start = 0;
+    for &c in cuts.iter().chain(std::iter::once(&clusters.len())) {
+        let mut strokes: Vec<usize> = clusters[start..c]
+            .iter()
+            .flat_map(|c| c.2.iter().copied())
+            .collect();
+        strokes.sort_by(|&a, &b| spans[a].0.total_cmp(&spans[b].0));
+        out.push(WordGroup {
+            strokes,
+            clusters: c - start,
+        });
+        start = c;
+    }
+    Ok(out)
+}
+
+/// Clusters of strokes overlapping in x, left to right: (left, right, strokes).
+fn clusters(spans: &[(f64, f64)]) -> Vec<(f64, f64, Vec<usize>)> {
+    let mut order: Vec<usize> = (0..spans.len()).collect();
+    order.sort_by(|&a, &b| spans[a].0.total_cmp(&spans[b].0));
+    let mut out: Vec<(f64, f64, Vec<usize>)> = Vec::new();
+    for k in order {
+        let (a, b) = spans[k];
+        match out.last_mut() {
+            Some(c) if a <= c.1 => {
+                c.1 = c.1.max(b);
+                c.2.push(k);
+            }
+            _ => out.push((a, b, vec![k])),
+        }
+    }
+    out
+}
+
+/// The cheapest way to cut positions `0..=last` into `letters` consecutive letters: cut
+/// positions `p_0 = 0 < p_1 < … < p_letters = last`, minimising
+/// `Σ_k letter(k, p_k, p_{k+1}) + Σ_{0<k<letters} cut(p_k)`. `starts(k, b)` bounds the
+/// first positions worth trying for letter `k` ending at `b` (a caller that knows how long
+/// a letter can be prunes the rest; it is clipped to `0..b`); a letter of infinite cost is
+/// impossible. Ties go to the earliest position. Returns the inner cuts `p_1 … p_{letters-1}`
+/// and the total cost, or `None` when no placement is finite.
+pub fn best_partition(
+    letters: usize,
+    last: usize,
+    mut letter: impl FnMut(usize, usize, usize) -> f64,
+    cut: impl Fn(usize) -> f64,
+    starts: impl Fn(usize, usize) -> Range<usize>,
+) -> Option<(Vec<usize>, f64)> {
+    if letters == 0 {
+        return None;
+    }
+    if letters == 1 {
+        let c = letter(0, 0, last);
+        return c.is_finite().then(|| (Vec::new(), c));
+    }
+    const INF: f64 = f64::INFINITY;
+    // best[k][p]: cheapest cuts for letters 0..=k with letter k ending at inner cut p.
+    let mut best = vec![vec![INF; last]; letters - 1];
+    let mut from = vec![vec![usize::MAX; last]; letters - 1];
+    for p in 1..last {
+        let c = letter(0, 0, p);
+        if c.is_finite() {
+            best[0][p] = c + cut(p);
+        }
+    }
+    for k in 1..letters - 1 {
+        let (done, rest) = best.split_at_mut(k);
+        let prev = &done[k - 1];
+        for p in 1..last {
+            let (mut m, mut arg) = (INF, usize::MAX);
+            let r = clip(starts(k, p), p);
+            for a in r {
+                if prev[a] == INF {
+                    continue;
+                }
+                let c = prev[a] + letter(k, a, p);
+                if c < m {
+                    m = c;
+                    arg = a;
+                }
+            }
+            if m < INF {
+                rest[0][p] = m + cut(p);
+                from[k][p] = arg;
+            }
+        }
+    }
+    let k = letters - 1;
+    let (mut m, mut arg) = (INF, usize::MAX);
+    for a in clip(starts(k, last), last) {
+        if best[k - 1][a] == INF {
+            continue;
+        }
+        let c = best[k - 1][a] + letter(k, a, last);
+        if c < m {
+            m = c;
+            arg = a;
+        }
+    }
+    if m == INF {
+        return None;
+    }
+    let mut cuts = vec![0; letters - 1];
+    let mut p = arg;
+    for k in (0..letters - 1).rev() {
+        cuts[k] = p;
+        if k > 0 {
+            p = from[k][p];
+        }
+    }
+    Some((cuts, m))
+}
+
+/// `r` limited to the inner positions before `b`.
+fn clip(r: Range<usize>, b: usize) -> Range<usize> {
+    r.start.max(1)..r.end.min(b)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn partition_finds_the_cheapest_cuts() {
+        // Seven positions, three letters each ideally two positions long, cut 3 is costly.
+        let cost = |_k: usize, a: usize, b: usize| ((b - a) as f64 - 2.0).powi(2);
+        let cut = |p: usize| match p {
+            4 => 10.0,
+            1 | 3 => 0.5,
+            _ => 0.0,
+        };
+        let (cuts, c) = best_partition(3, 6, cost, cut, |_, b| 0..b).unwrap();
+        assert_eq!(cuts, vec![2, 5]);
+        assert_eq!(c, 2.0);
+        // Impossible: more letters than positions.
+        assert!(best_partition(8, 6, cost, |_| 0.0, |_, b| 0..b).is_none());
+        // One letter takes everything.
+        assert_eq!(best_partition(1, 6, cost, |_| 0.0, |_, b| 0..b).unwrap().0, Vec::<usize>::new());
+    }
+
+    #[test]
+    fn words_split_at_the_widest_gaps() {
+        let spans = [(0.0, 2.0), (1.5, 3.0), (3.5, 5.0), (9.0, 10.0), (14.0, 15.0)];
+        let g = word_groups(&spans, 3).unwrap();
+        assert_eq!(g[0].strokes, vec![0, 1, 2]);
+        assert_eq!(g[0].clusters, 2);
+        assert_eq!(g[1].strokes, vec![3]);
+        assert_eq!(g[2].strokes, vec![4]);
+        assert!(word_groups(&spans, 5).is_err());
+        assert!(word_groups(&spans, 0).is_err());
+    }
+}

@@ -1,0 +1,541 @@
+//! Transcript alignment for tablet ink: lines of pen strokes labelled only by their text
+//! (UNIPEN `TEXT` segments, `autopen train --text`) are split into the transcript's words
+//! at the widest gaps ([`super::core::word_groups`]) and every word into its letters along
+//! the pen path ([`super::core::best_partition`] over cut candidates: every pen lift, and
+//! points along each stroke for letters joined into one stroke), each letter scored by its
+//! shape against the writer's own letters ([`Templates`]: their isolated characters, or the
+//! built-in hands until the writer's own letters are found), then the templates are
+//! re-estimated from the letters found and the lines aligned again (a few EM rounds).
+//! Strokes that go back over ink already written (i dots, t crossings) are delayed
+//! strokes: they are set aside from the path and given to the letter they lie over. Every
+//! word gets a confidence; words below the threshold are not used.
+
+use super::core::{best_partition, word_groups};
+use crate::geom::Point;
+use crate::geom::polyline::{bounds, length, resample_count};
+use crate::ink::{Ink, PointRef, Range, SegmentKind};
+use crate::style::samples::median_of;
+use std::collections::BTreeMap;
+
+/// Points a letter's pen path is resampled to for comparing shapes.
+const SHAPE_POINTS: usize = 24;
+/// Spacing of the cut candidates inside a stroke, in x-heights along the pen path.
+const CANDIDATE_STEP: f64 = 0.12;
+/// What cutting inside a stroke costs against cutting at a pen lift (printed letters
+/// stand on their own strokes; a cut inside one is the exception a joined pair needs).
+const INNER_CUT_COST: f64 = 0.08;
+/// Weight of a letter's ink length against its template's (squared log ratio).
+const LENGTH_WEIGHT: f64 = 0.15;
+/// Letters whose length is outside this share of their templates' are not tried.
+const LENGTH_RANGE: (f64, f64) = (0.3, 3.0);
+/// Lower-case letters whose height is the x-height.
+const X_HEIGHT_LETTERS: &str = "acemnorsuvwxz";
+/// Letters that take delayed strokes (dots, bars, crossings) first.
+const DELAYED_LETTERS: &str = "ijtxfTFEJ!?;:";
+/// The mean letter cost, in x-heights, at which a word's confidence is 1/e.
+const COST_SCALE: f64 = 0.35;
+
+/// One letter shape to compare with: its pen path (pen lifts joined by straight moves)
+/// resampled to [`SHAPE_POINTS`] points about its centroid, in x-heights, and its pen-down
+/// length in x-heights.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Template {
+    /// The resampled path.
+    pub shape: Vec<Point>,
+    /// Pen-down length, x-heights.
+    pub length: f64,
+}
+
+impl Template {
+    /// The template of some pen-down pieces in writing order, at x-height `xh` (their unit).
+    pub fn of(pieces: &[&[Point]], xh: f64) -> Option<Template> {
+        let path: Vec<Point> = pieces.iter().flat_map(|p| p.iter().copied()).collect();
+        if path.len() < 2 || xh <= 0.0 {
+            return None;
+        }
+        let len: f64 = pieces.iter().map(|p| length(p)).sum::<f64>() / xh;
+        Some(Template {
+            shape: normalised(&path, xh),
+            length: len.max(0.05),
+        })
+    }
+
+    /// Mean distance between corresponding points of two shapes, x-heights.
+    fn distance(&self, shape: &[Point]) -> f64 {
+        self.shape
+            .iter()
+            .zip(shape)
+            .map(|(a, b)| (*a - *b).norm())
+            .sum::<f64>()
+            / SHAPE_POINTS as f64
+    }
+}
+
+/// A path resampled to [`SHAPE_POINTS`] about its centroid, scaled to x-heights.
+fn normalised(path: &[Point], xh: f64) -> Vec<Point> {
+    let r = resample_count(path, SHAPE_POINTS);
+    let c = r.iter().fold(Point::new(0.0, 0.0), |a, p| a + *p) * (1.0 / r.len() as f64);
+    r.iter().map(|p| (*p - c) * (1.0 / xh)).collect()
+}
+
+/// The letter shapes alignment compares with, per character.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Templates {
+    /// The shapes of each character.
+    pub by_char: BTreeMap<char, Vec<Template>>,
+}
+
+impl Templates {
+    /// The writer's isolated characters (`Char` segments outside words) in `inks`, each at
+    /// the median height of its ink's x-height letters.
+    pub fn isolated(inks: &[Ink]) -> Templates {
+        let mut out = Templates::default();
+        for ink in inks {
+            let xh = isolated_x_height(ink);
+            if xh <= 0.0 {
+                continue;
+            }
+            for seg in &ink.segments {
+                let Some(c) = single_char(&seg.text) else {
+                    continue;
+                };
+                if seg.kind != SegmentKind::Char || seg.word.is_some() {
+                    continue;
+                }
+                if let Some(t) = Template::of(&ink.pieces(&seg.ranges), xh) {
+                    out.by_char.entry(c).or_default().push(t);
+                }
+            }
+        }
+        out
+    }
+
+    /// The mean shapes of a style's characters (style units are x-heights): the bootstrap
+    /// when the writer gave no isolated characters.
+    pub fn from_style(style: &crate::style::Style) -> Templates {
+        let mut out = Templates::default();
+        for (text, model) in &style.chars {
+            let Some(c) = single_char(text) else {
+                continue;
+            };
+            for v in &model.variants {
+                let pieces: Vec<Vec<Point>> = v
+                    .splines(&v.mean_control_points())
+                    .iter()
+                    .map(|s| s.sample(32))
+                    .collect();
+                let refs: Vec<&[Point]> = pieces.iter().map(Vec::as_slice).collect();
+                if let Some(t) = Template::of(&refs, 1.0) {
+                    out.by_char.entry(c).or_default().push(t);
+                }
+            }
+        }
+        out
+    }
+
+    /// Add another set's shapes of the characters this one lacks.
+    pub fn fill_from(&mut self, other: &Templates) {
+        for (c, ts) in &other.by_char {
+            self.by_char.entry(*c).or_insert_with(|| ts.clone());
+        }
+    }
+
+    /// Median pen-down length of `c`, x-heights (a typical one when there is no shape).
+    fn expected_length(&self, c: char) -> f64 {
+        match self.by_char.get(&c) {
+            Some(ts) if !ts.is_empty() => median_of(ts.iter().map(|t| t.length).collect()),
+            _ => 3.0 * crate::scan::align::char_weight(c),
+        }
+    }
+
+    /// Shortest and longest pen-down length worth trying for `c`, x-heights.
+    fn length_bounds(&self, c: char) -> (f64, f64) {
+        let (lo, hi) = match self.by_char.get(&c) {
+            Some(ts) if !ts.is_empty() => ts.iter().fold((f64::INFINITY, 0.0f64), |(a, b), t| {
+                (a.min(t.length), b.max(t.length))
+            }),
+            _ => {
+                let e = self.expected_length(c);
+                (e, e)
+            }
+        };
+        (lo * LENGTH_RANGE.0, hi * LENGTH_RANGE.1 + 0.5)
+    }
+}
+
+/// The single character of a label, if it is one.
+fn single_char(text: &str) -> Option<char> {
+    let mut it = text.chars();
+    let c = it.next()?;
+    it.next().is_none().then_some(c)
+}
+
+/// Median height of the isolated x-height letters of an ink, mm (0 without any).
+fn isolated_x_height(ink: &Ink) -> f64 {
+    let heights: Vec<f64> = ink
+        .segments
+        .iter()
+        .filter(|s| s.kind == SegmentKind::Char && s.word.is_none())
+        .filter(|s| single_char(&s.text).is_some_and(|c| X_HEIGHT_LETTERS.contains(c)))
+        .map(|s| bounds(ink.pieces(&s.ranges).into_iter().flatten()).height())
+        .filter(|h| *h > 0.0)
+        .collect();
+    median_of(heights)
+}
+
+/// One word found in a line.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AlignedWord {
+    /// The word.
+    pub text: String,
+    /// Position of its first character in the line's text.
+    pub offset: usize,
+    /// Its strokes (indices into the strokes given), in writing order.
+    pub strokes: Vec<usize>,
+    /// Each letter's point ranges (stroke numbers as given), in writing order.
+    pub letters: Vec<Vec<Range>>,
+    /// Mean cost per letter, x-heights of shape distance.
+    pub cost: f64,
+    /// How sure the alignment is, 0..1 (`exp(-cost / COST_SCALE)`).
+    pub confidence: f64,
+}
+
+/// A line aligned to its text, or why it could not be.
+pub type LineResult = std::result::Result<Vec<AlignedWord>, String>;
+
+/// Align `text` to the strokes of its line (`strokes[i]` the points of stroke `ids[i]`, in
+/// writing order), with letter shapes from `templates`.
+pub fn align_line(
+    text: &str,
+    strokes: &[&[Point]],
+    ids: &[usize],
+    templates: &Templates,
+) -> LineResult {
+    let words = words_of(text);
+    let spans: Vec<(f64, f64)> = strokes.iter().map(|s| x_extent(s)).collect();
+    let groups = word_groups(&spans, words.len())?;
+    let xh = line_x_height(text, strokes, templates);
+    let mut out = Vec::with_capacity(words.len());
+    for ((offset, word), group) in words.into_iter().zip(groups) {
+        let mut members = group.strokes;
+        members.sort_unstable(); // writing order
+        let pieces: Vec<&[Point]> = members.iter().map(|&k| strokes[k]).collect();
+        let chars: Vec<char> = word.chars().collect();
+        let found = align_word(&chars, &pieces, xh, templates);
+        let map = |r: Range| {
+            Range::new(
+                PointRef::new(ids[members[r.from.stroke]], r.from.point),
+                PointRef::new(ids[members[r.to.stroke]], r.to.point),
+            )
+        };
+        out.push(AlignedWord {
+            text: word,
+            offset,
+            strokes: members.iter().map(|&k| ids[k]).collect(),
+            letters: found
+                .letters
+                .into_iter()
+                .map(|rs| rs.into_iter().map(map).collect())
+                .collect(),
+            cost: found.cost,
+            confidence: (-found.cost / COST_SCALE).exp(),
+        });
+    }
+    Ok(out)
+}
+
+/// The words of a text with their character offsets.
+fn words_of(text: &str) -> Vec<(usize, String)> {
+    let chars: Vec<char> = text.chars().collect();
+    let mut words = Vec::new();
+    let mut i = 0;
+    while i < chars.len() {
+        if chars[i].is_whitespace() {
+            i += 1;
+            continue;
+        }
+        let s = i;
+        while i < chars.len() && !chars[i].is_whitespace() {
+            i += 1;
+        }
+        words.push((s, chars[s..i].iter().collect()));
+    }
+    words
+}
+
+fn x_extent(s: &[Point]) -> (f64, f64) {
+    s.iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+            (a.min(p.x), b.max(p.x))
+        })
+}
+
+/// The x-height of a line, mm: its ink's pen-down length over the lengths its letters
+/// take in the templates (a scale that needs no baseline and no letter found yet).
+pub fn line_x_height(text: &str, strokes: &[&[Point]], templates: &Templates) -> f64 {
+    let ink: f64 = strokes.iter().map(|s| length(s)).sum();
+    let expected: f64 = text
+        .chars()
+        .filter(|c| !c.is_whitespace())
+        .map(|c| templates.expected_length(c))
+        .sum();
+    if expected > 0.0 && ink > 0.0 {
+        ink / expected
+    } else {
+        1.0
+    }
+}
+
+/// A word cut into letters (stroke numbers relative to the word's strokes).
+struct WordCut {
+    letters: Vec<Vec<Range>>,
+    cost: f64,
+}
+
+/// One point of a word's pen path (delayed strokes left out).
+#[derive(Clone, Copy)]
+struct PathPoint {
+    p: Point,
+    stroke: usize,
+    point: usize,
+    /// Pen-down length from the word's start, mm.
+    s: f64,
+}
+
+/// Which of a word's strokes (in writing order) are delayed: short strokes that lie left
+/// of ink already written by more than a third of an x-height (an i dot, a t bar added
+/// after the letters to its right). The first stroke never is.
+fn delayed_strokes(pieces: &[&[Point]], xh: f64) -> Vec<bool> {
+    let mut right = f64::NEG_INFINITY;
+    pieces
+        .iter()
+        .map(|s| {
+            let (lo, hi) = x_extent(s);
+            let late = right.is_finite() && hi < right - xh / 3.0 && length(s) < 1.5 * xh;
+            let _ = lo;
+            if !late {
+                right = right.max(hi);
+            }
+            late
+        })
+        .collect()
+}
+
+/// Cut a word's strokes (writing order) into the letters of `chars`.
+fn align_word(chars: &[char], pieces: &[&[Point]], xh: f64, templates: &Templates) -> WordCut {
+    let delayed = delayed_strokes(pieces, xh);
+    let (path, cands) = pen_path(pieces, &delayed, xh);
+    let marks: Vec<(usize, (f64, f64))> = (0..pieces.len())
+        .filter(|&k| delayed[k])
+        .map(|k| (k, x_extent(pieces[k])))
+        .collect();
+    let n = chars.len();
+    let found = if path.is_empty() || cands.len() < n + 1 {
+        None
+    } else {
+        let scorer = Scorer {
+            path: &path,
+            cands: &cands,
+            pieces,
+            marks: &marks,
+            xh,
+            templates,
+        };
+        let last = cands.len() - 1;
+        best_partition(
+            n,
+            last,
+            |k, a, b| scorer.letter(chars[k], a, b),
+            |p| scorer.cut_cost(p),
+            |k, b| scorer.starts(chars[k], b),
+        )
+        .map(|(cuts, cost)| (cuts, cost, scorer))
+    };
+    let Some((cuts, cost, scorer)) = found else {
+        // The ink cannot hold the letters: the whole word to its first letter, no trust.
+        return WordCut {
+            letters: vec![Vec::new(); n],
+            cost: f64::INFINITY,
+        };
+    };
+    let mut bounds = vec![0];
+    bounds.extend(cuts);
+    bounds.push(cands.len() - 1);
+    let mut letters: Vec<Vec<Range>> = (0..n)
+        .map(|k| scorer.ranges(bounds[k], bounds[k + 1]))
+        .collect();
+    assign_marks(chars, &mut letters, &marks, pieces, xh);
+    WordCut {
+        letters,
+        cost: cost / n as f64,
+    }
+}
+
+/// The word's pen path without its delayed strokes, and the cut candidates: indices into
+/// the path where a letter may start (the first point, every pen lift, and points every
+/// [`CANDIDATE_STEP`] x-heights inside strokes), ending with the path's length.
+fn pen_path(pieces: &[&[Point]], delayed: &[bool], xh: f64) -> (Vec<PathPoint>, Vec<usize>) {
+    let mut path = Vec::new();
+    let mut cands = Vec::new();
+    let mut s = 0.0;
+    for (k, piece) in pieces.iter().enumerate() {
+        if delayed[k] || piece.is_empty() {
+            continue;
+        }
+        cands.push(path.len());
+        let mut last_cut = s;
+        for (i, p) in piece.iter().enumerate() {
+            if i > 0 {
+                s += (*p - piece[i - 1]).norm();
+            }
+            let inner = i >= 2 && i + 2 < piece.len();
+            if inner && s - last_cut >= CANDIDATE_STEP * xh {
+                cands.push(path.len());
+                last_cut = s;
+            }
+            path.push(PathPoint {
+                p: *p,
+                stroke: k,
+                point: i,
+                s,
+            });
+        }
+    }
+    cands.push(path.len());
+    (path, cands)
+}
+
+/// Scores letters over spans of a word's pen path.
+struct Scorer<'a> {
+    path: &'a [PathPoint],
+    cands: &'a [usize],
+    pieces: &'a [&'a [Point]],
+    marks: &'a [(usize, (f64, f64))],
+    xh: f64,
+    templates: &'a Templates,
+}
+
+impl Scorer<'_> {
+    /// Pen-down length from candidate `a` to candidate `b`, mm.
+    fn span_length(&self, a: usize, b: usize) -> f64 {
+        let (i, j) = (self.cands[a], self.cands[b] - 1);
+        self.path[j].s - self.path[i].s
+    }
+
+    /// What cutting at candidate `p` costs.
+    fn cut_cost(&self, p: usize) -> f64 {
+        let i = self.cands[p];
+        if i == 0 || self.path[i].stroke != self.path[i - 1].stroke {
+            0.0
+        } else {
+            INNER_CUT_COST
+        }
+    }
+
+    /// The candidates a letter `c` ending at candidate `b` may start at: those whose span
+    /// length is within the letter's [`Templates::length_bounds`].
+    fn starts(&self, c: char, b: usize) -> std::ops::Range<usize> {
+        let (lo, hi) = self.templates.length_bounds(c);
+        let (lo, hi) = (lo * self.xh, hi * self.xh);
+        let end = self.path[self.cands[b] - 1].s;
+        // Candidates' start lengths rise with their index.
+        let first = self.cands[..b].partition_point(|&i| end - self.path[i].s > hi);
+        let last = self.cands[..b].partition_point(|&i| end - self.path[i].s >= lo);
+        first..last.max(first)
+    }
+
+    /// The cost of letter `c` over candidates `a..b`: its shape's distance from the
+    /// nearest template, plus its length against that template's.
+    fn letter(&self, c: char, a: usize, b: usize) -> f64 {
+        if b <= a {
+            return f64::INFINITY;
+        }
+        let (i, j) = (self.cands[a], self.cands[b]);
+        let mut pts: Vec<Point> = self.path[i..j].iter().map(|q| q.p).collect();
+        let mut len = self.span_length(a, b);
+        let (lo, hi) = x_extent(&pts);
+        for (k, (mlo, mhi)) in self.marks {
+            let mid = (mlo + mhi) / 2.0;
+            if mid >= lo - 0.2 * self.xh && mid <= hi + 0.2 * self.xh {
+                pts.extend_from_slice(self.pieces[*k]);
+                len += length(self.pieces[*k]);
+            }
+        }
+        if pts.len() < 2 {
+            return 1.0 + LENGTH_WEIGHT;
+        }
+        let len = (len / self.xh).max(0.05);
+        let Some(ts) = self.templates.by_char.get(&c).filter(|t| !t.is_empty()) else {
+            let r = (len / self.templates.expected_length(c)).ln();
+            return 0.5 + LENGTH_WEIGHT * r * r;
+        };
+        let shape = normalised(&pts, self.xh);
+        ts.iter()
+            .map(|t| {
+                let r = (len / t.length).ln();
+                t.distance(&shape) + LENGTH_WEIGHT * r * r
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// The point ranges (word stroke numbers) of the path from candidate `a` to `b`.
+    fn ranges(&self, a: usize, b: usize) -> Vec<Range> {
+        let (i, j) = (self.cands[a], self.cands[b]);
+        let mut out: Vec<Range> = Vec::new();
+        for q in &self.path[i..j] {
+            match out.last_mut() {
+                Some(r) if r.to.stroke == q.stroke => r.to.point = q.point,
+                _ => out.push(Range::new(
+                    PointRef::new(q.stroke, q.point),
+                    PointRef::new(q.stroke, q.point),
+                )),
+            }
+        }
+        out
+    }
+}
+
+/// Give each delayed stroke to the letter it lies over: of the letters whose ink overlaps
+/// its middle, one that takes delayed strokes ([`DELAYED_LETTERS`]) first, else the one it
+/// overlaps most, else the nearest.
+fn assign_marks(
+    chars: &[char],
+    letters: &mut [Vec<Range>],
+    marks: &[(usize, (f64, f64))],
+    pieces: &[&[Point]],
+    xh: f64,
+) {
+    let extents: Vec<Option<(f64, f64)>> = letters
+        .iter()
+        .map(|rs| {
+            let pts: Vec<Point> = rs
+                .iter()
+                .flat_map(|r| pieces[r.from.stroke][r.from.point..=r.to.point].iter().copied())
+                .collect();
+            (!pts.is_empty()).then(|| x_extent(&pts))
+        })
+        .collect();
+    for &(k, (lo, hi)) in marks {
+        let mid = (lo + hi) / 2.0;
+        let near = |e: &(f64, f64)| mid >= e.0 - 0.2 * xh && mid <= e.1 + 0.2 * xh;
+        let overlap = |e: &(f64, f64)| hi.min(e.1) - lo.max(e.0);
+        let dist = |e: &(f64, f64)| (mid - (e.0 + e.1) / 2.0).abs();
+        let pick = (0..letters.len())
+            .filter(|&l| extents[l].as_ref().is_some_and(near) && DELAYED_LETTERS.contains(chars[l]))
+            .min_by(|&a, &b| {
+                dist(extents[a].as_ref().unwrap_or(&(0.0, 0.0)))
+                    .total_cmp(&dist(extents[b].as_ref().unwrap_or(&(0.0, 0.0))))
+            })
+            .or_else(|| {
+                (0..letters.len())
+                    .filter(|&l| extents[l].is_some())
+                    .max_by(|&a, &b| {
+                        let (ea, eb) = (extents[a].unwrap_or_default(), extents[b].unwrap_or_default());
+                        (overlap(&ea) - dist(&ea) * 1e-3).total_cmp(&(overlap(&eb) - dist(&eb) * 1e-3))
+                    })
+            });
+        if let Some(l) = pick {
+            letters[l].push(Range::whole_stroke(k, pieces[k].len()));
+        }
+    }
+}
