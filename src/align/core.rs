@@ -56,6 +56,62 @@ pub fn word_groups(spans: &[(f64, f64)], words: usize) -> Result<Vec<WordGroup>,
     Ok(out)
 }
 
+/// Split a line's strokes (horizontal extents) into words whose widths are expected in
+/// proportion to `expected` (one weight per word, such as the sum of its letters' typical
+/// widths): the cuts between clusters of overlapping strokes chosen together
+/// ([`best_partition`]) so that wide gaps separate words and every word is about as wide
+/// as its text asks. Widest gaps alone take a printed hand's loose letter spacing ("p , v")
+/// for word spaces and join two words that stand close.
+pub fn fitted_word_groups(spans: &[(f64, f64)], expected: &[f64]) -> Result<Vec<WordGroup>, String> {
+    let words = expected.len();
+    if words == 0 {
+        return Err("the line has no text".into());
+    }
+    let cl = clusters(spans);
+    if cl.len() < words {
+        return Err(format!(
+            "found {} separate pieces of ink for {} words",
+            cl.len(),
+            words
+        ));
+    }
+    let gaps: Vec<f64> = (1..cl.len()).map(|k| (cl[k].0 - cl[k - 1].1).max(0.0)).collect();
+    let mut sorted = gaps.clone();
+    sorted.sort_by(|a, b| b.total_cmp(a));
+    let spaces: f64 = sorted[..words - 1].iter().sum();
+    let ink_width = (cl[cl.len() - 1].1 - cl[0].0 - spaces).max(1e-9);
+    // Millimetres per unit of expected width, and the typical word space.
+    let unit = ink_width / expected.iter().sum::<f64>().max(1e-9);
+    let cuts = best_partition(
+        words,
+        cl.len(),
+        |w, a, b| {
+            let want = expected[w] * unit;
+            let d = (cl[b - 1].1 - cl[a].0 - want) / (want + unit);
+            WIDTH_WEIGHT * d * d
+        },
+        |p| -gaps[p - 1] / unit,
+        |_, b| 0..b,
+    )
+    .map(|c| c.0)
+    .ok_or("no way to place the words")?;
+    let mut out = Vec::with_capacity(words);
+    let mut start = 0;
+    for &c in cuts.iter().chain(std::iter::once(&cl.len())) {
+        let mut strokes: Vec<usize> = cl[start..c].iter().flat_map(|c| c.2.iter().copied()).collect();
+        strokes.sort_by(|&a, &b| spans[a].0.total_cmp(&spans[b].0));
+        out.push(WordGroup {
+            strokes,
+            clusters: c - start,
+        });
+        start = c;
+    }
+    Ok(out)
+}
+
+/// Weight of a word's width deviating from its text's against the gaps that bound it.
+const WIDTH_WEIGHT: f64 = 2.0;
+
 /// Clusters of strokes overlapping in x, left to right: (left, right, strokes).
 fn clusters(spans: &[(f64, f64)]) -> Vec<(f64, f64, Vec<usize>)> {
     let mut order: Vec<usize> = (0..spans.len()).collect();

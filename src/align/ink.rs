@@ -10,7 +10,7 @@
 //! strokes: they are set aside from the path and given to the letter they lie over. Every
 //! word gets a confidence; words below the threshold are not used.
 
-use super::core::{best_partition, word_groups};
+use super::core::{best_partition, fitted_word_groups};
 use crate::geom::Point;
 use crate::geom::polyline::{bounds, length, resample_count};
 use crate::ink::{Ink, PointRef, Range, SegmentKind};
@@ -19,15 +19,17 @@ use std::collections::BTreeMap;
 
 /// Points a letter's pen path is resampled to for comparing shapes.
 const SHAPE_POINTS: usize = 24;
-/// Spacing of the cut candidates inside a stroke, in x-heights along the pen path.
-const CANDIDATE_STEP: f64 = 0.12;
+/// Largest spacing of the cut candidates inside a stroke, in x-heights along the pen path.
+const CANDIDATE_STEP: f64 = 0.6;
+/// How far the refinement moves a cut, in x-heights along the pen path.
+const REFINE_REACH: f64 = 0.4;
 /// What cutting inside a stroke costs against cutting at a pen lift (printed letters
 /// stand on their own strokes; a cut inside one is the exception a joined pair needs).
 const INNER_CUT_COST: f64 = 0.08;
 /// Weight of a letter's ink length against its template's (squared log ratio).
 const LENGTH_WEIGHT: f64 = 0.15;
 /// Letters whose length is outside this share of their templates' are not tried.
-const LENGTH_RANGE: (f64, f64) = (0.3, 3.0);
+const LENGTH_RANGE: (f64, f64) = (0.4, 2.2);
 /// Lower-case letters whose height is the x-height.
 const X_HEIGHT_LETTERS: &str = "acemnorsuvwxz";
 /// Letters that take delayed strokes (dots, bars, crossings) first.
@@ -213,7 +215,11 @@ pub fn align_line(
 ) -> LineResult {
     let words = words_of(text);
     let spans: Vec<(f64, f64)> = strokes.iter().map(|s| x_extent(s)).collect();
-    let groups = word_groups(&spans, words.len())?;
+    let expected: Vec<f64> = words
+        .iter()
+        .map(|(_, w)| w.chars().map(crate::scan::align::char_weight).sum())
+        .collect();
+    let groups = fitted_word_groups(&spans, &expected)?;
     let xh = line_x_height(text, strokes, templates);
     let mut out = Vec::with_capacity(words.len());
     for ((offset, word), group) in words.into_iter().zip(groups) {
@@ -345,13 +351,13 @@ fn align_word(chars: &[char], pieces: &[&[Point]], xh: f64, templates: &Template
         best_partition(
             n,
             last,
-            |k, a, b| scorer.letter(chars[k], a, b),
-            |p| scorer.cut_cost(p),
+            |k, a, b| scorer.letter(chars[k], cands[a], cands[b]),
+            |p| scorer.cut_cost(cands[p]),
             |k, b| scorer.starts(chars[k], b),
         )
-        .map(|(cuts, cost)| (cuts, cost, scorer))
+        .map(|(cuts, _)| (cuts, scorer))
     };
-    let Some((cuts, cost, scorer)) = found else {
+    let Some((cuts, scorer)) = found else {
         // The ink cannot hold the letters: the whole word to its first letter, no trust.
         return WordCut {
             letters: vec![Vec::new(); n],
@@ -359,8 +365,13 @@ fn align_word(chars: &[char], pieces: &[&[Point]], xh: f64, templates: &Template
         };
     };
     let mut bounds = vec![0];
-    bounds.extend(cuts);
-    bounds.push(cands.len() - 1);
+    bounds.extend(cuts.into_iter().map(|c| cands[c]));
+    bounds.push(path.len());
+    refine_cuts(chars, &mut bounds, &scorer);
+    let cost = (0..n)
+        .map(|k| scorer.letter(chars[k], bounds[k], bounds[k + 1]))
+        .sum::<f64>()
+        + bounds[1..n].iter().map(|&i| scorer.cut_cost(i)).sum::<f64>();
     let mut letters: Vec<Vec<Range>> = (0..n)
         .map(|k| scorer.ranges(bounds[k], bounds[k + 1]))
         .collect();
@@ -372,8 +383,10 @@ fn align_word(chars: &[char], pieces: &[&[Point]], xh: f64, templates: &Template
 }
 
 /// The word's pen path without its delayed strokes, and the cut candidates: indices into
-/// the path where a letter may start (the first point, every pen lift, and points every
-/// [`CANDIDATE_STEP`] x-heights inside strokes), ending with the path's length.
+/// the path where a letter may start (the first point, every pen lift, the turning points
+/// of each stroke's height, where joined letters usually meet, and points every
+/// [`CANDIDATE_STEP`] x-heights between them), ending with the path's length. The cuts
+/// chosen among them are then moved point by point ([`refine_cuts`]).
 fn pen_path(pieces: &[&[Point]], delayed: &[bool], xh: f64) -> (Vec<PathPoint>, Vec<usize>) {
     let mut path = Vec::new();
     let mut cands = Vec::new();
@@ -382,15 +395,17 @@ fn pen_path(pieces: &[&[Point]], delayed: &[bool], xh: f64) -> (Vec<PathPoint>, 
         if delayed[k] || piece.is_empty() {
             continue;
         }
-        cands.push(path.len());
+        let base = path.len();
+        cands.push(base);
+        let turns = height_turns(piece, 0.05 * xh);
         let mut last_cut = s;
         for (i, p) in piece.iter().enumerate() {
             if i > 0 {
                 s += (*p - piece[i - 1]).norm();
             }
             let inner = i >= 2 && i + 2 < piece.len();
-            if inner && s - last_cut >= CANDIDATE_STEP * xh {
-                cands.push(path.len());
+            if inner && (turns.contains(&i) || s - last_cut >= CANDIDATE_STEP * xh) {
+                cands.push(base + i);
                 last_cut = s;
             }
             path.push(PathPoint {
@@ -405,6 +420,63 @@ fn pen_path(pieces: &[&[Point]], delayed: &[bool], xh: f64) -> (Vec<PathPoint>, 
     (path, cands)
 }
 
+/// The points of a stroke where its height turns (lowest and highest points between
+/// rises and falls of more than `hysteresis`), in order.
+fn height_turns(piece: &[Point], hysteresis: f64) -> Vec<usize> {
+    let mut out = Vec::new();
+    let mut extreme = 0;
+    let mut rising: Option<bool> = None;
+    for (i, p) in piece.iter().enumerate().skip(1) {
+        let e = piece[extreme].y;
+        match rising {
+            None => {
+                if (p.y - e).abs() > hysteresis {
+                    rising = Some(p.y > e);
+                    extreme = i;
+                }
+            }
+            Some(up) => {
+                if (up && p.y >= e) || (!up && p.y <= e) {
+                    extreme = i;
+                } else if (p.y - e).abs() > hysteresis {
+                    out.push(extreme);
+                    rising = Some(!up);
+                    extreme = i;
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Move every inner cut of a word point by point along its stroke, up to
+/// [`REFINE_REACH`] x-heights either way, to where its two letters cost least together
+/// (the candidates are sparse; the letters' shapes place the cut finely).
+fn refine_cuts(chars: &[char], bounds: &mut [usize], scorer: &Scorer) {
+    let reach = REFINE_REACH * scorer.xh;
+    for k in 1..chars.len() {
+        let (lo, at, hi) = (bounds[k - 1], bounds[k], bounds[k + 1]);
+        let here = |i: usize| {
+            scorer.letter(chars[k - 1], lo, i) + scorer.letter(chars[k], i, hi) + scorer.cut_cost(i)
+        };
+        let (mut best, mut arg) = (here(at), at);
+        let same_stroke = |i: usize| {
+            i > lo + 1 && i + 1 < hi && scorer.path[i].stroke == scorer.path[at].stroke
+        };
+        for i in (lo + 2..hi.saturating_sub(1)).filter(|&i| i != at) {
+            if !same_stroke(i) || (scorer.path[i].s - scorer.path[at].s).abs() > reach {
+                continue;
+            }
+            let c = here(i);
+            if c < best {
+                best = c;
+                arg = i;
+            }
+        }
+        bounds[k] = arg;
+    }
+}
+
 /// Scores letters over spans of a word's pen path.
 struct Scorer<'a> {
     path: &'a [PathPoint],
@@ -416,15 +488,13 @@ struct Scorer<'a> {
 }
 
 impl Scorer<'_> {
-    /// Pen-down length from candidate `a` to candidate `b`, mm.
-    fn span_length(&self, a: usize, b: usize) -> f64 {
-        let (i, j) = (self.cands[a], self.cands[b] - 1);
-        self.path[j].s - self.path[i].s
+    /// Pen-down length of path points `i..j`, mm.
+    fn span_length(&self, i: usize, j: usize) -> f64 {
+        self.path[j - 1].s - self.path[i].s
     }
 
-    /// What cutting at candidate `p` costs.
-    fn cut_cost(&self, p: usize) -> f64 {
-        let i = self.cands[p];
+    /// What cutting before path point `i` costs.
+    fn cut_cost(&self, i: usize) -> f64 {
         if i == 0 || self.path[i].stroke != self.path[i - 1].stroke {
             0.0
         } else {
@@ -444,15 +514,14 @@ impl Scorer<'_> {
         first..last.max(first)
     }
 
-    /// The cost of letter `c` over candidates `a..b`: its shape's distance from the
+    /// The cost of letter `c` over path points `i..j`: its shape's distance from the
     /// nearest template, plus its length against that template's.
-    fn letter(&self, c: char, a: usize, b: usize) -> f64 {
-        if b <= a {
+    fn letter(&self, c: char, i: usize, j: usize) -> f64 {
+        if j <= i {
             return f64::INFINITY;
         }
-        let (i, j) = (self.cands[a], self.cands[b]);
         let mut pts: Vec<Point> = self.path[i..j].iter().map(|q| q.p).collect();
-        let mut len = self.span_length(a, b);
+        let mut len = self.span_length(i, j);
         let (lo, hi) = x_extent(&pts);
         for (k, (mlo, mhi)) in self.marks {
             let mid = (mlo + mhi) / 2.0;
@@ -478,9 +547,8 @@ impl Scorer<'_> {
             .fold(f64::INFINITY, f64::min)
     }
 
-    /// The point ranges (word stroke numbers) of the path from candidate `a` to `b`.
-    fn ranges(&self, a: usize, b: usize) -> Vec<Range> {
-        let (i, j) = (self.cands[a], self.cands[b]);
+    /// The point ranges (word stroke numbers) of path points `i..j`.
+    fn ranges(&self, i: usize, j: usize) -> Vec<Range> {
         let mut out: Vec<Range> = Vec::new();
         for q in &self.path[i..j] {
             match out.last_mut() {
