@@ -13,6 +13,7 @@ pub mod core;
 pub mod debug;
 pub mod eval;
 pub mod ink;
+pub mod text;
 
 use self::ink::{AlignedWord, LineResult, Template, Templates, align_line};
 use crate::geom::Point;
@@ -59,6 +60,8 @@ pub struct AlignReport {
     pub rejected: Vec<String>,
     /// Letters written into the ink from accepted words.
     pub letters: usize,
+    /// Of those, how many went into each ink (by its place in the inks given).
+    pub letters_by_ink: Vec<usize>,
 }
 
 /// One line to align: where it is and what it says.
@@ -79,6 +82,7 @@ pub fn align_inks(inks: &mut [Ink], opts: &AlignOptions) -> AlignReport {
         return report;
     }
     let results = align_jobs(inks, &jobs, opts);
+    report.letters_by_ink = vec![0; inks.len()];
     for (job, result) in jobs.iter().zip(results) {
         let ink = &mut inks[job.ink];
         let place = format!(
@@ -91,7 +95,9 @@ pub fn align_inks(inks: &mut [Ink], opts: &AlignOptions) -> AlignReport {
             Ok(words) => {
                 report.lines += 1;
                 report.words += words.len();
+                let before = report.letters;
                 write_line(ink, job.line, &words, opts, &place, &mut report);
+                report.letters_by_ink[job.ink] += report.letters - before;
             }
             Err(why) => report.failed_lines.push(format!("{place}: {why}")),
         }

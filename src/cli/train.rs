@@ -47,6 +47,15 @@ pub struct TrainArgs {
     /// strokes) into this folder.
     #[arg(long, value_name = "DIR")]
     pub debug: Option<PathBuf>,
+    /// A transcript of ink that has none: one line of text per line of writing (for a
+    /// single ink file; its strokes are split into lines where the pen returns). The lines
+    /// are aligned to their text, as are UNIPEN text lines without letter segments.
+    #[arg(long, value_name = "LINES.txt")]
+    pub text: Option<PathBuf>,
+    /// Words aligned to their transcript with a lower confidence (0..1) are left out of
+    /// training and listed.
+    #[arg(long, default_value_t = crate::align::DEFAULT_MIN_CONFIDENCE)]
+    pub min_confidence: f64,
     /// Leave the characters the writer never wrote out of the style, instead of borrowing
     /// them from the built-in hands (fitted to this writer's slant and proportions).
     #[arg(long)]
@@ -94,6 +103,10 @@ pub fn run(a: TrainArgs) -> Result<()> {
     } else {
         read_paths(&others, &ropts)?
     };
+    if let Some(t) = &a.text {
+        give_transcript(&mut loaded.inks, t)?;
+    }
+    let from_files = loaded.inks.len();
     if !images.is_empty() {
         let sopts = crate::scan::read::ScanOptions {
             debug: a.debug.clone(),
@@ -136,6 +149,7 @@ pub fn run(a: TrainArgs) -> Result<()> {
             list.join(", ")
         )));
     }
+    align_lines(&mut loaded.inks, from_files, &a)?;
     let opts = TrainOptions {
         hand: a.hand,
         model: ModelOptions {
@@ -152,6 +166,90 @@ pub fn run(a: TrainArgs) -> Result<()> {
     style.save(&a.output)?;
     print!("{}", crate::style::summary::summary(&style));
     println!("read {} files; wrote {}", loaded.files, a.output.display());
+    Ok(())
+}
+
+/// Give the one ink read from files the transcript of `--text`.
+fn give_transcript(inks: &mut [crate::ink::Ink], path: &std::path::Path) -> Result<()> {
+    let lines = crate::align::text::read_transcript(path)?;
+    match inks {
+        [ink] => crate::align::text::apply_transcript(ink, &lines, path),
+        _ => Err(Error::Invalid(format!(
+            "--text {}: a transcript goes with one ink file, and {} inks were read",
+            path.display(),
+            inks.len()
+        ))),
+    }
+}
+
+/// Align every line that has a transcript but no letters, and say how many letters each
+/// kind of input gave (ink files are the first `from_files` inks, scanned sheets the rest)
+/// and which words were left out.
+fn align_lines(inks: &mut [crate::ink::Ink], from_files: usize, a: &TrainArgs) -> Result<()> {
+    if !(0.0..=1.0).contains(&a.min_confidence) {
+        return Err(Error::Invalid(format!(
+            "--min-confidence {}: expected a value in [0, 1]",
+            a.min_confidence
+        )));
+    }
+    let opts = crate::align::AlignOptions {
+        min_confidence: a.min_confidence,
+        ..Default::default()
+    };
+    let report = crate::align::align_inks(inks, &opts);
+    for f in &report.failed_lines {
+        eprintln!("warning: not aligned: {f}");
+    }
+    for r in &report.rejected {
+        eprintln!("left out: {r}");
+    }
+    // Letters per kind of input: isolated, in labelled words, found in lines.
+    let count = |range: std::ops::Range<usize>| {
+        let mut c = [0usize; 3];
+        for i in range {
+            let letters = inks[i]
+                .segments
+                .iter()
+                .filter(|s| s.kind == crate::ink::SegmentKind::Char);
+            for s in letters {
+                c[usize::from(s.word.is_some())] += 1;
+            }
+            let found = report.letters_by_ink.get(i).copied().unwrap_or(0);
+            c[1] -= found.min(c[1]);
+            c[2] += found;
+        }
+        c
+    };
+    let files = count(0..from_files);
+    let sheets = count(from_files..inks.len());
+    if report.lines > 0 || !report.failed_lines.is_empty() {
+        println!(
+            "aligned {} lines to their text: {} words, {} kept ({} letters), {} left out (confidence < {})",
+            report.lines,
+            report.words,
+            report.accepted,
+            report.letters,
+            report.rejected.len(),
+            a.min_confidence
+        );
+    }
+    for (name, c) in [("ink files", files), ("scanned sheets", sheets)] {
+        if c.iter().sum::<usize>() > 0 {
+            println!(
+                "letters from {name}: {} isolated, {} in labelled words, {} found in lines",
+                c[0], c[1], c[2]
+            );
+        }
+    }
+    if let Some(dir) = &a.debug
+        && report.lines > 0
+    {
+        let mut n = 0;
+        for (i, ink) in inks.iter().enumerate() {
+            n += crate::align::debug::write_line_pictures(ink, &format!("ink{}", i + 1), dir)?.len();
+        }
+        eprintln!("drew {n} aligned lines (letters coloured, left-out words grey) in {}", dir.display());
+    }
     Ok(())
 }
 
