@@ -53,13 +53,80 @@ fn print(name: &str, s: &Scores, secs: f64) {
     );
 }
 
+const AGA: [&str; 9] = [
+    "amywldrp", "crlmtchl", "dawnmrsh", "drdvlllb", "elsbthey", "jamesmor", "lzbthwht", "nikkshmn",
+    "shrncrtr",
+];
+
+/// The ink with only the lines `keep` chooses (by their number).
+fn with_lines(inks: &[Ink], keep: impl Fn(usize) -> bool) -> Vec<Ink> {
+    inks.iter()
+        .map(|i| {
+            let mut i = i.clone();
+            let lines = std::mem::take(&mut i.lines);
+            i.lines = lines
+                .into_iter()
+                .enumerate()
+                .filter(|(k, _)| keep(*k))
+                .map(|x| x.1)
+                .collect();
+            i
+        })
+        .collect()
+}
+
+/// Align whatever lines the inks have and train; the style and the seconds it took.
+fn train(mut inks: Vec<Ink>) -> autopen::Result<(autopen::style::Style, f64)> {
+    let t = Instant::now();
+    align_inks(&mut inks, &AlignOptions::default());
+    let style = autopen::style::train::train(&inks, &Default::default())?;
+    Ok((style, t.elapsed().as_secs_f64()))
+}
+
+/// Characters modelled from at least three instances.
+fn well_modelled(s: &autopen::style::Style) -> usize {
+    s.chars.values().filter(|m| m.count() >= 3).count()
+}
+
+/// What the lines add to each AT&T writer's grid (issue 18).
+fn lines_add(data: &Path) -> autopen::Result<()> {
+    println!(
+        "\nAT&T writers: grid only / grid + even lines; word space and line angle learned from the even lines vs measured on the odd ones; time to align and train grid + all lines"
+    );
+    for w in AGA {
+        let file = data.join(format!("unipen/data/2/aga/{w}.dat"));
+        let lines_file = data.join(format!("unipen/data/8/aga/{w}.dat"));
+        let inks = read_paths(&[file, lines_file], &ReadOptions::default())?.inks;
+        let (grid, _) = train(with_lines(&inks, |_| false))?;
+        let (half, _) = train(with_lines(&inks, |k| k % 2 == 0))?;
+        let (held, _) = train(with_lines(&inks, |k| k % 2 == 1))?;
+        let (_, secs) = train(inks.clone())?;
+        let lines = inks.iter().map(|i| i.lines.len()).sum::<usize>();
+        let (lh, lk) = (&half.layout, &held.layout);
+        println!(
+            "{w:<9} {lines} lines  ≥3 instances: {} -> {} chars  word space {:.2} vs {:.2} x-heights  line angle {:.2}° vs {:.2}°  {:.2} s",
+            well_modelled(&grid),
+            well_modelled(&half),
+            lh.word_space.mean,
+            lk.word_space.mean,
+            lh.line_angle_deg.mean,
+            lk.line_angle_deg.mean,
+            secs
+        );
+    }
+    Ok(())
+}
+
 fn main() -> autopen::Result<()> {
     let Some(data) = autopen::data::shared_data_dir() else {
         println!("the shared handwriting data is missing; set AUTOPEN_DATA");
         return Ok(());
     };
     let art = read(&data, "writer08")?;
-    for (unit, name) in [(Unit::Words, "writer08 words"), (Unit::Lines, "writer08 lines")] {
+    for (unit, name) in [
+        (Unit::Words, "writer08 words"),
+        (Unit::Lines, "writer08 lines"),
+    ] {
         let (s, t) = measure(&art, unit);
         print(name, &s, t);
     }
@@ -71,5 +138,5 @@ fn main() -> autopen::Result<()> {
         total.add(&s);
     }
     print("kai (all)", &total, 0.0);
-    Ok(())
+    lines_add(&data)
 }

@@ -62,7 +62,10 @@ pub fn word_groups(spans: &[(f64, f64)], words: usize) -> Result<Vec<WordGroup>,
 /// ([`best_partition`]) so that wide gaps separate words and every word is about as wide
 /// as its text asks. Widest gaps alone take a printed hand's loose letter spacing ("p , v")
 /// for word spaces and join two words that stand close.
-pub fn fitted_word_groups(spans: &[(f64, f64)], expected: &[f64]) -> Result<Vec<WordGroup>, String> {
+pub fn fitted_word_groups(
+    spans: &[(f64, f64)],
+    expected: &[f64],
+) -> Result<Vec<WordGroup>, String> {
     let words = expected.len();
     if words == 0 {
         return Err("the line has no text".into());
@@ -75,7 +78,9 @@ pub fn fitted_word_groups(spans: &[(f64, f64)], expected: &[f64]) -> Result<Vec<
             words
         ));
     }
-    let gaps: Vec<f64> = (1..cl.len()).map(|k| (cl[k].0 - cl[k - 1].1).max(0.0)).collect();
+    let gaps: Vec<f64> = (1..cl.len())
+        .map(|k| (cl[k].0 - cl[k - 1].1).max(0.0))
+        .collect();
     let mut sorted = gaps.clone();
     sorted.sort_by(|a, b| b.total_cmp(a));
     let spaces: f64 = sorted[..words - 1].iter().sum();
@@ -98,7 +103,10 @@ pub fn fitted_word_groups(spans: &[(f64, f64)], expected: &[f64]) -> Result<Vec<
     let mut out = Vec::with_capacity(words);
     let mut start = 0;
     for &c in cuts.iter().chain(std::iter::once(&cl.len())) {
-        let mut strokes: Vec<usize> = cl[start..c].iter().flat_map(|c| c.2.iter().copied()).collect();
+        let mut strokes: Vec<usize> = cl[start..c]
+            .iter()
+            .flat_map(|c| c.2.iter().copied())
+            .collect();
         strokes.sort_by(|&a, &b| spans[a].0.total_cmp(&spans[b].0));
         out.push(WordGroup {
             strokes,
@@ -155,10 +163,10 @@ pub fn best_partition(
     // best[k][p]: cheapest cuts for letters 0..=k with letter k ending at inner cut p.
     let mut best = vec![vec![INF; last]; letters - 1];
     let mut from = vec![vec![usize::MAX; last]; letters - 1];
-    for p in 1..last {
+    for (p, slot) in best[0].iter_mut().enumerate().skip(1) {
         let c = letter(0, 0, p);
         if c.is_finite() {
-            best[0][p] = c + cut(p);
+            *slot = c + cut(p);
         }
     }
     for k in 1..letters - 1 {
@@ -233,12 +241,21 @@ mod tests {
         // Impossible: more letters than positions.
         assert!(best_partition(8, 6, cost, |_| 0.0, |_, b| 0..b).is_none());
         // One letter takes everything.
-        assert_eq!(best_partition(1, 6, cost, |_| 0.0, |_, b| 0..b).unwrap().0, Vec::<usize>::new());
+        assert_eq!(
+            best_partition(1, 6, cost, |_| 0.0, |_, b| 0..b).unwrap().0,
+            Vec::<usize>::new()
+        );
     }
 
     #[test]
     fn words_split_at_the_widest_gaps() {
-        let spans = [(0.0, 2.0), (1.5, 3.0), (3.5, 5.0), (9.0, 10.0), (14.0, 15.0)];
+        let spans = [
+            (0.0, 2.0),
+            (1.5, 3.0),
+            (3.5, 5.0),
+            (9.0, 10.0),
+            (14.0, 15.0),
+        ];
         let g = word_groups(&spans, 3).unwrap();
         assert_eq!(g[0].strokes, vec![0, 1, 2]);
         assert_eq!(g[0].clusters, 2);

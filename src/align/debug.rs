@@ -66,9 +66,14 @@ fn point_colours(ink: &Ink) -> HashMap<PointRef, (u8, u8, u8)> {
 fn draw(ink: &Ink, strokes: &[usize], colour: &HashMap<PointRef, (u8, u8, u8)>) -> Result<Vec<u8>> {
     let b = crate::geom::polyline::bounds(strokes.iter().flat_map(|&s| &ink.strokes[s].points));
     let margin = 2.0;
-    let w = (((b.width() + 2.0 * margin) as f32) * SCALE).ceil().clamp(1.0, 8000.0) as u32;
-    let h = (((b.height() + 2.0 * margin) as f32) * SCALE).ceil().clamp(1.0, 8000.0) as u32;
-    let mut pixmap = Pixmap::new(w, h).ok_or_else(|| Error::Invalid(format!("cannot make a {w}×{h} image")))?;
+    let w = (((b.width() + 2.0 * margin) as f32) * SCALE)
+        .ceil()
+        .clamp(1.0, 8000.0) as u32;
+    let h = (((b.height() + 2.0 * margin) as f32) * SCALE)
+        .ceil()
+        .clamp(1.0, 8000.0) as u32;
+    let mut pixmap =
+        Pixmap::new(w, h).ok_or_else(|| Error::Invalid(format!("cannot make a {w}×{h} image")))?;
     pixmap.fill(tiny_skia::Color::WHITE);
     let pen = Stroke {
         width: 2.0,
@@ -85,7 +90,10 @@ fn draw(ink: &Ink, strokes: &[usize], colour: &HashMap<PointRef, (u8, u8, u8)>) 
     for &s in strokes {
         let pts = &ink.strokes[s].points;
         for i in 0..pts.len() {
-            let (r, g, bl) = colour.get(&PointRef::new(s, i)).copied().unwrap_or((190, 190, 190));
+            let (r, g, bl) = colour
+                .get(&PointRef::new(s, i))
+                .copied()
+                .unwrap_or((190, 190, 190));
             let mut paint = Paint::default();
             paint.set_color_rgba8(r, g, bl, 255);
             paint.anti_alias = true;

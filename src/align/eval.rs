@@ -21,7 +21,8 @@ pub enum Unit {
 /// place in the original's text, so that letters found keep the original's numbering.
 pub fn strip(ink: &Ink, unit: Unit) -> Ink {
     let mut out = ink.clone();
-    out.segments.retain(|s| s.word.is_none() && !in_units(ink, s, unit));
+    out.segments
+        .retain(|s| s.word.is_none() && !in_units(ink, s, unit));
     out.words.clear();
     out.lines = match unit {
         Unit::Words => ink
@@ -172,9 +173,10 @@ pub fn compare(truth: &Ink, found: &Ink, unit: Unit, tolerance: f64) -> Scores {
     for u in units {
         let strokes = super::line_strokes(truth, &u.ranges);
         stroke_scores(truth, &strokes, &want, &got, &mut sc);
-        for p in strokes.iter().flat_map(|&s| {
-            (0..truth.strokes[s].points.len()).map(move |i| PointRef::new(s, i))
-        }) {
+        for p in strokes
+            .iter()
+            .flat_map(|&s| (0..truth.strokes[s].points.len()).map(move |i| PointRef::new(s, i)))
+        {
             let Some(t) = want.get(&p) else { continue };
             sc.truth_points += 1;
             if let Some(g) = got.get(&p) {
@@ -212,7 +214,10 @@ fn stroke_scores(
                 *count.entry(*l).or_default() += 1;
             }
         }
-        count.into_iter().max_by_key(|(l, c)| (*c, usize::MAX - l)).map(|x| x.0)
+        count
+            .into_iter()
+            .max_by_key(|(l, c)| (*c, usize::MAX - l))
+            .map(|x| x.0)
     };
     for &s in strokes {
         let Some(t) = majority(want, s) else { continue };
@@ -284,7 +289,9 @@ fn word_x_height(truth: &Ink, w: &Span) -> f64 {
         .iter()
         .filter(|s| s.kind == SegmentKind::Char && (w.index..end).contains(&s.index))
         .filter(|s| s.text.len() == 1 && "acemnorsuvwxz".contains(s.text.as_str()))
-        .map(|s| crate::geom::polyline::bounds(truth.pieces(&s.ranges).into_iter().flatten()).height())
+        .map(|s| {
+            crate::geom::polyline::bounds(truth.pieces(&s.ranges).into_iter().flatten()).height()
+        })
         .collect();
     crate::style::samples::median_of(hs)
 }

@@ -316,9 +316,8 @@ fn delayed_strokes(pieces: &[&[Point]], xh: f64) -> Vec<bool> {
     pieces
         .iter()
         .map(|s| {
-            let (lo, hi) = x_extent(s);
+            let (_, hi) = x_extent(s);
             let late = right.is_finite() && hi < right - xh / 3.0 && length(s) < 1.5 * xh;
-            let _ = lo;
             if !late {
                 right = right.max(hi);
             }
@@ -371,7 +370,10 @@ fn align_word(chars: &[char], pieces: &[&[Point]], xh: f64, templates: &Template
     let cost = (0..n)
         .map(|k| scorer.letter(chars[k], bounds[k], bounds[k + 1]))
         .sum::<f64>()
-        + bounds[1..n].iter().map(|&i| scorer.cut_cost(i)).sum::<f64>();
+        + bounds[1..n]
+            .iter()
+            .map(|&i| scorer.cut_cost(i))
+            .sum::<f64>();
     let mut letters: Vec<Vec<Range>> = (0..n)
         .map(|k| scorer.ranges(bounds[k], bounds[k + 1]))
         .collect();
@@ -460,9 +462,8 @@ fn refine_cuts(chars: &[char], bounds: &mut [usize], scorer: &Scorer) {
             scorer.letter(chars[k - 1], lo, i) + scorer.letter(chars[k], i, hi) + scorer.cut_cost(i)
         };
         let (mut best, mut arg) = (here(at), at);
-        let same_stroke = |i: usize| {
-            i > lo + 1 && i + 1 < hi && scorer.path[i].stroke == scorer.path[at].stroke
-        };
+        let same_stroke =
+            |i: usize| i > lo + 1 && i + 1 < hi && scorer.path[i].stroke == scorer.path[at].stroke;
         for i in (lo + 2..hi.saturating_sub(1)).filter(|&i| i != at) {
             if !same_stroke(i) || (scorer.path[i].s - scorer.path[at].s).abs() > reach {
                 continue;
@@ -578,7 +579,11 @@ fn assign_marks(
         .map(|rs| {
             let pts: Vec<Point> = rs
                 .iter()
-                .flat_map(|r| pieces[r.from.stroke][r.from.point..=r.to.point].iter().copied())
+                .flat_map(|r| {
+                    pieces[r.from.stroke][r.from.point..=r.to.point]
+                        .iter()
+                        .copied()
+                })
                 .collect();
             (!pts.is_empty()).then(|| x_extent(&pts))
         })
@@ -589,7 +594,9 @@ fn assign_marks(
         let overlap = |e: &(f64, f64)| hi.min(e.1) - lo.max(e.0);
         let dist = |e: &(f64, f64)| (mid - (e.0 + e.1) / 2.0).abs();
         let pick = (0..letters.len())
-            .filter(|&l| extents[l].as_ref().is_some_and(near) && DELAYED_LETTERS.contains(chars[l]))
+            .filter(|&l| {
+                extents[l].as_ref().is_some_and(near) && DELAYED_LETTERS.contains(chars[l])
+            })
             .min_by(|&a, &b| {
                 dist(extents[a].as_ref().unwrap_or(&(0.0, 0.0)))
                     .total_cmp(&dist(extents[b].as_ref().unwrap_or(&(0.0, 0.0))))
@@ -598,8 +605,12 @@ fn assign_marks(
                 (0..letters.len())
                     .filter(|&l| extents[l].is_some())
                     .max_by(|&a, &b| {
-                        let (ea, eb) = (extents[a].unwrap_or_default(), extents[b].unwrap_or_default());
-                        (overlap(&ea) - dist(&ea) * 1e-3).total_cmp(&(overlap(&eb) - dist(&eb) * 1e-3))
+                        let (ea, eb) = (
+                            extents[a].unwrap_or_default(),
+                            extents[b].unwrap_or_default(),
+                        );
+                        (overlap(&ea) - dist(&ea) * 1e-3)
+                            .total_cmp(&(overlap(&eb) - dist(&eb) * 1e-3))
                     })
             });
         if let Some(l) = pick {

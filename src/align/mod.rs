@@ -140,7 +140,7 @@ pub fn line_strokes(ink: &Ink, ranges: &[Range]) -> Vec<usize> {
     let mut out: Vec<usize> = ranges
         .iter()
         .flat_map(|r| r.from.stroke..=r.to.stroke)
-        .filter(|&s| ink.strokes.get(s).is_some_and(|s| s.points.len() >= 1))
+        .filter(|&s| ink.strokes.get(s).is_some_and(|s| !s.points.is_empty()))
         .collect();
     out.sort_unstable();
     out.dedup();

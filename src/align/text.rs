@@ -39,7 +39,10 @@ pub fn apply_transcript(ink: &mut Ink, lines: &[(usize, String)], path: &Path) -
                 "{} lines of text for ink of {} strokes{}",
                 lines.len(),
                 strokes.len(),
-                ink.source.as_deref().map(|s| format!(" ({s})")).unwrap_or_default()
+                ink.source
+                    .as_deref()
+                    .map(|s| format!(" ({s})"))
+                    .unwrap_or_default()
             ),
         ));
     }
@@ -49,7 +52,8 @@ pub fn apply_transcript(ink: &mut Ink, lines: &[(usize, String)], path: &Path) -
             .map(|l| super::line_strokes(ink, &l.ranges))
             .collect()
     } else {
-        split_lines(ink, &strokes, lines.len())
+        let texts: Vec<&str> = lines.iter().map(|l| l.1.as_str()).collect();
+        split_lines(ink, &strokes, &texts)
     };
     let mut text = String::new();
     ink.lines = Vec::with_capacity(lines.len());
@@ -75,24 +79,55 @@ pub fn apply_transcript(ink: &mut Ink, lines: &[(usize, String)], path: &Path) -
     Ok(())
 }
 
-/// Split strokes (writing order) into `n` lines before the `n - 1` strokes where the pen
-/// returns furthest: leftwards from the ink so far on its line, plus twice as far down.
-fn split_lines(ink: &Ink, strokes: &[usize], n: usize) -> Vec<Vec<usize>> {
-    let centre = |s: usize| {
+/// Split strokes (writing order) into lines for the transcript's `texts`: before the
+/// strokes where the pen returns furthest (leftwards from the ink so far on its line, plus
+/// twice as far down), chosen together ([`super::core::best_partition`]) with every line's
+/// ink about as long as its text asks, so that a late dot or bar that goes back left does
+/// not end a line.
+fn split_lines(ink: &Ink, strokes: &[usize], texts: &[&str]) -> Vec<Vec<usize>> {
+    let n = texts.len();
+    let extent = |s: usize| {
         let b = crate::geom::polyline::bounds(&ink.strokes[s].points);
         (b.min.x, b.max.x, b.center().y)
     };
-    let mut returns: Vec<(f64, usize)> = Vec::new();
+    let mut returns = vec![0.0; strokes.len()];
     let mut right = f64::NEG_INFINITY;
     for k in 1..strokes.len() {
-        let (_, prev_hi, prev_y) = centre(strokes[k - 1]);
+        let (_, prev_hi, prev_y) = extent(strokes[k - 1]);
         right = right.max(prev_hi);
-        let (lo, _, y) = centre(strokes[k]);
-        returns.push(((right - lo).max(0.0) + 2.0 * (y - prev_y), k));
+        let (lo, _, y) = extent(strokes[k]);
+        returns[k] = (right - lo).max(0.0) + 2.0 * (y - prev_y);
     }
-    returns.sort_by(|a, b| b.0.total_cmp(&a.0));
-    let mut cuts: Vec<usize> = returns[..n - 1].iter().map(|r| r.1).collect();
-    cuts.sort_unstable();
+    let mut sorted = returns.clone();
+    sorted.sort_by(|a, b| b.total_cmp(a));
+    let typical = sorted
+        .get(n.saturating_sub(2))
+        .copied()
+        .unwrap_or(1.0)
+        .max(1e-9);
+    let mut along = vec![0.0];
+    for &s in strokes {
+        let l = crate::geom::polyline::length(&ink.strokes[s].points);
+        along.push(along[along.len() - 1] + l);
+    }
+    let chars: Vec<f64> = texts
+        .iter()
+        .map(|t| t.chars().count().max(1) as f64)
+        .collect();
+    let unit = along[strokes.len()] / chars.iter().sum::<f64>();
+    let cuts = super::core::best_partition(
+        n,
+        strokes.len(),
+        |l, a, b| {
+            let want = chars[l] * unit;
+            let d = (along[b] - along[a] - want) / want.max(1e-9);
+            d * d
+        },
+        |p| -(returns[p] / typical).min(1.5),
+        |_, b| 0..b,
+    )
+    .map(|c| c.0)
+    .unwrap_or_else(|| (1..n).map(|k| k * strokes.len() / n).collect());
     let mut out = Vec::with_capacity(n);
     let mut start = 0;
     for c in cuts.into_iter().chain(std::iter::once(strokes.len())) {
@@ -111,7 +146,13 @@ mod tests {
     #[test]
     fn strokes_split_where_the_pen_returns_to_a_new_line() {
         let mut ink = Ink::new();
-        for (x, y) in [(0.0, 0.0), (5.0, 0.0), (10.0, 0.0), (0.0, 10.0), (5.0, 10.0)] {
+        for (x, y) in [
+            (0.0, 0.0),
+            (5.0, 0.0),
+            (10.0, 0.0),
+            (0.0, 10.0),
+            (5.0, 10.0),
+        ] {
             ink.strokes.push(Stroke::new(vec![
                 Point::new(x, y),
                 Point::new(x + 3.0, y + 1.0),
@@ -120,7 +161,10 @@ mod tests {
         let lines = vec![(1, "abc".to_string()), (2, "de".to_string())];
         apply_transcript(&mut ink, &lines, Path::new("t.txt")).unwrap();
         assert_eq!(ink.lines.len(), 2);
-        assert_eq!(super::super::line_strokes(&ink, &ink.lines[1].ranges), vec![3, 4]);
+        assert_eq!(
+            super::super::line_strokes(&ink, &ink.lines[1].ranges),
+            vec![3, 4]
+        );
         assert_eq!(ink.lines[1].index, 4);
         assert_eq!(ink.text.as_deref(), Some("abc de"));
         let too_many: Vec<(usize, String)> = (1..=6).map(|i| (i, "x".to_string())).collect();

@@ -246,9 +246,13 @@ fn align_lines(inks: &mut [crate::ink::Ink], from_files: usize, a: &TrainArgs) -
     {
         let mut n = 0;
         for (i, ink) in inks.iter().enumerate() {
-            n += crate::align::debug::write_line_pictures(ink, &format!("ink{}", i + 1), dir)?.len();
+            n +=
+                crate::align::debug::write_line_pictures(ink, &format!("ink{}", i + 1), dir)?.len();
         }
-        eprintln!("drew {n} aligned lines (letters coloured, left-out words grey) in {}", dir.display());
+        eprintln!(
+            "drew {n} aligned lines (letters coloured, left-out words grey) in {}",
+            dir.display()
+        );
     }
     Ok(())
 }

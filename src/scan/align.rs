@@ -263,7 +263,7 @@ fn cut_positions(wc: &[f64], hist: &[usize], x0: f64, width: f64, bin: f64) -> V
         |_, b| 0..b,
     );
     match found {
-        Some((cuts, _)) => cuts.into_iter().map(|p| x_at(p)).collect(),
+        Some((cuts, _)) => cuts.into_iter().map(x_at).collect(),
         None => {
             // Too narrow for the letters: proportional cuts.
             let mut acc = 0.0;
