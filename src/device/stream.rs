@@ -236,15 +236,57 @@ pub fn connect(
     reader: &mut LineReader,
     opts: &StreamOptions,
 ) -> Result<Hello, DeviceError> {
-    let port = link.name();
+    let banner = wait_for_banner(link, reader, opts)?;
+    let mut messages = banner.messages;
+    if opts.dialect == Dialect::Marlin {
+        return Ok(Hello {
+            version: banner.version,
+            reset: banner.reset,
+            status: None,
+            messages,
+        });
+    }
+    let version = banner.version;
+    if version.split('.').next() != Some("1") || !version.starts_with("1.1") {
+        messages.push(format!("untested GRBL version {version}"));
+    }
+    let status = check_alarm(link, reader, opts, banner.alarm)?;
+    // noise before the banner (a board booting, a stale line) is not the job's concern
+    let _ = reader.take_fault();
+    Ok(Hello {
+        version,
+        reset: banner.reset,
+        status,
+        messages,
+    })
+}
+
+/// What came before and with the banner.
+struct Banner {
+    /// Version from the banner (`1.1h`), or `marlin`.
+    version: String,
+    /// Whether a soft reset was needed to get it.
+    reset: bool,
+    /// An `ALARM:N` seen meanwhile.
+    alarm: Option<u8>,
+    /// `[MSG:…]` lines seen meanwhile.
+    messages: Vec<String>,
+}
+
+/// Read lines until the banner (GRBL) or `start`/`ok` (Marlin) comes; when none comes
+/// within the banner timeout, reset once (GRBL: after letting a moving machine stop) and
+/// wait again. Nothing that answers like a controller is an error saying what came.
+fn wait_for_banner(
+    link: &mut dyn Link,
+    reader: &mut LineReader,
+    opts: &StreamOptions,
+) -> Result<Banner, DeviceError> {
     let mut seen: Vec<String> = Vec::new();
     let mut alarm: Option<u8> = None;
     let mut messages = Vec::new();
     let mut version = None;
-    let mut reset = false;
     for attempt in 0..2 {
         if attempt == 1 {
-            reset = true;
             match opts.dialect {
                 Dialect::Grbl => {
                     // a controller that kept the state of an interrupted job may still be
@@ -274,68 +316,63 @@ pub fn connect(
                 _ => seen.push(l),
             }
         }
-        if version.is_some() {
-            break;
+        if let Some(version) = version.take() {
+            return Ok(Banner {
+                version,
+                reset: attempt == 1,
+                alarm,
+                messages,
+            });
         }
     }
-    let Some(version) = version else {
-        let what = match opts.dialect {
-            Dialect::Grbl => "no 'Grbl 1.1' banner",
-            Dialect::Marlin => "no Marlin 'start' or 'ok'",
-        };
-        let got = match seen.first() {
-            Some(l) => format!(" (it sent {:?})", l.chars().take(40).collect::<String>()),
-            None => " (it sent nothing)".into(),
-        };
-        return Err(DeviceError::NotAController {
-            port,
-            message: format!(
-                "{what} within {:.1} s, even after a reset{got}",
-                opts.banner_timeout
-            ),
-        });
+    let what = match opts.dialect {
+        Dialect::Grbl => "no 'Grbl 1.1' banner",
+        Dialect::Marlin => "no Marlin 'start' or 'ok'",
     };
-    if opts.dialect == Dialect::Marlin {
-        return Ok(Hello {
-            version,
-            reset,
-            status: None,
-            messages,
-        });
-    }
-    if version.split('.').next() != Some("1") || !version.starts_with("1.1") {
-        messages.push(format!("untested GRBL version {version}"));
-    }
-    let mut status = query_status(link, reader, 1.0)?;
+    let got = match seen.first() {
+        Some(l) => format!(" (it sent {:?})", l.chars().take(40).collect::<String>()),
+        None => " (it sent nothing)".into(),
+    };
+    Err(DeviceError::NotAController {
+        port: link.name(),
+        message: format!(
+            "{what} within {:.1} s, even after a reset{got}",
+            opts.banner_timeout
+        ),
+    })
+}
+
+/// The first status report, after unlocking (`$X`, when `opts.unlock`) a controller in
+/// alarm — or the alarm as an error saying what to do.
+fn check_alarm(
+    link: &mut dyn Link,
+    reader: &mut LineReader,
+    opts: &StreamOptions,
+    alarm: Option<u8>,
+) -> Result<Option<Status>, DeviceError> {
+    let status = query_status(link, reader, 1.0)?;
     let in_alarm = status
         .as_ref()
         .is_some_and(|s| s.state == Some(MachineState::Alarm));
-    if in_alarm || alarm.is_some() {
-        let code = alarm.unwrap_or(0);
-        if !opts.unlock {
-            return Err(DeviceError::Alarm {
-                port,
-                code,
-                meaning: if code == 0 {
-                    "locked; homing or unlock required".into()
-                } else {
-                    grbl::alarm_message(code).into()
-                },
-                hint: "; home it (autopen home) or pass --unlock to send $X".into(),
-            });
-        }
-        link.write(b"$X\n")?;
-        wait_ok(link, reader, 2.0, "$X")?;
-        status = query_status(link, reader, 1.0)?;
+    if !in_alarm && alarm.is_none() {
+        return Ok(status);
     }
-    // noise before the banner (a board booting, a stale line) is not the job's concern
-    let _ = reader.take_fault();
-    Ok(Hello {
-        version,
-        reset,
-        status,
-        messages,
-    })
+    let code = alarm.unwrap_or(0);
+    if !opts.unlock {
+        return Err(DeviceError::Alarm {
+            port: link.name(),
+            code,
+            meaning: if code == 0 {
+                "locked; homing or unlock required".into()
+            } else {
+                grbl::alarm_message(code).into()
+            },
+            hint: "; home it (autopen home) or pass --unlock to send $X".into(),
+        });
+    }
+    link.write(b"$X\n")?;
+    wait_ok(link, reader, 2.0, "$X")?;
+    query_status(link, reader, 1.0)
 }
 
 /// Poll status reports until the machine is not moving (or nothing answers, or
