@@ -71,24 +71,23 @@ impl BSpline {
             return (0..count).map(|_| self.eval(0.0)).collect();
         }
         let p = self.degree();
-        let mut span_basis: Option<SpanBasis> = None;
-        (0..count)
-            .map(|i| {
-                let t = i as f64 / (count - 1) as f64;
-                let span = span_of(n, p, t);
-                let sb = match span_basis {
-                    Some(sb) if sb.span == span => sb,
-                    _ => SpanBasis::new(n, p, span),
-                };
-                span_basis = Some(sb);
-                let basis = sb.at(t);
-                let mut out = Point::ZERO;
-                for (j, b) in basis.iter().enumerate().take(p + 1) {
-                    out += self.ctrl[span - p + j] * *b;
-                }
-                out
-            })
-            .collect()
+        // Built again only where the span changes: kept in place, not copied per point.
+        let mut sb = SpanBasis::new(n, p, span_of(n, p, 0.0));
+        let mut out = Vec::with_capacity(count);
+        for i in 0..count {
+            let t = i as f64 / (count - 1) as f64;
+            let span = span_of(n, p, t);
+            if sb.span != span {
+                sb = SpanBasis::new(n, p, span);
+            }
+            let basis = sb.at(t);
+            let mut point = Point::ZERO;
+            for (j, b) in basis.iter().enumerate().take(p + 1) {
+                point += self.ctrl[span - p + j] * *b;
+            }
+            out.push(point);
+        }
+        out
     }
 
     /// Points along the curve about `step` apart (judged from the control polygon, which is

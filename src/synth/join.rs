@@ -147,15 +147,20 @@ impl Linear {
     }
 }
 
+/// How many control points before the letter's last one may define its end direction.
+const END_LEG_POINTS: usize = 3;
+
 /// Eq. 8's energy of the first letter of a joined pair as a function of its shape
 /// parameters: the data term (distance from the anchor in standard deviations), the end
 /// direction against the joining stroke's, and the end height against the next letter's.
 struct JoinEnergy<'a> {
     anchor: &'a [f64],
     sd: Vec<f64>,
+    /// `1 / sd²` of each mode: the data term's weights.
+    inv_var: Vec<f64>,
     /// The last control point of the letter's main component.
     p_last: Linear,
-    /// Up to three control points before it, nearest first.
+    /// Up to [`END_LEG_POINTS`] control points before it, nearest first.
     prev: Vec<Linear>,
     target: JoinTarget,
     /// The unit vector of the target's direction.
@@ -167,34 +172,29 @@ impl JoinEnergy<'_> {
     fn at(&self, alpha: &[f64]) -> f64 {
         let data: f64 = (0..alpha.len()).map(|j| self.data_term(j, alpha[j])).sum();
         let end = self.p_last.at(alpha);
-        let prev: Vec<Point> = self.prev.iter().map(|pl| pl.at(alpha)).collect();
-        data + self.end_terms(end, &prev)
+        let legs = self.prev.iter().map(|pl| end - pl.at(alpha));
+        data + self.end_terms(end.y, legs)
     }
 
     fn data_term(&self, j: usize, x: f64) -> f64 {
-        (x - self.anchor[j]).powi(2) / (self.sd[j] * self.sd[j])
+        (x - self.anchor[j]).powi(2) * self.inv_var[j]
     }
 
-    /// The direction and closure terms for the letter's end point and the points before it.
-    fn end_terms(&self, end: Point, prev: &[Point]) -> f64 {
-        let dir = prev
-            .iter()
-            .map(|&p| end - p)
-            .find(|d| d.norm() > 1e-6)
+    /// The direction and closure terms for the letter's end height `end_y` and the legs
+    /// from the control points before the end to it (nearest first): the direction is the
+    /// first leg that is not degenerate.
+    fn end_terms(&self, end_y: f64, mut legs: impl Iterator<Item = Point>) -> f64 {
+        let dir = legs
+            .find(|d| d.dot(*d) > 1e-12)
             .unwrap_or(Point::new(1.0, 0.0));
         // The angle from the target direction to `dir`, in (−π, π]: one atan2 of the
         // cross and dot products instead of two angles and a wrap.
-        let Point { x: cos, y: sin } = self.toward;
-        let turn = (cos * dir.y - sin * dir.x).atan2(cos * dir.x + sin * dir.y);
-        GAMMA * turn.powi(2) + CLOSURE_WEIGHT * (end.y - self.target.end_y).powi(2)
+        let turn = crate::geom::angle::atan2(self.toward.cross(dir), self.toward.dot(dir));
+        GAMMA * turn * turn + CLOSURE_WEIGHT * (end_y - self.target.end_y).powi(2)
     }
 
-    /// The best value of parameter `j` with the others held (a golden-section search over
-    /// ±[`RANGE_SD`] deviations, widened to take in the current value, which is kept unless
-    /// the search finds lower energy). The points the energy depends on are linear in
-    /// each parameter, so they are taken apart once and every evaluation of the search is
-    /// a handful of operations.
-    fn best_along(&self, alpha: &[f64], j: usize) -> f64 {
+    /// The energy along mode `j` with the others held at `alpha` ([`AlongMode`]).
+    fn along(&self, alpha: &[f64], j: usize) -> AlongMode<'_, '_> {
         let rest: f64 = (0..alpha.len())
             .filter(|&k| k != j)
             .map(|k| self.data_term(k, alpha[k]))
@@ -202,20 +202,59 @@ impl JoinEnergy<'_> {
         let keep = alpha[j];
         let without = |l: &Linear| l.at(alpha) - l.grads[j] * keep;
         let (end0, end_grad) = (without(&self.p_last), self.p_last.grads[j]);
-        let prev: Vec<(Point, Point)> =
-            self.prev.iter().map(|l| (without(l), l.grads[j])).collect();
-        let mut prev_at = vec![Point::ZERO; prev.len()];
-        let mut eval = |x: f64| {
-            for (p, (base, grad)) in prev_at.iter_mut().zip(&prev) {
-                *p = *base + *grad * x;
-            }
-            rest + self.data_term(j, x) + self.end_terms(end0 + end_grad * x, &prev_at)
-        };
-        let sd = self.sd[j];
+        let mut legs = [(Point::ZERO, Point::ZERO); END_LEG_POINTS];
+        for (leg, l) in legs.iter_mut().zip(&self.prev) {
+            *leg = (end0 - without(l), end_grad - l.grads[j]);
+        }
+        AlongMode {
+            energy: self,
+            j,
+            rest,
+            end_y: (end0.y, end_grad.y),
+            legs,
+            leg_count: self.prev.len().min(END_LEG_POINTS),
+        }
+    }
+
+    /// The best value of parameter `j` with the others held (a golden-section search over
+    /// ±[`RANGE_SD`] deviations, widened to take in the current value, which is kept unless
+    /// the search finds lower energy).
+    fn best_along(&self, alpha: &[f64], j: usize) -> f64 {
+        let line = self.along(alpha, j);
+        let mut eval = |x: f64| line.at(x);
+        let (keep, sd) = (alpha[j], self.sd[j]);
         let (lo, hi) = ((-RANGE_SD * sd).min(keep), (RANGE_SD * sd).max(keep));
         let keep_e = eval(keep);
         let (best_x, best_f) = golden_section(lo, hi, &mut eval);
         if best_f < keep_e { best_x } else { keep }
+    }
+}
+
+/// Eq. 8's energy as a function of one shape parameter, the others held: the points it
+/// depends on are linear in each parameter, so they are taken apart once per line search
+/// and every evaluation is a handful of operations, without allocating.
+struct AlongMode<'e, 'a> {
+    energy: &'e JoinEnergy<'a>,
+    /// The mode searched.
+    j: usize,
+    /// The data terms of the other modes.
+    rest: f64,
+    /// The end point's y at a zero parameter, and its change per unit.
+    end_y: (f64, f64),
+    /// The legs from the points before the end to it (nearest first) likewise: their
+    /// value at zero and their change per unit.
+    legs: [(Point, Point); END_LEG_POINTS],
+    leg_count: usize,
+}
+
+impl AlongMode<'_, '_> {
+    /// The energy with the mode's parameter at `x`.
+    fn at(&self, x: f64) -> f64 {
+        let e = self.energy;
+        let legs = self.legs[..self.leg_count]
+            .iter()
+            .map(|&(base, grad)| base + grad * x);
+        self.rest + e.data_term(self.j, x) + e.end_terms(self.end_y.0 + self.end_y.1 * x, legs)
     }
 }
 
@@ -281,15 +320,17 @@ pub fn optimize(v: &Variant, alpha0: &[f64], betas: &[&[f64]], target: JoinTarge
             (sum + own) / (betas.len() + 1) as f64
         })
         .collect();
+    let sd: Vec<f64> = v.variances.iter().map(|l| l.max(1e-12).sqrt()).collect();
     let energy = JoinEnergy {
         anchor: &anchor,
-        sd: v.variances.iter().map(|l| l.max(1e-12).sqrt()).collect(),
+        inv_var: sd.iter().map(|s| 1.0 / (s * s)).collect(),
+        sd,
         p_last: Linear::new(v, last),
         // The leg that defines the end direction: the last one, or the one before when the
         // last control points coincide.
         prev: (range.start..last)
             .rev()
-            .take(3)
+            .take(END_LEG_POINTS)
             .map(|i| Linear::new(v, i))
             .collect(),
         target,
