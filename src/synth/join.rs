@@ -18,7 +18,8 @@
 //! a shape the writer gives it, while the connecting stroke is where a hand adapts to the
 //! next letter (a u that ends on the baseline reaches up to the top of a t). Its horizontal
 //! part is met exactly by where the next letter is placed. Coordinate descent: one
-//! golden-section line search per mode, a few sweeps, starting from the Eq. 6 sample.
+//! line search per mode (Brent's method, from the current value), a few sweeps, starting
+//! from the Eq. 6 sample.
 
 use crate::geom::Point;
 use crate::style::model::Variant;
@@ -29,8 +30,10 @@ pub const GAMMA: f64 = 0.8;
 const CLOSURE_WEIGHT: f64 = 50.0;
 /// Sweeps over all modes.
 const SWEEPS: usize = 3;
-/// Golden-section steps per line search.
-const LINE_STEPS: usize = 18;
+/// Precision of a line search, in standard deviations of the mode.
+const LINE_TOL_SD: f64 = 1e-4;
+/// Most evaluations of a line search (Brent's method needs far fewer on a smooth minimum).
+const LINE_EVALUATIONS: usize = 40;
 /// Search range of a mode, in standard deviations.
 const RANGE_SD: f64 = 3.0;
 
@@ -193,18 +196,20 @@ impl JoinEnergy<'_> {
         GAMMA * turn * turn + CLOSURE_WEIGHT * (end_y - self.target.end_y).powi(2)
     }
 
-    /// The energy along mode `j` with the others held at `alpha` ([`AlongMode`]).
-    fn along(&self, alpha: &[f64], j: usize) -> AlongMode<'_, '_> {
+    /// The energy along mode `j` with the others held where `at` is ([`AlongMode`]).
+    fn along(&self, at: &Descent, j: usize) -> AlongMode<'_, '_> {
+        let alpha = &at.alpha;
         let rest: f64 = (0..alpha.len())
             .filter(|&k| k != j)
             .map(|k| self.data_term(k, alpha[k]))
             .sum();
         let keep = alpha[j];
-        let without = |l: &Linear| l.at(alpha) - l.grads[j] * keep;
-        let (end0, end_grad) = (without(&self.p_last), self.p_last.grads[j]);
+        let end_grad = self.p_last.grads[j];
+        let end0 = at.end - end_grad * keep;
         let mut legs = [(Point::ZERO, Point::ZERO); END_LEG_POINTS];
-        for (leg, l) in legs.iter_mut().zip(&self.prev) {
-            *leg = (end0 - without(l), end_grad - l.grads[j]);
+        for ((leg, l), p) in legs.iter_mut().zip(&self.prev).zip(&at.prev) {
+            let grad = l.grads[j];
+            *leg = (end0 - (*p - grad * keep), end_grad - grad);
         }
         AlongMode {
             energy: self,
@@ -216,17 +221,54 @@ impl JoinEnergy<'_> {
         }
     }
 
-    /// The best value of parameter `j` with the others held (a golden-section search over
-    /// ±[`RANGE_SD`] deviations, widened to take in the current value, which is kept unless
-    /// the search finds lower energy).
-    fn best_along(&self, alpha: &[f64], j: usize) -> f64 {
-        let line = self.along(alpha, j);
-        let mut eval = |x: f64| line.at(x);
-        let (keep, sd) = (alpha[j], self.sd[j]);
+    /// The best value of parameter `j` with the others held where `at` is: a Brent search
+    /// over ±[`RANGE_SD`] deviations (widened to take in the current value) starting from
+    /// the current value, which is kept unless the search finds lower energy.
+    fn best_along(&self, at: &Descent, j: usize) -> f64 {
+        let line = self.along(at, j);
+        let (keep, sd) = (at.alpha[j], self.sd[j]);
         let (lo, hi) = ((-RANGE_SD * sd).min(keep), (RANGE_SD * sd).max(keep));
-        let keep_e = eval(keep);
-        let (best_x, best_f) = golden_section(lo, hi, &mut eval);
+        let keep_e = line.at(keep);
+        let (best_x, best_f) = brent(lo, hi, (keep, keep_e), LINE_TOL_SD * sd, &mut |x| {
+            line.at(x)
+        });
         if best_f < keep_e { best_x } else { keep }
+    }
+}
+
+/// Where the coordinate descent is: the shape parameters, and the points the energy reads
+/// at them, moved along with each parameter that changes (rather than rebuilt from every
+/// mode for every line search).
+struct Descent {
+    alpha: Vec<f64>,
+    /// The letter's last control point.
+    end: Point,
+    /// The points before it ([`JoinEnergy::prev`]).
+    prev: [Point; END_LEG_POINTS],
+}
+
+impl Descent {
+    /// The descent at `alpha`.
+    fn new(energy: &JoinEnergy, alpha: Vec<f64>) -> Descent {
+        let mut prev = [Point::ZERO; END_LEG_POINTS];
+        for (p, l) in prev.iter_mut().zip(&energy.prev) {
+            *p = l.at(&alpha);
+        }
+        Descent {
+            end: energy.p_last.at(&alpha),
+            prev,
+            alpha,
+        }
+    }
+
+    /// Move parameter `j` to `x`.
+    fn set(&mut self, energy: &JoinEnergy, j: usize, x: f64) {
+        let step = x - self.alpha[j];
+        self.alpha[j] = x;
+        self.end += energy.p_last.grads[j] * step;
+        for (p, l) in self.prev.iter_mut().zip(&energy.prev) {
+            *p += l.grads[j] * step;
+        }
     }
 }
 
@@ -258,30 +300,85 @@ impl AlongMode<'_, '_> {
     }
 }
 
-/// The lowest point of `f` on `[lo, hi]` found by [`LINE_STEPS`] steps of golden-section
-/// search, and its value.
-fn golden_section(mut lo: f64, mut hi: f64, f: &mut impl FnMut(f64) -> f64) -> (f64, f64) {
-    let phi = (5f64.sqrt() - 1.0) / 2.0;
-    let mut x1 = hi - phi * (hi - lo);
-    let mut x2 = lo + phi * (hi - lo);
-    let mut f1 = f(x1);
-    let mut f2 = f(x2);
-    for _ in 0..LINE_STEPS {
-        if f1 < f2 {
-            hi = x2;
-            x2 = x1;
-            f2 = f1;
-            x1 = hi - phi * (hi - lo);
-            f1 = f(x1);
+/// The lowest point of `f` on `[lo, hi]` that Brent's method finds from `start` (a point
+/// of the interval and its value) to within about `tol`, and its value (R. P. Brent,
+/// *Algorithms for Minimization without Derivatives*, 1973, ch. 5): a parabola through the
+/// three best points so far where it is trusted, a golden-section step where it is not. On a
+/// smooth minimum it needs a fraction of a golden-section search's evaluations for the same
+/// precision, and it starts from the current value rather than the interval's thirds: after
+/// the first sweep most modes are already near their best.
+fn brent(
+    mut lo: f64,
+    mut hi: f64,
+    start: (f64, f64),
+    tol: f64,
+    f: &mut impl FnMut(f64) -> f64,
+) -> (f64, f64) {
+    /// The golden-section step's share of the larger side, `(3 − √5)/2`.
+    const GOLDEN: f64 = 0.381_966_011_250_105_1;
+    // x: the best point so far; w: the second best; v: the previous w. d: the last step;
+    // e: the one before it (a parabolic step must be shorter than half of it, or the
+    // search is not converging and goes golden).
+    let (mut x, mut fx) = start;
+    let (mut w, mut fw, mut v, mut fv) = (x, fx, x, fx);
+    let (mut d, mut e) = (0.0f64, 0.0f64);
+    for _ in 0..LINE_EVALUATIONS {
+        let mid = 0.5 * (lo + hi);
+        if (x - mid).abs() <= 2.0 * tol - 0.5 * (hi - lo) {
+            break;
+        }
+        let parabolic = (e.abs() > tol)
+            .then(|| {
+                let r = (x - w) * (fx - fv);
+                let q = (x - v) * (fx - fw);
+                let p = (x - v) * q - (x - w) * r;
+                let q = 2.0 * (q - r);
+                let (p, q) = if q > 0.0 { (-p, q) } else { (p, -q) };
+                (p.abs() < (0.5 * q * e).abs() && p > q * (lo - x) && p < q * (hi - x))
+                    .then_some(p / q)
+            })
+            .flatten();
+        match parabolic {
+            Some(step) => {
+                e = d;
+                d = step;
+                // Not to within `tol` of an end: f is known to be higher there.
+                if x + d - lo < 2.0 * tol || hi - (x + d) < 2.0 * tol {
+                    d = tol.copysign(mid - x);
+                }
+            }
+            None => {
+                e = if x >= mid { lo - x } else { hi - x };
+                d = GOLDEN * e;
+            }
+        }
+        let u = if d.abs() >= tol {
+            x + d
         } else {
-            lo = x1;
-            x1 = x2;
-            f1 = f2;
-            x2 = lo + phi * (hi - lo);
-            f2 = f(x2);
+            x + tol.copysign(d)
+        };
+        let fu = f(u);
+        if fu <= fx {
+            if u >= x {
+                lo = x;
+            } else {
+                hi = x;
+            }
+            (v, fv, w, fw, x, fx) = (w, fw, x, fx, u, fu);
+        } else {
+            if u < x {
+                lo = u;
+            } else {
+                hi = u;
+            }
+            if fu <= fw || w == x {
+                (v, fv, w, fw) = (w, fw, u, fu);
+            } else if fu <= fv || v == x || v == w {
+                (v, fv) = (u, fu);
+            }
         }
     }
-    if f1 < f2 { (x1, f1) } else { (x2, f2) }
+    (x, fx)
 }
 
 /// The result of a join optimization.
@@ -339,11 +436,14 @@ pub fn optimize(v: &Variant, alpha0: &[f64], betas: &[&[f64]], target: JoinTarge
     let mut alpha = alpha0.to_vec();
     alpha.resize(r, 0.0);
     let e_start = energy.at(&alpha);
+    let mut descent = Descent::new(&energy, alpha);
     for _ in 0..SWEEPS {
         for j in 0..r {
-            alpha[j] = energy.best_along(&alpha, j);
+            let x = energy.best_along(&descent, j);
+            descent.set(&energy, j, x);
         }
     }
+    let alpha = descent.alpha;
     let e_end = energy.at(&alpha);
     let ctrl = v.control_points(&alpha);
     let residual = target.end_y - ctrl[last].y;
@@ -359,6 +459,26 @@ pub fn optimize(v: &Variant, alpha0: &[f64], betas: &[&[f64]], target: JoinTarge
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn brent_finds_a_smooth_minimum_in_few_evaluations_and_a_kinked_one_too() {
+        let smooth = |x: f64| (x - 0.7).powi(2) + 0.1 * (x - 0.7).powi(4) + 1.0;
+        let kinked = |x: f64| (x - 0.3).abs() + 0.05 * x * x;
+        for start in [-3.0, -2.0, 0.0, 0.7, 2.9, 3.0] {
+            let mut calls = 0;
+            let (x, fx) = brent(-3.0, 3.0, (start, smooth(start)), 1e-6, &mut |x| {
+                calls += 1;
+                smooth(x)
+            });
+            assert!(
+                (x - 0.7).abs() < 1e-5 && fx == smooth(x),
+                "from {start}: {x}"
+            );
+            assert!(calls <= 20, "from {start}: {calls} evaluations");
+            let (x, _) = brent(-3.0, 3.0, (start, kinked(start)), 1e-6, &mut kinked.clone());
+            assert!((x - 0.3).abs() < 1e-5, "from {start}: {x}");
+        }
+    }
 
     #[test]
     fn a_bent_joining_stroke_keeps_its_start_and_meets_the_new_end() {
