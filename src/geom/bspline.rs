@@ -62,30 +62,25 @@ impl BSpline {
     }
 
     /// `count` points at evenly spaced parameters (first and last included), the same as
-    /// [`Self::eval`] at each (up to rounding): the knot differences of a span are worked
-    /// out once for all the points in it, so each point costs multiplications only
-    /// (synthesis samples every letter it writes).
+    /// [`Self::eval`] at each (up to rounding): the curve on each knot span is worked out
+    /// once as a polynomial for all the points in it ([`SpanCurve`]), so each point costs a
+    /// few multiply-adds (synthesis samples every letter it writes).
     pub fn sample(&self, count: usize) -> Vec<Point> {
         let n = self.ctrl.len();
         if count <= 1 || n < 2 {
             return (0..count).map(|_| self.eval(0.0)).collect();
         }
         let p = self.degree();
-        // Built again only where the span changes: kept in place, not copied per point.
-        let mut sb = SpanBasis::new(n, p, span_of(n, p, 0.0));
+        // Built again only where the span changes.
+        let mut curve = SpanCurve::new(&self.ctrl, p, span_of(n, p, 0.0));
         let mut out = Vec::with_capacity(count);
         for i in 0..count {
             let t = i as f64 / (count - 1) as f64;
             let span = span_of(n, p, t);
-            if sb.span != span {
-                sb = SpanBasis::new(n, p, span);
+            if curve.span != span {
+                curve = SpanCurve::new(&self.ctrl, p, span);
             }
-            let basis = sb.at(t);
-            let mut point = Point::ZERO;
-            for (j, b) in basis.iter().enumerate().take(p + 1) {
-                point += self.ctrl[span - p + j] * *b;
-            }
-            out.push(point);
+            out.push(curve.at(t));
         }
         out
     }
@@ -166,57 +161,106 @@ fn span_of(n: usize, p: usize, t: f64) -> usize {
     }
 }
 
-/// What the basis functions of one knot span need besides `t`: the knots around it and the
-/// reciprocals of the recurrence's denominators (which are knot differences, the same for
-/// every `t` in the span).
+/// The curve on one knot span as a polynomial in the parameter's offset from the span's
+/// first knot, `C(t) = Σ_m coef[m] · (t − start)^m`: the recurrence of [`basis_functions`]
+/// carried out once per span on polynomials instead of numbers, so that each point in the
+/// span costs a Horner evaluation (a handful of multiply-adds) rather than the recurrence
+/// and the weighted sum of control points.
 #[derive(Clone, Copy, Debug)]
-struct SpanBasis {
+struct SpanCurve {
     span: usize,
     p: usize,
-    /// `knot(span + 1 − j)` and `knot(span + j)`, for j = 1..=p.
-    left_knot: [f64; MAX_DEGREE + 1],
-    right_knot: [f64; MAX_DEGREE + 1],
-    /// `1 / (knot(span + r + 1) − knot(span + 1 − j + r))` (0 for a zero difference).
-    recip: [[f64; MAX_DEGREE + 1]; MAX_DEGREE + 1],
+    /// The span's first knot.
+    start: f64,
+    coef: [Point; MAX_DEGREE + 1],
 }
 
-impl SpanBasis {
-    fn new(n: usize, p: usize, span: usize) -> SpanBasis {
-        let mut sb = SpanBasis {
-            span,
-            p,
-            left_knot: [0.0; MAX_DEGREE + 1],
-            right_knot: [0.0; MAX_DEGREE + 1],
-            recip: [[0.0; MAX_DEGREE + 1]; MAX_DEGREE + 1],
-        };
+/// A polynomial of degree at most [`MAX_DEGREE`], lowest power first.
+type Poly = [f64; MAX_DEGREE + 1];
+
+/// `(a + b·u) · q`, dropping the term beyond [`MAX_DEGREE`] (never non-zero here: the
+/// recurrence's degree-`j` step multiplies polynomials of degree below `j`).
+fn times_linear(a: f64, b: f64, q: &Poly) -> Poly {
+    let mut out = [0.0; MAX_DEGREE + 1];
+    for m in 0..=MAX_DEGREE {
+        out[m] = a * q[m] + if m > 0 { b * q[m - 1] } else { 0.0 };
+    }
+    out
+}
+
+impl SpanCurve {
+    /// The curve of control points `ctrl` (degree `p`) on knot span `span`.
+    fn new(ctrl: &[Point], p: usize, span: usize) -> SpanCurve {
+        let n = ctrl.len();
+        let start = knot(n, p, span);
+        if p == 3 && span >= 2 * p - 1 && span + p <= n {
+            return SpanCurve::uniform_cubic(ctrl, span, start);
+        }
+        // N_{span−p+j, p} as polynomials in u = t − start; as in `basis_functions`,
+        // left[j] = t − knot(span + 1 − j) = u + lc[j], right[j] = knot(span + j) − t =
+        // rc[j] − u.
+        let mut basis = [[0.0; MAX_DEGREE + 1]; MAX_DEGREE + 1];
+        basis[0][0] = 1.0;
+        let mut lc = [0.0; MAX_DEGREE + 1];
+        let mut rc = [0.0; MAX_DEGREE + 1];
         for j in 1..=p {
-            sb.left_knot[j] = knot(n, p, span + 1 - j);
-            sb.right_knot[j] = knot(n, p, span + j);
+            lc[j] = start - knot(n, p, span + 1 - j);
+            rc[j] = knot(n, p, span + j) - start;
+            let mut saved = [0.0; MAX_DEGREE + 1];
             for r in 0..j {
                 let d = knot(n, p, span + r + 1) - knot(n, p, span + 1 + r - j);
-                sb.recip[j][r] = if d != 0.0 { 1.0 / d } else { 0.0 };
+                let inv = if d != 0.0 { 1.0 / d } else { 0.0 };
+                let temp = basis[r].map(|c| c * inv);
+                let right = times_linear(rc[r + 1], -1.0, &temp);
+                for m in 0..=MAX_DEGREE {
+                    basis[r][m] = saved[m] + right[m];
+                }
+                saved = times_linear(lc[j - r], 1.0, &temp);
+            }
+            basis[j] = saved;
+        }
+        let mut coef = [Point::ZERO; MAX_DEGREE + 1];
+        for (j, b) in basis.iter().enumerate().take(p + 1) {
+            let c = ctrl[span - p + j];
+            for (k, bm) in coef.iter_mut().zip(b) {
+                *k += c * *bm;
             }
         }
-        sb
+        SpanCurve {
+            span,
+            p,
+            start,
+            coef,
+        }
     }
 
-    /// `N_{span−p+j, p}(t)` for j = 0..=p (the recurrence of [`basis_functions`]).
-    fn at(&self, t: f64) -> [f64; MAX_DEGREE + 1] {
-        let t = t.clamp(0.0, 1.0);
-        let mut out = [0.0; MAX_DEGREE + 1];
-        let mut left = [0.0; MAX_DEGREE + 1];
-        let mut right = [0.0; MAX_DEGREE + 1];
-        out[0] = 1.0;
-        for j in 1..=self.p {
-            left[j] = t - self.left_knot[j];
-            right[j] = self.right_knot[j] - t;
-            let mut saved = 0.0;
-            for r in 0..j {
-                let temp = out[r] * self.recip[j][r];
-                out[r] = saved + right[r + 1] * temp;
-                saved = left[j - r] * temp;
-            }
-            out[j] = saved;
+    /// A cubic span away from the clamped ends, where the six knots around it are evenly
+    /// spaced: the uniform cubic B-spline's basis, `[(1 − v)³, 3v³ − 6v² + 4,
+    /// −3v³ + 3v² + 3v + 1, v³] / 6` in the span's own parameter `v = u·(n − 3)`, without
+    /// the recurrence (most spans of a letter, each holding a point or two).
+    fn uniform_cubic(ctrl: &[Point], span: usize, start: f64) -> SpanCurve {
+        let (p0, p1, p2, p3) = (ctrl[span - 3], ctrl[span - 2], ctrl[span - 1], ctrl[span]);
+        let scale = (ctrl.len() - 3) as f64;
+        let (s2, s3) = (scale * scale, scale * scale * scale);
+        SpanCurve {
+            span,
+            p: 3,
+            start,
+            coef: [
+                (p0 + p1 * 4.0 + p2) / 6.0,
+                (p2 - p0) * (0.5 * scale),
+                (p0 - p1 * 2.0 + p2) * (0.5 * s2),
+                (p3 - p0 + (p1 - p2) * 3.0) * (s3 / 6.0),
+            ],
+        }
+    }
+
+    /// The point at parameter `t` (in the span, or at its end).
+    fn at(&self, t: f64) -> Point {
+        let u = t - self.start;
+        let mut out = self.coef[self.p];
+        for m in (0..self.p).rev() {
+            out = out * u + self.coef[m];
         }
         out
     }
