@@ -1180,12 +1180,10 @@ pub fn resume_plan(
     dialect: Dialect,
 ) -> ResumePlan {
     let tracked = super::sim::interp::track(program, pen.model, dialect);
-    let lo = journal.acked;
-    let hi = journal.sent.or(lo);
+    let hi = journal.sent.or(journal.acked);
     // without a position: the last line known executed (nothing skipped; at worst a few
     // moves drawn again)
     let mut done: Option<usize> = journal.done;
-    let mut position_known = false;
     let mut how = match journal.done {
         Some(i) => format!(
             "after program line {}, the last one known executed (machine position unknown)",
@@ -1193,60 +1191,31 @@ pub fn resume_plan(
         ),
         None => "from the beginning (machine position unknown)".into(),
     };
-    if let (Some(p), Some(hi)) = (work_position, hi) {
-        // with the controller's state kept, it executed every line it received: the last
-        // one lies between the last acknowledged and the last (possibly) sent, and the
-        // streamer reserved no window where two such lines end at the same place with
-        // motion between
-        let from = lo.or(journal.done).unwrap_or(0);
-        let near = |w: [f64; 3]| (0..2).all(|k| (w[k] - p[k]).abs() < 0.01);
-        let start_matches = lo.is_none() && near([0.0; 3]);
-        let mut found = None;
-        for i in (from..=hi.min(tracked.len().saturating_sub(1))).rev() {
-            if near(tracked[i].work) {
-                found = Some(i);
-                break;
-            }
-        }
-        if let Some(i) = found {
+    let found = match (work_position, hi) {
+        (Some(p), Some(hi)) => last_line_ending_at(&tracked, journal, p, hi),
+        _ => None,
+    };
+    match found {
+        Some(Some(i)) => {
             done = Some(i);
             how = format!(
                 "after program line {} (the machine stands at its end point)",
                 i + 1
             );
-            position_known = true;
-        } else if start_matches {
-            done = None;
-            position_known = true;
-        } else {
+        }
+        Some(None) => done = None,
+        None if work_position.is_some() && hi.is_some() => {
             how.push_str("; the machine stands at no line's end point (power loss?)");
         }
+        None => {}
     }
     // Position unknown (power loss): go on from where the last status report saw the
     // head, on the first line after the last one known executed whose move passes there.
-    if !position_known && let (Some(seen), Some(hi)) = (journal.seen, hi) {
-        let first = done.map_or(1, |d| d + 1).max(1);
-        let last = hi.min(tracked.len().saturating_sub(1));
-        let on_move = |i: usize| {
-            let (a, b) = (tracked[i - 1].work, tracked[i].work);
-            // mid-move only for absolute straight moves (a relative move from elsewhere
-            // would end elsewhere)
-            let linear = matches!(tracked[i].modal.motion, 0 | 1) && tracked[i].modal.absolute;
-            let d = point_segment_distance_3(seen, a, b);
-            (linear && d < 0.01) || dist3(seen, a) < 0.01
-        };
-        if let Some(i) = (first..=last).find(|&i| on_move(i)) {
-            let mut plan = preamble_at(&tracked[i - 1], seen, pen);
-            plan.start = i;
-            plan.how = format!(
-                "at program line {}, from X{} Y{} where the last status report saw the head \
-                 (machine position unknown: the motion since that report is drawn again)",
-                i + 1,
-                fmt_num(seen[0]),
-                fmt_num(seen[1])
-            );
-            return plan;
-        }
+    if found.is_none()
+        && let (Some(seen), Some(hi)) = (journal.seen, hi)
+        && let Some(plan) = resume_mid_move(&tracked, done, seen, hi, pen)
+    {
+        return plan;
     }
     let start = done.map_or(0, |d| d + 1);
     let Some(d) = done else {
@@ -1261,6 +1230,59 @@ pub fn resume_plan(
     plan.start = start;
     plan.how = how;
     plan
+}
+
+/// With the controller's state kept, it executed every line it received: the last one
+/// lies between the last acknowledged and the last (possibly) sent (`hi`), and the
+/// streamer reserved no window where two such lines end at the same place with motion
+/// between. `Some(Some(i))`: line `i` ends where the machine stands (`p`); `Some(None)`:
+/// nothing was executed (the machine stands at the start); `None`: no line ends there.
+fn last_line_ending_at(
+    tracked: &[super::sim::interp::Tracked],
+    journal: &Journal,
+    p: [f64; 3],
+    hi: usize,
+) -> Option<Option<usize>> {
+    let from = journal.acked.or(journal.done).unwrap_or(0);
+    let near = |w: [f64; 3]| (0..2).all(|k| (w[k] - p[k]).abs() < 0.01);
+    let last = hi.min(tracked.len().saturating_sub(1));
+    if let Some(i) = (from..=last).rev().find(|&i| near(tracked[i].work)) {
+        return Some(Some(i));
+    }
+    (journal.acked.is_none() && near([0.0; 3])).then_some(None)
+}
+
+/// The resume from where the last status report saw the head (`seen`), on the first line
+/// after `done` (up to `hi`) whose straight move passes there or starts there; `None`
+/// when no such line is found.
+fn resume_mid_move(
+    tracked: &[super::sim::interp::Tracked],
+    done: Option<usize>,
+    seen: [f64; 3],
+    hi: usize,
+    pen: &PenCommands,
+) -> Option<ResumePlan> {
+    let first = done.map_or(1, |d| d + 1).max(1);
+    let last = hi.min(tracked.len().saturating_sub(1));
+    let on_move = |i: usize| {
+        let (a, b) = (tracked[i - 1].work, tracked[i].work);
+        // mid-move only for absolute straight moves (a relative move from elsewhere
+        // would end elsewhere)
+        let linear = matches!(tracked[i].modal.motion, 0 | 1) && tracked[i].modal.absolute;
+        let d = point_segment_distance_3(seen, a, b);
+        (linear && d < 0.01) || dist3(seen, a) < 0.01
+    };
+    let i = (first..=last).find(|&i| on_move(i))?;
+    let mut plan = preamble_at(&tracked[i - 1], seen, pen);
+    plan.start = i;
+    plan.how = format!(
+        "at program line {}, from X{} Y{} where the last status report saw the head \
+         (machine position unknown: the motion since that report is drawn again)",
+        i + 1,
+        fmt_num(seen[0]),
+        fmt_num(seen[1])
+    );
+    Some(plan)
 }
 
 /// Distance between two points, mm.
