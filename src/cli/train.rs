@@ -75,6 +75,50 @@ pub struct StyleShowArgs {
 
 /// Run `autopen train`.
 pub fn run(a: TrainArgs) -> Result<()> {
+    check_shares(&a)?;
+    let (images, others): (Vec<PathBuf>, Vec<PathBuf>) = a
+        .paths
+        .iter()
+        .cloned()
+        .partition(|p| p.is_file() && crate::scan::read::is_image(p));
+    let mut loaded = if others.is_empty() {
+        crate::ink::read::Loaded::default()
+    } else {
+        read_paths(&others, &read_options(&a))?
+    };
+    if let Some(t) = &a.text {
+        give_transcript(&mut loaded.inks, t)?;
+    }
+    let from_files = loaded.inks.len();
+    if !images.is_empty() {
+        read_pages(&images, &a, &mut loaded)?;
+    }
+    for w in &loaded.warnings {
+        eprintln!("warning: {w}");
+    }
+    one_writer(&loaded, &a)?;
+    align_lines(&mut loaded.inks, from_files, &a)?;
+    let opts = TrainOptions {
+        hand: a.hand,
+        model: ModelOptions {
+            fit_tolerance: a.tolerance,
+            variance_share: a.variance,
+            ..ModelOptions::default()
+        },
+        name: a.name.clone(),
+    };
+    let mut style = train(&loaded.inks, &opts)?;
+    if !a.no_borrow {
+        complete_from_builtin(&mut style)?;
+    }
+    style.save(&a.output)?;
+    print!("{}", crate::style::summary::summary(&style));
+    println!("read {} files; wrote {}", loaded.files, a.output.display());
+    Ok(())
+}
+
+/// `--tolerance` and `--variance` are shares: refused outside their ranges.
+fn check_shares(a: &TrainArgs) -> Result<()> {
     if !(a.tolerance > 0.0 && a.tolerance < 1.0) {
         return Err(Error::Invalid(format!(
             "--tolerance {}: expected a share of the x-height in (0, 1)",
@@ -87,49 +131,49 @@ pub fn run(a: TrainArgs) -> Result<()> {
             a.variance
         )));
     }
-    let ropts = ReadOptions {
+    Ok(())
+}
+
+/// How the ink files are read.
+fn read_options(a: &TrainArgs) -> ReadOptions {
+    ReadOptions {
         format: a.format,
         writer: a.writer.clone(),
         include_dir: a.include_dir.clone(),
         lenient: a.lenient,
+    }
+}
+
+/// Read scanned or photographed sheet pages into `loaded`, saying how many boxes or
+/// lines were skipped (and where the debug pictures are).
+fn read_pages(
+    images: &[PathBuf],
+    a: &TrainArgs,
+    loaded: &mut crate::ink::read::Loaded,
+) -> Result<()> {
+    let sopts = crate::scan::read::ScanOptions {
+        debug: a.debug.clone(),
+        writer: a.writer.clone(),
+        ..Default::default()
     };
-    let (images, others): (Vec<PathBuf>, Vec<PathBuf>) = a
-        .paths
-        .iter()
-        .cloned()
-        .partition(|p| p.is_file() && crate::scan::read::is_image(p));
-    let mut loaded = if others.is_empty() {
-        crate::ink::read::Loaded::default()
-    } else {
-        read_paths(&others, &ropts)?
-    };
-    if let Some(t) = &a.text {
-        give_transcript(&mut loaded.inks, t)?;
-    }
-    let from_files = loaded.inks.len();
-    if !images.is_empty() {
-        let sopts = crate::scan::read::ScanOptions {
-            debug: a.debug.clone(),
-            writer: a.writer.clone(),
-            ..Default::default()
-        };
-        let report = crate::scan::read::read_scans(&images, &sopts)?;
-        eprintln!(
-            "read {} scanned page(s): {} skipped boxes or lines{}",
-            report.inks.len(),
-            report.warnings.len(),
-            match &a.debug {
-                Some(d) => format!(" (pictures of every stage and skip in {})", d.display()),
-                None => String::new(),
-            }
-        );
-        loaded.warnings.extend(report.warnings);
-        loaded.files += report.inks.len();
-        loaded.inks.extend(report.inks);
-    }
-    for w in &loaded.warnings {
-        eprintln!("warning: {w}");
-    }
+    let report = crate::scan::read::read_scans(images, &sopts)?;
+    eprintln!(
+        "read {} scanned page(s): {} skipped boxes or lines{}",
+        report.inks.len(),
+        report.warnings.len(),
+        match &a.debug {
+            Some(d) => format!(" (pictures of every stage and skip in {})", d.display()),
+            None => String::new(),
+        }
+    );
+    loaded.warnings.extend(report.warnings);
+    loaded.files += report.inks.len();
+    loaded.inks.extend(report.inks);
+    Ok(())
+}
+
+/// Some ink, of one writer (or `--writer` chose one).
+fn one_writer(loaded: &crate::ink::read::Loaded, a: &TrainArgs) -> Result<()> {
     if loaded.inks.is_empty() {
         return Err(Error::Invalid(match &a.writer {
             Some(w) => format!("no ink of writer \"{w}\" in the given paths"),
@@ -149,23 +193,6 @@ pub fn run(a: TrainArgs) -> Result<()> {
             list.join(", ")
         )));
     }
-    align_lines(&mut loaded.inks, from_files, &a)?;
-    let opts = TrainOptions {
-        hand: a.hand,
-        model: ModelOptions {
-            fit_tolerance: a.tolerance,
-            variance_share: a.variance,
-            ..ModelOptions::default()
-        },
-        name: a.name.clone(),
-    };
-    let mut style = train(&loaded.inks, &opts)?;
-    if !a.no_borrow {
-        complete_from_builtin(&mut style)?;
-    }
-    style.save(&a.output)?;
-    print!("{}", crate::style::summary::summary(&style));
-    println!("read {} files; wrote {}", loaded.files, a.output.display());
     Ok(())
 }
 
