@@ -23,8 +23,16 @@ use std::time::{Duration, Instant};
 /// The simulator's speed-up over the wall clock on the pseudo-terminal.
 const SPEEDUP: f64 = 8.0;
 
-/// How many times the sender is killed in one job.
-const KILLS: usize = 8;
+/// How many times the sender is killed in one job: 8 in the suite; set
+/// `AUTOPEN_TEST_KILLS` for more (the 20: `AUTOPEN_TEST_KILLS=20`; the simulator
+/// then runs slower, so that the job outlasts the kills).
+fn kills_wanted() -> usize {
+    std::env::var("AUTOPEN_TEST_KILLS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(8)
+        .clamp(1, 100)
+}
 
 /// A G-code job of real handwriting (the first `strokes` strokes of a UNIPEN writer) for
 /// grbl-servo, written in `dir`; None when the shared data is absent.
@@ -267,6 +275,7 @@ fn over_a_pty_every_fault_gives_its_error_within_the_bound() {
 #[test]
 fn a_sender_killed_at_random_moments_resumes_drawing_nothing_twice_and_missing_nothing() {
     let dir = tempfile::tempdir().unwrap();
+    let kills_wanted = kills_wanted();
     let Some((m, path, text)) = job("device_faults_kill", dir.path(), 120) else {
         return;
     };
@@ -279,12 +288,18 @@ fn a_sender_killed_at_random_moments_resumes_drawing_nothing_twice_and_missing_n
     let full = whole.drawing();
     let _ = std::fs::remove_file(path_for(&path));
     let journal = path_for(&path);
-    let pty = PtySim::spawn(Sim::new(profile::sim_config(&m)), SPEEDUP).unwrap();
+    let speedup = if kills_wanted > 8 {
+        SPEEDUP * 6.0 / kills_wanted as f64
+    } else {
+        SPEEDUP
+    };
+    let pty = PtySim::spawn(Sim::new(profile::sim_config(&m)), speedup).unwrap();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(16);
     let mut kills = 0;
     let started = Instant::now();
     loop {
-        assert!(started.elapsed() < Duration::from_secs(90), "took too long");
+        let budget = Duration::from_secs(12 * kills_wanted as u64);
+        assert!(started.elapsed() < budget, "took too long");
         let resume = journal.exists();
         let mut child = plot(&path, pty.path(), resume).spawn().unwrap();
         // a resume first waits 2.5 s for a banner, then resets the (idle) controller: most
@@ -293,7 +308,7 @@ fn a_sender_killed_at_random_moments_resumes_drawing_nothing_twice_and_missing_n
         let at = Duration::from_secs_f64((connect + rng.random_range(-0.3..2.0f64)).max(0.02));
         let t = Instant::now();
         let mut status = None;
-        while t.elapsed() < at || kills >= KILLS {
+        while t.elapsed() < at || kills >= kills_wanted {
             if let Some(s) = child.try_wait().unwrap() {
                 status = Some(s);
                 break;
@@ -325,7 +340,7 @@ fn a_sender_killed_at_random_moments_resumes_drawing_nothing_twice_and_missing_n
         length(&drawn),
         length(&full)
     );
-    assert_eq!(kills, KILLS);
+    assert_eq!(kills, kills_wanted);
     assert!(twice.abs() < 0.05, "{twice} mm drawn twice");
     assert!(
         missed < 0.05 && extra < 0.05,
