@@ -11,6 +11,7 @@ pub mod cli;
 pub mod data;
 pub mod device;
 pub mod error;
+pub mod fleet;
 pub mod eval;
 pub mod gcode;
 pub mod geom;
