@@ -2,6 +2,7 @@
 
 pub mod batch;
 pub mod coverage;
+pub mod fleet;
 pub mod gcode;
 pub mod import;
 pub mod machine_cmds;
@@ -47,6 +48,9 @@ pub enum Command {
     Coverage(coverage::CoverageArgs),
     /// Read scanned sample-sheet pages (PNG/JPEG) into ink files.
     Scan(scan::ScanArgs),
+    /// Many plotters on one batch through NATS JetStream: submit, worker, status, redo.
+    #[command(subcommand)]
+    Fleet(fleet::FleetCommand),
     /// Stream a G-code file to the plotter (or --sim, or --dry-run to estimate).
     Plot(plot::PlotArgs),
     /// Run the simulated GRBL plotter on a pseudo-terminal (--pty).
@@ -114,6 +118,7 @@ pub fn run(cli: Cli) -> crate::Result<()> {
         Command::Sheet(a) => sheet::run(&a),
         Command::Coverage(a) => coverage::run(&a),
         Command::Scan(a) => scan::run(&a),
+        Command::Fleet(c) => fleet::run(c),
         Command::Plot(a) => plot::run(a),
         Command::Sim(a) => sim::run(a),
         Command::Ports => machine_cmds::ports(),

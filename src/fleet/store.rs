@@ -55,7 +55,6 @@ impl Fleet {
     /// Open the fleet's resources, creating those that do not exist yet.
     pub async fn open(conn: Connection, q: QueueSettings) -> Result<Fleet, FleetError> {
         let js = jetstream::new(conn.client.clone());
-        check_jetstream(&conn, &js).await?;
         let queue = js
             .get_or_create_stream(stream::Config {
                 name: names::STREAM.into(),
@@ -65,7 +64,7 @@ impl Fleet {
                 ..Default::default()
             })
             .await
-            .map_err(|e| conn.error("the job queue", e))?;
+            .map_err(|e| queue_error(&conn, e))?;
         let consumer: consumer::PullConsumer = queue
             .get_or_create_consumer(
                 names::CONSUMER,
@@ -277,25 +276,24 @@ impl Fleet {
     }
 }
 
-/// JetStream must be enabled for this account.
-async fn check_jetstream(conn: &Connection, js: &jetstream::Context) -> Result<(), FleetError> {
-    match js.query_account().await {
-        Ok(_) => Ok(()),
-        Err(e) => {
-            let text = e.to_string().to_ascii_lowercase();
-            let forbidden = conn.violation.lock().map(|v| v.is_some()).unwrap_or(false);
-            if !forbidden && (text.contains("not enabled") || text.contains("no responders")) {
-                Err(FleetError::NoJetStream {
-                    server: conn.server.clone(),
-                })
-            } else {
-                Err(conn.error("the JetStream API", e))
-            }
+/// The first request to JetStream failed: without JetStream the server does not
+/// answer its API at all ("no responders"), unless the user lacks rights to it.
+fn queue_error(conn: &Connection, e: impl std::fmt::Display) -> FleetError {
+    let text = e.to_string().to_ascii_lowercase();
+    let forbidden = conn.violation.lock().map(|v| v.is_some()).unwrap_or(false);
+    if !forbidden && (text.contains("not enabled") || text.contains("no responders")) {
+        FleetError::NoJetStream {
+            server: conn.server.clone(),
         }
+    } else {
+        conn.error("the job queue", e)
     }
 }
 
-/// A KV bucket, created when missing.
+/// A KV bucket, created when missing. Its stream is made here with the settings the
+/// client would use (`KV_<bucket>`, rollups, direct get, discard new): the client's own
+/// `create_key_value` first reads the account info in a form only servers from 2.10 on
+/// send, and Debian's server is 2.9.
 async fn bucket(
     conn: &Connection,
     js: &jetstream::Context,
@@ -305,13 +303,22 @@ async fn bucket(
     if let Ok(s) = js.get_key_value(name).await {
         return Ok(s);
     }
-    js.create_key_value(kv::Config {
-        bucket: name.into(),
-        description: description.into(),
-        history: 1,
+    js.get_or_create_stream(stream::Config {
+        name: format!("KV_{name}"),
+        description: Some(description.into()),
+        subjects: vec![format!("$KV.{name}.>")],
+        max_messages_per_subject: 1,
         storage: stream::StorageType::File,
+        allow_rollup: true,
+        deny_delete: true,
+        allow_direct: true,
+        num_replicas: 1,
+        discard: stream::DiscardPolicy::New,
         ..Default::default()
     })
     .await
-    .map_err(|e| conn.error(&format!("the bucket {name}"), e))
+    .map_err(|e| conn.error(&format!("the bucket {name}"), e))?;
+    js.get_key_value(name)
+        .await
+        .map_err(|e| conn.error(&format!("the bucket {name}"), e))
 }

@@ -10,11 +10,8 @@ use super::model::{self, JobMessage, JobRecord, JobState, Sheet};
 use super::nats::{self, NatsOptions};
 use super::store::{Fleet, QueueSettings};
 use super::{FleetError, unix_now};
-use serde::Deserialize;
+use crate::batch::manifest::{Manifest, ManifestRow};
 use std::path::{Path, PathBuf};
-
-/// The manifest format `autopen batch` writes.
-pub const MANIFEST_FORMAT: &str = "autopen-batch-1";
 
 /// What to submit and how.
 #[derive(Clone, Debug)]
@@ -50,47 +47,23 @@ pub enum Submitted {
     Exists(JobState),
 }
 
-/// The fields of a manifest row the fleet needs (the whole entry travels too).
-#[derive(Deserialize)]
-struct RowFields {
-    row: usize,
-    folder: String,
-    files: Vec<String>,
-    #[serde(default)]
-    plot_s: Option<f64>,
-}
-
-#[derive(Deserialize)]
-struct ManifestFile {
-    format: String,
-    rows: Vec<serde_json::Value>,
-}
-
-/// Read a manifest and every row's G-code into jobs (nothing on the server yet).
+/// Read a manifest (a file, or a batch folder) and every row's G-code into jobs
+/// (nothing on the server yet).
 pub fn prepare(manifest: &Path, batch: Option<&str>) -> Result<Vec<PreparedJob>, FleetError> {
     let bad = |message: String| FleetError::Manifest {
         path: manifest.to_path_buf(),
         message,
     };
-    let text = crate::error::read_text(manifest).map_err(|e| bad(e.to_string()))?;
-    let file: ManifestFile =
-        serde_json::from_str(&text).map_err(|e| bad(format!("not a batch manifest: {e}")))?;
-    if file.format != MANIFEST_FORMAT {
-        return Err(bad(format!(
-            "format {:?}, expected {MANIFEST_FORMAT:?} (written by `autopen batch`)",
-            file.format
-        )));
-    }
-    let dir = manifest.parent().unwrap_or(Path::new("."));
+    let m = Manifest::read(manifest).map_err(|e| bad(e.to_string()))?;
+    let dir = Manifest::folder(manifest);
     let batch = model::batch_name(&match batch {
         Some(b) => b.to_string(),
         None => folder_name(dir),
     });
     let now = unix_now();
-    file.rows
+    m.rows
         .into_iter()
-        .enumerate()
-        .map(|(k, entry)| prepare_row(entry, k, dir, &batch, now).map_err(bad))
+        .map(|row| prepare_row(row, dir, &batch, now).map_err(bad))
         .collect()
 }
 
@@ -104,31 +77,27 @@ fn folder_name(dir: &Path) -> String {
 
 /// One row: its G-code files read and parsed, its record made.
 fn prepare_row(
-    entry: serde_json::Value,
-    k: usize,
+    row: ManifestRow,
     dir: &Path,
     batch: &str,
     now: f64,
 ) -> Result<PreparedJob, String> {
-    let f: RowFields = serde_json::from_value(entry.clone())
-        .map_err(|e| format!("row entry {}: {e}", k + 1))?;
-    let id = model::job_id(batch, f.row);
-    let files: Vec<&String> = f.files.iter().filter(|n| n.ends_with(".gcode")).collect();
-    if files.is_empty() {
+    let id = model::job_id(batch, row.row);
+    if row.sheets.is_empty() {
         return Err(format!(
             "row {} has no G-code file: write the batch with --gcode",
-            f.row
+            row.row
         ));
     }
     let mut sheets = Vec::new();
     let mut gcode = Vec::new();
-    for (s, name) in files.iter().enumerate() {
-        let path = dir.join(name);
-        let text = crate::error::read_text(&path).map_err(|e| format!("row {}: {e}", f.row))?;
+    for (s, sheet) in row.sheets.iter().enumerate() {
+        let path = dir.join(&sheet.file);
+        let text = crate::error::read_text(&path).map_err(|e| format!("row {}: {e}", row.row))?;
         let program = crate::gcode::parse::parse_program(&text, &path)
-            .map_err(|e| format!("row {}: {e}", f.row))?;
+            .map_err(|e| format!("row {}: {e}", row.row))?;
         sheets.push(Sheet {
-            file: name.to_string(),
+            file: sheet.file.clone(),
             object: format!("{id}/{s}.gcode"),
             bytes: text.len(),
             lines: program.len(),
@@ -136,14 +105,15 @@ fn prepare_row(
         });
         gcode.push(text);
     }
+    let entry = serde_json::to_value(&row).map_err(|e| format!("row {}: {e}", row.row))?;
     let record = JobRecord {
         id,
         batch: batch.to_string(),
-        row: f.row,
-        folder: f.folder,
+        row: row.row,
+        folder: row.folder,
         entry,
         sheets,
-        plot_s: f.plot_s,
+        plot_s: row.plot_s,
         state: JobState::Queued,
         attempt: 1,
         plotter: None,

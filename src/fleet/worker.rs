@@ -10,11 +10,10 @@ use super::model::{JobMessage, JobRecord, JobState, PlotterRecord, PlotterState}
 use super::nats::{self, NatsOptions};
 use super::store::{Fleet, QueueSettings, Versioned};
 use super::{FleetError, unix_now};
-use crate::device::journal::{self, Journal};
-use crate::device::link::LineReader;
+use crate::device::journal;
 use crate::device::port::SerialLink;
-use crate::device::stream::{self, Control, Outcome, Progress, ProgressInfo, StreamOptions};
-use crate::gcode::parse::ProgramLine;
+use crate::device::stream::{Control, Outcome, Progress, ProgressInfo, StreamOptions};
+use crate::job::{JobSettings, PlotJob, Session, Start};
 use crate::machine::Machine;
 use async_nats::jetstream::{AckKind, message::Acker};
 use futures_util::StreamExt;
@@ -95,21 +94,28 @@ pub struct WorkerSummary {
     pub interrupted: Option<String>,
 }
 
-/// The plotter's state between streaming runs: link, reader and options, connected once.
+/// The plotter: a thread that owns the serial link and one [`Session`] on it (connected
+/// once, carrying every job), plotting the sheets it is sent.
 struct Device {
-    link: SerialLink,
-    reader: LineReader,
-    opts: StreamOptions,
+    tx: std::sync::mpsc::Sender<Request>,
     machine: Machine,
-    connected: bool,
+    settings: JobSettings,
 }
 
-/// A sheet as the worker keeps it: its file (the journal is beside it) and program.
+/// A sheet to plot, and where to send how it ended.
+struct Request {
+    sheet: LocalSheet,
+    start: Start,
+    progress: SheetProgress,
+    reply: tokio::sync::oneshot::Sender<SheetEnd>,
+}
+
+/// A sheet as the worker keeps it: a planned job on its local file (the journal is
+/// beside it).
 #[derive(Clone)]
 struct LocalSheet {
     path: PathBuf,
-    text: String,
-    program: Vec<ProgramLine>,
+    job: PlotJob,
 }
 
 /// How far the job on the plotter is: the streamer writes it, the heartbeat reads it.
@@ -174,110 +180,92 @@ enum SheetEnd {
 }
 
 impl Device {
+    /// Open the port and start the plotter's thread (it greets the controller with the
+    /// first sheet).
     fn open(cfg: &WorkerConfig) -> Result<Device, FleetError> {
         let m = &cfg.machine;
         let link = SerialLink::open(&cfg.port, cfg.baud.unwrap_or(m.baud))
             .map_err(|e| FleetError::Plotter(e.to_string()))?;
-        let opts = StreamOptions {
-            dialect: crate::device::profile::dialect(m),
-            pen: crate::device::profile::pen_commands(m),
+        let settings = JobSettings {
             unlock: cfg.unlock,
             ..Default::default()
         };
+        let (tx, rx) = std::sync::mpsc::channel();
+        let options = crate::job::stream_options(m, cfg.unlock);
+        std::thread::Builder::new()
+            .name(format!("plotter {}", cfg.name))
+            .spawn(move || plotter_thread(link, options, rx))
+            .map_err(|e| FleetError::Plotter(format!("cannot start the plotter thread: {e}")))?;
         Ok(Device {
-            link,
-            reader: LineReader::new(),
-            opts,
+            tx,
             machine: m.clone(),
-            connected: false,
+            settings,
         })
     }
 
-    /// Greet the controller once; before later jobs only check it is not in alarm.
-    fn ready(&mut self) -> Result<(), FleetError> {
-        let err = |e: crate::device::DeviceError| FleetError::Plotter(e.to_string());
-        if !self.connected {
-            stream::connect(&mut self.link, &mut self.reader, &self.opts).map_err(err)?;
-            self.connected = true;
-            return Ok(());
-        }
-        let st = stream::query_status(&mut self.link, &mut self.reader, 1.0).map_err(err)?;
-        if st.is_some_and(|s| s.state == Some(crate::device::grbl::MachineState::Alarm)) {
-            return Err(FleetError::Plotter(format!(
-                "{}: the controller is in alarm; home or unlock it, then start the worker again",
-                self.link_name()
-            )));
-        }
-        Ok(())
-    }
-
-    fn link_name(&self) -> String {
-        crate::device::link::Link::name(&self.link)
-    }
-
-    /// Read a local sheet (parse, preflight).
+    /// Plan a local sheet (parse, preflight).
     fn load(&self, path: PathBuf, text: String) -> Result<LocalSheet, String> {
-        let program =
-            crate::gcode::parse::parse_program(&text, &path).map_err(|e| e.to_string())?;
-        crate::gcode::check::preflight(
-            &text,
-            &program,
-            &crate::device::profile::pen_model(&self.machine),
-            &path,
-        )
-        .map_err(|e| e.to_string())?;
-        Ok(LocalSheet {
-            path,
-            text,
-            program,
-        })
+        let job = PlotJob::from_text(&path, text, &self.machine, &self.settings)
+            .map_err(|e| e.to_string())?;
+        Ok(LocalSheet { path, job })
     }
 
     /// Plot one sheet from its start, or resume it from its journal.
-    fn plot(&mut self, s: &LocalSheet, resume: bool, progress: &mut dyn Progress) -> SheetEnd {
-        let report = if resume {
-            self.connected = true;
-            stream::resume_job(
-                &mut self.link,
-                &s.program,
-                &self.opts,
-                (&s.path, &s.text),
-                progress,
-            )
-            .map(|(_, r)| r)
-        } else {
-            if let Err(e) = self.ready() {
-                return SheetEnd::Interrupted(e.to_string());
-            }
-            let mut opts = self.opts.clone();
-            opts.journal = Some(journal::path_for(&s.path));
-            let j = Journal::new(&s.path, &s.text, s.program.len());
-            stream::stream(
-                &mut self.link,
-                &mut self.reader,
-                &stream::job_lines(&s.program),
-                &opts,
-                Some(j),
-                progress,
-            )
+    async fn plot(&self, sheet: LocalSheet, start: Start, progress: SheetProgress) -> SheetEnd {
+        let (reply, answer) = tokio::sync::oneshot::channel();
+        let req = Request {
+            sheet,
+            start,
+            progress,
+            reply,
         };
-        match report {
-            Ok(r) => match r.outcome {
-                Outcome::Completed => SheetEnd::Done,
-                Outcome::Rejected { line, text, code } => SheetEnd::Failed(format!(
-                    "line {line} {text:?} rejected: error:{code} ({})",
-                    crate::device::grbl::error_message(code)
-                )),
-                Outcome::Aborted => SheetEnd::Interrupted("stopped on request, pen up".into()),
-                Outcome::Alarm(c) => SheetEnd::Interrupted(format!(
-                    "ALARM:{c} ({})",
-                    crate::device::grbl::alarm_message(c)
-                )),
-                Outcome::Disconnected => SheetEnd::Interrupted("the connection was lost".into()),
-                Outcome::Reset => SheetEnd::Interrupted("the controller reset".into()),
-            },
-            Err(e) => SheetEnd::Interrupted(e.to_string()),
+        if self.tx.send(req).is_err() {
+            return SheetEnd::Interrupted("the plotter thread ended".into());
         }
+        answer
+            .await
+            .unwrap_or_else(|_| SheetEnd::Interrupted("the plotter thread ended".into()))
+    }
+}
+
+/// The plotter's thread: connect on the first sheet, then plot each sheet sent on the
+/// same session. A failed connection ends the thread (every later sheet is refused).
+fn plotter_thread(
+    mut link: SerialLink,
+    options: StreamOptions,
+    rx: std::sync::mpsc::Receiver<Request>,
+) {
+    let Ok(mut first) = rx.recv() else { return };
+    let mut session = match Session::connect(&mut link, &options, &mut first.progress) {
+        Ok(s) => s,
+        Err(e) => {
+            let _ = first.reply.send(SheetEnd::Interrupted(e.to_string()));
+            return;
+        }
+    };
+    let mut next = Some(first);
+    while let Some(mut req) = next.take().or_else(|| rx.recv().ok()) {
+        let end = match req.sheet.job.run(&mut session, req.start, &mut req.progress) {
+            Ok(report) => sheet_end(&report.stream.outcome),
+            Err(e) => SheetEnd::Interrupted(e.to_string()),
+        };
+        let _ = req.reply.send(end);
+    }
+}
+
+/// How a sheet's streaming run ended, for its job.
+fn sheet_end(outcome: &Outcome) -> SheetEnd {
+    use crate::device::grbl::{alarm_message, error_message};
+    match outcome {
+        Outcome::Completed => SheetEnd::Done,
+        Outcome::Rejected { line, text, code } => SheetEnd::Failed(format!(
+            "line {line} {text:?} rejected: error:{code} ({})",
+            error_message(*code)
+        )),
+        Outcome::Aborted => SheetEnd::Interrupted("stopped on request, pen up".into()),
+        Outcome::Alarm(c) => SheetEnd::Interrupted(format!("ALARM:{c} ({})", alarm_message(*c))),
+        Outcome::Disconnected => SheetEnd::Interrupted("the connection was lost".into()),
+        Outcome::Reset => SheetEnd::Interrupted("the controller reset".into()),
     }
 }
 
@@ -285,7 +273,7 @@ impl Device {
 struct Worker {
     fleet: Fleet,
     cfg: WorkerConfig,
-    device: Arc<Mutex<Device>>,
+    device: Device,
     hooks: Arc<Mutex<Box<dyn WorkerHooks>>>,
     me: Arc<Mutex<PlotterRecord>>,
     live: Arc<Mutex<Live>>,
@@ -360,7 +348,7 @@ impl Worker {
         Worker {
             fleet,
             cfg,
-            device: Arc::new(Mutex::new(device)),
+            device,
             hooks,
             me: Arc::new(Mutex::new(me)),
             live: Arc::new(Mutex::new(Live::default())),
@@ -612,8 +600,7 @@ impl Worker {
                 std::fs::write(&path, &text)
                     .map_err(|e| FleetError::Plotter(format!("{}: {e}", path.display())))?;
             }
-            let dev = self.device.lock().map_err(|_| poisoned())?;
-            match dev.load(path, text) {
+            match self.device.load(path, text) {
                 Ok(l) => out.push(l),
                 Err(e) => return Ok(Err(format!("sheet {} ({}): {e}", k + 1, s.file))),
             }
@@ -739,31 +726,19 @@ impl Worker {
             l.sheet = k;
             l.sheets = n;
             l.acked = 0;
-            l.total = sheet.program.len();
+            l.total = sheet.job.lines();
         }
         self.set_state(PlotterState::Plotting, Some((&r.id, k, n))).await;
         if k > 0 {
             self.record_sheets_done(r, k, sheet).await?;
         }
-        let (device, live, stop, s) = (
-            self.device.clone(),
-            self.live.clone(),
-            self.stop.clone(),
-            sheet.clone(),
-        );
-        let end = tokio::task::spawn_blocking(move || {
-            let mut progress = SheetProgress {
-                live,
-                stop,
-                aborted: false,
-            };
-            match device.lock() {
-                Ok(mut d) => d.plot(&s, resume, &mut progress),
-                Err(_) => SheetEnd::Interrupted("the plotter thread failed".into()),
-            }
-        })
-        .await
-        .map_err(|e| FleetError::Plotter(format!("the plotter thread failed: {e}")))?;
+        let progress = SheetProgress {
+            live: self.live.clone(),
+            stop: self.stop.clone(),
+            aborted: false,
+        };
+        let start = if resume { Start::Resume } else { Start::Fresh };
+        let end = self.device.plot(sheet.clone(), start, progress).await;
         let journal = journal::path_for(&sheet.path).display().to_string();
         let next = match end {
             SheetEnd::Done => return Ok(None),
@@ -883,11 +858,14 @@ impl Worker {
                     Some(n)
                 })
                 .await;
-            self.note(&format!(
-                "{}: done in {:.1} s",
-                r.id,
-                finished - r.started.unwrap_or(finished).min(finished)
-            ));
+            let took = self
+                .live
+                .lock()
+                .ok()
+                .and_then(|l| l.since)
+                .map(|t| t.elapsed().as_secs_f64())
+                .unwrap_or(0.0);
+            self.note(&format!("{}: done in {took:.1} s", r.id));
         } else {
             self.note(&format!("{}: plotted, but the job was redone meanwhile", r.id));
         }
