@@ -281,6 +281,16 @@ struct Worker {
     done: usize,
 }
 
+/// What to do with a message from the queue.
+enum Take {
+    /// Plot it (the job's record as read).
+    Plot(Versioned),
+    /// Ack and forget it.
+    Drop,
+    /// Give it back for later.
+    Later,
+}
+
 /// What the loop does after a job.
 enum Next {
     Continue,
@@ -502,9 +512,18 @@ impl Worker {
             ack(&acker).await;
             return Ok(Next::Continue);
         };
-        let Some(current) = self.take(&job).await? else {
-            ack(&acker).await;
-            return Ok(Next::Continue);
+        let current = match self.take(&job).await? {
+            Take::Plot(v) => v,
+            Take::Drop => {
+                ack(&acker).await;
+                return Ok(Next::Continue);
+            }
+            Take::Later => {
+                // its plotter still looks alive: ask again after another ack wait
+                let delay = Duration::from_secs_f64(self.fleet.ack_wait);
+                let _ = acker.ack_with(AckKind::Nak(Some(delay))).await;
+                return Ok(Next::Continue);
+            }
         };
         let keepalive = spawn_keepalive(acker.clone(), self.fleet.ack_wait);
         let r = self.plot_job(current, job, ready, &acker).await;
@@ -515,38 +534,40 @@ impl Worker {
         r
     }
 
-    /// The job's record if this message should be plotted; otherwise why not is noted
-    /// (a stale attempt, a job done or claimed elsewhere) and a job plotting on a
-    /// plotter that died is marked interrupted.
-    async fn take(&self, job: &JobMessage) -> Result<Option<Versioned>, FleetError> {
+    /// Whether this message should be plotted: only this attempt of a queued job. A
+    /// stale attempt or a job done or claimed elsewhere is dropped; a job plotting on a
+    /// plotter that died is marked interrupted (and dropped); one plotting on a plotter
+    /// that still looks alive is looked at again later.
+    async fn take(&self, job: &JobMessage) -> Result<Take, FleetError> {
         let Some(v) = self.fleet.job(&job.job).await? else {
             self.note(&format!("{}: no record; dropped", job.job));
-            return Ok(None);
+            return Ok(Take::Drop);
         };
         let r = &v.record;
         if r.attempt == job.attempt && r.state == JobState::Queued {
-            return Ok(Some(v));
+            return Ok(Take::Plot(v));
         }
         if r.state == JobState::Plotting
             && r.attempt == job.attempt
             && r.plotter.as_deref() != Some(self.cfg.name.as_str())
+            && !self.mark_if_owner_gone(r).await?
         {
-            self.mark_if_owner_gone(r).await?;
+            return Ok(Take::Later);
         }
-        Ok(None)
+        Ok(Take::Drop)
     }
 
     /// A redelivered job plotting on another plotter: if that plotter's heartbeat stopped
     /// (or it is on another job), its worker died mid-job: the job is interrupted, its
-    /// paper is there, and it is never plotted here.
-    async fn mark_if_owner_gone(&self, r: &JobRecord) -> Result<(), FleetError> {
+    /// paper is there, and it is never plotted here. `false` while the owner looks alive.
+    async fn mark_if_owner_gone(&self, r: &JobRecord) -> Result<bool, FleetError> {
         let Some(owner) = r.plotter.clone() else {
-            return Ok(());
+            return Ok(true);
         };
         let rec = self.fleet.plotter(&owner).await?;
         let alive = rec.is_some_and(|p| p.alive(unix_now()) && p.job.as_deref() == Some(&r.id));
         if alive {
-            return Ok(());
+            return Ok(false);
         }
         let attempt = r.attempt;
         let changed = self
@@ -567,7 +588,7 @@ impl Worker {
                 r.id
             ));
         }
-        Ok(())
+        Ok(true)
     }
 
     /// Fetch, check and write a job's sheets into the worker's folder.

@@ -1,0 +1,571 @@
+//! The fleet against a real `nats-server` (JetStream, a temporary store, a free loopback
+//! port), each scenario with three simulated plotters on pseudo-terminals and
+//! `autopen fleet worker` processes: a 30-row batch is plotted with every job exactly once
+//! and every drawing identical to a single-plotter run of its row; a worker killed mid-job
+//! leaves its job interrupted (never plotted elsewhere, never done twice); a server
+//! restarted mid-batch loses no job; a worker started before the server waits for it.
+//!
+//! Without `nats-server` the scenarios are skipped with a message, except under CI
+//! (`CI` set), where its absence fails.
+
+use autopen::device::profile;
+use autopen::device::sim::Sim;
+use autopen::device::sim::pty::PtySim;
+use autopen::device::stream::Quiet;
+use autopen::fleet::status::FleetStatus;
+use autopen::fleet::{JobState, NatsOptions, PlotterState};
+use autopen::geom::Point;
+use autopen::job::{JobSettings, PlotJob};
+use autopen::machine::Machine;
+use std::io::{BufRead, BufReader};
+use std::net::TcpListener;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+const BIN: &str = env!("CARGO_BIN_EXE_autopen");
+/// The simulated plotters run this many times faster than real time.
+const SPEEDUP: f64 = 100.0;
+/// The queue's ack wait in these tests (a dead worker's job is redelivered after it).
+const ACK_WAIT: &str = "2";
+/// Heartbeats of the test workers, seconds.
+const HEARTBEAT: &str = "0.3";
+
+/// A nats-server with JetStream on a free loopback port and a temporary store.
+struct Server {
+    child: Option<Child>,
+    port: u16,
+    store: PathBuf,
+    config: Option<PathBuf>,
+}
+
+/// Whether nats-server can be run; under CI its absence is a failure.
+fn have_server() -> bool {
+    let found = Command::new("nats-server")
+        .arg("--version")
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success());
+    if !found {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "nats-server is not installed, and CI needs it (apt-get install -y nats-server)"
+        );
+        eprintln!("skipped: nats-server is not installed (apt-get install nats-server)");
+    }
+    found
+}
+
+fn free_port() -> u16 {
+    TcpListener::bind("127.0.0.1:0")
+        .and_then(|l| l.local_addr())
+        .map(|a| a.port())
+        .expect("a free port")
+}
+
+impl Server {
+    /// A server that is not started yet.
+    fn new(dir: &Path) -> Server {
+        Server {
+            child: None,
+            port: free_port(),
+            store: dir.join("jetstream"),
+            config: None,
+        }
+    }
+
+    fn url(&self) -> String {
+        format!("nats://127.0.0.1:{}", self.port)
+    }
+
+    /// Start (or restart, on the same port and store) and wait until it accepts.
+    fn start(&mut self) {
+        let mut cmd = Command::new("nats-server");
+        cmd.args(["-js", "-a", "127.0.0.1", "-p", &self.port.to_string(), "-sd"])
+            .arg(&self.store);
+        if let Some(c) = &self.config {
+            cmd.arg("-c").arg(c);
+        }
+        let child = cmd
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("nats-server starts");
+        self.child = Some(child);
+        let end = Instant::now() + Duration::from_secs(10);
+        while std::net::TcpStream::connect(("127.0.0.1", self.port)).is_err() {
+            assert!(Instant::now() < end, "nats-server did not come up");
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    }
+
+    fn stop(&mut self) {
+        if let Some(mut c) = self.child.take() {
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+    }
+
+    fn options(&self) -> NatsOptions {
+        NatsOptions {
+            url: self.url(),
+            ..Default::default()
+        }
+    }
+}
+
+impl Drop for Server {
+    fn drop(&mut self) {
+        self.stop();
+    }
+}
+
+/// A worker process and what it printed.
+struct Worker {
+    child: Child,
+    output: Arc<Mutex<String>>,
+}
+
+impl Worker {
+    fn spawn(url: &str, name: &str, port: &str, dir: &Path, extra: &[&str]) -> Worker {
+        let mut child = Command::new(BIN)
+            .args(["fleet", "worker", "--name", name, "--port", port, "--paper-ready"])
+            .args(["--heartbeat", HEARTBEAT, "--ack-wait", ACK_WAIT, "--nats", url])
+            .arg("--dir")
+            .arg(dir.join(format!("worker-{name}")))
+            .args(extra)
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("the worker starts");
+        let output = Arc::new(Mutex::new(String::new()));
+        let (out, err) = (output.clone(), child.stderr.take().expect("stderr"));
+        std::thread::spawn(move || {
+            for line in BufReader::new(err).lines().map_while(Result::ok) {
+                if let Ok(mut o) = out.lock() {
+                    o.push_str(&line);
+                    o.push('\n');
+                }
+            }
+        });
+        Worker { child, output }
+    }
+
+    fn output(&self) -> String {
+        self.output.lock().map(|o| o.clone()).unwrap_or_default()
+    }
+
+    fn kill(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+impl Drop for Worker {
+    fn drop(&mut self) {
+        self.kill();
+    }
+}
+
+/// Three simulated plotters on pseudo-terminals.
+fn plotters(m: &Machine) -> Vec<PtySim> {
+    (0..3)
+        .map(|_| PtySim::spawn(Sim::new(profile::sim_config(m)), SPEEDUP).expect("a pty"))
+        .collect()
+}
+
+/// A batch of `rows` short cards with G-code, written by `autopen batch`.
+fn batch(dir: &Path, rows: usize) -> PathBuf {
+    let template = dir.join("card.txt");
+    std::fs::write(&template, "Dear {name}, thank you!\n").unwrap();
+    let mut list = String::from("name\n");
+    for k in 0..rows {
+        list.push_str(&format!("Friend{k}\n"));
+    }
+    let people = dir.join("people.csv");
+    std::fs::write(&people, list).unwrap();
+    let out = dir.join("cards");
+    let st = Command::new(BIN)
+        .arg("batch")
+        .args([&template, &people])
+        .arg("-o")
+        .arg(&out)
+        .args(["--gcode", "--paper", "a6", "--size", "2.5"])
+        .status()
+        .unwrap();
+    assert!(st.success(), "autopen batch failed");
+    out.join("manifest.json")
+}
+
+fn submit(url: &str, manifest: &Path) {
+    let out = Command::new(BIN)
+        .args(["fleet", "submit"])
+        .arg(manifest)
+        .args(["--nats", url, "--ack-wait", ACK_WAIT, "--batch", "cards"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "submit: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// Poll the fleet's status until `done` says so (or fail after `secs`, showing it).
+fn wait_for(
+    opts: &NatsOptions,
+    secs: f64,
+    what: &str,
+    mut done: impl FnMut(&FleetStatus) -> bool,
+) -> FleetStatus {
+    let end = Instant::now() + Duration::from_secs_f64(secs);
+    let mut last = None;
+    while Instant::now() < end {
+        if let Ok(s) = autopen::fleet::status::status(opts) {
+            if done(&s) {
+                return s;
+            }
+            last = Some(s);
+        }
+        std::thread::sleep(Duration::from_millis(150));
+    }
+    panic!(
+        "timed out waiting for {what}: {}",
+        last.map(|s| autopen::cli::fleet::render_status(&s, true))
+            .unwrap_or_else(|| "no status".into())
+    );
+}
+
+fn count(s: &FleetStatus, state: JobState) -> usize {
+    s.jobs.iter().filter(|j| j.record.state == state).count()
+}
+
+/// The strokes of a drawing.
+fn strokes(sim: &Sim) -> Vec<Vec<Point>> {
+    sim.drawing().strokes.into_iter().map(|s| s.points).collect()
+}
+
+/// What a single plotter draws for one row's sheets.
+fn single_run(manifest: &Path, sheets: &[String], m: &Machine) -> Vec<Vec<Point>> {
+    let dir = manifest.parent().unwrap();
+    let mut all = Vec::new();
+    for f in sheets {
+        let job = PlotJob::load(&dir.join(f), m, &JobSettings::default()).unwrap();
+        let (_, sim) = job.simulate(None, &mut Quiet).unwrap();
+        all.extend(strokes(&sim));
+    }
+    all
+}
+
+/// Each plotter's drawing is the single-plotter drawings of the jobs done on it, in the
+/// order it plotted them (so every job was drawn there once, and nothing else was).
+fn check_drawings(
+    status: &FleetStatus,
+    names: &[&str],
+    sims: Vec<Sim>,
+    manifest: &Path,
+    m: &Machine,
+    skip: &[&str],
+) {
+    for (name, sim) in names.iter().zip(sims) {
+        let mut mine: Vec<_> = status
+            .jobs
+            .iter()
+            .filter(|j| j.record.plotter.as_deref() == Some(*name))
+            .filter(|j| !skip.contains(&j.record.id.as_str()))
+            .map(|j| &j.record)
+            .collect();
+        mine.sort_by(|a, b| a.started.partial_cmp(&b.started).unwrap());
+        let drawn = strokes(&sim);
+        let mut at = 0;
+        for r in mine {
+            let files: Vec<String> = r.sheets.iter().map(|s| s.file.clone()).collect();
+            let want = single_run(manifest, &files, m);
+            let got = drawn.get(at..at + want.len()).unwrap_or(&[]);
+            assert!(
+                got == &want[..],
+                "{name}: the drawing of {} differs from a single-plotter run",
+                r.id
+            );
+            at += want.len();
+        }
+        assert_eq!(at, drawn.len(), "{name} drew more than its jobs");
+    }
+}
+
+/// Every job was done exactly once.
+fn done_once(s: &FleetStatus) {
+    for j in &s.jobs {
+        let dones = j
+            .record
+            .history
+            .iter()
+            .filter(|h| h.contains("done on"))
+            .count();
+        assert_eq!(dones, 1, "{}: {:?}", j.record.id, j.record.history);
+        assert!(j.record.acked.is_some(), "{} never acked", j.record.id);
+    }
+}
+
+#[test]
+fn a_batch_of_thirty_is_plotted_once_each_on_three_plotters() {
+    if !have_server() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let m = Machine::load("grbl-servo").unwrap();
+    let manifest = batch(dir.path(), 30);
+    let mut server = Server::new(dir.path());
+    server.start();
+    let sims = plotters(&m);
+    let names = ["p1", "p2", "p3"];
+    submit(&server.url(), &manifest);
+    let workers: Vec<Worker> = names
+        .iter()
+        .zip(&sims)
+        .map(|(n, s)| Worker::spawn(&server.url(), n, s.path(), dir.path(), &[]))
+        .collect();
+    let opts = server.options();
+    let s = wait_for(&opts, 240.0, "30 jobs done", |s| {
+        count(s, JobState::Done) == 30
+    });
+    done_once(&s);
+    let per: Vec<usize> = names
+        .iter()
+        .map(|n| s.jobs.iter().filter(|j| j.record.plotter.as_deref() == Some(*n)).count())
+        .collect();
+    assert!(per.iter().all(|&k| k > 0), "every plotter worked: {per:?}");
+    drop(workers);
+    let sims: Vec<Sim> = sims.into_iter().map(|p| p.stop().unwrap()).collect();
+    check_drawings(&s, &names, sims, &manifest, &m, &[]);
+    // the status command shows the plotters and the totals
+    let out = Command::new(BIN)
+        .args(["fleet", "status", "--nats", &server.url()])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("30 done"), "{text}");
+    assert!(text.contains("p1") && text.contains("cards-r030"), "{text}");
+}
+
+#[test]
+fn a_worker_killed_mid_job_leaves_it_interrupted_and_resumes_it() {
+    if !have_server() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let m = Machine::load("grbl-servo").unwrap();
+    let manifest = batch(dir.path(), 8);
+    let mut server = Server::new(dir.path());
+    server.start();
+    let opts = server.options();
+    let sims = plotters(&m);
+    let names = ["p1", "p2", "p3"];
+    submit(&server.url(), &manifest);
+    let mut workers: Vec<Worker> = names
+        .iter()
+        .zip(&sims)
+        .map(|(n, s)| Worker::spawn(&server.url(), n, s.path(), dir.path(), &[]))
+        .collect();
+    // kill p1 while it is part way through a job
+    let s = wait_for(&opts, 60.0, "p1 plotting", |s| {
+        s.plotters.iter().any(|p| {
+            p.record.name == "p1" && p.state == PlotterState::Plotting && p.record.percent > 5.0
+        })
+    });
+    workers[0].kill();
+    let victim = s
+        .plotters
+        .iter()
+        .find(|p| p.record.name == "p1")
+        .and_then(|p| p.record.job.clone())
+        .unwrap();
+    let s = wait_for(&opts, 120.0, "the others done", |s| {
+        count(s, JobState::Done) == 7
+    });
+    let v = s.jobs.iter().find(|j| j.record.id == victim).unwrap();
+    assert_ne!(v.record.state, JobState::Done);
+    // shown interrupted once its plotter's heartbeat is old ...
+    wait_for(&opts, 10.0, "the victim shown interrupted", |s| {
+        s.jobs
+            .iter()
+            .any(|j| j.record.id == victim && j.state == JobState::Interrupted)
+    });
+    // ... and recorded so when the queue redelivers it, by the worker that gets it, which
+    // does not plot it
+    let s = wait_for(&opts, 30.0, "the victim recorded interrupted", |s| {
+        s.jobs
+            .iter()
+            .any(|j| j.record.id == victim && j.record.state == JobState::Interrupted)
+    });
+    let v = s.jobs.iter().find(|j| j.record.id == victim).unwrap();
+    assert!(
+        v.record.history.iter().any(|h| h.contains("its worker stopped")),
+        "{:?}",
+        v.record.history
+    );
+    assert_eq!(v.record.plotter.as_deref(), Some("p1"));
+    assert!(v.record.journal.is_some());
+    // p1 comes back on the same paper and finishes it
+    workers[0] = Worker::spawn(&server.url(), "p1", sims[0].path(), dir.path(), &["--resume"]);
+    let s = wait_for(&opts, 60.0, "the interrupted job resumed", |s| {
+        count(s, JobState::Done) == 8
+    });
+    done_once(&s);
+    assert!(workers[0].output().contains("resuming"), "{}", workers[0].output());
+    drop(workers);
+    let sims: Vec<Sim> = sims.into_iter().map(|p| p.stop().unwrap()).collect();
+    // p2 and p3 drew exactly their own jobs (the victim never reached them), and p1's
+    // drawing begins with exactly the jobs it finished before the victim
+    let mut sims = sims.into_iter();
+    let p1 = strokes(&sims.next().unwrap());
+    let rest: Vec<Sim> = sims.collect();
+    check_drawings(&s, &names[1..], rest, &manifest, &m, &[]);
+    let mut earlier: Vec<_> = s
+        .jobs
+        .iter()
+        .filter(|j| j.record.plotter.as_deref() == Some("p1"))
+        .filter(|j| j.record.started < v.record.started)
+        .map(|j| &j.record)
+        .collect();
+    earlier.sort_by(|a, b| a.started.partial_cmp(&b.started).unwrap());
+    let mut want = Vec::new();
+    for r in earlier {
+        let files: Vec<String> = r.sheets.iter().map(|s| s.file.clone()).collect();
+        want.extend(single_run(&manifest, &files, &m));
+    }
+    assert!(p1.len() > want.len() && p1[..want.len()] == want[..]);
+}
+
+#[test]
+fn a_server_restarted_mid_batch_loses_no_job() {
+    if !have_server() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let m = Machine::load("grbl-servo").unwrap();
+    let manifest = batch(dir.path(), 12);
+    let mut server = Server::new(dir.path());
+    server.start();
+    let opts = server.options();
+    let sims = plotters(&m);
+    let names = ["p1", "p2", "p3"];
+    // the G-code goes through the object store only
+    let out = Command::new(BIN)
+        .args(["fleet", "submit"])
+        .arg(&manifest)
+        .args(["--nats", &server.url(), "--ack-wait", ACK_WAIT, "--batch", "cards"])
+        .args(["--inline-max", "0"])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let workers: Vec<Worker> = names
+        .iter()
+        .zip(&sims)
+        .map(|(n, s)| Worker::spawn(&server.url(), n, s.path(), dir.path(), &[]))
+        .collect();
+    wait_for(&opts, 60.0, "3 jobs done", |s| count(s, JobState::Done) >= 3);
+    server.stop();
+    std::thread::sleep(Duration::from_millis(800));
+    server.start();
+    let s = wait_for(&opts, 120.0, "12 jobs done", |s| {
+        count(s, JobState::Done) == 12
+    });
+    done_once(&s);
+    drop(workers);
+    let sims: Vec<Sim> = sims.into_iter().map(|p| p.stop().unwrap()).collect();
+    check_drawings(&s, &names, sims, &manifest, &m, &[]);
+}
+
+#[test]
+fn a_worker_started_before_the_server_waits_and_connects() {
+    if !have_server() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let m = Machine::load("grbl-servo").unwrap();
+    let manifest = batch(dir.path(), 3);
+    let mut server = Server::new(dir.path());
+    let sims = plotters(&m);
+    let names = ["p1", "p2", "p3"];
+    let workers: Vec<Worker> = names
+        .iter()
+        .zip(&sims)
+        .map(|(n, s)| Worker::spawn(&server.url(), n, s.path(), dir.path(), &[]))
+        .collect();
+    std::thread::sleep(Duration::from_millis(1500));
+    let said = workers[0].output();
+    assert!(
+        said.contains("does not answer") && said.contains(&server.url()),
+        "{said}"
+    );
+    assert!(said.contains("waiting for the server"), "{said}");
+    server.start();
+    submit(&server.url(), &manifest);
+    let s = wait_for(&server.options(), 60.0, "3 jobs done", |s| {
+        count(s, JobState::Done) == 3
+    });
+    done_once(&s);
+    assert!(workers[0].output().contains("connected to"));
+}
+
+#[test]
+fn errors_name_the_server_and_what_to_do() {
+    if !have_server() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let manifest = batch(dir.path(), 1);
+    // nothing answers
+    let port = free_port();
+    let url = format!("nats://127.0.0.1:{port}");
+    let out = Command::new(BIN)
+        .args(["fleet", "submit"])
+        .arg(&manifest)
+        .args(["--nats", &url])
+        .output()
+        .unwrap();
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(e.contains(&url) && e.contains("does not answer"), "{e}");
+    // a server with users: wrong credentials, and a user without rights
+    let config = dir.path().join("auth.conf");
+    std::fs::write(
+        &config,
+        "authorization {\n  users = [\n    {user: fleet, password: s3cret}\n    \
+         {user: guest, password: guest, permissions: {publish: {deny: \">\"}, subscribe: {allow: \"_INBOX.>\"}}}\n  ]\n}\n",
+    )
+    .unwrap();
+    let mut server = Server::new(dir.path());
+    server.config = Some(config);
+    server.start();
+    let run = |args: &[&str]| {
+        Command::new(BIN)
+            .args(["fleet", "status"])
+            .args(args)
+            .output()
+            .unwrap()
+    };
+    let bad = format!("nats://fleet:wrong@127.0.0.1:{}", server.port);
+    let out = run(&["--nats", &bad]);
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(e.contains("refused the credentials"), "{e}");
+    assert!(!e.contains("wrong"), "the password is not shown: {e}");
+    let out = run(&["--nats", &server.url(), "--user", "guest", "--password", "guest"]);
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(e.contains("no rights"), "{e}");
+    let out = Command::new(BIN)
+        .args(["fleet", "status", "--nats", &server.url()])
+        .env("NATS_USER", "fleet")
+        .env("NATS_PASSWORD", "s3cret")
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
