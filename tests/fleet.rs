@@ -83,8 +83,15 @@ impl Server {
     /// Start (or restart, on the same port and store) and wait until it accepts.
     fn start(&mut self) {
         let mut cmd = Command::new("nats-server");
-        cmd.args(["-js", "-a", "127.0.0.1", "-p", &self.port.to_string(), "-sd"])
-            .arg(&self.store);
+        cmd.args([
+            "-js",
+            "-a",
+            "127.0.0.1",
+            "-p",
+            &self.port.to_string(),
+            "-sd",
+        ])
+        .arg(&self.store);
         if let Some(c) = &self.config {
             cmd.arg("-c").arg(c);
         }
@@ -131,8 +138,23 @@ struct Worker {
 impl Worker {
     fn spawn(url: &str, name: &str, port: &str, dir: &Path, extra: &[&str]) -> Worker {
         let mut child = Command::new(BIN)
-            .args(["fleet", "worker", "--name", name, "--port", port, "--paper-ready"])
-            .args(["--heartbeat", HEARTBEAT, "--ack-wait", ACK_WAIT, "--nats", url])
+            .args([
+                "fleet",
+                "worker",
+                "--name",
+                name,
+                "--port",
+                port,
+                "--paper-ready",
+            ])
+            .args([
+                "--heartbeat",
+                HEARTBEAT,
+                "--ack-wait",
+                ACK_WAIT,
+                "--nats",
+                url,
+            ])
             .arg("--dir")
             .arg(dir.join(format!("worker-{name}")))
             .args(extra)
@@ -245,7 +267,11 @@ fn count(s: &FleetStatus, state: JobState) -> usize {
 
 /// The strokes of a drawing.
 fn strokes(sim: &Sim) -> Vec<Vec<Point>> {
-    sim.drawing().strokes.into_iter().map(|s| s.points).collect()
+    sim.drawing()
+        .strokes
+        .into_iter()
+        .map(|s| s.points)
+        .collect()
 }
 
 /// What a single plotter draws for one row's sheets.
@@ -335,7 +361,12 @@ fn a_batch_of_thirty_is_plotted_once_each_on_three_plotters() {
     done_once(&s);
     let per: Vec<usize> = names
         .iter()
-        .map(|n| s.jobs.iter().filter(|j| j.record.plotter.as_deref() == Some(*n)).count())
+        .map(|n| {
+            s.jobs
+                .iter()
+                .filter(|j| j.record.plotter.as_deref() == Some(*n))
+                .count()
+        })
         .collect();
     assert!(per.iter().all(|&k| k > 0), "every plotter worked: {per:?}");
     drop(workers);
@@ -403,19 +434,32 @@ fn a_worker_killed_mid_job_leaves_it_interrupted_and_resumes_it() {
     });
     let v = s.jobs.iter().find(|j| j.record.id == victim).unwrap();
     assert!(
-        v.record.history.iter().any(|h| h.contains("its worker stopped")),
+        v.record
+            .history
+            .iter()
+            .any(|h| h.contains("its worker stopped")),
         "{:?}",
         v.record.history
     );
     assert_eq!(v.record.plotter.as_deref(), Some("p1"));
     assert!(v.record.journal.is_some());
     // p1 comes back on the same paper and finishes it
-    workers[0] = Worker::spawn(&server.url(), "p1", sims[0].path(), dir.path(), &["--resume"]);
+    workers[0] = Worker::spawn(
+        &server.url(),
+        "p1",
+        sims[0].path(),
+        dir.path(),
+        &["--resume"],
+    );
     let s = wait_for(&opts, 60.0, "the interrupted job resumed", |s| {
         count(s, JobState::Done) == 8
     });
     done_once(&s);
-    assert!(workers[0].output().contains("resuming"), "{}", workers[0].output());
+    assert!(
+        workers[0].output().contains("resuming"),
+        "{}",
+        workers[0].output()
+    );
     drop(workers);
     let sims: Vec<Sim> = sims.into_iter().map(|p| p.stop().unwrap()).collect();
     // p2 and p3 drew exactly their own jobs (the victim never reached them), and p1's
@@ -457,7 +501,14 @@ fn a_server_restarted_mid_batch_loses_no_job() {
     let out = Command::new(BIN)
         .args(["fleet", "submit"])
         .arg(&manifest)
-        .args(["--nats", &server.url(), "--ack-wait", ACK_WAIT, "--batch", "cards"])
+        .args([
+            "--nats",
+            &server.url(),
+            "--ack-wait",
+            ACK_WAIT,
+            "--batch",
+            "cards",
+        ])
         .args(["--inline-max", "0"])
         .output()
         .unwrap();
@@ -467,7 +518,9 @@ fn a_server_restarted_mid_batch_loses_no_job() {
         .zip(&sims)
         .map(|(n, s)| Worker::spawn(&server.url(), n, s.path(), dir.path(), &[]))
         .collect();
-    wait_for(&opts, 60.0, "3 jobs done", |s| count(s, JobState::Done) >= 3);
+    wait_for(&opts, 60.0, "3 jobs done", |s| {
+        count(s, JobState::Done) >= 3
+    });
     server.stop();
     std::thread::sleep(Duration::from_millis(800));
     server.start();
@@ -554,7 +607,14 @@ fn errors_name_the_server_and_what_to_do() {
     let e = String::from_utf8_lossy(&out.stderr);
     assert!(e.contains("refused the credentials"), "{e}");
     assert!(!e.contains("wrong"), "the password is not shown: {e}");
-    let out = run(&["--nats", &server.url(), "--user", "guest", "--password", "guest"]);
+    let out = run(&[
+        "--nats",
+        &server.url(),
+        "--user",
+        "guest",
+        "--password",
+        "guest",
+    ]);
     let e = String::from_utf8_lossy(&out.stderr);
     assert!(e.contains("no rights"), "{e}");
     let out = Command::new(BIN)

@@ -28,7 +28,11 @@ pub enum FleetCommand {
 pub struct NatsArgs {
     /// The NATS server (`nats://host:4222`, `tls://host:4222`; `nats://user:pass@host` or
     /// `nats://token@host` carry credentials).
-    #[arg(long = "nats", env = "NATS_URL", default_value = "nats://127.0.0.1:4222")]
+    #[arg(
+        long = "nats",
+        env = "NATS_URL",
+        default_value = "nats://127.0.0.1:4222"
+    )]
     pub url: String,
     /// User name (with --password).
     #[arg(long, env = "NATS_USER")]
@@ -217,7 +221,9 @@ impl WorkerHooks for TermHooks {
             .map_err(|e| FleetError::Plotter(format!("<stdin>: {e}")))?;
         match s.trim() {
             "q" | "Q" => Err(FleetError::Plotter("stopped at the paper prompt".into())),
-            _ if s.is_empty() => Err(FleetError::Plotter("no more input at the paper prompt".into())),
+            _ if s.is_empty() => Err(FleetError::Plotter(
+                "no more input at the paper prompt".into(),
+            )),
             _ => Ok(()),
         }
     }
@@ -298,7 +304,11 @@ pub fn render_status(s: &FleetStatus, jobs: bool) -> String {
             PlotterState::Idle => "idle".to_string(),
             PlotterState::Offline => format!("offline (last heard {:.0} s ago)", p.age_s),
         };
-        let _ = writeln!(out, "  {:<16} {what}  [{} done, {}]", r.name, r.done, r.port);
+        let _ = writeln!(
+            out,
+            "  {:<16} {what}  [{} done, {}]",
+            r.name, r.done, r.port
+        );
     }
     if jobs {
         let _ = writeln!(out, "jobs:");
@@ -336,7 +346,11 @@ pub fn render_status(s: &FleetStatus, jobs: bool) -> String {
     let _ = writeln!(
         out,
         "totals: {total} jobs: {}; {} done in the last hour{rate}",
-        if parts.is_empty() { "none".to_string() } else { parts.join(", ") },
+        if parts.is_empty() {
+            "none".to_string()
+        } else {
+            parts.join(", ")
+        },
         s.done_last_hour
     );
     out

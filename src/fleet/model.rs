@@ -96,7 +96,8 @@ pub struct JobRecord {
 impl JobRecord {
     /// Note a change in the history.
     pub fn note(&mut self, text: impl std::fmt::Display) {
-        self.history.push(format!("attempt {}: {text}", self.attempt));
+        self.history
+            .push(format!("attempt {}: {text}", self.attempt));
     }
 }
 

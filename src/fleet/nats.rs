@@ -200,9 +200,9 @@ fn connect_error(server: &str, e: &async_nats::ConnectError) -> FleetError {
             server: server.to_string(),
             message,
         },
-        K::Tls | K::Configuration | K::ServerParse => FleetError::Options(format!(
-            "{server}: {message}"
-        )),
+        K::Tls | K::Configuration | K::ServerParse => {
+            FleetError::Options(format!("{server}: {message}"))
+        }
         _ => FleetError::Unreachable {
             server: server.to_string(),
             message,

@@ -121,12 +121,11 @@ impl Fleet {
         if entry.operation != kv::Operation::Put {
             return Ok(None);
         }
-        let record: JobRecord = serde_json::from_slice(&entry.value).map_err(|e| {
-            FleetError::Job {
+        let record: JobRecord =
+            serde_json::from_slice(&entry.value).map_err(|e| FleetError::Job {
                 job: id.into(),
                 message: format!("its record on the server is unreadable: {e}"),
-            }
-        })?;
+            })?;
         Ok(Some(Versioned {
             record,
             revision: entry.revision,

@@ -76,12 +76,7 @@ fn folder_name(dir: &Path) -> String {
 }
 
 /// One row: its G-code files read and parsed, its record made.
-fn prepare_row(
-    row: ManifestRow,
-    dir: &Path,
-    batch: &str,
-    now: f64,
-) -> Result<PreparedJob, String> {
+fn prepare_row(row: ManifestRow, dir: &Path, batch: &str, now: f64) -> Result<PreparedJob, String> {
     let id = model::job_id(batch, row.row);
     if row.sheets.is_empty() {
         return Err(format!(

@@ -245,7 +245,11 @@ fn plotter_thread(
     };
     let mut next = Some(first);
     while let Some(mut req) = next.take().or_else(|| rx.recv().ok()) {
-        let end = match req.sheet.job.run(&mut session, req.start, &mut req.progress) {
+        let end = match req
+            .sheet
+            .job
+            .run(&mut session, req.start, &mut req.progress)
+        {
             Ok(report) => sheet_end(&report.stream.outcome),
             Err(e) => SheetEnd::Interrupted(e.to_string()),
         };
@@ -284,7 +288,7 @@ struct Worker {
 /// What to do with a message from the queue.
 enum Take {
     /// Plot it (the job's record as read).
-    Plot(Versioned),
+    Plot(Box<Versioned>),
     /// Ack and forget it.
     Drop,
     /// Give it back for later.
@@ -318,7 +322,8 @@ pub fn run(
     let hooks = Arc::new(Mutex::new(hooks));
     super::runtime()?.block_on(async move {
         let mut opts = nats.clone();
-        opts.name.get_or_insert_with(|| format!("autopen worker {}", cfg.name));
+        opts.name
+            .get_or_insert_with(|| format!("autopen worker {}", cfg.name));
         let h = hooks.clone();
         let mut waiting = move |e: &FleetError| {
             if let Ok(mut h) = h.lock() {
@@ -392,8 +397,7 @@ impl Worker {
         if let Next::Stop(j) = self.unfinished().await? {
             return Ok(j);
         }
-        while !self.stop.load(Ordering::Relaxed)
-            && self.cfg.max_jobs.is_none_or(|m| self.done < m)
+        while !self.stop.load(Ordering::Relaxed) && self.cfg.max_jobs.is_none_or(|m| self.done < m)
         {
             let ready = unix_now();
             let Some(msg) = self.next_message().await else {
@@ -513,7 +517,7 @@ impl Worker {
             return Ok(Next::Continue);
         };
         let current = match self.take(&job).await? {
-            Take::Plot(v) => v,
+            Take::Plot(v) => *v,
             Take::Drop => {
                 ack(&acker).await;
                 return Ok(Next::Continue);
@@ -528,9 +532,6 @@ impl Worker {
         let keepalive = spawn_keepalive(acker.clone(), self.fleet.ack_wait);
         let r = self.plot_job(current, job, ready, &acker).await;
         keepalive.abort();
-        if let Ok(Next::Stop(_)) | Err(_) = &r {
-            return r;
-        }
         r
     }
 
@@ -545,7 +546,7 @@ impl Worker {
         };
         let r = &v.record;
         if r.attempt == job.attempt && r.state == JobState::Queued {
-            return Ok(Take::Plot(v));
+            return Ok(Take::Plot(Box::new(v)));
         }
         if r.state == JobState::Plotting
             && r.attempt == job.attempt
@@ -645,7 +646,8 @@ impl Worker {
         let sheets = match self.sheets(&r, job.gcode).await? {
             Ok(s) => s,
             Err(why) => {
-                self.finish(&r, JobState::Failed, Some(why.clone()), None).await?;
+                self.finish(&r, JobState::Failed, Some(why.clone()), None)
+                    .await?;
                 self.note(&format!("{}: failed: {why}", r.id));
                 ack(acker).await;
                 return Ok(Next::Continue);
@@ -658,7 +660,10 @@ impl Worker {
                 return Ok(Next::Stop(None));
             }
             if k == 0 && !self.claim(&r, ready, sheet).await? {
-                self.note(&format!("{}: taken elsewhere meanwhile; keeping the paper", r.id));
+                self.note(&format!(
+                    "{}: taken elsewhere meanwhile; keeping the paper",
+                    r.id
+                ));
                 ack(acker).await;
                 return Ok(Next::Continue);
             }
@@ -686,7 +691,8 @@ impl Worker {
             Paper::Ready => return Ok(true),
             Paper::Command(_) | Paper::Prompt => {}
         }
-        self.set_state(PlotterState::WaitingPaper, Some((&r.id, k, n))).await;
+        self.set_state(PlotterState::WaitingPaper, Some((&r.id, k, n)))
+            .await;
         let paper = self.cfg.paper.clone();
         let hooks = self.hooks.clone();
         let got = tokio::task::spawn_blocking(move || match paper {
@@ -706,7 +712,12 @@ impl Worker {
 
     /// Claim the job for this plotter (queued → plotting, by compare-and-set): only one
     /// claim of an attempt ever succeeds.
-    async fn claim(&self, r: &JobRecord, ready: f64, first: &LocalSheet) -> Result<bool, FleetError> {
+    async fn claim(
+        &self,
+        r: &JobRecord,
+        ready: f64,
+        first: &LocalSheet,
+    ) -> Result<bool, FleetError> {
         let me = self.cfg.name.clone();
         let attempt = r.attempt;
         let jpath = journal::path_for(&first.path).display().to_string();
@@ -749,7 +760,8 @@ impl Worker {
             l.acked = 0;
             l.total = sheet.job.lines();
         }
-        self.set_state(PlotterState::Plotting, Some((&r.id, k, n))).await;
+        self.set_state(PlotterState::Plotting, Some((&r.id, k, n)))
+            .await;
         if k > 0 {
             self.record_sheets_done(r, k, sheet).await?;
         }
@@ -764,13 +776,19 @@ impl Worker {
         let next = match end {
             SheetEnd::Done => return Ok(None),
             SheetEnd::Failed(why) => {
-                self.finish(r, JobState::Failed, Some(why.clone()), Some(journal)).await?;
+                self.finish(r, JobState::Failed, Some(why.clone()), Some(journal))
+                    .await?;
                 self.note(&format!("{}: failed: {why}", r.id));
                 Next::Continue
             }
             SheetEnd::Interrupted(why) => {
-                self.finish(r, JobState::Interrupted, Some(why.clone()), Some(journal.clone()))
-                    .await?;
+                self.finish(
+                    r,
+                    JobState::Interrupted,
+                    Some(why.clone()),
+                    Some(journal.clone()),
+                )
+                .await?;
                 self.note(&format!(
                     "{}: interrupted on sheet {} of {n}: {why}\n  journal: {journal}\n  help: \
                      leave the paper in and start this worker again with --resume, or \
@@ -823,28 +841,32 @@ impl Worker {
         // a refused change (redone or done meanwhile) leaves the newer record alone
         let _unchanged = self
             .persist(|| {
-            self.fleet.update_job(&r.id, |c| {
-                let mine = c.plotter.is_none() || c.plotter.as_deref() == Some(me.as_str());
-                (c.attempt == attempt && mine && c.state != JobState::Done).then(|| {
-                    let mut n = c.clone();
-                    n.state = state;
-                    n.plotter = Some(me.clone());
-                    n.error = error.clone();
-                    if journal.is_some() {
-                        n.journal = journal.clone();
-                    }
-                    n.note(format!("{} on {me}", state.name()));
-                    n
+                self.fleet.update_job(&r.id, |c| {
+                    let mine = c.plotter.is_none() || c.plotter.as_deref() == Some(me.as_str());
+                    (c.attempt == attempt && mine && c.state != JobState::Done).then(|| {
+                        let mut n = c.clone();
+                        n.state = state;
+                        n.plotter = Some(me.clone());
+                        n.error = error.clone();
+                        if journal.is_some() {
+                            n.journal = journal.clone();
+                        }
+                        n.note(format!("{} on {me}", state.name()));
+                        n
+                    })
                 })
             })
-        })
-        .await?;
+            .await?;
         self.set_state(PlotterState::Idle, None).await;
         Ok(())
     }
 
     /// The last line is done: the job is done (by compare-and-set, once), then acked.
-    async fn complete(&mut self, r: &JobRecord, acker: Option<&Arc<Acker>>) -> Result<(), FleetError> {
+    async fn complete(
+        &mut self,
+        r: &JobRecord,
+        acker: Option<&Arc<Acker>>,
+    ) -> Result<(), FleetError> {
         let finished = unix_now();
         let (me, attempt) = (self.cfg.name.clone(), r.attempt);
         let done = self
@@ -888,7 +910,10 @@ impl Worker {
                 .unwrap_or(0.0);
             self.note(&format!("{}: done in {took:.1} s", r.id));
         } else {
-            self.note(&format!("{}: plotted, but the job was redone meanwhile", r.id));
+            self.note(&format!(
+                "{}: plotted, but the job was redone meanwhile",
+                r.id
+            ));
         }
         if let Ok(mut l) = self.live.lock() {
             *l = Live::default();
@@ -989,7 +1014,12 @@ impl Worker {
                 message: "changed on the server meanwhile (redone?); not resumed".into(),
             })?;
         let first = r.sheets_done.min(sheets.len().saturating_sub(1));
-        self.note(&format!("{}: resuming sheet {} of {}", r.id, first + 1, sheets.len()));
+        self.note(&format!(
+            "{}: resuming sheet {} of {}",
+            r.id,
+            first + 1,
+            sheets.len()
+        ));
         for (k, sheet) in sheets.iter().enumerate().skip(first) {
             let resume = k == first && journal::path_for(&sheet.path).exists();
             if k > first && !self.wait_paper(&r, k).await? {
@@ -1041,7 +1071,9 @@ fn feeder(cmd: &str, req: &PaperRequest) -> Result<(), FleetError> {
     if status.success() {
         Ok(())
     } else {
-        Err(FleetError::Plotter(format!("--feeder {cmd:?} failed ({status})")))
+        Err(FleetError::Plotter(format!(
+            "--feeder {cmd:?} failed ({status})"
+        )))
     }
 }
 
