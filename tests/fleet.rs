@@ -199,25 +199,28 @@ fn plotters(m: &Machine) -> Vec<PtySim> {
         .collect()
 }
 
-/// A batch of `rows` short cards with G-code, written by `autopen batch`.
-fn batch(dir: &Path, rows: usize) -> PathBuf {
+/// A batch of `rows` short cards with G-code, written by `autopen batch`; with
+/// `envelope`, every row has two sheets (the card, then a DL envelope).
+fn batch(dir: &Path, rows: usize, envelope: bool) -> PathBuf {
     let template = dir.join("card.txt");
     std::fs::write(&template, "Dear {name}, thank you!\n").unwrap();
-    let mut list = String::from("name\n");
+    let mut list = String::from("name,address\n");
     for k in 0..rows {
-        list.push_str(&format!("Friend{k}\n"));
+        list.push_str(&format!("Friend{k},{k} Lane\n"));
     }
     let people = dir.join("people.csv");
     std::fs::write(&people, list).unwrap();
     let out = dir.join("cards");
-    let st = Command::new(BIN)
-        .arg("batch")
+    let mut cmd = Command::new(BIN);
+    cmd.arg("batch")
         .args([&template, &people])
         .arg("-o")
         .arg(&out)
-        .args(["--gcode", "--paper", "a6", "--size", "2.5"])
-        .status()
-        .unwrap();
+        .args(["--gcode", "--paper", "a6", "--size", "2.5"]);
+    if envelope {
+        cmd.args(["--envelope", "dl"]);
+    }
+    let st = cmd.status().unwrap();
     assert!(st.success(), "autopen batch failed");
     out.join("manifest.json")
 }
@@ -337,13 +340,13 @@ fn done_once(s: &FleetStatus) {
 }
 
 #[test]
-fn a_batch_of_thirty_is_plotted_once_each_on_three_plotters() {
+fn a_batch_of_thirty_letters_and_envelopes_is_plotted_once_each_on_three_plotters() {
     if !have_server() {
         return;
     }
     let dir = tempfile::tempdir().unwrap();
     let m = Machine::load("grbl-servo").unwrap();
-    let manifest = batch(dir.path(), 30);
+    let manifest = batch(dir.path(), 30, true);
     let mut server = Server::new(dir.path());
     server.start();
     let sims = plotters(&m);
@@ -359,6 +362,7 @@ fn a_batch_of_thirty_is_plotted_once_each_on_three_plotters() {
         count(s, JobState::Done) == 30
     });
     done_once(&s);
+    assert!(s.jobs.iter().all(|j| j.record.sheets.len() == 2));
     let per: Vec<usize> = names
         .iter()
         .map(|n| {
@@ -389,7 +393,7 @@ fn a_worker_killed_mid_job_leaves_it_interrupted_and_resumes_it() {
     }
     let dir = tempfile::tempdir().unwrap();
     let m = Machine::load("grbl-servo").unwrap();
-    let manifest = batch(dir.path(), 8);
+    let manifest = batch(dir.path(), 8, false);
     let mut server = Server::new(dir.path());
     server.start();
     let opts = server.options();
@@ -491,7 +495,7 @@ fn a_server_restarted_mid_batch_loses_no_job() {
     }
     let dir = tempfile::tempdir().unwrap();
     let m = Machine::load("grbl-servo").unwrap();
-    let manifest = batch(dir.path(), 12);
+    let manifest = batch(dir.path(), 12, false);
     let mut server = Server::new(dir.path());
     server.start();
     let opts = server.options();
@@ -540,7 +544,7 @@ fn a_worker_started_before_the_server_waits_and_connects() {
     }
     let dir = tempfile::tempdir().unwrap();
     let m = Machine::load("grbl-servo").unwrap();
-    let manifest = batch(dir.path(), 3);
+    let manifest = batch(dir.path(), 3, false);
     let mut server = Server::new(dir.path());
     let sims = plotters(&m);
     let names = ["p1", "p2", "p3"];
@@ -571,7 +575,7 @@ fn errors_name_the_server_and_what_to_do() {
         return;
     }
     let dir = tempfile::tempdir().unwrap();
-    let manifest = batch(dir.path(), 1);
+    let manifest = batch(dir.path(), 1, false);
     // nothing answers
     let port = free_port();
     let url = format!("nats://127.0.0.1:{port}");
