@@ -567,6 +567,39 @@ fn a_worker_started_before_the_server_waits_and_connects() {
     });
     done_once(&s);
     assert!(workers[0].output().contains("connected to"));
+    // a spoiled card goes back on the queue and is plotted again, as attempt 2
+    let redo = |job: &str| {
+        Command::new(BIN)
+            .args(["fleet", "redo", job, "--nats", &server.url()])
+            .output()
+            .unwrap()
+    };
+    let out = redo("cards-r002");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let s = wait_for(&server.options(), 30.0, "the redone job done", |s| {
+        s.jobs.iter().any(|j| {
+            j.record.id == "cards-r002" && j.record.attempt == 2 && j.state == JobState::Done
+        })
+    });
+    let r = &s
+        .jobs
+        .iter()
+        .find(|j| j.record.id == "cards-r002")
+        .unwrap()
+        .record;
+    assert!(
+        r.history
+            .iter()
+            .any(|h| h.starts_with("attempt 2: done on")),
+        "{:?}",
+        r.history
+    );
+    let e = String::from_utf8_lossy(&redo("cards-r999").stderr).to_string();
+    assert!(e.contains("no job cards-r999"), "{e}");
 }
 
 #[test]
