@@ -654,6 +654,20 @@ fn errors_name_the_server_and_what_to_do() {
     ]);
     let e = String::from_utf8_lossy(&out.stderr);
     assert!(e.contains("no rights"), "{e}");
+    // a worker on a port where no plotter answers stops before taking a job
+    let silent = autopen::device::sim::pty::Pty::open().unwrap();
+    let mut w = Worker::spawn(&server.url(), "p9", silent.path(), dir.path(), &[]);
+    let end = Instant::now() + Duration::from_secs(20);
+    while w.child.try_wait().unwrap().is_none() {
+        assert!(Instant::now() < end, "the worker did not give up");
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    std::thread::sleep(Duration::from_millis(100));
+    assert!(
+        w.output().contains("not a plotter controller"),
+        "{}",
+        w.output()
+    );
     let out = Command::new(BIN)
         .args(["fleet", "status", "--nats", &server.url()])
         .env("NATS_USER", "fleet")

@@ -180,9 +180,13 @@ enum SheetEnd {
 }
 
 impl Device {
-    /// Open the port and start the plotter's thread (it greets the controller with the
-    /// first sheet).
-    fn open(cfg: &WorkerConfig) -> Result<Device, FleetError> {
+    /// Open the port, start the plotter's thread and greet the controller (banner, alarm
+    /// check) before any job is taken: a port with no plotter on it is an error now, not
+    /// an interrupted job later.
+    fn open(
+        cfg: &WorkerConfig,
+        hooks: &Arc<Mutex<Box<dyn WorkerHooks>>>,
+    ) -> Result<Device, FleetError> {
         let m = &cfg.machine;
         let link = SerialLink::open(&cfg.port, cfg.baud.unwrap_or(m.baud))
             .map_err(|e| FleetError::Plotter(e.to_string()))?;
@@ -191,11 +195,21 @@ impl Device {
             ..Default::default()
         };
         let (tx, rx) = std::sync::mpsc::channel();
+        let (hello_tx, hello_rx) = std::sync::mpsc::channel();
         let options = crate::job::stream_options(m, cfg.unlock);
         std::thread::Builder::new()
             .name(format!("plotter {}", cfg.name))
-            .spawn(move || plotter_thread(link, options, rx))
+            .spawn(move || plotter_thread(link, options, rx, hello_tx))
             .map_err(|e| FleetError::Plotter(format!("cannot start the plotter thread: {e}")))?;
+        let messages = hello_rx
+            .recv()
+            .map_err(|_| FleetError::Plotter("the plotter thread ended".into()))?
+            .map_err(FleetError::Plotter)?;
+        if let Ok(mut h) = hooks.lock() {
+            for m in messages {
+                h.note(&format!("{}: {m}", cfg.port));
+            }
+        }
         Ok(Device {
             tx,
             machine: m.clone(),
@@ -228,23 +242,26 @@ impl Device {
     }
 }
 
-/// The plotter's thread: connect on the first sheet, then plot each sheet sent on the
-/// same session. A failed connection ends the thread (every later sheet is refused).
+/// The plotter's thread: connect (telling `hello` the controller's messages, or why it
+/// failed), then plot each sheet sent, all on the same session.
 fn plotter_thread(
     mut link: SerialLink,
     options: StreamOptions,
     rx: std::sync::mpsc::Receiver<Request>,
+    hello: std::sync::mpsc::Sender<Result<Vec<String>, String>>,
 ) {
-    let Ok(mut first) = rx.recv() else { return };
-    let mut session = match Session::connect(&mut link, &options, &mut first.progress) {
-        Ok(s) => s,
+    let mut session = match Session::connect(&mut link, &options, &mut crate::device::stream::Quiet)
+    {
+        Ok(s) => {
+            let _ = hello.send(Ok(s.hello().messages.clone()));
+            s
+        }
         Err(e) => {
-            let _ = first.reply.send(SheetEnd::Interrupted(e.to_string()));
+            let _ = hello.send(Err(e.to_string()));
             return;
         }
     };
-    let mut next = Some(first);
-    while let Some(mut req) = next.take().or_else(|| rx.recv().ok()) {
+    while let Ok(mut req) = rx.recv() {
         let end = match req
             .sheet
             .job
@@ -318,8 +335,8 @@ pub fn run(
         })?;
     std::fs::create_dir_all(&cfg.dir)
         .map_err(|e| FleetError::Plotter(format!("{}: {e}", cfg.dir.display())))?;
-    let device = Device::open(&cfg)?;
     let hooks = Arc::new(Mutex::new(hooks));
+    let device = Device::open(&cfg, &hooks)?;
     super::runtime()?.block_on(async move {
         let mut opts = nats.clone();
         opts.name
