@@ -1,6 +1,6 @@
 //! Fleet benchmark: the queue's overhead per job with ten simulated plotters (pseudo-
 //! terminals at `--sim-speed`, default 100 × real time) and a real `nats-server` on a free
-//! loopback port with a temporary store. A batch of cards is written with the built
+//! loopback port with a temporary store. A batch of cards with envelopes is written with the built
 //! `autopen batch`, submitted, and plotted by ten workers (in this process, one thread
 //! each); every job's record says when it was submitted, when its worker asked for a job,
 //! when its first line went out, when its last line was done and when the ack was
@@ -51,12 +51,12 @@ fn autopen_bin() -> Option<PathBuf> {
     bin.exists().then_some(bin)
 }
 
-/// A batch of `rows` cards with G-code.
+/// A batch of `rows` cards, each with its envelope (two sheets per job), with G-code.
 fn write_batch(bin: &Path, dir: &Path, rows: usize) -> PathBuf {
     let template = dir.join("card.txt");
     std::fs::write(&template, "Dear {name}, thank you!\n").expect("template");
-    let list: String = std::iter::once("name\n".to_string())
-        .chain((0..rows).map(|k| format!("Friend{k}\n")))
+    let list: String = std::iter::once("name,address\n".to_string())
+        .chain((0..rows).map(|k| format!("Friend{k},{k} Lane\n")))
         .collect();
     let people = dir.join("people.csv");
     std::fs::write(&people, list).expect("list");
@@ -66,7 +66,15 @@ fn write_batch(bin: &Path, dir: &Path, rows: usize) -> PathBuf {
         .args([&template, &people])
         .arg("-o")
         .arg(&out)
-        .args(["--gcode", "--paper", "a6", "--size", "2.5"])
+        .args([
+            "--gcode",
+            "--paper",
+            "a6",
+            "--size",
+            "2.5",
+            "--envelope",
+            "dl",
+        ])
         .stdout(Stdio::null())
         .status()
         .expect("autopen batch");
@@ -118,7 +126,10 @@ fn main() {
     };
     let t = Instant::now();
     let manifest = write_batch(&bin, dir.path(), rows);
-    println!("{rows} cards written in {:.1} s", t.elapsed().as_secs_f64());
+    println!(
+        "{rows} cards and envelopes written in {:.1} s",
+        t.elapsed().as_secs_f64()
+    );
 
     let m = Machine::load("grbl-servo").expect("profile");
     let sims: Vec<PtySim> = (0..plotters)
