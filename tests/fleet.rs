@@ -602,6 +602,16 @@ fn a_worker_started_before_the_server_waits_and_connects() {
     assert!(e.contains("no job cards-r999"), "{e}");
 }
 
+/// Wait (at most 20 s) for a worker to give up, and for its last words.
+fn wait_exit(w: &mut Worker) {
+    let end = Instant::now() + Duration::from_secs(20);
+    while w.child.try_wait().unwrap().is_none() {
+        assert!(Instant::now() < end, "the worker did not give up");
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    std::thread::sleep(Duration::from_millis(100));
+}
+
 #[test]
 fn errors_name_the_server_and_what_to_do() {
     if !have_server() {
@@ -626,7 +636,7 @@ fn errors_name_the_server_and_what_to_do() {
     std::fs::write(
         &config,
         "authorization {\n  users = [\n    {user: fleet, password: s3cret}\n    \
-         {user: guest, password: guest, permissions: {publish: {deny: \">\"}, subscribe: {allow: \"_INBOX.>\"}}}\n  ]\n}\n",
+         {user: guest, password: guestpw, permissions: {publish: {deny: \">\"}, subscribe: {allow: \"_INBOX.>\"}}}\n  ]\n}\n",
     )
     .unwrap();
     let mut server = Server::new(dir.path());
@@ -650,19 +660,29 @@ fn errors_name_the_server_and_what_to_do() {
         "--user",
         "guest",
         "--password",
-        "guest",
+        "guestpw",
     ]);
     let e = String::from_utf8_lossy(&out.stderr);
     assert!(e.contains("no rights"), "{e}");
+    // a worker without rights says so and stops
+    let m = Machine::load("grbl-servo").unwrap();
+    let sim = PtySim::spawn(Sim::new(profile::sim_config(&m)), SPEEDUP).unwrap();
+    let guest = format!("nats://guest:guestpw@127.0.0.1:{}", server.port);
+    let mut w = Worker::spawn(&guest, "p8", sim.path(), dir.path(), &[]);
+    wait_exit(&mut w);
+    let said = w.output();
+    assert!(
+        said.contains("no rights") && said.contains(&server.url()),
+        "{said}"
+    );
+    assert!(
+        !said.contains("guestpw"),
+        "the password is not shown: {said}"
+    );
     // a worker on a port where no plotter answers stops before taking a job
     let silent = autopen::device::sim::pty::Pty::open().unwrap();
     let mut w = Worker::spawn(&server.url(), "p9", silent.path(), dir.path(), &[]);
-    let end = Instant::now() + Duration::from_secs(20);
-    while w.child.try_wait().unwrap().is_none() {
-        assert!(Instant::now() < end, "the worker did not give up");
-        std::thread::sleep(Duration::from_millis(100));
-    }
-    std::thread::sleep(Duration::from_millis(100));
+    wait_exit(&mut w);
     assert!(
         w.output().contains("not a plotter controller"),
         "{}",

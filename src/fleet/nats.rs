@@ -77,6 +77,50 @@ pub fn display_server(url: &str) -> String {
     format!("{scheme}{rest}")
 }
 
+/// Credentials in a URL (`nats://user:pass@host`, `nats://token@host`), percent-decoded,
+/// and the URL without them: the client takes credentials from its options only.
+pub fn split_credentials(url: &str) -> (String, Option<(String, Option<String>)>) {
+    let (scheme, rest) = match url.split_once("://") {
+        Some((s, r)) => (format!("{s}://"), r),
+        None => (String::new(), url),
+    };
+    let (authority, path) = match rest.find('/') {
+        Some(i) => rest.split_at(i),
+        None => (rest, ""),
+    };
+    let Some((info, host)) = authority.rsplit_once('@') else {
+        return (url.to_string(), None);
+    };
+    let creds = match info.split_once(':') {
+        Some((u, p)) => (percent_decode(u), Some(percent_decode(p))),
+        None => (percent_decode(info), None),
+    };
+    (format!("{scheme}{host}{path}"), Some(creds))
+}
+
+/// `%XX` escapes decoded (others kept as they are).
+fn percent_decode(s: &str) -> String {
+    let b = s.as_bytes();
+    let mut out = Vec::with_capacity(b.len());
+    let mut i = 0;
+    while i < b.len() {
+        let hex = b
+            .get(i + 1..i + 3)
+            .and_then(|h| std::str::from_utf8(h).ok());
+        match (b[i], hex.and_then(|h| u8::from_str_radix(h, 16).ok())) {
+            (b'%', Some(v)) => {
+                out.push(v);
+                i += 3;
+            }
+            (c, _) => {
+                out.push(c);
+                i += 1;
+            }
+        }
+    }
+    String::from_utf8_lossy(&out).into_owned()
+}
+
 /// Whether a connect error is worth waiting out (the server is not up yet) rather than
 /// a mistake that waiting does not mend (credentials, TLS, a malformed URL).
 fn transient(kind: async_nats::ConnectErrorKind) -> bool {
@@ -95,7 +139,17 @@ async fn client_options(
             .map_err(|e| FleetError::Options(format!("{}: {e}", path.display())))?,
         None => async_nats::ConnectOptions::new(),
     };
-    match (&o.user, &o.password) {
+    // flags and environment first, else what the URL carries
+    let (_, in_url) = split_credentials(&o.url);
+    let (mut user, mut password, mut token) = (o.user.clone(), o.password.clone(), o.token.clone());
+    if user.is_none() && password.is_none() && token.is_none() {
+        match in_url {
+            Some((u, Some(p))) => (user, password) = (Some(u), Some(p)),
+            Some((t, None)) => token = Some(t),
+            None => {}
+        }
+    }
+    match (&user, &password) {
         (Some(u), Some(p)) => c = c.user_and_password(u.clone(), p.clone()),
         (Some(_), None) | (None, Some(_)) => {
             return Err(FleetError::Options(
@@ -104,7 +158,7 @@ async fn client_options(
         }
         (None, None) => {}
     }
-    if let Some(t) = &o.token {
+    if let Some(t) = &token {
         c = c.token(t.clone());
     }
     if let Some(ca) = &o.tls_ca {
@@ -164,7 +218,7 @@ async fn connect_inner(
     loop {
         let violation = Arc::new(Mutex::new(None));
         let opts = client_options(o, violation.clone()).await?;
-        match opts.connect(o.url.as_str()).await {
+        match opts.connect(split_credentials(&o.url).0.as_str()).await {
             Ok(client) => {
                 return Ok(Connection {
                     client,
@@ -222,5 +276,18 @@ mod tests {
         );
         assert_eq!(display_server("tok@host:1"), "host:1");
         assert_eq!(display_server("nats://h:4222"), "nats://h:4222");
+    }
+
+    #[test]
+    fn credentials_come_out_of_the_url() {
+        let (url, c) = split_credentials("nats://me:p%40ss@host:4222");
+        assert_eq!(url, "nats://host:4222");
+        assert_eq!(c, Some(("me".into(), Some("p@ss".into()))));
+        let (url, c) = split_credentials("tls://tok@host");
+        assert_eq!(
+            (url.as_str(), c),
+            ("tls://host", Some(("tok".into(), None)))
+        );
+        assert_eq!(split_credentials("nats://host:1").1, None);
     }
 }
