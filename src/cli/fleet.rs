@@ -126,7 +126,8 @@ pub struct WorkerArgs {
     #[arg(long, conflicts_with = "feeder")]
     pub paper_ready: bool,
     /// Run this command before each sheet to load paper (exit 0: ready). It gets
-    /// AUTOPEN_JOB, AUTOPEN_SHEET and AUTOPEN_FILE.
+    /// AUTOPEN_JOB, AUTOPEN_SHEET and AUTOPEN_FILE. (Without it or --paper-ready, a
+    /// machine profile's `feeder` lines load the paper; else the terminal asks.)
     #[arg(long, value_name = "CMD")]
     pub feeder: Option<String>,
     /// First go on with this plotter's interrupted job, on the same paper.
@@ -230,14 +231,16 @@ impl WorkerHooks for TermHooks {
 }
 
 fn worker(a: WorkerArgs) -> crate::Result<()> {
+    let machine = crate::machine::Machine::load(&a.port.machine)?;
     let paper = match (&a.feeder, a.paper_ready) {
         (Some(cmd), _) => Paper::Command(cmd.clone()),
         (None, true) => Paper::Ready,
+        (None, false) if !machine.feeder.is_empty() => Paper::FeederLines(machine.feeder.clone()),
         (None, false) if std::io::stdin().is_terminal() => Paper::Prompt,
         (None, false) => {
             return Err(crate::Error::Invalid(
-                "no terminal to ask for paper on: pass --paper-ready (paper always in) or \
-                 --feeder CMD"
+                "no terminal to ask for paper on: pass --paper-ready (paper always in), \
+                 --feeder CMD, or use a machine profile with feeder lines"
                     .into(),
             ));
         }
@@ -252,7 +255,7 @@ fn worker(a: WorkerArgs) -> crate::Result<()> {
         name: a.name.clone(),
         port: a.port.port.clone(),
         baud: a.port.baud,
-        machine: crate::machine::Machine::load(&a.port.machine)?,
+        machine,
         unlock: a.port.unlock,
         dir: a
             .dir

@@ -30,6 +30,9 @@ pub enum Paper {
     /// Run this shell command before each sheet (a feeder); success means ready. It gets
     /// `AUTOPEN_JOB`, `AUTOPEN_SHEET` and `AUTOPEN_FILE` in its environment.
     Command(String),
+    /// Send the machine profile's `feeder` lines before each sheet (a feeder driven by
+    /// the controller).
+    FeederLines(Vec<String>),
     /// Ask the person at the plotter ([`WorkerHooks::paper`]).
     Prompt,
 }
@@ -106,6 +109,8 @@ struct Device {
 struct Request {
     sheet: LocalSheet,
     start: Start,
+    /// Lines that load the paper first (the profile's feeder), or none.
+    feed: Vec<String>,
     progress: SheetProgress,
     reply: tokio::sync::oneshot::Sender<SheetEnd>,
 }
@@ -225,11 +230,18 @@ impl Device {
     }
 
     /// Plot one sheet from its start, or resume it from its journal.
-    async fn plot(&self, sheet: LocalSheet, start: Start, progress: SheetProgress) -> SheetEnd {
+    async fn plot(
+        &self,
+        sheet: LocalSheet,
+        start: Start,
+        feed: Vec<String>,
+        progress: SheetProgress,
+    ) -> SheetEnd {
         let (reply, answer) = tokio::sync::oneshot::channel();
         let req = Request {
             sheet,
             start,
+            feed,
             progress,
             reply,
         };
@@ -262,6 +274,12 @@ fn plotter_thread(
         }
     };
     while let Ok(mut req) = rx.recv() {
+        // a feeder takes its time: a minute per line at most
+        if let Err(e) = session.send(&req.feed, 60.0) {
+            let end = SheetEnd::Interrupted(format!("loading paper: {e}"));
+            let _ = req.reply.send(end);
+            continue;
+        }
         let end = match req
             .sheet
             .job
@@ -705,7 +723,8 @@ impl Worker {
             file: r.sheets[k].file.clone(),
         };
         match &self.cfg.paper {
-            Paper::Ready => return Ok(true),
+            // a feeder's lines go out with the sheet, on the plotter's session
+            Paper::Ready | Paper::FeederLines(_) => return Ok(true),
             Paper::Command(_) | Paper::Prompt => {}
         }
         self.set_state(PlotterState::WaitingPaper, Some((&r.id, k, n)))
@@ -788,7 +807,11 @@ impl Worker {
             aborted: false,
         };
         let start = if resume { Start::Resume } else { Start::Fresh };
-        let end = self.device.plot(sheet.clone(), start, progress).await;
+        let feed = match &self.cfg.paper {
+            Paper::FeederLines(lines) if !resume => lines.clone(),
+            _ => Vec::new(),
+        };
+        let end = self.device.plot(sheet.clone(), start, feed, progress).await;
         let journal = journal::path_for(&sheet.path).display().to_string();
         let next = match end {
             SheetEnd::Done => return Ok(None),
