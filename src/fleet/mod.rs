@@ -24,6 +24,7 @@
 
 pub mod model;
 pub mod nats;
+mod plotter;
 pub mod status;
 pub mod store;
 pub mod submit;
