@@ -236,15 +236,57 @@ pub fn connect(
     reader: &mut LineReader,
     opts: &StreamOptions,
 ) -> Result<Hello, DeviceError> {
-    let port = link.name();
+    let banner = wait_for_banner(link, reader, opts)?;
+    let mut messages = banner.messages;
+    if opts.dialect == Dialect::Marlin {
+        return Ok(Hello {
+            version: banner.version,
+            reset: banner.reset,
+            status: None,
+            messages,
+        });
+    }
+    let version = banner.version;
+    if version.split('.').next() != Some("1") || !version.starts_with("1.1") {
+        messages.push(format!("untested GRBL version {version}"));
+    }
+    let status = check_alarm(link, reader, opts, banner.alarm)?;
+    // noise before the banner (a board booting, a stale line) is not the job's concern
+    let _ = reader.take_fault();
+    Ok(Hello {
+        version,
+        reset: banner.reset,
+        status,
+        messages,
+    })
+}
+
+/// What came before and with the banner.
+struct Banner {
+    /// Version from the banner (`1.1h`), or `marlin`.
+    version: String,
+    /// Whether a soft reset was needed to get it.
+    reset: bool,
+    /// An `ALARM:N` seen meanwhile.
+    alarm: Option<u8>,
+    /// `[MSG:…]` lines seen meanwhile.
+    messages: Vec<String>,
+}
+
+/// Read lines until the banner (GRBL) or `start`/`ok` (Marlin) comes; when none comes
+/// within the banner timeout, reset once (GRBL: after letting a moving machine stop) and
+/// wait again. Nothing that answers like a controller is an error saying what came.
+fn wait_for_banner(
+    link: &mut dyn Link,
+    reader: &mut LineReader,
+    opts: &StreamOptions,
+) -> Result<Banner, DeviceError> {
     let mut seen: Vec<String> = Vec::new();
     let mut alarm: Option<u8> = None;
     let mut messages = Vec::new();
     let mut version = None;
-    let mut reset = false;
     for attempt in 0..2 {
         if attempt == 1 {
-            reset = true;
             match opts.dialect {
                 Dialect::Grbl => {
                     // a controller that kept the state of an interrupted job may still be
@@ -274,68 +316,63 @@ pub fn connect(
                 _ => seen.push(l),
             }
         }
-        if version.is_some() {
-            break;
+        if let Some(version) = version.take() {
+            return Ok(Banner {
+                version,
+                reset: attempt == 1,
+                alarm,
+                messages,
+            });
         }
     }
-    let Some(version) = version else {
-        let what = match opts.dialect {
-            Dialect::Grbl => "no 'Grbl 1.1' banner",
-            Dialect::Marlin => "no Marlin 'start' or 'ok'",
-        };
-        let got = match seen.first() {
-            Some(l) => format!(" (it sent {:?})", l.chars().take(40).collect::<String>()),
-            None => " (it sent nothing)".into(),
-        };
-        return Err(DeviceError::NotAController {
-            port,
-            message: format!(
-                "{what} within {:.1} s, even after a reset{got}",
-                opts.banner_timeout
-            ),
-        });
+    let what = match opts.dialect {
+        Dialect::Grbl => "no 'Grbl 1.1' banner",
+        Dialect::Marlin => "no Marlin 'start' or 'ok'",
     };
-    if opts.dialect == Dialect::Marlin {
-        return Ok(Hello {
-            version,
-            reset,
-            status: None,
-            messages,
-        });
-    }
-    if version.split('.').next() != Some("1") || !version.starts_with("1.1") {
-        messages.push(format!("untested GRBL version {version}"));
-    }
-    let mut status = query_status(link, reader, 1.0)?;
+    let got = match seen.first() {
+        Some(l) => format!(" (it sent {:?})", l.chars().take(40).collect::<String>()),
+        None => " (it sent nothing)".into(),
+    };
+    Err(DeviceError::NotAController {
+        port: link.name(),
+        message: format!(
+            "{what} within {:.1} s, even after a reset{got}",
+            opts.banner_timeout
+        ),
+    })
+}
+
+/// The first status report, after unlocking (`$X`, when `opts.unlock`) a controller in
+/// alarm — or the alarm as an error saying what to do.
+fn check_alarm(
+    link: &mut dyn Link,
+    reader: &mut LineReader,
+    opts: &StreamOptions,
+    alarm: Option<u8>,
+) -> Result<Option<Status>, DeviceError> {
+    let status = query_status(link, reader, 1.0)?;
     let in_alarm = status
         .as_ref()
         .is_some_and(|s| s.state == Some(MachineState::Alarm));
-    if in_alarm || alarm.is_some() {
-        let code = alarm.unwrap_or(0);
-        if !opts.unlock {
-            return Err(DeviceError::Alarm {
-                port,
-                code,
-                meaning: if code == 0 {
-                    "locked; homing or unlock required".into()
-                } else {
-                    grbl::alarm_message(code).into()
-                },
-                hint: "; home it (autopen home) or pass --unlock to send $X".into(),
-            });
-        }
-        link.write(b"$X\n")?;
-        wait_ok(link, reader, 2.0, "$X")?;
-        status = query_status(link, reader, 1.0)?;
+    if !in_alarm && alarm.is_none() {
+        return Ok(status);
     }
-    // noise before the banner (a board booting, a stale line) is not the job's concern
-    let _ = reader.take_fault();
-    Ok(Hello {
-        version,
-        reset,
-        status,
-        messages,
-    })
+    let code = alarm.unwrap_or(0);
+    if !opts.unlock {
+        return Err(DeviceError::Alarm {
+            port: link.name(),
+            code,
+            meaning: if code == 0 {
+                "locked; homing or unlock required".into()
+            } else {
+                grbl::alarm_message(code).into()
+            },
+            hint: "; home it (autopen home) or pass --unlock to send $X".into(),
+        });
+    }
+    link.write(b"$X\n")?;
+    wait_ok(link, reader, 2.0, "$X")?;
+    query_status(link, reader, 1.0)
 }
 
 /// Poll status reports until the machine is not moving (or nothing answers, or
@@ -1143,12 +1180,10 @@ pub fn resume_plan(
     dialect: Dialect,
 ) -> ResumePlan {
     let tracked = super::sim::interp::track(program, pen.model, dialect);
-    let lo = journal.acked;
-    let hi = journal.sent.or(lo);
+    let hi = journal.sent.or(journal.acked);
     // without a position: the last line known executed (nothing skipped; at worst a few
     // moves drawn again)
     let mut done: Option<usize> = journal.done;
-    let mut position_known = false;
     let mut how = match journal.done {
         Some(i) => format!(
             "after program line {}, the last one known executed (machine position unknown)",
@@ -1156,60 +1191,31 @@ pub fn resume_plan(
         ),
         None => "from the beginning (machine position unknown)".into(),
     };
-    if let (Some(p), Some(hi)) = (work_position, hi) {
-        // with the controller's state kept, it executed every line it received: the last
-        // one lies between the last acknowledged and the last (possibly) sent, and the
-        // streamer reserved no window where two such lines end at the same place with
-        // motion between
-        let from = lo.or(journal.done).unwrap_or(0);
-        let near = |w: [f64; 3]| (0..2).all(|k| (w[k] - p[k]).abs() < 0.01);
-        let start_matches = lo.is_none() && near([0.0; 3]);
-        let mut found = None;
-        for i in (from..=hi.min(tracked.len().saturating_sub(1))).rev() {
-            if near(tracked[i].work) {
-                found = Some(i);
-                break;
-            }
-        }
-        if let Some(i) = found {
+    let found = match (work_position, hi) {
+        (Some(p), Some(hi)) => last_line_ending_at(&tracked, journal, p, hi),
+        _ => None,
+    };
+    match found {
+        Some(Some(i)) => {
             done = Some(i);
             how = format!(
                 "after program line {} (the machine stands at its end point)",
                 i + 1
             );
-            position_known = true;
-        } else if start_matches {
-            done = None;
-            position_known = true;
-        } else {
+        }
+        Some(None) => done = None,
+        None if work_position.is_some() && hi.is_some() => {
             how.push_str("; the machine stands at no line's end point (power loss?)");
         }
+        None => {}
     }
     // Position unknown (power loss): go on from where the last status report saw the
     // head, on the first line after the last one known executed whose move passes there.
-    if !position_known && let (Some(seen), Some(hi)) = (journal.seen, hi) {
-        let first = done.map_or(1, |d| d + 1).max(1);
-        let last = hi.min(tracked.len().saturating_sub(1));
-        let on_move = |i: usize| {
-            let (a, b) = (tracked[i - 1].work, tracked[i].work);
-            // mid-move only for absolute straight moves (a relative move from elsewhere
-            // would end elsewhere)
-            let linear = matches!(tracked[i].modal.motion, 0 | 1) && tracked[i].modal.absolute;
-            let d = point_segment_distance_3(seen, a, b);
-            (linear && d < 0.01) || dist3(seen, a) < 0.01
-        };
-        if let Some(i) = (first..=last).find(|&i| on_move(i)) {
-            let mut plan = preamble_at(&tracked[i - 1], seen, pen);
-            plan.start = i;
-            plan.how = format!(
-                "at program line {}, from X{} Y{} where the last status report saw the head \
-                 (machine position unknown: the motion since that report is drawn again)",
-                i + 1,
-                fmt_num(seen[0]),
-                fmt_num(seen[1])
-            );
-            return plan;
-        }
+    if found.is_none()
+        && let (Some(seen), Some(hi)) = (journal.seen, hi)
+        && let Some(plan) = resume_mid_move(&tracked, done, seen, hi, pen)
+    {
+        return plan;
     }
     let start = done.map_or(0, |d| d + 1);
     let Some(d) = done else {
@@ -1224,6 +1230,59 @@ pub fn resume_plan(
     plan.start = start;
     plan.how = how;
     plan
+}
+
+/// With the controller's state kept, it executed every line it received: the last one
+/// lies between the last acknowledged and the last (possibly) sent (`hi`), and the
+/// streamer reserved no window where two such lines end at the same place with motion
+/// between. `Some(Some(i))`: line `i` ends where the machine stands (`p`); `Some(None)`:
+/// nothing was executed (the machine stands at the start); `None`: no line ends there.
+fn last_line_ending_at(
+    tracked: &[super::sim::interp::Tracked],
+    journal: &Journal,
+    p: [f64; 3],
+    hi: usize,
+) -> Option<Option<usize>> {
+    let from = journal.acked.or(journal.done).unwrap_or(0);
+    let near = |w: [f64; 3]| (0..2).all(|k| (w[k] - p[k]).abs() < 0.01);
+    let last = hi.min(tracked.len().saturating_sub(1));
+    if let Some(i) = (from..=last).rev().find(|&i| near(tracked[i].work)) {
+        return Some(Some(i));
+    }
+    (journal.acked.is_none() && near([0.0; 3])).then_some(None)
+}
+
+/// The resume from where the last status report saw the head (`seen`), on the first line
+/// after `done` (up to `hi`) whose straight move passes there or starts there; `None`
+/// when no such line is found.
+fn resume_mid_move(
+    tracked: &[super::sim::interp::Tracked],
+    done: Option<usize>,
+    seen: [f64; 3],
+    hi: usize,
+    pen: &PenCommands,
+) -> Option<ResumePlan> {
+    let first = done.map_or(1, |d| d + 1).max(1);
+    let last = hi.min(tracked.len().saturating_sub(1));
+    let on_move = |i: usize| {
+        let (a, b) = (tracked[i - 1].work, tracked[i].work);
+        // mid-move only for absolute straight moves (a relative move from elsewhere
+        // would end elsewhere)
+        let linear = matches!(tracked[i].modal.motion, 0 | 1) && tracked[i].modal.absolute;
+        let d = point_segment_distance_3(seen, a, b);
+        (linear && d < 0.01) || dist3(seen, a) < 0.01
+    };
+    let i = (first..=last).find(|&i| on_move(i))?;
+    let mut plan = preamble_at(&tracked[i - 1], seen, pen);
+    plan.start = i;
+    plan.how = format!(
+        "at program line {}, from X{} Y{} where the last status report saw the head \
+         (machine position unknown: the motion since that report is drawn again)",
+        i + 1,
+        fmt_num(seen[0]),
+        fmt_num(seen[1])
+    );
+    Some(plan)
 }
 
 /// Distance between two points, mm.
