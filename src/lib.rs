@@ -13,6 +13,7 @@ pub mod data;
 pub mod device;
 pub mod error;
 pub mod eval;
+pub mod fleet;
 pub mod gcode;
 pub mod geom;
 pub mod ink;
