@@ -1,34 +1,107 @@
-//! Reading single-line SVG (plotter art: strokes, not filled shapes) into an [`Ink`], so
-//! that drawings made elsewhere (Inkscape, vpype, autopen's own SVG output) can be plotted.
+//! Reading single-line SVG (plotter art, or the strokes of a notes or drawing app: lines,
+//! not filled shapes) into an [`Ink`], so that drawings made elsewhere (Inkscape, vpype,
+//! autopen's own SVG output, a tablet's notes) can be plotted or trained on.
 //!
-//! Supported: `<path>` (`M L H V C S Q T A Z`, absolute and relative), `<polyline>`,
-//! `<polygon>`, `<line>`; `transform` on any element (`matrix translate scale rotate skewX
-//! skewY`); the document size in physical units (`mm cm in pt pc px`, px = 1/96 in) with
-//! `viewBox` and `preserveAspectRatio`. Curves are flattened within a tolerance in page mm.
-//! Each subpath becomes one stroke, in document order. Definitions and invisible content
-//! (`defs`, `clipPath`, `mask`, `symbol`, `marker`, `pattern`, `metadata`, `style`, ...) are
-//! skipped. Errors name the file and the line of the offending element.
+//! The XML is parsed by `roxmltree`. Supported: `<path>` (`M L H V C S Q T A Z`, absolute
+//! and relative), `<polyline>`, `<polygon>`, `<line>`; `transform` on any element (`matrix
+//! translate scale rotate skewX skewY`, nested groups compose); the document size in
+//! physical units (`mm cm in pt pc px`, px = 1/96 in) with `viewBox` and
+//! `preserveAspectRatio`; CSS from presentation attributes, `style` attributes and
+//! `<style>` sheets (simple selectors) for `display`, `visibility`, `fill` and `stroke`.
+//! Curves are flattened within a tolerance in page mm. Each subpath becomes one stroke, in
+//! document order. Definitions and invisible content (`defs`, `clipPath`, `mask`,
+//! `symbol`, `marker`, `pattern`, `metadata`, `style`, ...) are skipped. Errors name the
+//! file and the line of the offending element.
+//!
+//! [`drawing`] keeps each element's paint and also reads `<rect>`, for readers that must
+//! tell a printed form's artwork from the ink written on it (see `crate::scan::tablet`).
 
 use super::{Ink, Page, Stroke};
 use crate::error::{Error, Result};
 use crate::geom::polyline::dedup;
 use crate::geom::{Affine, Point};
+use roxmltree::Node;
 use std::path::Path;
 
 mod attr;
 mod path;
-mod xml;
+mod style;
 
 use attr::{numbers, parse_transform};
 use path::parse_path;
-use xml::{Tag, Tags};
+use style::{Sheet, paints};
 
 /// The most points a drawing may flatten to (80 MB of points): plotter art has far fewer,
 /// and beyond this memory and time downstream grow without a useful result.
 const MAX_POINTS: usize = 5_000_000;
 
+/// The most XML nodes a document may have (bounds the parser's memory on hostile files).
+const MAX_NODES: u32 = 4_000_000;
+
+/// The deepest element nesting read (the walk recurses once per level).
+const MAX_DEPTH: usize = 256;
+
 /// Millimetres per CSS pixel (SVG user unit without a viewBox).
 const MM_PER_PX: f64 = 25.4 / 96.0;
+
+/// Elements whose content is never drawn where it stands.
+const HIDDEN: &[&str] = &[
+    "defs",
+    "clipPath",
+    "mask",
+    "symbol",
+    "marker",
+    "pattern",
+    "metadata",
+    "style",
+    "script",
+    "title",
+    "desc",
+    "linearGradient",
+    "radialGradient",
+    "filter",
+];
+
+/// What kind of element a [`Shape`] came from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ShapeKind {
+    /// `<path>`.
+    Path,
+    /// `<polyline>`.
+    Polyline,
+    /// `<polygon>`.
+    Polygon,
+    /// `<line>`.
+    Line,
+    /// `<rect>` (read by [`drawing`] only).
+    Rect,
+}
+
+/// One drawn element, in page millimetres, with its paint.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Shape {
+    /// The element.
+    pub kind: ShapeKind,
+    /// Its subpaths, flattened, in page mm.
+    pub subpaths: Vec<Vec<Point>>,
+    /// Whether it is filled (its `fill` is not `none`; SVG's default fill is black).
+    pub filled: bool,
+    /// The fill colour as written (`#000`, `black`, ...), when filled.
+    pub fill: Option<String>,
+    /// Whether it is stroked (its `stroke` is set and not `none`).
+    pub stroked: bool,
+    /// 1-based line of the element in the file.
+    pub line: usize,
+}
+
+/// Every drawn element of an SVG document and its page size.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Drawing {
+    /// The elements in document order.
+    pub shapes: Vec<Shape>,
+    /// The page, from the root's `width`/`height`/`viewBox`, in mm.
+    pub page: Option<Page>,
+}
 
 /// Read an SVG file, flattening curves within `tolerance` mm.
 pub fn read(path: &Path, tolerance: f64) -> Result<Ink> {
@@ -42,136 +115,245 @@ pub fn looks_like(text: &str) -> bool {
     head.contains("<svg")
 }
 
-/// Parse SVG text; `file` names it in errors.
+/// Parse SVG text into strokes (paths, polylines, polygons, lines); `file` names it in
+/// errors.
 pub fn from_str(text: &str, file: &Path, tolerance: f64) -> Result<Ink> {
-    if !(tolerance.is_finite() && tolerance > 0.0) {
-        return Err(Error::Invalid(format!(
-            "SVG flattening tolerance must be positive (got {tolerance})"
-        )));
-    }
+    let d = drawing(text, file, tolerance)?;
     let mut ink = Ink::new();
     ink.source = Some(file.display().to_string());
-    let mut stack: Vec<(String, Affine)> = Vec::new();
-    let mut skip_depth: Option<usize> = None;
-    let mut seen_svg = false;
-    let mut total = 0usize;
-    for tag in Tags::new(text) {
-        let tag = tag.map_err(|(line, m)| Error::parse(file, line, m))?;
-        let err = |m: String| Error::parse(file, tag.line, m);
-        if tag.closing {
-            if let Some(pos) = stack.iter().rposition(|(n, _)| *n == tag.name) {
-                stack.truncate(pos);
-            }
-            if skip_depth.is_some_and(|d| stack.len() < d) {
-                skip_depth = None;
-            }
-            continue;
-        }
-        let parent = stack.last().map_or(Affine::IDENTITY, |(_, m)| *m);
-        let mut ctm = parent;
-        if tag.name == "svg" && !seen_svg {
-            seen_svg = true;
-            let (view, page) = viewport(&tag).map_err(err)?;
-            ink.page = page;
-            ctm = view;
-        }
-        if let Some(t) = tag.attr("transform") {
-            // The element's own transform applies first, then its parents'.
-            ctm = parse_transform(t)
-                .map_err(|m| err(format!("transform: {m}")))?
-                .then(&ctm);
-        }
-        let hidden = tag.attr("display") == Some("none")
-            || matches!(
-                tag.name.as_str(),
-                "defs"
-                    | "clipPath"
-                    | "mask"
-                    | "symbol"
-                    | "marker"
-                    | "pattern"
-                    | "metadata"
-                    | "style"
-                    | "script"
-                    | "title"
-                    | "desc"
-                    | "linearGradient"
-                    | "radialGradient"
-                    | "filter"
-            );
-        if !tag.self_closing {
-            stack.push((tag.name.clone(), ctm));
-            if hidden && skip_depth.is_none() {
-                skip_depth = Some(stack.len());
-            }
-        }
-        if skip_depth.is_some() || hidden {
-            continue;
-        }
-        // Flatten in user units so that the tolerance holds after the largest stretch.
-        let tol = tolerance / max_scale(&ctm).max(1e-12);
-        let subpaths: Vec<Vec<Point>> = match tag.name.as_str() {
-            "path" => match tag.attr("d") {
-                Some(d) => parse_path(d, tol, MAX_POINTS.saturating_sub(total))
-                    .map_err(|m| err(format!("path data: {m}")))?,
-                None => Vec::new(),
-            },
-            "polyline" | "polygon" => {
-                let nums = numbers(tag.attr("points").unwrap_or(""))
-                    .map_err(|m| err(format!("points: {m}")))?;
-                if nums.len() % 2 != 0 {
-                    return Err(err("points: an odd number of coordinates".into()));
-                }
-                let mut pts: Vec<Point> = nums.chunks(2).map(|c| Point::new(c[0], c[1])).collect();
-                if tag.name == "polygon" && pts.len() > 1 {
-                    pts.push(pts[0]);
-                }
-                vec![pts]
-            }
-            "line" => {
-                let mut v = [0.0; 4];
-                for (slot, key) in v.iter_mut().zip(["x1", "y1", "x2", "y2"]) {
-                    if let Some(s) = tag.attr(key) {
-                        *slot = length(s).map_err(|m| err(format!("{key}: {m}")))?;
-                    }
-                }
-                vec![vec![Point::new(v[0], v[1]), Point::new(v[2], v[3])]]
-            }
-            _ => Vec::new(),
-        };
-        total += subpaths.iter().map(Vec::len).sum::<usize>();
-        if total > MAX_POINTS {
-            return Err(err(format!(
-                "the drawing has more than {MAX_POINTS} points at a tolerance of {tolerance} mm (raise the tolerance or simplify it)"
-            )));
-        }
-        for sp in subpaths {
-            let pts: Vec<Point> = sp.iter().map(|&p| ctm.apply(p)).collect();
-            let pts = dedup(&pts, 0.0);
-            if !pts.is_empty() {
-                ink.strokes.push(Stroke::new(pts));
-            }
-        }
-    }
-    if !seen_svg {
-        return Err(Error::parse(file, 1, "no <svg> element"));
+    ink.page = d.page;
+    for shape in d.shapes.into_iter().filter(|s| s.kind != ShapeKind::Rect) {
+        ink.strokes
+            .extend(shape.subpaths.into_iter().map(Stroke::new));
     }
     // Finite numbers can still be mapped out of every page by a transform or viewBox.
     ink.check().map_err(|m| Error::parse(file, 0, m))?;
     Ok(ink)
 }
 
+/// Parse SVG text into its drawn elements with their paint (see [`Drawing`]).
+pub fn drawing(text: &str, file: &Path, tolerance: f64) -> Result<Drawing> {
+    if !(tolerance.is_finite() && tolerance > 0.0) {
+        return Err(Error::Invalid(format!(
+            "SVG flattening tolerance must be positive (got {tolerance})"
+        )));
+    }
+    let opts = roxmltree::ParsingOptions {
+        allow_dtd: true,
+        nodes_limit: MAX_NODES,
+        ..roxmltree::ParsingOptions::default()
+    };
+    let doc = roxmltree::Document::parse_with_options(text, opts)
+        .map_err(|e| Error::parse(file, e.pos().row as usize, format!("XML: {e}")))?;
+    let root = doc.root_element();
+    if root.tag_name().name() != "svg" {
+        return Err(Error::parse(
+            file,
+            line_of(&doc, root),
+            format!(
+                "no <svg> element (the root is <{}>)",
+                root.tag_name().name()
+            ),
+        ));
+    }
+    let mut walk = Walk {
+        doc: &doc,
+        file,
+        tolerance,
+        sheet: Sheet::of(&doc),
+        out: Drawing::default(),
+        total: 0,
+    };
+    let (view, page) =
+        viewport(&|k| root.attribute(k)).map_err(|m| Error::parse(file, line_of(&doc, root), m))?;
+    walk.out.page = page;
+    walk.element(root, view, &Paint::default(), 0)?;
+    Ok(walk.out)
+}
+
+/// The paint an element inherits from its ancestors.
+#[derive(Clone, Debug)]
+struct Paint {
+    /// The `fill` in force (SVG's initial value is black).
+    fill: String,
+    /// The `stroke` in force (initially `none`).
+    stroke: String,
+}
+
+impl Default for Paint {
+    fn default() -> Self {
+        Paint {
+            fill: "black".into(),
+            stroke: "none".into(),
+        }
+    }
+}
+
+/// The state of one walk over a document.
+struct Walk<'d, 'a> {
+    doc: &'d roxmltree::Document<'a>,
+    file: &'d Path,
+    tolerance: f64,
+    sheet: Sheet,
+    out: Drawing,
+    /// Points flattened so far (against [`MAX_POINTS`]).
+    total: usize,
+}
+
+/// The 1-based line an element starts on.
+fn line_of(doc: &roxmltree::Document, node: Node) -> usize {
+    doc.text_pos_at(node.range().start).row as usize
+}
+
+impl<'d, 'a> Walk<'d, 'a> {
+    /// Read `node` (drawn with `ctm`, inheriting `paint`) and its visible children.
+    fn element(&mut self, node: Node, ctm: Affine, paint: &Paint, depth: usize) -> Result<()> {
+        let line = line_of(self.doc, node);
+        let file = self.file;
+        let err = |m: String| Error::parse(file, line, m);
+        if depth > MAX_DEPTH {
+            return Err(err(format!("elements nested more than {MAX_DEPTH} deep")));
+        }
+        let mut ctm = ctm;
+        if let Some(t) = node.attribute("transform") {
+            // The element's own transform applies first, then its parents'.
+            ctm = parse_transform(t)
+                .map_err(|m| err(format!("transform: {m}")))?
+                .then(&ctm);
+        }
+        let name = node.tag_name().name();
+        let hidden = HIDDEN.contains(&name)
+            || self.style(node, "display") == Some("none")
+            || matches!(self.style(node, "visibility"), Some("hidden" | "collapse"));
+        if hidden {
+            return Ok(());
+        }
+        let own = |p: &str, inherited: &str| self.style(node, p).unwrap_or(inherited).to_string();
+        let paint = Paint {
+            fill: own("fill", &paint.fill),
+            stroke: own("stroke", &paint.stroke),
+        };
+        self.shape(node, name, &ctm, &paint).map_err(err)?;
+        for child in node.children().filter(Node::is_element) {
+            self.element(child, ctm, &paint, depth + 1)?;
+        }
+        Ok(())
+    }
+
+    /// A CSS property of `node` (inline style, sheet, presentation attribute).
+    fn style<'s>(&'s self, node: Node<'s, 's>, property: &str) -> Option<&'s str> {
+        self.sheet.get(node, property)
+    }
+
+    /// Flatten `node` if it draws lines, and keep it.
+    fn shape(&mut self, node: Node, name: &str, ctm: &Affine, paint: &Paint) -> Result<(), String> {
+        let kind = match name {
+            "path" => ShapeKind::Path,
+            "polyline" => ShapeKind::Polyline,
+            "polygon" => ShapeKind::Polygon,
+            "line" => ShapeKind::Line,
+            "rect" => ShapeKind::Rect,
+            _ => return Ok(()),
+        };
+        // Flatten in user units so that the tolerance holds after the largest stretch.
+        let tol = self.tolerance / max_scale(ctm).max(1e-12);
+        let budget = MAX_POINTS.saturating_sub(self.total);
+        let subpaths = flatten(node, kind, tol, budget)?;
+        self.total += subpaths.iter().map(Vec::len).sum::<usize>();
+        if self.total > MAX_POINTS {
+            return Err(format!(
+                "the drawing has more than {MAX_POINTS} points at a tolerance of {} mm (raise the tolerance or simplify it)",
+                self.tolerance
+            ));
+        }
+        let subpaths: Vec<Vec<Point>> = subpaths
+            .iter()
+            .map(|sp| dedup(&sp.iter().map(|&p| ctm.apply(p)).collect::<Vec<_>>(), 0.0))
+            .filter(|sp| !sp.is_empty())
+            .collect();
+        if subpaths.is_empty() {
+            return Ok(());
+        }
+        let filled = paints(&paint.fill);
+        self.out.shapes.push(Shape {
+            kind,
+            subpaths,
+            filled,
+            fill: filled.then(|| paint.fill.to_string()),
+            stroked: paints(&paint.stroke),
+            line: line_of(self.doc, node),
+        });
+        Ok(())
+    }
+}
+
+/// The subpaths of one element in its user units.
+fn flatten(
+    node: Node,
+    kind: ShapeKind,
+    tol: f64,
+    budget: usize,
+) -> Result<Vec<Vec<Point>>, String> {
+    Ok(match kind {
+        ShapeKind::Path => match node.attribute("d") {
+            Some(d) => parse_path(d, tol, budget).map_err(|m| format!("path data: {m}"))?,
+            None => Vec::new(),
+        },
+        ShapeKind::Polyline | ShapeKind::Polygon => {
+            let nums = numbers(node.attribute("points").unwrap_or(""))
+                .map_err(|m| format!("points: {m}"))?;
+            if nums.len() % 2 != 0 {
+                return Err("points: an odd number of coordinates".into());
+            }
+            let mut pts: Vec<Point> = nums.chunks(2).map(|c| Point::new(c[0], c[1])).collect();
+            if kind == ShapeKind::Polygon && pts.len() > 1 {
+                pts.push(pts[0]);
+            }
+            vec![pts]
+        }
+        ShapeKind::Line => {
+            let v = coords(node, ["x1", "y1", "x2", "y2"])?;
+            vec![vec![Point::new(v[0], v[1]), Point::new(v[2], v[3])]]
+        }
+        ShapeKind::Rect => {
+            let [x, y, w, h] = coords(node, ["x", "y", "width", "height"])?;
+            if !(w > 0.0 && h > 0.0) {
+                return Ok(Vec::new());
+            }
+            let p = Point::new;
+            vec![vec![
+                p(x, y),
+                p(x + w, y),
+                p(x + w, y + h),
+                p(x, y + h),
+                p(x, y),
+            ]]
+        }
+    })
+}
+
+/// Four coordinate attributes in user units (0 where absent).
+fn coords(node: Node, keys: [&str; 4]) -> Result<[f64; 4], String> {
+    let mut v = [0.0; 4];
+    for (slot, key) in v.iter_mut().zip(keys) {
+        if let Some(s) = node.attribute(key) {
+            *slot = length(s).map_err(|m| format!("{key}: {m}"))?;
+        }
+    }
+    Ok(v)
+}
+
 /// The map from the root element's user units to page millimetres, and the page size.
-fn viewport(tag: &Tag) -> Result<(Affine, Option<Page>), String> {
+fn viewport<'a>(attr: &dyn Fn(&str) -> Option<&'a str>) -> Result<(Affine, Option<Page>), String> {
     let size = |key: &str| -> Result<Option<f64>, String> {
-        match tag.attr(key) {
+        match attr(key) {
             None => Ok(None),
             Some(s) if s.trim().ends_with('%') => Ok(None),
             Some(s) => physical(s).map(Some).map_err(|m| format!("{key}: {m}")),
         }
     };
     let (w, h) = (size("width")?, size("height")?);
-    let vb = match tag.attr("viewBox") {
+    let vb = match attr("viewBox") {
         Some(s) => {
             let n = numbers(s).map_err(|m| format!("viewBox: {m}"))?;
             if n.len() != 4 || n[2] <= 0.0 || n[3] <= 0.0 {
@@ -189,7 +371,7 @@ fn viewport(tag: &Tag) -> Result<(Affine, Option<Page>), String> {
     let height = h.unwrap_or(width * vh / vw);
     let (mut sx, mut sy) = (width / vw, height / vh);
     let (mut tx, mut ty) = (0.0, 0.0);
-    let par = tag.attr("preserveAspectRatio").unwrap_or("xMidYMid meet");
+    let par = attr("preserveAspectRatio").unwrap_or("xMidYMid meet");
     let mut words = par.split_whitespace();
     let align = words.next().unwrap_or("xMidYMid");
     let slice = words.next() == Some("slice");
@@ -344,7 +526,7 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.starts_with("t.svg:3:"), "{e}");
-        let e = parse("<svg width=\"10furlong\">").unwrap_err().to_string();
+        let e = parse("<svg width=\"10furlong\"/>").unwrap_err().to_string();
         assert!(e.contains("t.svg:1:") && e.contains("furlong"), "{e}");
         let e = parse("<svg>\n<g transform=\"spin(3)\"></g></svg>")
             .unwrap_err()
