@@ -26,6 +26,12 @@ pub struct ImportArgs {
     /// Skip bad records (reported as warnings) instead of stopping at the first one.
     #[arg(long)]
     pub lenient: bool,
+    /// InkML of strokes only, written on a page of the sample sheet (`autopen sheet`): the
+    /// page, as PAGE or PAPER:PAGE (a4 or letter, e.g. `a4:1`). Its strokes are placed in
+    /// the boxes and on the lines of that page. (SVG exports of the sheet are recognised
+    /// from its marks without this.)
+    #[arg(long, value_name = "PAPER:PAGE")]
+    pub sheet: Option<crate::scan::tablet::SheetPage>,
     /// Save the ink here (.json, .svg or .png); with several inks, give a folder and each is
     /// saved in it as `<n>.json`.
     #[arg(short, long)]
@@ -60,6 +66,7 @@ pub fn run(a: &ImportArgs) -> Result<()> {
         writer: a.writer.clone(),
         include_dir: a.include_dir.clone(),
         lenient: a.lenient,
+        sheet: a.sheet,
     };
     let Loaded {
         inks,

@@ -12,8 +12,9 @@ use std::path::PathBuf;
     after_help = "Example (the shared UNIPEN data):\n  autopen train ../shared/data/unipen/data --writer scoh -o scoh.json\n\nPaths may be files or folders (searched recursively). UNIPEN category files that\nannotate the same ink (isolated characters, letters in words, words) are merged."
 )]
 pub struct TrainArgs {
-    /// Sample files or folders: UNIPEN .dat, UJI Pen Characters text, autopen-ink JSON, or
-    /// scanned sample-sheet pages (PNG/JPEG, from `autopen sheet`).
+    /// Sample files or folders: UNIPEN .dat, UJI Pen Characters text, autopen-ink JSON,
+    /// InkML, SVG (a notes app's strokes, or a sample sheet filled on a tablet), or scanned
+    /// sample-sheet pages (PNG/JPEG, from `autopen sheet`).
     #[arg(required = true)]
     pub paths: Vec<PathBuf>,
     /// Where to write the style (autopen-style JSON).
@@ -56,6 +57,12 @@ pub struct TrainArgs {
     /// training and listed.
     #[arg(long, default_value_t = crate::align::DEFAULT_MIN_CONFIDENCE)]
     pub min_confidence: f64,
+    /// InkML of strokes only, written on a page of the sample sheet (`autopen sheet`): the
+    /// page, as PAGE or PAPER:PAGE (a4 or letter, e.g. `a4:1`). Its strokes are placed in
+    /// the boxes and on the lines of that page. (SVG exports of the sheet are recognised
+    /// from its marks without this.)
+    #[arg(long, value_name = "PAPER:PAGE")]
+    pub sheet: Option<crate::scan::tablet::SheetPage>,
     /// Leave the characters the writer never wrote out of the style, instead of borrowing
     /// them from the built-in hands (fitted to this writer's slant and proportions).
     #[arg(long)]
@@ -92,6 +99,7 @@ pub fn run(a: TrainArgs) -> Result<()> {
         writer: a.writer.clone(),
         include_dir: a.include_dir.clone(),
         lenient: a.lenient,
+        sheet: a.sheet,
     };
     let (images, others): (Vec<PathBuf>, Vec<PathBuf>) = a
         .paths

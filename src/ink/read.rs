@@ -1,5 +1,6 @@
 //! Reading ink from files and folders in any supported format: UNIPEN, UJI Pen Characters
-//! v2, InkML and the native `autopen-ink` JSON. The format is detected from each file's content.
+//! v2, InkML, SVG (a notes or drawing app's strokes, or a sample sheet filled on a tablet)
+//! and the native `autopen-ink` JSON. The format is detected from each file's content.
 //!
 //! Folders are walked recursively in sorted order. Files under `include/` folders met
 //! during the walk are skipped (UNIPEN data files reach them through `.INCLUDE`), and so
@@ -8,7 +9,7 @@
 //! [`Ink`].
 
 use crate::error::{Error, Result};
-use crate::ink::{Ink, inkml, json, ujipen, unipen};
+use crate::ink::{Ink, inkml, json, svg_in, ujipen, unipen};
 use std::path::{Path, PathBuf};
 
 /// A supported input format.
@@ -22,6 +23,9 @@ pub enum InputFormat {
     Json,
     /// W3C InkML, as tablets and note apps export it.
     Inkml,
+    /// SVG strokes from a notes or drawing app (each path or polyline one pen stroke), or a
+    /// page of `autopen sheet` filled in one (placed by the sheet's layout).
+    Svg,
 }
 
 /// How to read.
@@ -37,6 +41,9 @@ pub struct ReadOptions {
     pub include_dir: Option<PathBuf>,
     /// Skip bad records with a warning instead of failing.
     pub lenient: bool,
+    /// InkML files are strokes written on this page of the sample sheet (in its page
+    /// millimetres), placed by its layout like a sheet filled on a tablet.
+    pub sheet: Option<crate::scan::tablet::SheetPage>,
 }
 
 /// What [`read_paths`] found.
@@ -62,6 +69,8 @@ pub fn detect(text: &str) -> Option<InputFormat> {
         Some(InputFormat::Ujipen)
     } else if inkml::looks_like(text) {
         Some(InputFormat::Inkml)
+    } else if svg_in::looks_like(text) {
+        Some(InputFormat::Svg)
     } else {
         None
     }
@@ -182,15 +191,16 @@ struct ByFormat {
     uji: Vec<PathBuf>,
     json: Vec<PathBuf>,
     inkml: Vec<PathBuf>,
+    svg: Vec<PathBuf>,
 }
 
 impl ByFormat {
     fn count(&self) -> usize {
-        self.unipen.len() + self.uji.len() + self.json.len() + self.inkml.len()
+        self.unipen.len() + self.uji.len() + self.json.len() + self.inkml.len() + self.svg.len()
     }
 
-    /// Read every file, UNIPEN first (its files annotate each other), then UJI, JSON and
-    /// InkML; files of another writer than `opts.writer` are left out.
+    /// Read every file, UNIPEN first (its files annotate each other), then UJI, JSON,
+    /// InkML and SVG; files of another writer than `opts.writer` are left out.
     fn read_into(&self, opts: &ReadOptions, loaded: &mut Loaded) -> Result<()> {
         if !self.unipen.is_empty() {
             let uopts = unipen::UnipenOptions {
@@ -207,13 +217,27 @@ impl ByFormat {
             loaded.inks.extend(inks);
             loaded.warnings.extend(w);
         }
-        let single = self
-            .json
-            .iter()
-            .map(|f| json::read(f))
-            .chain(self.inkml.iter().map(|f| inkml::read(f)));
+        let mut single: Vec<Ink> = Vec::new();
+        for f in &self.json {
+            single.push(json::read(f)?);
+        }
+        for f in &self.inkml {
+            let ink = inkml::read(f)?;
+            match opts.sheet {
+                Some(spec) => {
+                    let (ink, w) = crate::scan::tablet::place_ink(ink, spec, f)?;
+                    loaded.warnings.extend(w);
+                    single.push(ink);
+                }
+                None => single.push(ink),
+            }
+        }
+        for f in &self.svg {
+            let (ink, w) = crate::scan::tablet::read_svg(f)?;
+            loaded.warnings.extend(w);
+            single.push(ink);
+        }
         for ink in single {
-            let ink = ink?;
             if opts
                 .writer
                 .as_ref()
@@ -248,11 +272,12 @@ fn by_format(files: Vec<(PathBuf, bool)>, opts: &ReadOptions) -> Result<ByFormat
             Some(InputFormat::Ujipen) => out.uji.push(path),
             Some(InputFormat::Json) => out.json.push(path),
             Some(InputFormat::Inkml) => out.inkml.push(path),
+            Some(InputFormat::Svg) => out.svg.push(path),
             None if explicit => {
                 return Err(Error::parse(
                     &path,
                     1,
-                    "not a recognised ink file (expected UNIPEN, UJI Pen Characters, InkML or autopen-ink JSON)",
+                    "not a recognised ink file (expected UNIPEN, UJI Pen Characters, InkML, SVG or autopen-ink JSON)",
                 ));
             }
             None => {}
@@ -288,7 +313,10 @@ mod tests {
             detect("<?xml version=\"1.0\"?>\n<ink xmlns=\"http://www.w3.org/2003/InkML\">"),
             Some(InputFormat::Inkml)
         );
-        assert_eq!(detect("<svg xmlns=\"http://www.w3.org/2000/svg\"/>"), None);
+        assert_eq!(
+            detect("<svg xmlns=\"http://www.w3.org/2000/svg\"/>"),
+            Some(InputFormat::Svg)
+        );
         assert_eq!(detect("hello"), None);
         assert_eq!(detect(""), None);
     }

@@ -35,7 +35,7 @@ const BOX_W: f64 = 14.0;
 const BOX_H: f64 = 18.0;
 const BOX_PITCH: f64 = 17.0;
 /// Room above a box (or line) for its printed label, mm.
-const LABEL_ROOM: f64 = 6.0;
+pub const LABEL_ROOM: f64 = 6.0;
 /// Baseline and x-height line of a character box, below its top, mm.
 const BOX_BASELINE: f64 = 12.0;
 const BOX_XLINE: f64 = 8.0;

@@ -17,6 +17,7 @@ pub mod roundtrip;
 pub mod sheet;
 pub mod simulate;
 pub mod skeleton;
+pub mod tablet;
 pub mod trace;
 
 pub use read::{ScanOptions, ScanReport, is_image, read_scans};
