@@ -18,6 +18,7 @@ use super::layout::{
 };
 use super::sheet::{Shape as Art, page_shapes};
 use crate::error::{Error, Result};
+use crate::geom::polyline::point_segment_distance;
 use crate::geom::{Affine, Point, Rect};
 use crate::ink::svg_in::{self, Drawing, Shape, ShapeKind};
 use crate::ink::{Ink, Page, Range, Segment, SegmentKind, Span, Stroke};
@@ -79,9 +80,15 @@ pub fn layout_page(spec: SheetPage) -> Result<PageLayout> {
 /// Read an SVG file: a filled sample sheet is placed by its layout; any other drawing is
 /// read as plain strokes (see [`crate::ink::svg_in`]). Warnings name strokes left out.
 pub fn read_svg(path: &Path) -> Result<(Ink, Vec<String>)> {
+    read_svg_on(path, None)
+}
+
+/// [`read_svg`] for a sheet printed from a custom form (`SheetLayout::custom`: the same
+/// geometry and page ids, other texts); `None` is the default form.
+pub fn read_svg_on(path: &Path, form: Option<&SheetLayout>) -> Result<(Ink, Vec<String>)> {
     let text = crate::error::read_text(path)?;
     let drawing = svg_in::drawing(&text, path, TOLERANCE_MM)?;
-    let Some((page, to_sheet)) = find_sheet(&drawing) else {
+    let Some((page, to_sheet)) = find_sheet(&drawing, form) else {
         return Ok((svg_in::from_str(&text, path, TOLERANCE_MM)?, Vec::new()));
     };
     let strokes = writer_strokes(&drawing, &page, &to_sheet);
@@ -101,7 +108,11 @@ pub fn read_svg(path: &Path) -> Result<(Ink, Vec<String>)> {
 /// Place the strokes of an ink read from a file of strokes only (InkML) on sheet page
 /// `spec`: its coordinates are taken as the page's millimetres.
 pub fn place_ink(ink: Ink, spec: SheetPage, file: &Path) -> Result<(Ink, Vec<String>)> {
-    let page = layout_page(spec)?;
+    place_ink_on(ink, &layout_page(spec)?, file)
+}
+
+/// [`place_ink`] on a given page (of a custom form, say).
+pub fn place_ink_on(ink: Ink, page: &PageLayout, file: &Path) -> Result<(Ink, Vec<String>)> {
     let (w, h) = page.size();
     let b = ink.bounds();
     let slack = 10.0;
@@ -116,18 +127,18 @@ pub fn place_ink(ink: Ink, spec: SheetPage, file: &Path) -> Result<(Ink, Vec<Str
             1,
             format!(
                 "--sheet {:?}:{}: the strokes ({:.0}..{:.0} x {:.0}..{:.0} mm) do not lie on the {w:.0} x {h:.0} mm page",
-                spec.paper, spec.page, b.min.x, b.max.x, b.min.y, b.max.y
+                page.paper, page.number, b.min.x, b.max.x, b.min.y, b.max.y
             ),
         ));
     }
-    let (mut placed, warnings) = place(ink.strokes, &page, &file.display().to_string());
+    let (mut placed, warnings) = place(ink.strokes, page, &file.display().to_string());
     placed.writer = ink.writer;
     Ok((placed, warnings))
 }
 
 /// The sheet page a drawing shows and the map from its page mm to the sheet's, found from
 /// the registration marks and the id code of its artwork; `None` when it is no sheet.
-pub fn find_sheet(d: &Drawing) -> Option<(PageLayout, Affine)> {
+pub fn find_sheet(d: &Drawing, form: Option<&SheetLayout>) -> Option<(PageLayout, Affine)> {
     let squares = dark_squares(d);
     let largest = squares.iter().map(|s| s.1).fold(0.0, f64::max);
     let marks: Vec<Point> = squares
@@ -155,8 +166,12 @@ pub fn find_sheet(d: &Drawing) -> Option<(PageLayout, Affine)> {
         *b = cells.iter().any(|c| (*c - id_cell_centre(i)).norm() < 1.0);
     }
     let id = SheetId::from_bits(&bits)?;
-    let sheet = SheetLayout::of_version(paper, id.version)?;
-    let page = sheet.page(id.page)?.clone();
+    let page = match form {
+        Some(f) => f.page(id.page)?.clone(),
+        None => SheetLayout::of_version(paper, id.version)?
+            .page(id.page)?
+            .clone(),
+    };
     (id.paper == paper).then_some((page, to_sheet))
 }
 
@@ -289,14 +304,27 @@ fn art_segments(page: &PageLayout) -> Vec<(Point, Point)> {
     out
 }
 
-/// True when every point lies on a printed line or outline.
+/// True when a subpath is a printed line or outline: every point on the artwork and, so
+/// that a pen stroke along a guide (a crossbar on the x-height line) stays ink, either as
+/// long as the printed piece it starts on or a bare straight segment lying exactly on it
+/// (a dash of a dashed guide).
 fn is_artwork(pts: &[Point], art: &[(Point, Point)]) -> bool {
-    !pts.is_empty()
-        && pts.iter().all(|&p| {
-            art.iter().any(|&(a, b)| {
-                crate::geom::polyline::point_segment_distance(p, a, b) < ART_SLACK_MM
-            })
+    let near = |p: Point, slack: f64| {
+        art.iter()
+            .any(|&(a, b)| point_segment_distance(p, a, b) < slack)
+    };
+    let (Some(&first), true) = (pts.first(), pts.iter().all(|&p| near(p, ART_SLACK_MM))) else {
+        return false;
+    };
+    let exact_dash = pts.len() == 2 && pts.iter().all(|&p| near(p, 0.05));
+    let start = art
+        .iter()
+        .min_by(|x, y| {
+            point_segment_distance(first, x.0, x.1)
+                .total_cmp(&point_segment_distance(first, y.0, y.1))
         })
+        .map_or(0.0, |(a, b)| (*b - *a).norm());
+    exact_dash || crate::geom::polyline::length(pts) >= 0.9 * start
 }
 
 /// Build the ink of a filled page: each stroke goes to the box holding most of it, or to

@@ -1,0 +1,359 @@
+//! The sample sheet filled on a tablet (issue 18, item 4): pages of `autopen sheet` filled
+//! with a real writer's shared ink, exported as a notes app would (the sheet's artwork
+//! scaled to the app's pixel page, the pen strokes in a layer of their own under another
+//! transform, styled by a CSS class) and as InkML (strokes only, page mm, time stamps),
+//! then read back: every box gets its character, every line its text, no artwork becomes
+//! ink, and training succeeds.
+
+use autopen::align::{AlignOptions, align_inks};
+use autopen::ink::read::{ReadOptions, read_paths};
+use autopen::ink::{Ink, SegmentKind};
+use autopen::scan::layout::{CellKind, PageLayout, Paper, SheetLayout};
+use autopen::scan::roundtrip::{RoundTripOptions, fill_form};
+use autopen::scan::sheet::page_svg;
+use autopen::scan::tablet::{SheetPage, place_ink_on, read_svg_on};
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// Pixels per sheet mm of the app's page (an A4 page shown 1000 px wide, say).
+const APP_PX_PER_MM: f64 = 1000.0 / 210.0;
+
+/// A page as a notes app exports it: the sheet's own SVG artwork as a scaled group, and
+/// the strokes as paths in an ink layer whose points are in a unit of their own
+/// (0.1 mm, shifted), brought onto the page by the layer's transform.
+fn notes_app_svg(page: &PageLayout, ink: &Ink) -> String {
+    let (w, h) = page.size();
+    let k = APP_PX_PER_MM;
+    let art = page_svg(page);
+    let inner: String = art
+        .lines()
+        .skip(1)
+        .filter(|l| !l.starts_with("</svg"))
+        .collect::<Vec<_>>()
+        .join("\n");
+    let mut s = String::new();
+    let _ = writeln!(s, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
+    let _ = writeln!(
+        s,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{:.1}px" height="{:.1}px" viewBox="0 0 {:.1} {:.1}">"#,
+        w * k,
+        h * k,
+        w * k,
+        h * k
+    );
+    s.push_str(
+        "<style>\n  .pen { fill: none; stroke: #1b2a4a; stroke-linecap: round }\n</style>\n",
+    );
+    let _ = writeln!(
+        s,
+        r#"<g id="background" transform="scale({k})">{inner}</g>"#
+    );
+    // Ink points in 0.1 mm from (5 mm, 5 mm): the layer maps them back onto the page.
+    let _ = writeln!(
+        s,
+        r#"<g id="layer-ink" transform="scale({k}) translate(5 5)"><g transform="scale(0.1)">"#
+    );
+    for st in &ink.strokes {
+        let mut d = String::new();
+        for (i, p) in st.points.iter().enumerate() {
+            let _ = write!(
+                d,
+                "{}{:.2} {:.2} ",
+                if i == 0 { "M" } else { "L" },
+                (p.x - 5.0) * 10.0,
+                (p.y - 5.0) * 10.0
+            );
+        }
+        let _ = writeln!(
+            s,
+            r#"<path class="pen" style="stroke-width:4" d="{}"/>"#,
+            d.trim_end()
+        );
+    }
+    s.push_str("</g></g>\n</svg>\n");
+    s
+}
+
+/// The strokes of a page as InkML: page mm, time stamps of 10 ms a point.
+fn inkml(ink: &Ink) -> String {
+    let mut s = String::from(
+        "<ink xmlns=\"http://www.w3.org/2003/InkML\">\n<traceFormat>\n<channel name=\"X\" type=\"decimal\" units=\"mm\"/>\n<channel name=\"Y\" type=\"decimal\" units=\"mm\"/>\n<channel name=\"T\" type=\"decimal\" units=\"ms\"/>\n</traceFormat>\n",
+    );
+    let mut t = 0.0;
+    for st in &ink.strokes {
+        let pts: Vec<String> = st
+            .points
+            .iter()
+            .map(|p| {
+                t += 10.0;
+                format!("{:.3} {:.3} {t}", p.x, p.y)
+            })
+            .collect();
+        let _ = writeln!(s, "<trace>{}</trace>", pts.join(", "));
+        t += 200.0;
+    }
+    s.push_str("</ink>\n");
+    s
+}
+
+/// The boxes (character, strokes) and lines (text) an ink holds.
+fn contents(ink: &Ink) -> (Vec<(String, usize)>, Vec<String>) {
+    let boxes = ink
+        .segments
+        .iter()
+        .filter(|s| s.kind == SegmentKind::Char && s.word.is_none())
+        .map(|s| (s.text.clone(), ink.pieces(&s.ranges).len()))
+        .collect();
+    let lines = ink.lines.iter().map(|l| l.text.clone()).collect();
+    (boxes, lines)
+}
+
+#[test]
+fn a_filled_sheet_exported_by_a_notes_app_reads_back_and_trains() {
+    let Some(data) = autopen::data::for_test("a_filled_sheet_exported_by_a_notes_app") else {
+        return;
+    };
+    let loaded = read_paths(
+        &[data.join("unipen/data")],
+        &ReadOptions {
+            writer: Some("ktum".into()),
+            ..ReadOptions::default()
+        },
+    )
+    .unwrap();
+    let form = fill_form(&loaded.inks, &RoundTripOptions::default()).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let mut read = Vec::new();
+    for (layout, truth) in form.sheet.pages.iter().zip(&form.pages) {
+        let path = dir.path().join(format!("page-{}.svg", layout.number));
+        std::fs::write(&path, notes_app_svg(layout, truth)).unwrap();
+        let (ink, warnings) = read_svg_on(&path, Some(&form.sheet)).unwrap();
+        assert!(warnings.is_empty(), "{warnings:?}");
+        // No artwork became ink: exactly the writer's strokes and points came back.
+        assert_eq!(
+            ink.strokes.len(),
+            truth.strokes.len(),
+            "page {}",
+            layout.number
+        );
+        assert_eq!(
+            ink.point_count(),
+            truth.point_count(),
+            "page {}",
+            layout.number
+        );
+        let (boxes, lines) = contents(&ink);
+        let (true_boxes, _) = contents(truth);
+        assert_eq!(
+            boxes, true_boxes,
+            "page {}: every box its character",
+            layout.number
+        );
+        let true_lines: Vec<String> = layout
+            .cells
+            .iter()
+            .filter(|c| c.kind != CellKind::Char)
+            .filter(|c| {
+                truth
+                    .strokes
+                    .iter()
+                    .any(|s| s.points.iter().any(|p| c.cut().contains(*p, 0.0)))
+            })
+            .map(|c| c.text.clone())
+            .collect();
+        assert_eq!(
+            lines, true_lines,
+            "page {}: every line its text",
+            layout.number
+        );
+        // The same page as InkML of strokes only, placed with the page named.
+        let ipath = dir.path().join(format!("page-{}.inkml", layout.number));
+        std::fs::write(&ipath, inkml(truth)).unwrap();
+        let strokes = autopen::ink::inkml::read(&ipath).unwrap();
+        let (from_inkml, _) = place_ink_on(strokes, layout, &ipath).unwrap();
+        assert_eq!(contents(&from_inkml), contents(&ink), "InkML as SVG");
+        assert!(
+            from_inkml.strokes.iter().all(|s| s.times.is_some()),
+            "timing kept"
+        );
+        read.push(ink);
+    }
+    let boxes: usize = read.iter().map(|i| contents(i).0.len()).sum();
+    let lines: usize = read.iter().map(|i| i.lines.len()).sum();
+    eprintln!(
+        "read {boxes} boxes and {lines} lines from {} pages",
+        read.len()
+    );
+    let report = align_inks(&mut read, &AlignOptions::default());
+    eprintln!(
+        "aligned {} lines: {} words, {} kept, {} letters",
+        report.lines, report.words, report.accepted, report.letters
+    );
+    assert_eq!(report.lines, lines);
+    assert!(
+        report.accepted * 10 >= report.words * 7,
+        "{} of {} words kept",
+        report.accepted,
+        report.words
+    );
+    let style = autopen::style::train::train(&read, &Default::default()).unwrap();
+    assert!(style.chars.len() >= 40, "{} characters", style.chars.len());
+}
+
+/// The default sheet's first page filled with the writer's own isolated characters: each
+/// box gets a sample of its character, each line its printed text written letter by
+/// letter from the samples.
+fn fill_default_page(inks: &[Ink], page: &PageLayout) -> Ink {
+    use autopen::geom::{Point, polyline::bounds};
+    let mut samples: std::collections::HashMap<String, Vec<Vec<Point>>> = Default::default();
+    for ink in inks {
+        for s in ink
+            .segments
+            .iter()
+            .filter(|s| s.kind == SegmentKind::Char && s.word.is_none())
+        {
+            samples
+                .entry(s.text.clone())
+                .or_insert_with(|| ink.pieces(&s.ranges).iter().map(|p| p.to_vec()).collect());
+        }
+    }
+    let mut out = Ink::new();
+    // Place a sample with its bottom-left at `at`, `height` mm tall; returns its width.
+    let mut put = |ch: &str, at: Point, height: f64| -> f64 {
+        let Some(pieces) = samples.get(ch) else {
+            return height * 0.5;
+        };
+        let b = bounds(pieces.iter().flatten());
+        let k = height / b.height().max(1e-3);
+        for p in pieces {
+            let pts = p
+                .iter()
+                .map(|q| Point::new(at.x + (q.x - b.min.x) * k, at.y - (b.max.y - q.y) * k))
+                .collect();
+            out.strokes.push(autopen::ink::Stroke::new(pts));
+        }
+        b.width() * k
+    };
+    for cell in &page.cells {
+        match cell.kind {
+            CellKind::Char => {
+                put(
+                    &cell.text,
+                    Point::new(cell.rect.min.x + 3.0, cell.baseline),
+                    7.0,
+                );
+            }
+            _ => {
+                let mut x = cell.rect.min.x + 2.0;
+                for ch in cell.text.chars() {
+                    if ch == ' ' {
+                        x += 2.5;
+                        continue;
+                    }
+                    let h = if ch.is_ascii_lowercase() && !"bdfhklt".contains(ch) {
+                        3.5
+                    } else {
+                        6.0
+                    };
+                    x += put(&ch.to_string(), Point::new(x, cell.baseline), h) + 0.8;
+                }
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn train_and_import_take_a_filled_sheet_in_one_command() {
+    let Some(data) = autopen::data::for_test("train_and_import_take_a_filled_sheet") else {
+        return;
+    };
+    let loaded = read_paths(
+        &[data.join("unipen/data")],
+        &ReadOptions {
+            writer: Some("ktum".into()),
+            ..ReadOptions::default()
+        },
+    )
+    .unwrap();
+    let sheet = SheetLayout::new(Paper::A4);
+    // The first page with writing lines (the boxes fill the pages before it).
+    let page = sheet
+        .pages
+        .iter()
+        .find(|p| p.cells.iter().any(|c| c.kind != CellKind::Char))
+        .unwrap();
+    let truth = fill_default_page(&loaded.inks, page);
+    let dir = tempfile::tempdir().unwrap();
+    let svg = dir.path().join("filled.svg");
+    std::fs::write(&svg, notes_app_svg(page, &truth)).unwrap();
+    let inkml_path = dir.path().join("filled.inkml");
+    std::fs::write(&inkml_path, inkml(&truth)).unwrap();
+    let exe = env!("CARGO_BIN_EXE_autopen");
+    let style = dir.path().join("me.json");
+    let out = std::process::Command::new(exe)
+        .args([
+            "train".as_ref(),
+            svg.as_os_str(),
+            "-o".as_ref(),
+            style.as_os_str(),
+        ])
+        .output()
+        .unwrap();
+    let text =
+        String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{text}");
+    assert!(style.exists() && text.contains("aligned"), "{text}");
+    eprintln!("{text}");
+    let out = std::process::Command::new(exe)
+        .args([
+            "import".as_ref(),
+            inkml_path.as_os_str(),
+            "--sheet".as_ref(),
+            "a4:1".as_ref(),
+        ])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{text}");
+    assert!(text.contains("filled on a tablet"), "{text}");
+}
+
+#[test]
+fn malformed_and_foreign_files_say_where() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.svg");
+    std::fs::write(
+        &bad,
+        "<svg xmlns=\"http://www.w3.org/2000/svg\">\n<g>\n<path d=\"M 0 0 L\"/>\n</g></svg>",
+    )
+    .unwrap();
+    let e = read_paths(&[bad.clone()], &ReadOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("bad.svg:3:"), "{e}");
+    let unclosed = dir.path().join("unclosed.svg");
+    std::fs::write(
+        &unclosed,
+        "<svg xmlns=\"http://www.w3.org/2000/svg\">\n<g>\n</svg>",
+    )
+    .unwrap();
+    let e = read_paths(&[unclosed], &ReadOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("unclosed.svg:3:"), "{e}");
+    // A drawing that is no sheet is read as plain strokes.
+    let plain = dir.path().join("plain.svg");
+    std::fs::write(&plain, "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"50mm\" height=\"50mm\" viewBox=\"0 0 50 50\"><rect width=\"8\" height=\"8\"/><polyline points=\"1 1 20 20\" style=\"fill:none;stroke:black\"/></svg>").unwrap();
+    let l = read_paths(&[plain], &ReadOptions::default()).unwrap();
+    assert_eq!(l.inks[0].strokes.len(), 1);
+    assert!(Path::new(&dir.path().join("x")).to_str().is_some());
+    assert!("a4:0".parse::<SheetPage>().is_err() && "legal:1".parse::<SheetPage>().is_err());
+    assert_eq!(
+        "letter:2".parse::<SheetPage>(),
+        Ok(SheetPage {
+            paper: Paper::Letter,
+            page: 2
+        })
+    );
+}
