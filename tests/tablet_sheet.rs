@@ -13,7 +13,6 @@ use autopen::scan::roundtrip::{RoundTripOptions, fill_form};
 use autopen::scan::sheet::page_svg;
 use autopen::scan::tablet::{SheetPage, place_ink_on, read_svg_on};
 use std::fmt::Write as _;
-use std::path::Path;
 
 /// Pixels per sheet mm of the app's page (an A4 page shown 1000 px wide, say).
 const APP_PX_PER_MM: f64 = 1000.0 / 210.0;
@@ -328,7 +327,7 @@ fn malformed_and_foreign_files_say_where() {
         "<svg xmlns=\"http://www.w3.org/2000/svg\">\n<g>\n<path d=\"M 0 0 L\"/>\n</g></svg>",
     )
     .unwrap();
-    let e = read_paths(&[bad.clone()], &ReadOptions::default())
+    let e = read_paths(std::slice::from_ref(&bad), &ReadOptions::default())
         .unwrap_err()
         .to_string();
     assert!(e.contains("bad.svg:3:"), "{e}");
@@ -347,7 +346,6 @@ fn malformed_and_foreign_files_say_where() {
     std::fs::write(&plain, "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"50mm\" height=\"50mm\" viewBox=\"0 0 50 50\"><rect width=\"8\" height=\"8\"/><polyline points=\"1 1 20 20\" style=\"fill:none;stroke:black\"/></svg>").unwrap();
     let l = read_paths(&[plain], &ReadOptions::default()).unwrap();
     assert_eq!(l.inks[0].strokes.len(), 1);
-    assert!(Path::new(&dir.path().join("x")).to_str().is_some());
     assert!("a4:0".parse::<SheetPage>().is_err() && "legal:1".parse::<SheetPage>().is_err());
     assert_eq!(
         "letter:2".parse::<SheetPage>(),
