@@ -355,3 +355,73 @@ fn malformed_and_foreign_files_say_where() {
         })
     );
 }
+
+#[test]
+fn notes_app_svg_strokes_train_with_a_transcript() {
+    let Some(data) = autopen::data::for_test("notes_app_svg_strokes_train_with_a_transcript")
+    else {
+        return;
+    };
+    // Four lines of an AT&T writer, drawn as a notes app saves them: a px page, the ink in
+    // nested groups (a layer shifted and scaled), one polyline per stroke, in pt.
+    let file = data.join("unipen/data/8/aga/nikkshmn.dat");
+    let ink = read_paths(&[file], &ReadOptions::default())
+        .unwrap()
+        .inks
+        .remove(0);
+    let pt = 72.0 / 25.4;
+    let mut svg = String::from(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"794px\" height=\"1123px\" viewBox=\"0 0 595 842\">\n<style>polyline { fill: none; stroke: black }</style>\n<g id=\"page\"><g id=\"layer-1\" transform=\"translate(20 30)\">\n",
+    );
+    let mut text = String::new();
+    let mut strokes = 0;
+    let b = ink.bounds();
+    for line in &ink.lines[..4] {
+        for s in autopen::align::line_strokes(&ink, &line.ranges) {
+            let pts: Vec<String> = ink.strokes[s]
+                .points
+                .iter()
+                .map(|p| format!("{:.2},{:.2}", (p.x - b.min.x) * pt, (p.y - b.min.y) * pt))
+                .collect();
+            let _ = writeln!(svg, "<polyline points=\"{}\"/>", pts.join(" "));
+            strokes += 1;
+        }
+        text.push_str(&line.text);
+        text.push('\n');
+    }
+    svg.push_str("</g></g>\n<rect width=\"10\" height=\"10\" style=\"display:none\"/></svg>\n");
+    let dir = tempfile::tempdir().unwrap();
+    let (svg_path, txt) = (dir.path().join("notes.svg"), dir.path().join("lines.txt"));
+    std::fs::write(&svg_path, svg).unwrap();
+    std::fs::write(&txt, &text).unwrap();
+    let read = read_paths(std::slice::from_ref(&svg_path), &ReadOptions::default()).unwrap();
+    assert_eq!(read.inks[0].strokes.len(), strokes);
+    // Sizes survive the pt/px/viewBox round: the ink keeps its width in mm.
+    let w = read.inks[0].bounds().width();
+    let true_w: f64 = {
+        let mut only = Ink::new();
+        for line in &ink.lines[..4] {
+            for s in autopen::align::line_strokes(&ink, &line.ranges) {
+                only.strokes.push(ink.strokes[s].clone());
+            }
+        }
+        only.bounds().width()
+    };
+    assert!((w - true_w).abs() < 0.05, "{w} mm, not {true_w}");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_autopen"))
+        .arg("train")
+        .arg(&svg_path)
+        .arg("--text")
+        .arg(&txt)
+        .arg("-o")
+        .arg(dir.path().join("style.json"))
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(stdout.contains("aligned 4 lines to their text"), "{stdout}");
+}
