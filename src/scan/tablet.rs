@@ -196,12 +196,9 @@ fn is_white(fill: &str) -> bool {
     )
 }
 
+/// A rectangle, or a shape whose every subpath returns to its start (`Z`).
 fn closed(s: &Shape) -> bool {
-    s.kind == ShapeKind::Rect
-        || s.subpaths
-            .iter()
-            .all(|p| p.len() > 2 && (p[0] - p[p.len() - 1]).norm() < 1e-6)
-        || s.kind == ShapeKind::Path
+    s.kind == ShapeKind::Rect || closed_area(s)
 }
 
 fn bounds(s: &Shape) -> Rect {

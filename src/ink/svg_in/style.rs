@@ -4,6 +4,9 @@
 
 use roxmltree::Node;
 
+/// The most style rules read from a document's sheets (a notes app writes a handful).
+const MAX_RULES: usize = 4096;
+
 /// One rule of a `<style>` sheet: a simple selector and its declarations.
 #[derive(Clone, Debug)]
 struct Rule {
@@ -58,6 +61,8 @@ impl Sheet {
             let css: String = node.children().filter_map(|c| c.text()).collect();
             parse_sheet(&css, &mut rules);
         }
+        // Bounds the cost of a hostile sheet (every element is matched against every rule).
+        rules.truncate(MAX_RULES);
         rules.sort_by_key(Rule::specificity);
         Sheet { rules }
     }
