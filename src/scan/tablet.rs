@@ -175,7 +175,8 @@ pub fn find_sheet(d: &Drawing, form: Option<&SheetLayout>) -> Option<(PageLayout
     (id.paper == paper).then_some((page, to_sheet))
 }
 
-/// Centre and side of every filled, dark, square closed shape.
+/// Centre and side of every filled, dark, square closed shape (square in area, so that a
+/// rotated page's marks count: their bounding boxes are square too, but larger).
 fn dark_squares(d: &Drawing) -> Vec<(Point, f64)> {
     d.shapes
         .iter()
@@ -183,10 +184,22 @@ fn dark_squares(d: &Drawing) -> Vec<(Point, f64)> {
         .filter_map(|s| {
             let b = bounds(s);
             let (w, h) = (b.width(), b.height());
-            (w > 0.0 && h > 0.0 && (w / h - 1.0).abs() < 0.2)
-                .then(|| ((b.min + b.max) * 0.5, w.max(h)))
+            let area: f64 = s.subpaths.iter().map(|p| shoelace(p)).sum::<f64>().abs();
+            let side = area.sqrt();
+            // A square fills its box (1) unrotated and half of it at 45°.
+            let fill = area / (w * h).max(1e-12);
+            (w > 0.0 && (w / h - 1.0).abs() < 0.2 && fill > 0.45)
+                .then(|| ((b.min + b.max) * 0.5, side))
         })
         .collect()
+}
+
+/// Signed area of a closed polygon.
+fn shoelace(p: &[Point]) -> f64 {
+    p.windows(2)
+        .map(|w| w[0].x * w[1].y - w[1].x * w[0].y)
+        .sum::<f64>()
+        / 2.0
 }
 
 fn is_white(fill: &str) -> bool {
@@ -421,4 +434,95 @@ fn cell_of(pts: &[Point], page: &PageLayout) -> Option<usize> {
                 .total_cmp(&(b.1.baseline - mid.y).abs())
         })
         .map(|(i, _)| i)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Page `n` of the default form on `paper` as an app exports it: the artwork under
+    /// `transform`, plus `ink` (sheet mm) drawn under the same transform.
+    fn export(paper: Paper, n: u8, transform: &str, ink: &[Vec<Point>]) -> (PageLayout, String) {
+        let page = SheetLayout::new(paper).page(n).unwrap().clone();
+        let art = crate::scan::sheet::page_svg(&page);
+        let body: Vec<&str> = art
+            .lines()
+            .skip(1)
+            .filter(|l| !l.starts_with("</svg"))
+            .collect();
+        let paths: String = ink
+            .iter()
+            .map(|s| {
+                let pts: Vec<String> = s.iter().map(|p| format!("{},{}", p.x, p.y)).collect();
+                format!(
+                    "<polyline fill=\"none\" stroke=\"#000\" points=\"{}\"/>\n",
+                    pts.join(" ")
+                )
+            })
+            .collect();
+        let svg = format!(
+            "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"800\" height=\"1200\">\n<g transform=\"{transform}\">{}\n<g id=\"ink\">{paths}</g></g></svg>",
+            body.join("\n")
+        );
+        (page, svg)
+    }
+
+    fn read(svg: &str) -> Result<(Ink, Vec<String>)> {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("t.svg");
+        std::fs::write(&p, svg).unwrap();
+        read_svg(&p)
+    }
+
+    #[test]
+    fn letter_pages_rotated_and_scaled_are_found() {
+        let page = SheetLayout::new(Paper::Letter).page(1).unwrap().clone();
+        let cell = page
+            .cells
+            .iter()
+            .find(|c| c.kind == CellKind::Char)
+            .unwrap();
+        // A crossbar written exactly along the box's x-height guide stays ink.
+        let bar = vec![
+            Point::new(cell.rect.min.x + 3.0, cell.x_line),
+            Point::new(cell.rect.min.x + 6.0, cell.x_line),
+            Point::new(cell.rect.min.x + 9.0, cell.x_line),
+        ];
+        let (_, svg) = export(
+            Paper::Letter,
+            1,
+            "translate(400 10) rotate(30) scale(2.5)",
+            &[bar],
+        );
+        let (ink, warnings) = read(&svg).unwrap();
+        assert!(warnings.is_empty(), "{warnings:?}");
+        assert_eq!(ink.strokes.len(), 1);
+        assert_eq!(ink.segments.len(), 1);
+        assert_eq!(ink.segments[0].text, cell.text);
+        assert!(
+            (ink.strokes[0].points[0] - Point::new(cell.rect.min.x + 3.0, cell.x_line)).norm()
+                < 1e-6
+        );
+    }
+
+    #[test]
+    fn a_blank_sheet_is_an_error_and_a_plain_drawing_is_strokes() {
+        let (_, svg) = export(Paper::A4, 2, "scale(3)", &[]);
+        let e = read(&svg).unwrap_err().to_string();
+        assert!(
+            e.contains("t.svg:1:") && e.contains("nothing written"),
+            "{e}"
+        );
+        let (ink, _) = read("<svg xmlns=\"http://www.w3.org/2000/svg\"><rect width=\"5\" height=\"5\"/><line x2=\"9\" y2=\"9\" stroke=\"red\"/></svg>").unwrap();
+        assert_eq!(ink.strokes.len(), 1);
+        assert!(ink.segments.is_empty());
+        assert!("a4:x".parse::<SheetPage>().is_err());
+        assert!(
+            layout_page(SheetPage {
+                paper: Paper::A4,
+                page: 15
+            })
+            .is_err()
+        );
+    }
 }
