@@ -425,3 +425,26 @@ fn notes_app_svg_strokes_train_with_a_transcript() {
     );
     assert!(stdout.contains("aligned 4 lines to their text"), "{stdout}");
 }
+
+#[test]
+fn a_blank_sheet_in_a_folder_is_passed_over() {
+    let dir = tempfile::tempdir().unwrap();
+    let page = &SheetLayout::new(Paper::A4).pages[0];
+    std::fs::write(dir.path().join("blank.svg"), page_svg(page)).unwrap();
+    std::fs::write(
+        dir.path().join("notes.svg"),
+        "<svg xmlns=\"http://www.w3.org/2000/svg\"><path d=\"M1 1 C 5 0 9 4 9 9\" fill=\"none\" stroke=\"black\"/></svg>",
+    )
+    .unwrap();
+    let l = read_paths(&[dir.path().to_path_buf()], &ReadOptions::default()).unwrap();
+    assert_eq!(l.inks.len(), 1);
+    assert!(
+        l.warnings
+            .iter()
+            .any(|w| w.contains("blank.svg") && w.contains("nothing written")),
+        "{:?}",
+        l.warnings
+    );
+    let e = read_paths(&[dir.path().join("blank.svg")], &ReadOptions::default()).unwrap_err();
+    assert!(e.to_string().contains("nothing written"), "{e}");
+}

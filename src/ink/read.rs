@@ -191,7 +191,9 @@ struct ByFormat {
     uji: Vec<PathBuf>,
     json: Vec<PathBuf>,
     inkml: Vec<PathBuf>,
-    svg: Vec<PathBuf>,
+    /// SVG files, with whether each was named (a blank sample sheet met in a folder is
+    /// passed over with a warning; one named is an error).
+    svg: Vec<(PathBuf, bool)>,
 }
 
 impl ByFormat {
@@ -232,10 +234,15 @@ impl ByFormat {
                 None => single.push(ink),
             }
         }
-        for f in &self.svg {
-            let (ink, w) = crate::scan::tablet::read_svg(f)?;
-            loaded.warnings.extend(w);
-            single.push(ink);
+        for (f, explicit) in &self.svg {
+            match crate::scan::tablet::read_svg(f) {
+                Ok((ink, w)) => {
+                    loaded.warnings.extend(w);
+                    single.push(ink);
+                }
+                Err(e) if !explicit => loaded.warnings.push(format!("{e}; passed over")),
+                Err(e) => return Err(e),
+            }
         }
         for ink in single {
             if opts
@@ -272,7 +279,7 @@ fn by_format(files: Vec<(PathBuf, bool)>, opts: &ReadOptions) -> Result<ByFormat
             Some(InputFormat::Ujipen) => out.uji.push(path),
             Some(InputFormat::Json) => out.json.push(path),
             Some(InputFormat::Inkml) => out.inkml.push(path),
-            Some(InputFormat::Svg) => out.svg.push(path),
+            Some(InputFormat::Svg) => out.svg.push((path, explicit)),
             None if explicit => {
                 return Err(Error::parse(
                     &path,
