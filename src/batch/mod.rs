@@ -367,12 +367,13 @@ fn save_row(p: &RowPlan, w: &Written, opts: &BatchOptions, out: &Path) -> Result
             let name = format!("{stem}.gcode");
             crate::error::write_file(&dir.join(&name), &text)?;
             files.push(format!("{}/{name}", p.folder));
-            let lines: Vec<String> = text.lines().map(str::to_string).collect();
-            let e =
-                crate::device::sim::Sim::estimate(crate::device::profile::sim_config(m), &lines);
+            let e = crate::device::sim::Sim::estimate(
+                crate::device::profile::sim_config(m),
+                &program.lines,
+            );
             sheets.push(Sheet {
                 file: format!("{}/{name}", p.folder),
-                lines: lines.len(),
+                lines: program.lines.len(),
                 plot_s: (e.time * 10.0).round() / 10.0,
             });
         }
