@@ -159,7 +159,7 @@ impl PlotJob {
         start: Start,
         progress: &mut dyn Progress,
     ) -> Result<JobReport> {
-        session.ready_for_job(progress)?;
+        session.ready_for_job()?;
         let source = (self.file.as_path(), self.text.as_str());
         let (resumed, stream) = match start {
             Start::Fresh => {
@@ -297,33 +297,20 @@ impl<'l> Session<'l> {
 
     /// Before a second or later job: the controller must still be there and not in
     /// alarm (a job that ended in one leaves the machine locked).
-    fn ready_for_job(&mut self, progress: &mut dyn Progress) -> Result<()> {
+    fn ready_for_job(&mut self) -> Result<()> {
         if self.jobs == 0 || self.options.dialect != crate::device::sim::Dialect::Grbl {
             return Ok(());
         }
-        let status = stream::query_status(self.link, &mut self.reader, 1.0)?;
-        match status.and_then(|s| s.state) {
-            Some(grbl::MachineState::Alarm) if self.options.unlock => {
-                progress.message("controller in alarm: unlocking ($X)");
-                self.link.write(b"$X\n")?;
-                stream::wait_ok(self.link, &mut self.reader, 2.0, "$X")?;
-                Ok(())
-            }
-            Some(grbl::MachineState::Alarm) => Err(DeviceError::Alarm {
-                port: self.link.name(),
-                code: 0,
-                meaning: "locked; homing or unlock required".into(),
-                hint: "; home it (autopen home) or pass --unlock to send $X".into(),
-            }
-            .into()),
-            Some(_) => Ok(()),
-            None => Err(DeviceError::Timeout {
+        let status = stream::check_alarm(self.link, &mut self.reader, &self.options, None)?;
+        if status.is_none() {
+            return Err(DeviceError::Timeout {
                 port: self.link.name(),
                 seconds: 1.0,
                 what: "status report before the next job".into(),
             }
-            .into()),
+            .into());
         }
+        Ok(())
     }
 }
 

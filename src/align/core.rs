@@ -39,21 +39,7 @@ pub fn word_groups(spans: &[(f64, f64)], words: usize) -> Result<Vec<WordGroup>,
     gaps.sort_by(|a, b| b.0.total_cmp(&a.0));
     let mut cuts: Vec<usize> = gaps[..words - 1].iter().map(|g| g.1).collect();
     cuts.sort_unstable();
-    let mut out = Vec::with_capacity(words);
-    let mut start = 0;
-    for &c in cuts.iter().chain(std::iter::once(&clusters.len())) {
-        let mut strokes: Vec<usize> = clusters[start..c]
-            .iter()
-            .flat_map(|c| c.2.iter().copied())
-            .collect();
-        strokes.sort_by(|&a, &b| spans[a].0.total_cmp(&spans[b].0));
-        out.push(WordGroup {
-            strokes,
-            clusters: c - start,
-        });
-        start = c;
-    }
-    Ok(out)
+    Ok(groups_at(&cuts, &clusters, spans))
 }
 
 /// Split a line's strokes (horizontal extents) into words whose widths are expected in
@@ -100,10 +86,20 @@ pub fn fitted_word_groups(
     )
     .map(|c| c.0)
     .ok_or("no way to place the words")?;
-    let mut out = Vec::with_capacity(words);
+    Ok(groups_at(&cuts, &cl, spans))
+}
+
+/// The word groups that cutting the clusters before each of `cuts` (sorted cluster
+/// indices) makes, each word's strokes in left-to-right order.
+fn groups_at(
+    cuts: &[usize],
+    clusters: &[(f64, f64, Vec<usize>)],
+    spans: &[(f64, f64)],
+) -> Vec<WordGroup> {
+    let mut out = Vec::with_capacity(cuts.len() + 1);
     let mut start = 0;
-    for &c in cuts.iter().chain(std::iter::once(&cl.len())) {
-        let mut strokes: Vec<usize> = cl[start..c]
+    for &c in cuts.iter().chain(std::iter::once(&clusters.len())) {
+        let mut strokes: Vec<usize> = clusters[start..c]
             .iter()
             .flat_map(|c| c.2.iter().copied())
             .collect();
@@ -114,7 +110,26 @@ pub fn fitted_word_groups(
         });
         start = c;
     }
-    Ok(out)
+    out
+}
+
+/// The words of a text (runs without whitespace) with their character offsets.
+pub fn words_of(text: &str) -> Vec<(usize, String)> {
+    let chars: Vec<char> = text.chars().collect();
+    let mut words = Vec::new();
+    let mut i = 0;
+    while i < chars.len() {
+        if chars[i].is_whitespace() {
+            i += 1;
+            continue;
+        }
+        let s = i;
+        while i < chars.len() && !chars[i].is_whitespace() {
+            i += 1;
+        }
+        words.push((s, chars[s..i].iter().collect()));
+    }
+    words
 }
 
 /// Weight of a word's width deviating from its text's against the gaps that bound it.

@@ -10,7 +10,7 @@
 //! strokes: they are set aside from the path and given to the letter they lie over. Every
 //! word gets a confidence; words below the threshold are not used.
 
-use super::core::{best_partition, fitted_word_groups};
+use super::core::{best_partition, fitted_word_groups, words_of};
 use crate::geom::Point;
 use crate::geom::polyline::{bounds, length, resample_count};
 use crate::ink::{Ink, PointRef, Range, SegmentKind};
@@ -248,25 +248,6 @@ pub fn align_line(
         });
     }
     Ok(out)
-}
-
-/// The words of a text with their character offsets.
-fn words_of(text: &str) -> Vec<(usize, String)> {
-    let chars: Vec<char> = text.chars().collect();
-    let mut words = Vec::new();
-    let mut i = 0;
-    while i < chars.len() {
-        if chars[i].is_whitespace() {
-            i += 1;
-            continue;
-        }
-        let s = i;
-        while i < chars.len() && !chars[i].is_whitespace() {
-            i += 1;
-        }
-        words.push((s, chars[s..i].iter().collect()));
-    }
-    words
 }
 
 fn x_extent(s: &[Point]) -> (f64, f64) {

@@ -343,8 +343,8 @@ fn wait_for_banner(
 }
 
 /// The first status report, after unlocking (`$X`, when `opts.unlock`) a controller in
-/// alarm — or the alarm as an error saying what to do.
-fn check_alarm(
+/// alarm (`alarm`: an `ALARM:N` already seen) — or the alarm as an error saying what to do.
+pub fn check_alarm(
     link: &mut dyn Link,
     reader: &mut LineReader,
     opts: &StreamOptions,

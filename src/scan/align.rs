@@ -143,21 +143,7 @@ pub fn align_line(
     strokes: Vec<Vec<Point>>,
     widths: &LetterWidths,
 ) -> Result<AlignedLine, String> {
-    let chars: Vec<char> = text.chars().collect();
-    // Words with their character offsets.
-    let mut words: Vec<(usize, String)> = Vec::new();
-    let mut i = 0;
-    while i < chars.len() {
-        if chars[i].is_whitespace() {
-            i += 1;
-            continue;
-        }
-        let s = i;
-        while i < chars.len() && !chars[i].is_whitespace() {
-            i += 1;
-        }
-        words.push((s, chars[s..i].iter().collect()));
-    }
+    let words = crate::align::core::words_of(text);
     if words.is_empty() {
         return Err("the line has no text".into());
     }
