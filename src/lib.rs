@@ -10,6 +10,7 @@ pub mod align;
 pub mod batch;
 pub mod cli;
 pub mod data;
+pub mod decimal;
 pub mod device;
 pub mod error;
 pub mod eval;

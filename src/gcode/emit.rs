@@ -158,6 +158,14 @@ struct Grid {
     y: i64,
 }
 
+/// A move's line begun with its command word, with room for its coordinates and feed (so
+/// that writing them does not grow it again).
+fn move_line(word: &str) -> String {
+    let mut l = String::with_capacity(48);
+    l.push_str(word);
+    l
+}
+
 /// Writes numbers with a fixed number of decimals, trailing zeros dropped.
 #[derive(Clone, Copy, Debug)]
 struct Fmt {
@@ -184,20 +192,9 @@ impl Fmt {
         Point::new(g.x as f64 / self.scale, g.y as f64 / self.scale)
     }
 
-    /// An integer count of grid steps as a decimal number.
+    /// An integer count of grid steps as a decimal number, trailing zeros dropped.
     fn int(&self, v: i64, out: &mut String) {
-        if v < 0 {
-            out.push('-');
-        }
-        let a = v.unsigned_abs();
-        let unit = 10u64.pow(self.decimals);
-        let _ = write!(out, "{}", a / unit);
-        let frac = a % unit;
-        if frac != 0 {
-            let s = format!("{frac:0width$}", width = self.decimals as usize);
-            out.push('.');
-            out.push_str(s.trim_end_matches('0'));
-        }
+        crate::decimal::push_fixed(out, v, self.decimals);
     }
 
     fn num(&self, v: f64, out: &mut String) {
@@ -371,7 +368,7 @@ impl<'a> Writer<'a> {
             return Ok(());
         }
         self.lift()?;
-        let mut l = String::from("G0");
+        let mut l = move_line("G0");
         self.xy(g, &mut l);
         if self.machine.dialect == Dialect::Marlin {
             self.feed_word(self.machine.bounded_travel_feed(), &mut l);
@@ -393,7 +390,7 @@ impl<'a> Writer<'a> {
         if from == g {
             return Ok(());
         }
-        let mut l = String::from("G1");
+        let mut l = move_line("G1");
         self.xy(g, &mut l);
         self.feed_word(self.machine.motion.draw_feed, &mut l);
         let (a, b) = (self.fmt.point(from), self.fmt.point(g));
@@ -429,7 +426,7 @@ impl<'a> Writer<'a> {
             }
             return Ok(());
         }
-        let mut l = String::from(if a.ccw { "G3" } else { "G2" });
+        let mut l = move_line(if a.ccw { "G3" } else { "G2" });
         self.xy(g, &mut l);
         l.push_str(" I");
         self.fmt.int(ij.x, &mut l);
@@ -827,6 +824,12 @@ mod tests {
             s.push(' ');
         }
         assert_eq!(s, "1 0 2.124 -12.5 0.001 100 ");
+        let mut s = String::new();
+        for v in [0.05, -0.02, 10.2, 1234567.089, -3.0] {
+            f.num(v, &mut s);
+            s.push(' ');
+        }
+        assert_eq!(s, "0.05 -0.02 10.2 1234567.089 -3 ");
         let mut t = String::new();
         Fmt::new(0).num(149.6, &mut t);
         assert_eq!(t, "150");

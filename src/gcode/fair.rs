@@ -240,9 +240,14 @@ fn densify(points: &[Point], step: f64) -> Vec<Point> {
 }
 
 /// The turn at each point between the directions to the points `window` mm before and
-/// after it (0 within `window` of the ends), radians; `None` where `wanted` says no
-/// (counted as 0, so that an angle is worked out only where it is looked at).
-fn turns(p: &[Point], s: &[f64], window: f64, wanted: impl Fn(usize) -> bool) -> Vec<f64> {
+/// after it (0 within `window` of the ends), radians; 0 where `wanted(i, before, after)`
+/// says no, so that an angle is worked out only where it is looked at.
+fn turns(
+    p: &[Point],
+    s: &[f64],
+    window: f64,
+    wanted: impl Fn(usize, Point, Point) -> bool,
+) -> Vec<f64> {
     let n = p.len();
     let total = s[n - 1];
     let mut turn = vec![0.0; n];
@@ -257,11 +262,10 @@ fn turns(p: &[Point], s: &[f64], window: f64, wanted: impl Fn(usize) -> bool) ->
         while hi < n - 1 && s[hi] - s[i] < window {
             hi += 1;
         }
-        if !wanted(i) {
-            continue;
-        }
         let (a, b) = (p[i] - p[lo], p[hi] - p[i]);
-        turn[i] = a.cross(b).atan2(a.dot(b)).abs();
+        if wanted(i, a, b) {
+            turn[i] = a.cross(b).atan2(a.dot(b)).abs();
+        }
     }
     turn
 }
@@ -273,9 +277,14 @@ fn turns(p: &[Point], s: &[f64], window: f64, wanted: impl Fn(usize) -> bool) ->
 fn cusps(p: &[Point], limit: f64, window: f64) -> Vec<usize> {
     let n = p.len();
     let s = crate::geom::polyline::arc_lengths(p);
-    let turn = turns(p, &s, window, |_| true);
+    // Only turns over the limit are ever compared (a point under it is no cusp, and
+    // cannot beat one that is), so the angle is worked out only where its cosine says it
+    // is over: a·b < |a| |b| cos(limit).
+    let cos_limit = limit.cos();
+    let over = |_: usize, a: Point, b: Point| a.dot(b) < (a.dot(a) * b.dot(b)).sqrt() * cos_limit;
+    let turn = turns(p, &s, window, over);
     // the half-window turn matters only where the whole one is over the limit
-    let half = turns(p, &s, window / 2.0, |i| turn[i] > limit);
+    let half = turns(p, &s, window / 2.0, |i, _, _| turn[i] > limit);
     let sharp = |i: usize| turn[i] > limit && half[i] >= 0.75 * turn[i];
     let mut out = Vec::new();
     let mut j0 = 0;
@@ -302,14 +311,10 @@ fn cusps(p: &[Point], limit: f64, window: f64) -> Vec<usize> {
     out
 }
 
-/// The bands of the fairing system and of its factorization, kept between the solves of
-/// the re-weighting rounds so that a round allocates nothing.
+/// The factorization of the fairing system, kept between the solves of the re-weighting
+/// rounds so that a round allocates nothing.
 #[derive(Default)]
 struct Bands {
-    /// The matrix: `m0[i] = M[i][i]`, `m1[i] = M[i][i+1]`, `m2[i] = M[i][i+2]`.
-    m0: Vec<f64>,
-    m1: Vec<f64>,
-    m2: Vec<f64>,
     /// LDLᵀ: `d` the diagonal, `L` unit lower with `l1[i] = L[i+1][i]`, `l2[i] = L[i+2][i]`.
     d: Vec<f64>,
     l1: Vec<f64>,
@@ -317,39 +322,41 @@ struct Bands {
 }
 
 impl Bands {
-    /// The matrix `diag(w) + lam DᵀD`, `D` the second differences centred on the points
-    /// where `bend` is true: each `x[r] - 2 x[r+1] + x[r+2]` adds `lam c cᵀ`, `c = (1, -2, 1)`.
-    fn assemble(&mut self, w: &[f64], bend: &[bool], lam: f64) {
+    /// Factor `M = diag(w) + lam DᵀD` as LDLᵀ, `D` the second differences centred on the
+    /// points where `bend` is true: each `x[r] - 2 x[r+1] + x[r+2]` adds `lam c cᵀ`,
+    /// `c = (1, -2, 1)`, so `M` is symmetric positive definite and pentadiagonal. Row `i`
+    /// of `M` is made as the factorization reaches it (never stored), its terms added in
+    /// the order of the differences that give them.
+    fn factor(&mut self, w: &[f64], bend: &[bool], lam: f64) {
         let n = w.len();
-        self.m0.clear();
-        self.m0.extend_from_slice(w);
-        for v in [&mut self.m1, &mut self.m2] {
-            v.clear();
-            v.resize(n, 0.0);
-        }
-        for r in 0..n.saturating_sub(2) {
-            if !bend[r + 1] {
-                continue;
-            }
-            self.m0[r] += lam;
-            self.m0[r + 1] += 4.0 * lam;
-            self.m0[r + 2] += lam;
-            self.m1[r] -= 2.0 * lam;
-            self.m1[r + 1] -= 2.0 * lam;
-            self.m2[r] += lam;
-        }
-    }
-
-    /// Factor the assembled matrix (symmetric positive definite, pentadiagonal) as LDLᵀ.
-    fn factor(&mut self) {
-        let n = self.m0.len();
         for v in [&mut self.d, &mut self.l1, &mut self.l2] {
             v.clear();
             v.resize(n, 0.0);
         }
+        // the difference centred on k exists (and bends) for 1 <= k <= n - 2
+        let c = |k: usize| k >= 1 && k + 2 <= n && bend[k];
         let (d, l1, l2) = (&mut self.d, &mut self.l1, &mut self.l2);
         for i in 0..n {
-            let mut v = self.m0[i];
+            let (before, here, after) = (i >= 1 && c(i - 1), c(i), c(i + 1));
+            let mut m0 = w[i];
+            if before {
+                m0 += lam;
+            }
+            if here {
+                m0 += 4.0 * lam;
+            }
+            if after {
+                m0 += lam;
+            }
+            let mut m1 = 0.0;
+            if here {
+                m1 -= 2.0 * lam;
+            }
+            if after {
+                m1 -= 2.0 * lam;
+            }
+            let m2 = if after { lam } else { 0.0 };
+            let mut v = m0;
             if i >= 1 {
                 v -= l1[i - 1] * l1[i - 1] * d[i - 1];
             }
@@ -358,14 +365,14 @@ impl Bands {
             }
             d[i] = v;
             if i + 1 < n {
-                let mut u = self.m1[i];
+                let mut u = m1;
                 if i >= 1 {
                     u -= l2[i - 1] * l1[i - 1] * d[i - 1];
                 }
                 l1[i] = u / v;
             }
             if i + 2 < n {
-                l2[i] = self.m2[i] / v;
+                l2[i] = m2 / v;
             }
         }
     }
@@ -396,10 +403,9 @@ impl Bands {
         }
     }
 
-    /// Solve `(diag(w) + lam DᵀD) x = diag(w) a` into `x` (see [`Bands::assemble`]).
+    /// Solve `(diag(w) + lam DᵀD) x = diag(w) a` into `x` (see [`Bands::factor`]).
     fn solve(&mut self, a: &[Point], w: &[f64], bend: &[bool], lam: f64, x: &mut Vec<Point>) {
-        self.assemble(w, bend, lam);
-        self.factor();
+        self.factor(w, bend, lam);
         x.clear();
         x.extend(a.iter().zip(w).map(|(p, w)| Point::new(w * p.x, w * p.y)));
         self.substitute(x);

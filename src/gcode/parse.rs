@@ -92,12 +92,21 @@ impl LineError {
 
 /// Strip comments and whitespace and upper-case the rest, as GRBL's line reader does.
 pub fn normalize(text: &str) -> Result<String, LineError> {
-    // the usual line (autopen's own, a CAM program's) is already normal: printable ASCII
-    // without spaces, lower case or comments, taken as it is
+    normalized(text).map(std::borrow::Cow::into_owned)
+}
+
+/// [`normalize`] without a copy when the line is already normal (the usual line:
+/// autopen's own, a CAM program's, or one normalized before), for readers that go through
+/// tens of thousands of lines.
+pub fn normalized(text: &str) -> Result<std::borrow::Cow<'_, str>, LineError> {
+    // printable ASCII without spaces, lower case or comments is taken as it is
     let plain =
         |b: u8| (0x21..=0x7e).contains(&b) && !b.is_ascii_lowercase() && b != b'(' && b != b';';
     if text.bytes().all(plain) {
-        return Ok(text.to_string());
+        return Ok(std::borrow::Cow::Borrowed(text));
+    }
+    if text.is_ascii() {
+        return normalized_ascii(text.as_bytes()).map(std::borrow::Cow::Owned);
     }
     let mut out = String::with_capacity(text.len());
     let mut in_paren = false;
@@ -118,20 +127,44 @@ pub fn normalize(text: &str) -> Result<String, LineError> {
     if in_paren {
         return Err(LineError::UnclosedComment);
     }
-    Ok(out)
+    Ok(std::borrow::Cow::Owned(out))
+}
+
+/// [`normalized`] of an ASCII line (spaces between words, as autopen writes them, or lower
+/// case), byte by byte.
+fn normalized_ascii(text: &[u8]) -> Result<String, LineError> {
+    let mut out = Vec::with_capacity(text.len());
+    let mut in_paren = false;
+    for &b in text {
+        if in_paren {
+            in_paren = b != b')';
+            continue;
+        }
+        match b {
+            b'(' => in_paren = true,
+            b';' => break,
+            b if b.is_ascii_whitespace() || b == 0x0b => {}
+            b => out.push(b.to_ascii_uppercase()),
+        }
+    }
+    if in_paren {
+        return Err(LineError::UnclosedComment);
+    }
+    // only ASCII bytes were kept, so this is always valid UTF-8
+    Ok(String::from_utf8(out).unwrap_or_default())
 }
 
 /// Parse one line of G-code (without its line ending).
 pub fn parse_line(text: &str) -> Result<Line, LineError> {
-    let norm = normalize(text)?;
+    let norm = normalized(text)?;
     if norm.starts_with('$') {
         return Ok(Line {
             words: Vec::new(),
-            system: Some(norm),
+            system: Some(norm.into_owned()),
         });
     }
     let bytes = norm.as_bytes();
-    let mut words = Vec::new();
+    let mut words = Vec::with_capacity(8);
     let mut i = 0;
     while i < bytes.len() {
         let c = bytes[i] as char;
@@ -260,6 +293,23 @@ mod tests {
         assert_eq!(l.get('Y'), Some(-2.0));
         assert!(l.has('G', 10));
         assert_eq!(parse_line("G38.2").unwrap().words[0].code10(), Some(382));
+    }
+
+    #[test]
+    fn normal_lines_are_borrowed_and_others_normalized_alike() {
+        assert!(matches!(
+            normalized("G1X1.5Y-2").unwrap(),
+            std::borrow::Cow::Borrowed(_)
+        ));
+        // the ASCII path and the general one agree, vertical tab and form feed included
+        let line = "g1 x1.5\t(move)\x0bY-2\x0c ; rest";
+        assert_eq!(normalize(line).unwrap(), "G1X1.5Y-2");
+        assert_eq!(normalize("g1 x1 (é) y2").unwrap(), "G1X1Y2");
+        assert_eq!(
+            normalize("G1 (open").unwrap_err(),
+            LineError::UnclosedComment
+        );
+        assert_eq!(normalize("µ1 x2").unwrap(), "µ1X2");
     }
 
     #[test]

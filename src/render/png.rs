@@ -40,17 +40,23 @@ pub fn to_pixmap(ink: &Ink, opts: &RenderOptions) -> Result<Pixmap> {
             ((p.y - origin.y) * px_per_mm) as f32,
         )
     };
+    // A point that moves the line by under a twentieth of a pixel changes no pixel's
+    // coverage that the eye (or the 8-bit palette) could tell, and every segment costs the
+    // anti-aliased line drawing its caps: a page shrunk to a contact sheet's thumbnail has
+    // dozens of points per pixel.
+    let tol_mm = SUBPIXEL / px_per_mm;
     for s in &ink.strokes {
         let Some(first) = s.points.first() else {
             continue;
         };
+        let points = crate::geom::polyline::simplify(&s.points, tol_mm);
         let mut pb = PathBuilder::new();
         let (x0, y0) = to_px(*first);
         pb.move_to(x0, y0);
-        if s.points.len() == 1 {
+        if points.len() == 1 {
             pb.line_to(x0 + 0.01, y0);
         }
-        for p in &s.points[1..] {
+        for p in &points[1..] {
             let (x, y) = to_px(*p);
             pb.line_to(x, y);
         }
@@ -60,6 +66,10 @@ pub fn to_pixmap(ink: &Ink, opts: &RenderOptions) -> Result<Pixmap> {
     }
     Ok(pixmap)
 }
+
+/// Largest distance (pixels) a stroke's drawn line may move from its points when points
+/// are left out for drawing.
+const SUBPIXEL: f64 = 0.05;
 
 /// Render the ink and encode it as PNG bytes (see [`encode_indexed`]).
 pub fn to_png(ink: &Ink, opts: &RenderOptions) -> Result<Vec<u8>> {
@@ -107,6 +117,60 @@ mod tests {
     use super::*;
     use crate::geom::Point;
     use crate::ink::{Page, Stroke};
+
+    /// The ink's darkness: the sum of every pixel's coverage.
+    fn darkness(pm: &Pixmap) -> f64 {
+        pm.pixels()
+            .iter()
+            .map(|p| 255.0 - f64::from(p.demultiply().green()))
+            .sum()
+    }
+
+    #[test]
+    fn points_are_left_out_only_where_no_pixel_could_tell() {
+        let opts = RenderOptions {
+            dpi: 254.0, // 10 px per mm
+            pen_width: 0.1,
+            margin: 0.0,
+        };
+        let page = Page {
+            width: 22.0,
+            height: 4.0,
+        };
+        let line = |f: &dyn Fn(f64) -> f64, step: f64| {
+            let mut ink = Ink::new();
+            ink.page = Some(page);
+            let n = (20.0 / step) as usize;
+            let pts = (0..=n)
+                .map(|k| {
+                    let x = 1.0 + k as f64 * step;
+                    Point::new(x, 2.0 + f(x))
+                })
+                .collect();
+            ink.strokes.push(Stroke::new(pts));
+            to_pixmap(&ink, &opts).unwrap()
+        };
+        // a zigzag of half a pixel either way, every pixel: drawn, not straightened
+        let zig = |x: f64| {
+            if ((x * 10.0).round() as i64) % 2 == 0 {
+                0.05
+            } else {
+                -0.05
+            }
+        };
+        let straight = darkness(&line(&|_| 0.0, 0.1));
+        let zigzag = darkness(&line(&zig, 0.1));
+        assert!(
+            (zigzag - straight).abs() > 0.05 * straight,
+            "{zigzag} {straight}"
+        );
+        // a straight line in ten thousand points draws as the line in a few
+        let dense = darkness(&line(&|_| 0.0, 0.002));
+        assert!(
+            (dense - straight).abs() < 0.01 * straight,
+            "{dense} {straight}"
+        );
+    }
 
     #[test]
     fn the_palette_png_decodes_to_the_drawn_colours_within_two_levels() {

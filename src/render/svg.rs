@@ -29,37 +29,7 @@ fn push_num(out: &mut String, v: f64) {
         out.push_str(s.trim_end_matches('0').trim_end_matches('.'));
         return;
     }
-    let n = scaled as i64;
-    if n < 0 {
-        out.push('-');
-    }
-    let a = n.unsigned_abs();
-    let (int, mut frac) = (a / 1000, a % 1000);
-    push_digits(out, int, 1);
-    if frac == 0 {
-        return;
-    }
-    out.push('.');
-    let mut digits = DECIMALS;
-    while frac % 10 == 0 {
-        frac /= 10;
-        digits -= 1;
-    }
-    push_digits(out, frac, digits);
-}
-
-/// Append the decimal digits of `n`, padded with leading zeros to at least `width`.
-fn push_digits(out: &mut String, mut n: u64, width: usize) {
-    let mut buf = [b'0'; 20];
-    let mut at = buf.len();
-    while n > 0 || buf.len() - at < width {
-        at -= 1;
-        buf[at] = b'0' + (n % 10) as u8;
-        n /= 10;
-    }
-    for &b in &buf[at..] {
-        out.push(b as char);
-    }
+    crate::decimal::push_fixed(out, scaled as i64, DECIMALS as u32);
 }
 
 /// For each stroke, the line it belongs to (by the ink's line spans), if any.

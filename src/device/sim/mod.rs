@@ -841,10 +841,10 @@ impl Sim {
     }
 
     fn execute_line(&mut self, raw: &[u8]) {
-        let text = String::from_utf8_lossy(raw).to_string();
-        let norm = match crate::gcode::parse::normalize(&text) {
+        let text = String::from_utf8_lossy(raw);
+        let norm = match crate::gcode::parse::normalized(&text) {
             Ok(n) => n,
-            Err(_) => text.trim().to_string(),
+            Err(_) => std::borrow::Cow::Borrowed(text.trim()),
         };
         if norm.len() >= self.cfg.line_buffer {
             return self.respond_error(11);
@@ -861,7 +861,7 @@ impl Sim {
             return self.respond_error(code);
         }
         if self.log_lines {
-            self.executed.push(norm.clone());
+            self.executed.push(norm.to_string());
         }
         let result = if self.cfg.dialect == Dialect::Grbl && norm.starts_with('$') {
             self.system_command(&norm)
