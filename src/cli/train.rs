@@ -296,10 +296,7 @@ fn align_lines(inks: &mut [crate::ink::Ink], from_files: usize, a: &TrainArgs) -
 /// 0-9 and common punctuation) that its writer never wrote, borrowed from the built-in
 /// hands most like it and fitted to it; says which.
 pub fn complete_from_builtin(style: &mut crate::style::Style) -> Result<()> {
-    let donors = crate::style::builtin::donors_for(style)?;
-    let refs: Vec<&crate::style::Style> = donors.iter().collect();
-    let borrowed =
-        crate::style::borrow::complete(style, &refs, &crate::eval::legibility::required_chars());
+    let borrowed = crate::style::builtin::complete(style)?;
     if !borrowed.is_empty() {
         let list: String = borrowed.iter().collect();
         eprintln!(

@@ -191,6 +191,28 @@ impl Tally {
         v
     }
 
+    /// The characters this tally reads right more often than `other` does, by how many
+    /// more of this tally's occurrences that makes (the share read right here less the
+    /// share there, times the occurrences here), most first, at most `n`: where the gap
+    /// between two error rates comes from. Each entry: the character, its share read right
+    /// here and in `other`, its occurrences here. Characters `other` never saw are left out.
+    pub fn better_than(&self, other: &Tally, n: usize) -> Vec<(char, f64, f64, usize)> {
+        let share = |(ok, k): (usize, usize)| ok as f64 / k.max(1) as f64;
+        let mut v: Vec<(char, f64, f64, usize)> = self
+            .per_char
+            .iter()
+            .filter_map(|(c, &here)| {
+                let there = *other.per_char.get(c)?;
+                Some((*c, share(here), share(there), here.1))
+            })
+            .filter(|e| e.1 > e.2)
+            .collect();
+        let gain = |e: &(char, f64, f64, usize)| (e.1 - e.2) * e.3 as f64;
+        v.sort_by(|a, b| gain(b).total_cmp(&gain(a)).then(a.0.cmp(&b.0)));
+        v.truncate(n);
+        v
+    }
+
     /// Merge another tally into this one.
     pub fn merge(&mut self, other: &Tally) {
         self.edits += other.edits;
@@ -248,15 +270,34 @@ pub fn written_line(
     fallback: Option<&crate::style::Style>,
     seed: u64,
 ) -> Result<Vec<Vec<Point>>> {
+    Ok(page_strokes(&written_pages(
+        text,
+        style,
+        fallback,
+        seed,
+        LINE_SIZE_MM,
+    )?))
+}
+
+/// A text written in a style as one line at an x-height of `size_mm`, on a page wide enough
+/// that it never wraps: the pages with their words, letters and line (what
+/// [`written_line`] draws; a measure of spacing or line angle needs the words).
+pub fn written_pages(
+    text: &str,
+    style: &crate::style::Style,
+    fallback: Option<&crate::style::Style>,
+    seed: u64,
+    size_mm: f64,
+) -> Result<Vec<Ink>> {
     use crate::synth::page::{Margins, MissingPolicy, PageOptions};
     let chars = text.chars().count() as f64;
     let page = PageOptions {
         paper: crate::ink::Page {
-            width: 40.0 + chars * 4.0 * LINE_SIZE_MM,
-            height: 20.0 * LINE_SIZE_MM,
+            width: 40.0 + chars * 4.0 * size_mm,
+            height: 20.0 * size_mm,
         },
         margins: Margins::uniform(10.0),
-        size_mm: LINE_SIZE_MM,
+        size_mm,
         missing: if fallback.is_some() {
             MissingPolicy::Fallback
         } else {
@@ -264,13 +305,12 @@ pub fn written_line(
         },
         ..PageOptions::default()
     };
-    let pages = crate::synth::write(
+    crate::synth::write(
         text,
         style,
         fallback,
         &crate::synth::WriteOptions { seed, page },
-    )?;
-    Ok(page_strokes(&pages))
+    )
 }
 
 /// The x-height of [`written_line`]'s strokes, mm.
@@ -326,6 +366,28 @@ mod tests {
         assert_eq!(t.per_char[&'A'], (0, 1));
         assert_eq!(t.worst(0.6), vec![('A', 0.0), ('D', 0.5)]);
         assert!((t.median_rate() - (0.0 + 3.0 / 7.0) / 2.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn better_than_ranks_characters_by_the_readings_they_win() {
+        let mut a = Tally::default();
+        let mut b = Tally::default();
+        // "a" read right 4 of 4 here, 1 of 4 there; "b" 2 of 2 against 0 of 2; "c" equal.
+        for _ in 0..4 {
+            a.add("ac", "ac");
+        }
+        a.add("bb", "bb");
+        for k in 0..4 {
+            b.add("ac", if k == 0 { "ac" } else { "xc" });
+        }
+        b.add("bb", "xx");
+        let d = a.better_than(&b, 5);
+        assert_eq!(d.len(), 2, "{d:?}");
+        assert_eq!((d[0].0, d[0].3), ('a', 4));
+        assert!((d[0].2 - 0.25).abs() < 1e-12);
+        assert_eq!(d[1].0, 'b');
+        assert!(b.better_than(&a, 5).is_empty());
+        assert_eq!(a.better_than(&b, 1).len(), 1);
     }
 
     #[test]

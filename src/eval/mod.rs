@@ -5,6 +5,8 @@
 //! does not matter but letter sizes inside words and spacing do.
 
 pub mod legibility;
+pub mod lines;
+pub mod ocr;
 pub mod realism;
 
 use crate::error::Result;
@@ -579,7 +581,7 @@ pub struct Report {
 
 /// The writer of `candidates` whose nearest real letter of character `c` is nearest to
 /// `pts` (chamfer distance); `None` when no writer has a real `c`.
-fn nearest_writer(
+pub(crate) fn nearest_writer(
     pts: &[Point],
     c: char,
     candidates: &[BTreeMap<char, Vec<Vec<Point>>>],

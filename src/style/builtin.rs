@@ -122,6 +122,21 @@ pub fn donors() -> Result<Vec<Style>> {
     HANDS.iter().map(Hand::style).collect()
 }
 
+/// Complete a trained style with the characters every built-in hand writes (a-z, A-Z,
+/// 0-9 and common punctuation, [`crate::eval::legibility::required_chars`]) that its
+/// writer never wrote, borrowed from the built-in hands most like it ([`donors_for`]) and
+/// fitted to it; the characters borrowed. What `autopen train` does unless told not to,
+/// here so that benchmarks measure the same style the command writes.
+pub fn complete(style: &mut Style) -> Result<Vec<char>> {
+    let donors = donors_for(style)?;
+    let refs: Vec<&Style> = donors.iter().collect();
+    Ok(super::borrow::complete(
+        style,
+        &refs,
+        &crate::eval::legibility::required_chars(),
+    ))
+}
+
 /// The share of a style's adjacent letter pairs that its writer joined (0 when it saw no
 /// words).
 fn join_share(s: &Style) -> f64 {

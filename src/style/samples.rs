@@ -227,7 +227,7 @@ impl Baseline {
 }
 
 /// Theil–Sen line through points: median of pairwise slopes, median intercept.
-pub(super) fn robust_line(points: &[(f64, f64)]) -> Option<(f64, f64)> {
+pub fn robust_line(points: &[(f64, f64)]) -> Option<(f64, f64)> {
     match points.len() {
         0 => None,
         1 => Some((0.0, points[0].1)),
