@@ -58,6 +58,11 @@ fn kai_words_are_cut_near_the_annotated_boundaries() {
             assert!(s.boundary_accuracy() >= 0.97, "{w}: {s:?}");
         }
         assert!(s.precision() >= 0.95 && s.recall() >= 0.95, "{w}: {s:?}");
+        // The joining writer: most boundaries on the annotated joining stroke even where
+        // the annotator's cut along it differs (measured 86.3 %).
+        if w == "scoh" {
+            assert!(s.join_accuracy() >= 0.84, "{w}: {}", s.join_accuracy());
+        }
         total.add(&s);
     }
     assert!(total.boundary_accuracy() >= 0.9, "{total:?}");

@@ -73,6 +73,8 @@ pub struct Scores {
     pub words: usize,
     /// Words kept (confident).
     pub kept: usize,
+    /// Every boundary counted in [`Scores::boundaries`], for their errors.
+    pub boundary_list: Vec<Boundary>,
 }
 
 impl Scores {
@@ -87,6 +89,7 @@ impl Scores {
         self.right_points += o.right_points;
         self.words += o.words;
         self.kept += o.kept;
+        self.boundary_list.extend(o.boundary_list.iter().cloned());
     }
     /// Share of strokes given to their letter.
     pub fn stroke_accuracy(&self) -> f64 {
@@ -95,6 +98,17 @@ impl Scores {
     /// Share of boundaries placed right.
     pub fn boundary_accuracy(&self) -> f64 {
         ratio(self.boundaries_right, self.boundaries)
+    }
+    /// Share of boundaries placed right or on the true joining stroke (between the turns
+    /// of the stroke's height that bracket the annotated boundary): the placement along
+    /// a join left to convention.
+    pub fn join_accuracy(&self) -> f64 {
+        let n = self
+            .boundary_list
+            .iter()
+            .filter(|b| b.right || b.in_join)
+            .count();
+        ratio(n, self.boundary_list.len())
     }
     /// Letter ink precision.
     pub fn precision(&self) -> f64 {
@@ -164,7 +178,10 @@ fn for_points(ink: &Ink, r: &Range, mut f: impl FnMut(PointRef)) {
 pub fn compare(truth: &Ink, found: &Ink, unit: Unit, tolerance: f64) -> Scores {
     let want = point_labels(truth);
     let got = point_labels(found);
-    let lig = ligature_points(truth);
+    let lig = Ligatures {
+        points: ligature_points(truth),
+        lengths: ligature_lengths(truth),
+    };
     let units = match unit {
         Unit::Words => &truth.words,
         Unit::Lines => &truth.lines,
@@ -228,21 +245,36 @@ fn stroke_scores(
     }
 }
 
-/// The boundaries of one true word: where each letter after the first starts, along the
-/// word's pen-down path, against where the alignment starts it.
-fn boundary_scores(
-    truth: &Ink,
-    found: &Ink,
-    w: &Span,
-    lig: &HashMap<PointRef, usize>,
-    tolerance: f64,
-    sc: &mut Scores,
-) {
-    let strokes = super::line_strokes(truth, &w.ranges);
-    // Cumulative pen-down length of every point of the word.
-    let mut along: HashMap<PointRef, f64> = HashMap::new();
+/// One true letter boundary (where a letter after a word's first starts) and where the
+/// alignment put it, for the distribution of errors behind [`Scores::boundary_accuracy`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct Boundary {
+    /// Found start minus true start along the word's pen-down path, x-heights (`None`
+    /// when the alignment found no such letter).
+    pub error: Option<f64>,
+    /// Whether the found start lies inside the true ligature before the letter.
+    pub in_ligature: bool,
+    /// Whether the letter starts a stroke in the truth (a pen lift before it), rather
+    /// than inside the stroke the previous letter was written in (a join).
+    pub at_lift: bool,
+    /// Pen-down length of the true ligature before the letter, x-heights (0 without one).
+    pub ligature: f64,
+    /// For a join: the stretch of the stroke between the turns of its height (lowest and
+    /// highest points) that bracket the true start, as (its length, where the true start
+    /// lies along it as a share of that length); `None` at a pen lift. Where an annotator
+    /// put a boundary along this joining stroke is a matter of convention.
+    pub join: Option<(f64, f64)>,
+    /// Whether the found start lies on that same stretch (the same joining stroke).
+    pub in_join: bool,
+    /// Counted right: inside the ligature, or within the tolerance.
+    pub right: bool,
+}
+
+/// Cumulative pen-down length of every point of some strokes, in their order.
+fn path_lengths(truth: &Ink, strokes: &[usize]) -> HashMap<PointRef, f64> {
+    let mut along = HashMap::new();
     let mut s_acc = 0.0;
-    for &s in &strokes {
+    for &s in strokes {
         let pts = &truth.strokes[s].points;
         for (i, p) in pts.iter().enumerate() {
             if i > 0 {
@@ -251,16 +283,60 @@ fn boundary_scores(
             along.insert(PointRef::new(s, i), s_acc);
         }
     }
-    let letters = |ink: &Ink| -> HashMap<usize, PointRef> {
-        ink.segments
+    along
+}
+
+/// Where each letter of an ink whose first point is among `along`'s starts, by its place
+/// in the text.
+fn letter_starts(ink: &Ink, along: &HashMap<PointRef, f64>) -> HashMap<usize, PointRef> {
+    ink.segments
+        .iter()
+        .filter(|s| s.kind == SegmentKind::Char)
+        .filter(|s| s.ranges.iter().any(|r| along.contains_key(&r.from)))
+        .filter_map(|s| Some((s.index, s.ranges.iter().map(|r| r.from).min()?)))
+        .collect()
+}
+
+/// The true ligatures: the ligature of each point in one, and each one's pen-down length
+/// (mm), by the place of the letter it leaves.
+struct Ligatures {
+    points: HashMap<PointRef, usize>,
+    lengths: HashMap<usize, f64>,
+}
+
+/// Pen-down length of every ligature segment (mm), by the place of the letter it leaves.
+fn ligature_lengths(truth: &Ink) -> HashMap<usize, f64> {
+    let mut out = HashMap::new();
+    for s in truth
+        .segments
+        .iter()
+        .filter(|s| s.kind == SegmentKind::Ligature)
+    {
+        let len: f64 = truth
+            .pieces(&s.ranges)
             .iter()
-            .filter(|s| s.kind == SegmentKind::Char)
-            .filter(|s| s.ranges.iter().any(|r| along.contains_key(&r.from)))
-            .filter_map(|s| Some((s.index, s.ranges.iter().map(|r| r.from).min()?)))
-            .collect()
-    };
-    let t_start = letters(truth);
-    let f_start = letters(found);
+            .map(|p| crate::geom::polyline::length(p))
+            .sum();
+        *out.entry(s.index).or_insert(0.0) += len;
+    }
+    out
+}
+
+/// The boundaries of one true word: where each letter after the first starts, along the
+/// word's pen-down path, against where the alignment starts it.
+fn boundary_scores(
+    truth: &Ink,
+    found: &Ink,
+    w: &Span,
+    lig: &Ligatures,
+    tolerance: f64,
+    sc: &mut Scores,
+) {
+    let (lig, lig_len) = (&lig.points, &lig.lengths);
+    let strokes = super::line_strokes(truth, &w.ranges);
+    let along = path_lengths(truth, &strokes);
+    let t_start = letter_starts(truth, &along);
+    let f_start = letter_starts(found, &along);
     let xh = word_x_height(truth, w);
     if xh <= 0.0 {
         return;
@@ -268,17 +344,55 @@ fn boundary_scores(
     let n = w.text.chars().count();
     for k in 1..n {
         let i = w.index + k;
-        let Some(t) = t_start.get(&i).and_then(|p| along.get(p)) else {
-            continue;
-        };
+        let Some(tp) = t_start.get(&i) else { continue };
+        let Some(t) = along.get(tp) else { continue };
+        let fp = f_start.get(&i).filter(|p| along.contains_key(p));
+        let in_ligature = fp.is_some_and(|p| lig.get(p) == Some(&(i - 1)));
+        let error = fp.and_then(|p| along.get(p)).map(|f| (f - t) / xh);
+        let right = in_ligature || error.is_some_and(|e| e.abs() <= tolerance);
+        let stretch = joining_stretch(truth, *tp, xh);
+        let in_join = stretch.is_some_and(|(a, b)| {
+            fp.is_some_and(|p| p.stroke == tp.stroke && (a..=b).contains(&p.point))
+        });
         sc.boundaries += 1;
-        let Some(fp) = f_start.get(&i) else { continue };
-        let Some(f) = along.get(fp) else { continue };
-        let inside_ligature = lig.get(fp) == Some(&(i - 1));
-        if inside_ligature || (f - t).abs() <= tolerance * xh {
-            sc.boundaries_right += 1;
-        }
+        sc.boundaries_right += usize::from(right);
+        sc.boundary_list.push(Boundary {
+            error,
+            in_ligature,
+            at_lift: tp.point == 0,
+            ligature: lig_len.get(&(i - 1)).copied().unwrap_or(0.0) / xh,
+            join: stretch.map(|(a, b)| {
+                let at = |k: usize| along[&PointRef::new(tp.stroke, k)];
+                let len = at(b) - at(a);
+                (len / xh, if len > 0.0 { (t - at(a)) / len } else { 0.0 })
+            }),
+            in_join,
+            right,
+        });
     }
+}
+
+/// The points (first, last) of the stretch of a stroke between the turns of its height
+/// that bracket point `p` (a letter starting inside the stroke: a join), or `None` when
+/// the letter starts the stroke.
+fn joining_stretch(truth: &Ink, p: PointRef, xh: f64) -> Option<(usize, usize)> {
+    let pts = &truth.strokes.get(p.stroke)?.points;
+    if p.point == 0 || pts.is_empty() {
+        return None;
+    }
+    let turns = super::ink::height_turns(pts, 0.05 * xh);
+    let a = turns
+        .iter()
+        .copied()
+        .filter(|&k| k <= p.point)
+        .max()
+        .unwrap_or(0);
+    let b = turns
+        .iter()
+        .copied()
+        .find(|&k| k > p.point)
+        .unwrap_or(pts.len() - 1);
+    Some((a, b))
 }
 
 /// Median height of a true word's x-height letters, mm (0 without any).
@@ -294,4 +408,30 @@ fn word_x_height(truth: &Ink, w: &Span) -> f64 {
         })
         .collect();
     crate::style::samples::median_of(hs)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geom::Point;
+    use crate::ink::Stroke;
+
+    #[test]
+    fn a_join_is_bracketed_by_the_turns_of_its_height() {
+        // Down to the baseline (y down), up to the top, down again: a letter, its exit
+        // upstroke, the next letter.
+        let ys = [0.0, 0.5, 1.0, 0.5, 0.0, 0.5, 1.0];
+        let pts: Vec<Point> = ys
+            .iter()
+            .enumerate()
+            .map(|(i, &y)| Point::new(i as f64 * 0.2, y))
+            .collect();
+        let mut ink = Ink::default();
+        ink.strokes.push(Stroke::new(pts));
+        assert_eq!(
+            joining_stretch(&ink, PointRef::new(0, 3), 1.0),
+            Some((2, 4))
+        );
+        assert_eq!(joining_stretch(&ink, PointRef::new(0, 0), 1.0), None);
+    }
 }

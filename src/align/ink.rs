@@ -405,7 +405,7 @@ fn pen_path(pieces: &[&[Point]], delayed: &[bool], xh: f64) -> (Vec<PathPoint>, 
 
 /// The points of a stroke where its height turns (lowest and highest points between
 /// rises and falls of more than `hysteresis`), in order.
-fn height_turns(piece: &[Point], hysteresis: f64) -> Vec<usize> {
+pub(crate) fn height_turns(piece: &[Point], hysteresis: f64) -> Vec<usize> {
     let mut out = Vec::new();
     let mut extreme = 0;
     let mut rising: Option<bool> = None;
