@@ -59,7 +59,7 @@ fn kai_words_are_cut_near_the_annotated_boundaries() {
         }
         assert!(s.precision() >= 0.95 && s.recall() >= 0.95, "{w}: {s:?}");
         // The joining writer: most boundaries on the annotated joining stroke even where
-        // the annotator's cut along it differs (measured 86.3 %).
+        // the annotator's cut along it differs (measured 87.5 %).
         if w == "scoh" {
             assert!(s.join_accuracy() >= 0.84, "{w}: {}", s.join_accuracy());
         }

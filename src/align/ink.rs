@@ -19,13 +19,17 @@ use std::collections::BTreeMap;
 
 /// Points a letter's pen path is resampled to for comparing shapes.
 const SHAPE_POINTS: usize = 24;
-/// Largest spacing of the cut candidates inside a stroke, in x-heights along the pen path.
-const CANDIDATE_STEP: f64 = 0.6;
+/// Largest spacing of the cut candidates inside a stroke, in x-heights along the pen path
+/// (0.3 rather than 0.6 finds a joined writer's cut before the refinement's reach: scoh's
+/// boundaries 66 -> 72 %).
+const CANDIDATE_STEP: f64 = 0.3;
 /// How far the refinement moves a cut, in x-heights along the pen path.
 const REFINE_REACH: f64 = 0.4;
 /// What cutting inside a stroke costs against cutting at a pen lift (printed letters
 /// stand on their own strokes; a cut inside one is the exception a joined pair needs).
-const INNER_CUT_COST: f64 = 0.08;
+/// With denser candidates a cheaper inner cut too often beats the pen lift before an
+/// ascender (kclee's "ll", "ld": 0.08 gives 88 %, 0.2 gives 94 % of boundaries).
+const INNER_CUT_COST: f64 = 0.2;
 /// Weight of a letter's ink length against its template's (squared log ratio).
 const LENGTH_WEIGHT: f64 = 0.15;
 /// Letters whose length is outside this share of their templates' are not tried.
