@@ -12,7 +12,8 @@ pub fn push_fixed(out: &mut String, units: i64, decimals: u32) {
     }
     let a = units.unsigned_abs();
     let unit = 10u64.pow(decimals.min(18));
-    push_digits(out, a / unit, 1);
+    let mut digits = itoa::Buffer::new();
+    out.push_str(digits.format(a / unit));
     let mut frac = a % unit;
     if frac == 0 {
         return;
@@ -26,19 +27,14 @@ pub fn push_fixed(out: &mut String, units: i64, decimals: u32) {
     push_digits(out, frac, width);
 }
 
-/// Append the decimal digits of `n`, padded with leading zeros to at least `width` (at
-/// most 20).
-pub fn push_digits(out: &mut String, mut n: u64, width: usize) {
-    let mut buf = [b'0'; 20];
-    let mut at = buf.len();
-    let first = buf.len().saturating_sub(width);
-    while n > 0 || at > first {
-        at -= 1;
-        buf[at] = b'0' + (n % 10) as u8;
-        n /= 10;
+/// Append the decimal digits of `n`, padded with leading zeros to at least `width`.
+pub fn push_digits(out: &mut String, n: u64, width: usize) {
+    let mut digits = itoa::Buffer::new();
+    let s = digits.format(n);
+    for _ in s.len()..width {
+        out.push('0');
     }
-    // only ASCII digits were written
-    out.push_str(std::str::from_utf8(&buf[at..]).unwrap_or_default());
+    out.push_str(s);
 }
 
 #[cfg(test)]

@@ -317,6 +317,8 @@ fn cusps(p: &[Point], limit: f64, window: f64) -> Vec<usize> {
 struct Bands {
     /// LDLᵀ: `d` the diagonal, `L` unit lower with `l1[i] = L[i+1][i]`, `l2[i] = L[i+2][i]`.
     d: Vec<f64>,
+    /// `1 / d`.
+    inv_d: Vec<f64>,
     l1: Vec<f64>,
     l2: Vec<f64>,
 }
@@ -329,13 +331,13 @@ impl Bands {
     /// the order of the differences that give them.
     fn factor(&mut self, w: &[f64], bend: &[bool], lam: f64) {
         let n = w.len();
-        for v in [&mut self.d, &mut self.l1, &mut self.l2] {
+        for v in [&mut self.d, &mut self.inv_d, &mut self.l1, &mut self.l2] {
             v.clear();
             v.resize(n, 0.0);
         }
         // the difference centred on k exists (and bends) for 1 <= k <= n - 2
         let c = |k: usize| k >= 1 && k + 2 <= n && bend[k];
-        let (d, l1, l2) = (&mut self.d, &mut self.l1, &mut self.l2);
+        let (d, inv_d, l1, l2) = (&mut self.d, &mut self.inv_d, &mut self.l1, &mut self.l2);
         for i in 0..n {
             let (before, here, after) = (i >= 1 && c(i - 1), c(i), c(i + 1));
             let mut m0 = w[i];
@@ -363,16 +365,20 @@ impl Bands {
             if i >= 2 {
                 v -= l2[i - 2] * l2[i - 2] * d[i - 2];
             }
+            // one division a row: the pivot's reciprocal, multiplied in here and in
+            // the substitution (a division is a long wait in this serial chain)
+            let inv = 1.0 / v;
             d[i] = v;
+            inv_d[i] = inv;
             if i + 1 < n {
                 let mut u = m1;
                 if i >= 1 {
                     u -= l2[i - 1] * l1[i - 1] * d[i - 1];
                 }
-                l1[i] = u / v;
+                l1[i] = u * inv;
             }
             if i + 2 < n {
-                l2[i] = m2 / v;
+                l2[i] = m2 * inv;
             }
         }
     }
@@ -380,7 +386,7 @@ impl Bands {
     /// Solve `L D Lᵀ z = rhs` in place, both coordinates at once.
     fn substitute(&self, z: &mut [Point]) {
         let n = z.len();
-        let (d, l1, l2) = (&self.d, &self.l1, &self.l2);
+        let (l1, l2) = (&self.l1, &self.l2);
         for i in 1..n {
             let mut v = z[i] - z[i - 1] * l1[i - 1];
             if i >= 2 {
@@ -388,8 +394,8 @@ impl Bands {
             }
             z[i] = v;
         }
-        for (zi, di) in z.iter_mut().zip(d) {
-            *zi = Point::new(zi.x / di, zi.y / di);
+        for (zi, inv) in z.iter_mut().zip(&self.inv_d) {
+            *zi = Point::new(zi.x * inv, zi.y * inv);
         }
         for i in (0..n).rev() {
             let mut v = z[i];
