@@ -981,54 +981,66 @@ impl Sim {
                     Ok(vec![])
                 }
             }
-            "$H" => {
-                if !self.cfg.homing {
-                    return Err(5);
-                }
-                if !idle_or_alarm {
-                    return Err(8);
-                }
-                let here = self.position();
-                self.modal.set_position(here);
-                // Z first (up, clear of the paper), then X and Y
-                let top = [here[0], here[1], self.cfg.travel_max[2]];
-                let home = [self.cfg.travel_min[0], self.cfg.travel_min[1], top[2]];
-                Ok(vec![
-                    Op::HomeStart,
-                    Op::Plan {
-                        target: top,
-                        feed: None,
-                        draw: false,
-                        jog: false,
-                    },
-                    Op::Plan {
-                        target: home,
-                        feed: Some(self.cfg.limits.max_rate[0].min(2000.0)),
-                        draw: false,
-                        jog: false,
-                    },
-                    Op::Sync,
-                    Op::HomeDone,
-                ])
-            }
-            _ => {
-                if let Some(jog) = cmd.strip_prefix("$J=") {
-                    if !matches!(state, MachineState::Idle | MachineState::Jog) {
-                        return Err(8);
-                    }
-                    return interp::jog_line(&mut self.modal, &self.cfg, jog);
-                }
-                if let Some((n, v)) = cmd[1..].split_once('=') {
-                    if !idle_or_alarm {
-                        return Err(8);
-                    }
-                    let n: u32 = n.parse().map_err(|_| 3u8)?;
-                    let v: f64 = v.parse().map_err(|_| 2u8)?;
-                    return self.set_setting(n, v);
-                }
-                Err(3)
-            }
+            "$H" => self.home(idle_or_alarm),
+            _ => self.jog_or_setting(cmd, state, idle_or_alarm),
         }
+    }
+
+    /// `$H`: homing, when the machine has it and is idle or in alarm: Z up clear of the
+    /// paper first, then X and Y to their minimum.
+    fn home(&mut self, idle_or_alarm: bool) -> Result<Vec<Op>, u8> {
+        if !self.cfg.homing {
+            return Err(5);
+        }
+        if !idle_or_alarm {
+            return Err(8);
+        }
+        let here = self.position();
+        self.modal.set_position(here);
+        let top = [here[0], here[1], self.cfg.travel_max[2]];
+        let home = [self.cfg.travel_min[0], self.cfg.travel_min[1], top[2]];
+        Ok(vec![
+            Op::HomeStart,
+            Op::Plan {
+                target: top,
+                feed: None,
+                draw: false,
+                jog: false,
+            },
+            Op::Plan {
+                target: home,
+                feed: Some(self.cfg.limits.max_rate[0].min(2000.0)),
+                draw: false,
+                jog: false,
+            },
+            Op::Sync,
+            Op::HomeDone,
+        ])
+    }
+
+    /// The `$` commands with an argument: `$J=line` (a jog, when idle or jogging) and
+    /// `$N=value` (a setting, when idle or in alarm); anything else is error 3.
+    fn jog_or_setting(
+        &mut self,
+        cmd: &str,
+        state: MachineState,
+        idle_or_alarm: bool,
+    ) -> Result<Vec<Op>, u8> {
+        if let Some(jog) = cmd.strip_prefix("$J=") {
+            if !matches!(state, MachineState::Idle | MachineState::Jog) {
+                return Err(8);
+            }
+            return interp::jog_line(&mut self.modal, &self.cfg, jog);
+        }
+        if let Some((n, v)) = cmd[1..].split_once('=') {
+            if !idle_or_alarm {
+                return Err(8);
+            }
+            let n: u32 = n.parse().map_err(|_| 3u8)?;
+            let v: f64 = v.parse().map_err(|_| 2u8)?;
+            return self.set_setting(n, v);
+        }
+        Err(3)
     }
 
     fn set_setting(&mut self, n: u32, v: f64) -> Result<Vec<Op>, u8> {
