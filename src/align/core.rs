@@ -167,69 +167,134 @@ pub fn best_partition(
     cut: impl Fn(usize) -> f64,
     starts: impl Fn(usize, usize) -> Range<usize>,
 ) -> Option<(Vec<usize>, f64)> {
+    best_partition_bounded(letters, last, |k, a, b, _| letter(k, a, b), cut, starts)
+}
+
+/// What a letter's cost must come under for the dynamic program to take it: a letter
+/// tried after cuts costing `base` can only beat the best found so far, `limit`, if
+/// `base + cost < limit` (or `<=` when it would win a tie, starting earlier).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Bound {
+    /// The cost of the cuts before the letter.
+    pub base: f64,
+    /// The best total found so far (infinity: every cost matters).
+    pub limit: f64,
+    /// Whether a total equal to `limit` would still be taken.
+    pub ties_win: bool,
+}
+
+impl Bound {
+    /// No bound: the letter's exact cost is wanted.
+    pub const NONE: Bound = Bound {
+        base: 0.0,
+        limit: f64::INFINITY,
+        ties_win: false,
+    };
+
+    /// Whether a letter costing `cost` (or more) cannot be taken.
+    pub fn rules_out(&self, cost: f64) -> bool {
+        let total = self.base + cost;
+        if self.ties_win {
+            total > self.limit
+        } else {
+            total >= self.limit
+        }
+    }
+}
+
+/// [`best_partition`] telling the letter what it must come under: `letter(k, a, b, bound)`
+/// returns its cost, or, when `bound.rules_out(cost)`, may instead return any value the
+/// bound rules out too (infinity, say), so a costly letter can be given up on midway.
+/// The cuts and cost found are the same either way.
+pub fn best_partition_bounded(
+    letters: usize,
+    last: usize,
+    mut letter: impl FnMut(usize, usize, usize, Bound) -> f64,
+    cut: impl Fn(usize) -> f64,
+    starts: impl Fn(usize, usize) -> Range<usize>,
+) -> Option<(Vec<usize>, f64)> {
     if letters == 0 {
         return None;
     }
     if letters == 1 {
-        let c = letter(0, 0, last);
+        let c = letter(0, 0, last, Bound::NONE);
         return c.is_finite().then(|| (Vec::new(), c));
     }
-    const INF: f64 = f64::INFINITY;
     // best[k][p]: cheapest cuts for letters 0..=k with letter k ending at inner cut p.
-    let mut best = vec![vec![INF; last]; letters - 1];
+    let mut best = vec![vec![f64::INFINITY; last]; letters - 1];
     let mut from = vec![vec![usize::MAX; last]; letters - 1];
     for (p, slot) in best[0].iter_mut().enumerate().skip(1) {
-        let c = letter(0, 0, p);
+        let c = letter(0, 0, p, Bound::NONE);
         if c.is_finite() {
             *slot = c + cut(p);
         }
     }
     for k in 1..letters - 1 {
         let (done, rest) = best.split_at_mut(k);
-        let prev = &done[k - 1];
         for p in 1..last {
-            let (mut m, mut arg) = (INF, usize::MAX);
             let r = clip(starts(k, p), p);
-            for a in r {
-                if prev[a] == INF {
-                    continue;
-                }
-                let c = prev[a] + letter(k, a, p);
-                if c < m {
-                    m = c;
-                    arg = a;
-                }
-            }
-            if m < INF {
+            // Where the letter ending one position earlier starts best is a good first guess.
+            let guess = from[k][p - 1];
+            let (m, arg) =
+                cheapest_start(&done[k - 1], r, guess, |a, bound| letter(k, a, p, bound));
+            if m < f64::INFINITY {
                 rest[0][p] = m + cut(p);
                 from[k][p] = arg;
             }
         }
     }
     let k = letters - 1;
-    let (mut m, mut arg) = (INF, usize::MAX);
-    for a in clip(starts(k, last), last) {
-        if best[k - 1][a] == INF {
+    let r = clip(starts(k, last), last);
+    let guess = usize::MAX;
+    let (m, arg) = cheapest_start(&best[k - 1], r, guess, |a, bound| letter(k, a, last, bound));
+    if m == f64::INFINITY {
+        return None;
+    }
+    Some((backtrack(&from, arg), m))
+}
+
+/// The cheapest of `prev[a] + letter(a)` over the starts `a` in `r` (the earliest on a
+/// tie), and that start; infinity when none is finite. `guess` (if in `r`) is tried first:
+/// a cheap one found early lets the bound rule the others out sooner. The order changes
+/// nothing found, as the cheapest and earliest start wins in any order.
+fn cheapest_start(
+    prev: &[f64],
+    r: Range<usize>,
+    guess: usize,
+    mut letter: impl FnMut(usize, Bound) -> f64,
+) -> (f64, usize) {
+    let (mut m, mut arg) = (f64::INFINITY, usize::MAX);
+    let guess = r.contains(&guess).then_some(guess);
+    for a in guess.into_iter().chain(r.filter(|&a| Some(a) != guess)) {
+        if prev[a] == f64::INFINITY {
             continue;
         }
-        let c = best[k - 1][a] + letter(k, a, last);
-        if c < m {
+        let ties_win = a < arg;
+        let bound = Bound {
+            base: prev[a],
+            limit: m,
+            ties_win,
+        };
+        let c = prev[a] + letter(a, bound);
+        if c < m || (ties_win && c == m && c < f64::INFINITY) {
             m = c;
             arg = a;
         }
     }
-    if m == INF {
-        return None;
-    }
-    let mut cuts = vec![0; letters - 1];
+    (m, arg)
+}
+
+/// The inner cuts that end with the last letter starting at `arg`, following `from`.
+fn backtrack(from: &[Vec<usize>], arg: usize) -> Vec<usize> {
+    let mut cuts = vec![0; from.len()];
     let mut p = arg;
-    for k in (0..letters - 1).rev() {
+    for k in (0..from.len()).rev() {
         cuts[k] = p;
         if k > 0 {
             p = from[k][p];
         }
     }
-    Some((cuts, m))
+    cuts
 }
 
 /// `r` limited to the inner positions before `b`.
@@ -260,6 +325,77 @@ mod tests {
             best_partition(1, 6, cost, |_| 0.0, |_, b| 0..b).unwrap().0,
             Vec::<usize>::new()
         );
+    }
+
+    #[test]
+    fn a_bounded_letter_that_gives_up_finds_the_same_cuts() {
+        // Whole-number costs, so that ties are common; a letter that gives up whenever the
+        // bound allows must change neither the cuts nor the cost.
+        let cost = |k: usize, a: usize, b: usize| ((a * 7 + b * 3 + k * 5) % 4) as f64;
+        let cut = |p: usize| (p % 2) as f64;
+        for (letters, last) in [(2, 5), (3, 9), (4, 12), (5, 16)] {
+            let plain = best_partition(letters, last, cost, cut, |_, b| 0..b);
+            let bounded = best_partition_bounded(
+                letters,
+                last,
+                |k, a, b, bound: Bound| {
+                    let c = cost(k, a, b);
+                    if bound.rules_out(c) { f64::INFINITY } else { c }
+                },
+                cut,
+                |_, b| b.saturating_sub(4)..b,
+            );
+            let narrow = best_partition(letters, last, cost, cut, |_, b| b.saturating_sub(4)..b);
+            assert_eq!(
+                plain,
+                plain_ascending(letters, last, cost, cut, |_, b| 0..b)
+            );
+            let four = |_: usize, b: usize| b.saturating_sub(4)..b;
+            assert_eq!(narrow, plain_ascending(letters, last, cost, cut, four));
+            assert_eq!(bounded, narrow, "{letters} letters over {last}");
+        }
+    }
+
+    /// The dynamic program trying every start in ascending order, to hold the guessing and
+    /// bounding one to.
+    fn plain_ascending(
+        letters: usize,
+        last: usize,
+        letter: impl Fn(usize, usize, usize) -> f64,
+        cut: impl Fn(usize) -> f64,
+        starts: impl Fn(usize, usize) -> Range<usize>,
+    ) -> Option<(Vec<usize>, f64)> {
+        let mut best = vec![vec![f64::INFINITY; last + 1]; letters];
+        let mut from = vec![vec![usize::MAX; last + 1]; letters];
+        for (p, slot) in best[0].iter_mut().enumerate().take(last).skip(1) {
+            *slot = letter(0, 0, p) + cut(p);
+        }
+        for k in 1..letters {
+            let ends: Vec<usize> = if k + 1 == letters {
+                vec![last]
+            } else {
+                (1..last).collect()
+            };
+            for p in ends {
+                for a in clip(starts(k, p), p) {
+                    let c = best[k - 1][a] + letter(k, a, p);
+                    if c < best[k][p] {
+                        (best[k][p], from[k][p]) = (c, a);
+                    }
+                }
+                if k + 1 < letters && best[k][p] < f64::INFINITY {
+                    best[k][p] += cut(p);
+                }
+            }
+        }
+        let m = best[letters - 1][last];
+        let mut cuts = vec![0; letters - 1];
+        let mut p = last;
+        for k in (1..letters).rev() {
+            p = from[k][p];
+            cuts[k - 1] = p;
+        }
+        m.is_finite().then_some((cuts, m))
     }
 
     #[test]

@@ -10,11 +10,12 @@
 //! strokes: they are set aside from the path and given to the letter they lie over. Every
 //! word gets a confidence; words below the threshold are not used.
 
-use super::core::{best_partition, fitted_word_groups, words_of};
+use super::core::{Bound, best_partition_bounded, fitted_word_groups, words_of};
 use crate::geom::Point;
-use crate::geom::polyline::{bounds, length, resample_count};
+use crate::geom::polyline::{arc_lengths, bounds, length, resample_along, resample_into};
 use crate::ink::{Ink, PointRef, Range, SegmentKind};
 use crate::style::samples::median_of;
+use std::cell::RefCell;
 use std::collections::BTreeMap;
 
 /// Points a letter's pen path is resampled to for comparing shapes.
@@ -66,22 +67,44 @@ impl Template {
         })
     }
 
-    /// Mean distance between corresponding points of two shapes, x-heights.
-    fn distance(&self, shape: &[Point]) -> f64 {
-        self.shape
-            .iter()
-            .zip(shape)
-            .map(|(a, b)| (*a - *b).norm())
-            .sum::<f64>()
-            / SHAPE_POINTS as f64
+    /// The mean distance between corresponding points of this shape and `shape`
+    /// (x-heights) plus `extra`, or `None` as soon as that is sure to be a cost `out` rules
+    /// out (one that rules out every cost above any it rules out): the sum only grows, so a
+    /// partial sum already ruled out rules the template out, and a template that is
+    /// finished gives the same figure as summing all.
+    fn cost_below(
+        &self,
+        shape: &[Point; SHAPE_POINTS],
+        extra: f64,
+        out: impl Fn(f64) -> bool,
+    ) -> Option<f64> {
+        const CHECK_EVERY: usize = 6;
+        let mut sum = 0.0;
+        for (k, (a, b)) in self.shape.iter().zip(shape).enumerate() {
+            sum += (*a - *b).norm();
+            if k % CHECK_EVERY == CHECK_EVERY - 1 && out(sum / SHAPE_POINTS as f64 + extra) {
+                return None;
+            }
+        }
+        Some(sum / SHAPE_POINTS as f64 + extra)
     }
 }
 
 /// A path resampled to [`SHAPE_POINTS`] about its centroid, scaled to x-heights.
 fn normalised(path: &[Point], xh: f64) -> Vec<Point> {
-    let r = resample_count(path, SHAPE_POINTS);
-    let c = r.iter().fold(Point::new(0.0, 0.0), |a, p| a + *p) * (1.0 / r.len() as f64);
-    r.iter().map(|p| (*p - c) * (1.0 / xh)).collect()
+    let mut out = [Point::ZERO; SHAPE_POINTS];
+    resample_into(path, &mut Vec::new(), &mut out);
+    centre(&mut out, xh);
+    out.to_vec()
+}
+
+/// Points resampled from a path moved to be about their centroid and scaled from mm to
+/// x-heights (`xh` mm), as [`normalised`] does.
+fn centre(shape: &mut [Point; SHAPE_POINTS], xh: f64) {
+    let c = shape.iter().fold(Point::new(0.0, 0.0), |a, p| a + *p) * (1.0 / SHAPE_POINTS as f64);
+    for p in shape.iter_mut() {
+        *p = (*p - c) * (1.0 / xh);
+    }
 }
 
 /// The letter shapes alignment compares with, per character.
@@ -320,28 +343,18 @@ fn align_word(chars: &[char], pieces: &[&[Point]], xh: f64, templates: &Template
         .map(|k| (k, x_extent(pieces[k])))
         .collect();
     let n = chars.len();
-    let found = if path.is_empty() || cands.len() < n + 1 {
-        None
-    } else {
-        let scorer = Scorer {
-            path: &path,
-            cands: &cands,
-            pieces,
-            marks: &marks,
-            xh,
-            templates,
-        };
-        let last = cands.len() - 1;
-        best_partition(
-            n,
-            last,
-            |k, a, b| scorer.letter(chars[k], cands[a], cands[b]),
-            |p| scorer.cut_cost(cands[p]),
-            |k, b| scorer.starts(chars[k], b),
-        )
-        .map(|(cuts, _)| (cuts, scorer))
+    let points: Vec<Point> = path.iter().map(|q| q.p).collect();
+    let scorer = Scorer {
+        path: &path,
+        points: &points,
+        cands: &cands,
+        pieces,
+        marks: &marks,
+        xh,
+        templates,
+        scratch: RefCell::default(),
     };
-    let Some((cuts, scorer)) = found else {
+    let Some(cuts) = best_cuts(chars, &scorer) else {
         // The ink cannot hold the letters: the whole word to its first letter, no trust.
         return WordCut {
             letters: vec![Vec::new(); n],
@@ -367,6 +380,116 @@ fn align_word(chars: &[char], pieces: &[&[Point]], xh: f64, templates: &Template
         letters,
         cost: cost / n as f64,
     }
+}
+
+/// The candidates (indices into `scorer.cands`) the dynamic program cuts a word's letters
+/// at, or `None` when the ink cannot hold them. Every span's ink is shaped once
+/// ([`SpanCache`]) however many letters are tried on it, and none is shaped or compared
+/// further than the program's bound needs (letter costs are never negative).
+fn best_cuts(chars: &[char], scorer: &Scorer) -> Option<Vec<usize>> {
+    let cands = scorer.cands;
+    if scorer.path.is_empty() || cands.len() < chars.len() + 1 {
+        return None;
+    }
+    let bounds: Vec<(f64, f64)> = chars
+        .iter()
+        .map(|&c| scorer.templates.length_bounds(c))
+        .collect();
+    let mut cache = SpanCache::new(cands.len());
+    best_partition_bounded(
+        chars.len(),
+        cands.len() - 1,
+        |k, a, b, bound| {
+            if bound.rules_out(0.0) {
+                return f64::INFINITY;
+            }
+            cache.score(a, b, chars[k], bound, scorer)
+        },
+        |p| scorer.cut_cost(cands[p]),
+        |k, b| scorer.starts(bounds[k], b),
+    )
+    .map(|(cuts, _)| cuts)
+}
+
+/// What a span of a word's pen path brings to every letter tried on it (its ink does not
+/// depend on the letter).
+struct SpanInk {
+    /// How much ink there is.
+    what: SpanKind,
+    /// Its shape ([`normalised`], delayed strokes over it included) once a letter needs it.
+    shape: Option<[Point; SHAPE_POINTS]>,
+}
+
+/// How much ink a span holds.
+#[derive(Clone, Copy)]
+enum SpanKind {
+    /// No points: no letter fits.
+    Empty,
+    /// A single point and no delayed stroke: no shape to compare.
+    Dot,
+    /// Points enough for a shape, of this pen-down length, x-heights (at least 0.05).
+    Ink(f64),
+}
+
+impl SpanInk {
+    /// A span holding `what`, not shaped yet.
+    fn of(what: SpanKind) -> SpanInk {
+        SpanInk { what, shape: None }
+    }
+}
+
+/// The inks of the spans between a word's cut candidates, each worked out once when first
+/// asked for (the dynamic program tries every span for several letters), and the arc
+/// lengths of the pen path from each candidate on, which all spans starting there share.
+struct SpanCache {
+    /// Candidates in the word.
+    cands: usize,
+    /// Where span `a..b`'s ink is in `inks` (at `a * cands + b`), `u32::MAX` until asked.
+    slot: Vec<u32>,
+    inks: Vec<SpanInk>,
+    /// Arc lengths of the path's points from candidate `a` on, as far as asked for.
+    from: Vec<Vec<f64>>,
+}
+
+impl SpanCache {
+    fn new(cands: usize) -> SpanCache {
+        SpanCache {
+            cands,
+            slot: vec![u32::MAX; cands * cands],
+            inks: Vec::new(),
+            from: vec![Vec::new(); cands],
+        }
+    }
+
+    /// The cost of letter `c` over the span from candidate `a` to candidate `b`
+    /// ([`Scorer::score`]), its ink measured the first time and shaped the first time a
+    /// letter needs its shape.
+    fn score(&mut self, a: usize, b: usize, c: char, bound: Bound, scorer: &Scorer) -> f64 {
+        let (i, j) = (scorer.cands[a], scorer.cands[b]);
+        let at = a * self.cands + b;
+        if self.slot[at] == u32::MAX {
+            self.slot[at] = self.inks.len() as u32;
+            self.inks.push(scorer.span_ink(i, j));
+        }
+        let SpanCache { inks, from, .. } = self;
+        let ink = &mut inks[self.slot[at] as usize];
+        scorer.score(c, ink, bound, || {
+            scorer.shape(i, j, extend_arc_lengths(&mut from[a], &scorer.points[i..j]))
+        })
+    }
+}
+
+/// The [`arc_lengths`] of `points`, `cum` holding those of some first of them already
+/// (extended as far as needed, the sums taken in the same order).
+fn extend_arc_lengths<'c>(cum: &'c mut Vec<f64>, points: &[Point]) -> &'c [f64] {
+    if cum.is_empty() && !points.is_empty() {
+        cum.push(0.0);
+    }
+    while cum.len() < points.len() {
+        let t = cum.len();
+        cum.push(cum[t - 1] + points[t].dist(points[t - 1]));
+    }
+    &cum[..points.len()]
 }
 
 /// The word's pen path without its delayed strokes, and the cut candidates: indices into
@@ -466,11 +589,24 @@ fn refine_cuts(chars: &[char], bounds: &mut [usize], scorer: &Scorer) {
 /// Scores letters over spans of a word's pen path.
 struct Scorer<'a> {
     path: &'a [PathPoint],
+    /// The points of `path`.
+    points: &'a [Point],
     cands: &'a [usize],
     pieces: &'a [&'a [Point]],
     marks: &'a [(usize, (f64, f64))],
     xh: f64,
     templates: &'a Templates,
+    /// Buffers for shaping a span, reused from span to span.
+    scratch: RefCell<Scratch>,
+}
+
+/// The buffers [`Scorer::span_ink`] shapes a span with delayed strokes in.
+#[derive(Default)]
+struct Scratch {
+    /// The span's points, the delayed strokes over it appended.
+    points: Vec<Point>,
+    /// Their arc lengths.
+    cum: Vec<f64>,
 }
 
 impl Scorer<'_> {
@@ -488,11 +624,10 @@ impl Scorer<'_> {
         }
     }
 
-    /// The candidates a letter `c` ending at candidate `b` may start at: those whose span
-    /// length is within the letter's [`Templates::length_bounds`].
-    fn starts(&self, c: char, b: usize) -> std::ops::Range<usize> {
-        let (lo, hi) = self.templates.length_bounds(c);
-        let (lo, hi) = (lo * self.xh, hi * self.xh);
+    /// The candidates a letter ending at candidate `b` may start at: those whose span
+    /// length is within the letter's `bounds` ([`Templates::length_bounds`]).
+    fn starts(&self, bounds: (f64, f64), b: usize) -> std::ops::Range<usize> {
+        let (lo, hi) = (bounds.0 * self.xh, bounds.1 * self.xh);
         let end = self.path[self.cands[b] - 1].s;
         // Candidates' start lengths rise with their index.
         let first = self.cands[..b].partition_point(|&i| end - self.path[i].s > hi);
@@ -503,34 +638,93 @@ impl Scorer<'_> {
     /// The cost of letter `c` over path points `i..j`: its shape's distance from the
     /// nearest template, plus its length against that template's.
     fn letter(&self, c: char, i: usize, j: usize) -> f64 {
+        let mut ink = self.span_ink(i, j);
+        self.score(c, &mut ink, Bound::NONE, || {
+            self.shape(i, j, &arc_lengths(&self.points[i..j]))
+        })
+    }
+
+    /// What path points `i..j` bring to any letter scored on them, but for their shape
+    /// ([`Scorer::shape`]): whether there is any ink, and its pen-down length with the
+    /// delayed strokes over it.
+    fn span_ink(&self, i: usize, j: usize) -> SpanInk {
         if j <= i {
-            return f64::INFINITY;
+            return SpanInk::of(SpanKind::Empty);
         }
-        let mut pts: Vec<Point> = self.path[i..j].iter().map(|q| q.p).collect();
+        let span = &self.points[i..j];
         let mut len = self.span_length(i, j);
-        let (lo, hi) = x_extent(&pts);
-        for (k, (mlo, mhi)) in self.marks {
-            let mid = (mlo + mhi) / 2.0;
-            if mid >= lo - 0.2 * self.xh && mid <= hi + 0.2 * self.xh {
-                pts.extend_from_slice(self.pieces[*k]);
-                len += length(self.pieces[*k]);
+        let mut points = span.len();
+        for k in self.marks_over(span) {
+            len += length(self.pieces[k]);
+            points += self.pieces[k].len();
+        }
+        if points < 2 {
+            return SpanInk::of(SpanKind::Dot);
+        }
+        SpanInk::of(SpanKind::Ink((len / self.xh).max(0.05)))
+    }
+
+    /// The shape of path points `i..j` (at least two, delayed strokes over them
+    /// included): [`normalised`], `cum` the [`arc_lengths`] of the points.
+    fn shape(&self, i: usize, j: usize, cum: &[f64]) -> [Point; SHAPE_POINTS] {
+        let span = &self.points[i..j];
+        let mut shape = [Point::ZERO; SHAPE_POINTS];
+        let over = self.marks_over(span);
+        if over.clone().next().is_none() {
+            resample_along(span, cum, &mut shape);
+        } else {
+            let mut scratch = self.scratch.borrow_mut();
+            let Scratch { points, cum } = &mut *scratch;
+            points.clear();
+            points.extend_from_slice(span);
+            for k in over {
+                points.extend_from_slice(self.pieces[k]);
             }
+            resample_into(points, cum, &mut shape);
         }
-        if pts.len() < 2 {
-            return 1.0 + LENGTH_WEIGHT;
-        }
-        let len = (len / self.xh).max(0.05);
+        centre(&mut shape, self.xh);
+        shape
+    }
+
+    /// The delayed strokes (word stroke numbers) whose middle lies over some points, in
+    /// order: within a fifth of an x-height of their horizontal extent.
+    fn marks_over(&self, span: &[Point]) -> impl Iterator<Item = usize> + Clone + '_ {
+        let (lo, hi) = if self.marks.is_empty() {
+            (0.0, 0.0)
+        } else {
+            x_extent(span)
+        };
+        self.marks.iter().filter_map(move |(k, (mlo, mhi))| {
+            let mid = (mlo + mhi) / 2.0;
+            (mid >= lo - 0.2 * self.xh && mid <= hi + 0.2 * self.xh).then_some(*k)
+        })
+    }
+
+    /// The cost of letter `c` over a span's ink: the shape's distance from the nearest
+    /// template plus its length against that template's ([`nearest_template`]; infinity
+    /// instead when the `bound` rules it out). The shape is made by `shape` (and kept in
+    /// `ink`) only when a template is to be compared: not when the length terms alone
+    /// already rule every template out.
+    fn score(
+        &self,
+        c: char,
+        ink: &mut SpanInk,
+        bound: Bound,
+        shape: impl FnOnce() -> [Point; SHAPE_POINTS],
+    ) -> f64 {
+        let len = match ink.what {
+            SpanKind::Empty => return f64::INFINITY,
+            SpanKind::Dot => return 1.0 + LENGTH_WEIGHT,
+            SpanKind::Ink(len) => len,
+        };
         let Some(ts) = self.templates.by_char.get(&c).filter(|t| !t.is_empty()) else {
             let r = (len / self.templates.expected_length(c)).ln();
             return 0.5 + LENGTH_WEIGHT * r * r;
         };
-        let shape = normalised(&pts, self.xh);
-        ts.iter()
-            .map(|t| {
-                let r = (len / t.length).ln();
-                t.distance(&shape) + LENGTH_WEIGHT * r * r
-            })
-            .fold(f64::INFINITY, f64::min)
+        if ts.iter().all(|t| bound.rules_out(length_term(len, t))) {
+            return f64::INFINITY;
+        }
+        nearest_template(ts, ink.shape.get_or_insert_with(shape), len, bound)
     }
 
     /// The point ranges (word stroke numbers) of path points `i..j`.
@@ -547,6 +741,33 @@ impl Scorer<'_> {
         }
         out
     }
+}
+
+/// The least of `distance + LENGTH_WEIGHT · ln(len / length)²` over the templates, or a
+/// value the `bound` rules out when it rules that least out too. A template whose length
+/// term alone reaches the best so far or the bound is not compared, and one whose distance
+/// grows past either is left off midway ([`Template::cost_below`]); both terms are never
+/// negative, so a template left off can never have been the least one the bound lets in.
+fn nearest_template(ts: &[Template], shape: &[Point; SHAPE_POINTS], len: f64, bound: Bound) -> f64 {
+    let mut best = f64::INFINITY;
+    for t in ts {
+        let extra = length_term(len, t);
+        let out = |c: f64| c >= best || bound.rules_out(c);
+        if out(extra) {
+            continue;
+        }
+        if let Some(c) = t.cost_below(shape, extra, out) {
+            best = best.min(c);
+        }
+    }
+    best
+}
+
+/// What a letter of pen-down length `len` (x-heights) costs for its length against
+/// template `t`'s: `LENGTH_WEIGHT · ln(len / t.length)²`.
+fn length_term(len: f64, t: &Template) -> f64 {
+    let r = (len / t.length).ln();
+    LENGTH_WEIGHT * r * r
 }
 
 /// Give each delayed stroke to the letter it lies over: of the letters whose ink overlaps

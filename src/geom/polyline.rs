@@ -219,6 +219,68 @@ pub fn resample_count(points: &[Point], n: usize) -> Vec<Point> {
         .collect()
 }
 
+/// [`resample_count`] written into `out` (as many points as it holds) without allocating:
+/// the very same points, `cum` a buffer for the arc lengths ([`resample_along`]).
+pub fn resample_into(points: &[Point], cum: &mut Vec<f64>, out: &mut [Point]) {
+    cum.clear();
+    let mut acc = 0.0;
+    for (i, p) in points.iter().enumerate() {
+        if i > 0 {
+            acc += p.dist(points[i - 1]);
+        }
+        cum.push(acc);
+    }
+    resample_along(points, cum, out);
+}
+
+/// [`resample_count`] into `out` (as many points as it holds) given the polyline's
+/// [`arc_lengths`] `cum` (one per point): the very same points, for a caller that shapes
+/// many spans sharing their arc lengths. Each point's segment is searched for after the
+/// last one's only (the resampled arc lengths rise).
+pub fn resample_along(points: &[Point], cum: &[f64], out: &mut [Point]) {
+    let n = out.len();
+    let m = points.len().min(cum.len());
+    match (m, n) {
+        (_, 0) => return,
+        (0, _) => return out.fill(Point::ZERO),
+        (1, _) | (_, 1) => return out.fill(points[0]),
+        _ => {}
+    }
+    let total = cum[m - 1];
+    // First index whose arc length reaches the point's (what `point_at`'s search finds).
+    let mut k = 0;
+    for (i, o) in out.iter_mut().enumerate() {
+        let s = total * i as f64 / (n - 1) as f64;
+        if s <= 0.0 {
+            *o = points[0];
+            continue;
+        }
+        k = first_reaching(&cum[..m], k, s);
+        *o = if k >= m {
+            points[m - 1]
+        } else if k == 0 {
+            points[0]
+        } else {
+            let (a, b) = (cum[k - 1], cum[k]);
+            let t = if b > a { (s - a) / (b - a) } else { 0.0 };
+            points[k - 1].lerp(points[k], t)
+        };
+    }
+}
+
+/// The first index of the rising `cum` at or after `from` whose value reaches `s`
+/// (`cum.len()` if none), every one before `from` known to be below it: a gallop from
+/// `from` and a binary search within the last stride, so a near one costs a few looks.
+fn first_reaching(cum: &[f64], from: usize, s: f64) -> usize {
+    let (mut lo, mut stride) = (from, 1);
+    while lo + stride <= cum.len() && cum[lo + stride - 1] < s {
+        lo += stride;
+        stride *= 2;
+    }
+    let hi = (lo + stride - 1).min(cum.len());
+    lo + cum[lo..hi].partition_point(|&c| c < s)
+}
+
 /// Points spaced `step` apart by arc length (the last point kept; at least two points for
 /// a polyline with two or more points).
 pub fn resample_step(points: &[Point], step: f64) -> Vec<Point> {
@@ -446,6 +508,28 @@ mod tests {
         }
         let st = resample_step(&s, 0.1);
         assert_eq!(st.len(), 31);
+    }
+
+    #[test]
+    fn resampling_into_a_buffer_gives_the_same_points() {
+        // Uneven steps, a repeated point (a zero-length segment) and a path of no length.
+        let wobbly: Vec<Point> = (0..37)
+            .map(|i| {
+                let t = i as f64 * 0.37;
+                Point::new(t.sin() * 3.0 + t, (t * 1.7).cos() * (1.0 + t))
+            })
+            .chain(std::iter::once(Point::new(20.0, 5.0)))
+            .chain(std::iter::once(Point::new(20.0, 5.0)))
+            .collect();
+        let still = vec![Point::new(1.0, 2.0); 4];
+        let mut cum = Vec::new();
+        for path in [square(), wobbly, still, vec![Point::new(3.0, 4.0)]] {
+            for n in [1, 2, 7, 24, 60] {
+                let mut out = vec![Point::new(9.0, 9.0); n];
+                resample_into(&path, &mut cum, &mut out);
+                assert_eq!(out, resample_count(&path, n), "{n} points of {path:?}");
+            }
+        }
     }
 
     #[test]
