@@ -27,8 +27,6 @@ use autopen::style::Style;
 use autopen::style::samples::extract;
 use autopen::style::train::{TrainOptions, train};
 use std::path::{Path, PathBuf};
-use std::process::Command;
-use std::sync::Mutex;
 
 /// Writers of the shared data with segmented words.
 const WRITERS: [&str; 12] = [
@@ -77,80 +75,33 @@ struct Job {
     png: Vec<u8>,
 }
 
-/// Read every job's image with Tesseract, two at a time; returns the readings in order.
+/// Read every job's image with Tesseract ([`autopen::eval::ocr::read_pngs`], two at a
+/// time); returns the readings in order. With `keep`, every image is saved there beside
+/// its text; with `AUTOPEN_VERBOSE` set, every reading is printed beside its text.
 fn read_all(jobs: &[Job], psm: u32, keep: Option<&Path>) -> Result<Vec<String>, String> {
-    let dir = std::env::temp_dir().join(format!("autopen-legibility-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).map_err(|e| e.to_string())?;
+    let pngs: Vec<Vec<u8>> = jobs.iter().map(|j| j.png.clone()).collect();
+    let readings = autopen::eval::ocr::read_pngs(&pngs, psm, 2).map_err(|e| e.to_string())?;
     if let Some(k) = keep {
         std::fs::create_dir_all(k).map_err(|e| e.to_string())?;
-    }
-    let verbose = std::env::var_os("AUTOPEN_VERBOSE").is_some();
-    let out = Mutex::new(vec![String::new(); jobs.len()]);
-    let next = Mutex::new(0usize);
-    let failure = Mutex::new(None::<String>);
-    std::thread::scope(|s| {
-        for _ in 0..2 {
-            s.spawn(|| {
-                loop {
-                    let i = {
-                        let mut n = next.lock().unwrap_or_else(|e| e.into_inner());
-                        let i = *n;
-                        *n += 1;
-                        i
-                    };
-                    let Some(job) = jobs.get(i) else { break };
-                    let file = dir.join(format!("{i}.png"));
-                    if let Err(e) = std::fs::write(&file, &job.png) {
-                        *failure.lock().unwrap_or_else(|e| e.into_inner()) = Some(e.to_string());
-                        break;
-                    }
-                    if let Some(k) = keep {
-                        let name: String = job
-                            .group
-                            .chars()
-                            .map(|c| if c.is_alphanumeric() { c } else { '_' })
-                            .collect();
-                        let _ = std::fs::copy(&file, k.join(format!("{name}-{i}.png")));
-                        let _ = std::fs::write(
-                            k.join(format!("{name}-{i}.txt")),
-                            format!("{}\n", job.truth),
-                        );
-                    }
-                    let res = Command::new("tesseract")
-                        .arg(&file)
-                        .arg("stdout")
-                        .args(["--psm", &psm.to_string(), "-l", "eng"])
-                        .env("OMP_THREAD_LIMIT", "1")
-                        .output();
-                    match res {
-                        Ok(o) if o.status.success() => {
-                            let text = String::from_utf8_lossy(&o.stdout).trim().to_string();
-                            if verbose {
-                                eprintln!("{} | {} | {}", job.group, job.truth, text);
-                            }
-                            out.lock().unwrap_or_else(|e| e.into_inner())[i] = text;
-                        }
-                        Ok(o) => {
-                            *failure.lock().unwrap_or_else(|e| e.into_inner()) =
-                                Some(String::from_utf8_lossy(&o.stderr).to_string());
-                            break;
-                        }
-                        Err(e) => {
-                            *failure.lock().unwrap_or_else(|e| e.into_inner()) = Some(format!(
-                                "tesseract could not be run ({e}); install it with `apt-get install tesseract-ocr tesseract-ocr-eng`"
-                            ));
-                            break;
-                        }
-                    }
-                }
-            });
+        for (i, job) in jobs.iter().enumerate() {
+            let name: String = job
+                .group
+                .chars()
+                .map(|c| if c.is_alphanumeric() { c } else { '_' })
+                .collect();
+            let _ = std::fs::write(k.join(format!("{name}-{i}.png")), &job.png);
+            let _ = std::fs::write(
+                k.join(format!("{name}-{i}.txt")),
+                format!("{}\n", job.truth),
+            );
         }
-    });
-    let _ = std::fs::remove_dir_all(&dir);
-    if let Some(f) = failure.into_inner().unwrap_or_else(|e| e.into_inner()) {
-        return Err(f);
     }
-    Ok(out.into_inner().unwrap_or_else(|e| e.into_inner()))
+    if std::env::var_os("AUTOPEN_VERBOSE").is_some() {
+        for (job, text) in jobs.iter().zip(&readings) {
+            eprintln!("{} | {} | {}", job.group, job.truth, text);
+        }
+    }
+    Ok(readings)
 }
 
 /// The hands to measure: the built-in ones, then the given style files.

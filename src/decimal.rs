@@ -28,7 +28,7 @@ pub fn push_fixed(out: &mut String, units: i64, decimals: u32) {
 }
 
 /// Append the decimal digits of `n`, padded with leading zeros to at least `width`.
-pub fn push_digits(out: &mut String, n: u64, width: usize) {
+fn push_digits(out: &mut String, n: u64, width: usize) {
     let mut digits = itoa::Buffer::new();
     let s = digits.format(n);
     for _ in s.len()..width {

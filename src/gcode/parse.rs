@@ -105,9 +105,6 @@ pub fn normalized(text: &str) -> Result<std::borrow::Cow<'_, str>, LineError> {
     if text.bytes().all(plain) {
         return Ok(std::borrow::Cow::Borrowed(text));
     }
-    if text.is_ascii() {
-        return normalized_ascii(text.as_bytes()).map(std::borrow::Cow::Owned);
-    }
     let mut out = String::with_capacity(text.len());
     let mut in_paren = false;
     for c in text.chars() {
@@ -128,30 +125,6 @@ pub fn normalized(text: &str) -> Result<std::borrow::Cow<'_, str>, LineError> {
         return Err(LineError::UnclosedComment);
     }
     Ok(std::borrow::Cow::Owned(out))
-}
-
-/// [`normalized`] of an ASCII line (spaces between words, as autopen writes them, or lower
-/// case), byte by byte.
-fn normalized_ascii(text: &[u8]) -> Result<String, LineError> {
-    let mut out = Vec::with_capacity(text.len());
-    let mut in_paren = false;
-    for &b in text {
-        if in_paren {
-            in_paren = b != b')';
-            continue;
-        }
-        match b {
-            b'(' => in_paren = true,
-            b';' => break,
-            b if b.is_ascii_whitespace() || b == 0x0b => {}
-            b => out.push(b.to_ascii_uppercase()),
-        }
-    }
-    if in_paren {
-        return Err(LineError::UnclosedComment);
-    }
-    // only ASCII bytes were kept, so this is always valid UTF-8
-    Ok(String::from_utf8(out).unwrap_or_default())
 }
 
 /// Parse one line of G-code (without its line ending).
@@ -301,7 +274,7 @@ mod tests {
             normalized("G1X1.5Y-2").unwrap(),
             std::borrow::Cow::Borrowed(_)
         ));
-        // the ASCII path and the general one agree, vertical tab and form feed included
+        // whitespace (vertical tab and form feed too), comments and case, ASCII or not
         let line = "g1 x1.5\t(move)\x0bY-2\x0c ; rest";
         assert_eq!(normalize(line).unwrap(), "G1X1.5Y-2");
         assert_eq!(normalize("g1 x1 (é) y2").unwrap(), "G1X1Y2");
