@@ -78,7 +78,7 @@ fn every_unipen_dat_file_reads_alone_and_together() {
             }
         }
     }
-    assert_eq!(dats.len(), 272);
+    assert_eq!(dats.len(), 333);
     for f in &dats {
         let got = unipen::read_file(f, &unipen::UnipenOptions::default())
             .unwrap_or_else(|e| panic!("{e}"));
@@ -86,10 +86,10 @@ fn every_unipen_dat_file_reads_alone_and_together() {
         assert_indices_consistent(&got.inks[0]);
     }
     let all = read(&[root]);
-    assert_eq!(all.files, 272);
-    // 42 kai sessions + art writer01 + bbd + ceb ink files, ART writer08's two sessions and
-    // nine AT&T writers.
-    assert_eq!(all.inks.len(), 56);
+    assert_eq!(all.files, 333);
+    // 42 kai sessions + art writer01 + bbd + ceb ink files, ART writer08's two sessions,
+    // nine AT&T writers, and the imp (ostrowski) and pri (writer 0) files, one ink each.
+    assert_eq!(all.inks.len(), 75);
     for ink in &all.inks {
         assert_indices_consistent(ink);
         assert_eq!(ink.license.as_deref(), Some("CC BY 4.0"));
