@@ -3,10 +3,10 @@
 //! writers' words) is stripped to its transcript, aligned, and compared with the true
 //! segments, per writer. Run with `cargo run --release --example bench_align`.
 
-use autopen::align::eval::{Boundary, Scores, Unit, compare, strip};
 use autopen::align::{AlignOptions, align_inks};
 use autopen::ink::Ink;
 use autopen::ink::read::{ReadOptions, read_paths};
+use autopen_eval::align::{Boundary, Scores, Unit, compare, strip};
 use std::path::Path;
 use std::time::Instant;
 
@@ -235,7 +235,7 @@ fn lines_add(data: &Path) -> autopen::Result<()> {
 }
 
 fn main() -> autopen::Result<()> {
-    let Some(data) = autopen::data::shared_data_dir() else {
+    let Some(data) = autopen_eval::data::shared_data_dir() else {
         println!("the shared handwriting data is missing; set AUTOPEN_DATA");
         return Ok(());
     };

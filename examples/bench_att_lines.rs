@@ -25,16 +25,16 @@
 //! (Tesseract with English data must be installed; `AUTOPEN_VERBOSE=1` prints every
 //! reading; `--keep DIR` writes every image read with its text). Takes a few minutes on two cores, mostly Tesseract.
 
-use autopen::eval::legibility::{Tally, line_png, page_strokes};
-use autopen::eval::lines::{
-    LayoutMeasure, RealLine, WriterCase, chars_with_instances, identity_votes, prepare, real_lines,
-    style_x_height_mm, write_texts,
-};
-use autopen::eval::ocr::{PSM_LINE, read_pngs};
-use autopen::eval::{IDENTITY_LETTERS, Votes, real_letters};
 use autopen::ink::Ink;
 use autopen::ink::read::{ReadOptions, read_paths};
 use autopen::style::Style;
+use autopen_eval::legibility::{Tally, line_png, page_strokes};
+use autopen_eval::lines::{
+    LayoutMeasure, RealLine, WriterCase, chars_with_instances, identity_votes, prepare, real_lines,
+    style_x_height_mm, write_texts,
+};
+use autopen_eval::ocr::{PSM_LINE, read_pngs};
+use autopen_eval::{IDENTITY_LETTERS, Votes, real_letters};
 use rand::SeedableRng;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -301,7 +301,7 @@ fn keep(dir: &Path, pngs: &[(usize, usize, String, Vec<u8>)]) -> autopen::Result
 fn main() -> autopen::Result<()> {
     let t0 = Instant::now();
     let keep_in = keep_dir()?;
-    let Some(data) = autopen::data::shared_data_dir() else {
+    let Some(data) = autopen_eval::data::shared_data_dir() else {
         println!("the shared handwriting data is missing; set AUTOPEN_DATA");
         return Ok(());
     };

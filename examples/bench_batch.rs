@@ -84,9 +84,9 @@ fn run(dir: &std::path::Path, k: usize, gcode: bool) -> Result<(f64, f64), autop
     if gcode {
         args.push("--gcode".into());
     }
-    let cli = autopen::cli::Cli::parse_from(args);
+    let cli = autopen_cli::cli::Cli::parse_from(args);
     let (c0, t0) = (cpu_seconds(), Instant::now());
-    autopen::cli::run(cli)?;
+    autopen_cli::cli::run(cli)?;
     let r = (cpu_seconds() - c0, t0.elapsed().as_secs_f64());
     let _ = std::fs::remove_dir_all(&out);
     Ok(r)

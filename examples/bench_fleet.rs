@@ -17,10 +17,10 @@
 use autopen::device::profile;
 use autopen::device::sim::Sim;
 use autopen::device::sim::pty::PtySim;
-use autopen::fleet::store::QueueSettings;
-use autopen::fleet::worker::{Paper, PaperRequest, WorkerConfig, WorkerHooks};
-use autopen::fleet::{FleetError, JobState, NatsOptions};
 use autopen::machine::Machine;
+use autopen_fleet::store::QueueSettings;
+use autopen_fleet::worker::{Paper, PaperRequest, WorkerConfig, WorkerHooks};
+use autopen_fleet::{FleetError, JobState, NatsOptions};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -151,7 +151,7 @@ fn main() {
         };
         let nats = nats.clone();
         std::thread::spawn(move || {
-            if let Err(e) = autopen::fleet::worker::run(&nats, cfg, Box::new(Silent)) {
+            if let Err(e) = autopen_fleet::worker::run(&nats, cfg, Box::new(Silent)) {
                 eprintln!("worker: {e}");
             }
         });
@@ -159,16 +159,16 @@ fn main() {
     // let every worker connect and greet its plotter before the clock starts
     std::thread::sleep(Duration::from_secs(2));
     let t = Instant::now();
-    let o = autopen::fleet::submit::SubmitOptions {
+    let o = autopen_fleet::submit::SubmitOptions {
         manifest: manifest.clone(),
         batch: Some("bench".into()),
         inline_max: 256 * 1024,
         queue: QueueSettings::default(),
     };
-    autopen::fleet::submit::submit(&nats, &o, &mut |_, _| {}).expect("submit");
+    autopen_fleet::submit::submit(&nats, &o, &mut |_, _| {}).expect("submit");
     let submitted = t.elapsed().as_secs_f64();
     let status = loop {
-        let s = autopen::fleet::status::status(&nats).expect("status");
+        let s = autopen_fleet::status::status(&nats).expect("status");
         let done = s
             .jobs
             .iter()

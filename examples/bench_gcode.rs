@@ -17,7 +17,7 @@ fn main() -> autopen::Result<()> {
     if std::env::args().any(|a| a == "--long") {
         return long_paths(&Machine::load("grbl-servo")?);
     }
-    let Some(data) = autopen::data::shared_data_dir() else {
+    let Some(data) = autopen_eval::data::shared_data_dir() else {
         eprintln!("bench_gcode: the shared data folder is missing (set AUTOPEN_DATA)");
         std::process::exit(2);
     };

@@ -1,7 +1,7 @@
 //! The legibility benchmark (issue 15): an OCR engine (Tesseract) reads what autopen writes.
 //!
 //! 1. **Hands**: every built-in hand (and every style file given with `--style PATH`) writes
-//!    the benchmark's sentences ([`autopen::eval::legibility::SENTENCES`]: every capital,
+//!    the benchmark's sentences ([`autopen_eval::legibility::SENTENCES`]: every capital,
 //!    digit and the common punctuation) as one line each, over several seeds; the reading's
 //!    character error rate (case-insensitive, spaces ignored) is printed per hand with its
 //!    median over the sentences, and the required characters read right less than half the
@@ -18,14 +18,14 @@
 //! installed (`apt-get install tesseract-ocr tesseract-ocr-eng`); it is not part of
 //! `cargo test`. With `AUTOPEN_VERBOSE` set, every reading is printed beside its text.
 
-use autopen::eval::legibility::{
-    SENTENCES, Tally, WRITTEN_LINE_X_HEIGHT, line_png, required_chars, written_line,
-};
-use autopen::eval::split_writer;
 use autopen::ink::read::{ReadOptions, read_paths};
 use autopen::style::Style;
 use autopen::style::samples::extract;
 use autopen::style::train::{TrainOptions, train};
+use autopen_eval::legibility::{
+    SENTENCES, Tally, WRITTEN_LINE_X_HEIGHT, line_png, required_chars, written_line,
+};
+use autopen_eval::split_writer;
 use std::path::{Path, PathBuf};
 
 /// Writers of the shared data with segmented words.
@@ -75,12 +75,12 @@ struct Job {
     png: Vec<u8>,
 }
 
-/// Read every job's image with Tesseract ([`autopen::eval::ocr::read_pngs`], two at a
+/// Read every job's image with Tesseract ([`autopen_eval::ocr::read_pngs`], two at a
 /// time); returns the readings in order. With `keep`, every image is saved there beside
 /// its text; with `AUTOPEN_VERBOSE` set, every reading is printed beside its text.
 fn read_all(jobs: &[Job], psm: u32, keep: Option<&Path>) -> Result<Vec<String>, String> {
     let pngs: Vec<Vec<u8>> = jobs.iter().map(|j| j.png.clone()).collect();
-    let readings = autopen::eval::ocr::read_pngs(&pngs, psm, 2).map_err(|e| e.to_string())?;
+    let readings = autopen_eval::ocr::read_pngs(&pngs, psm, 2).map_err(|e| e.to_string())?;
     if let Some(k) = keep {
         std::fs::create_dir_all(k).map_err(|e| e.to_string())?;
         for (i, job) in jobs.iter().enumerate() {
@@ -179,7 +179,7 @@ fn writer_jobs(
     fallback: &Style,
     seeds: u64,
 ) -> Result<(Vec<Job>, Vec<String>), Box<dyn std::error::Error>> {
-    let data = autopen::data::shared_data_dir()
+    let data = autopen_eval::data::shared_data_dir()
         .ok_or("the shared data folder was not found (set AUTOPEN_DATA)")?;
     let loaded = read_paths(&[data.join("unipen/data")], &ReadOptions::default())?;
     let mut jobs = Vec::new();

@@ -73,7 +73,7 @@ fn files_of(dir: &std::path::Path, writer: &str, out: &mut Vec<PathBuf>) {
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let data =
-        autopen::data::shared_data_dir().ok_or("shared data not found (set AUTOPEN_DATA)")?;
+        autopen_eval::data::shared_data_dir().ok_or("shared data not found (set AUTOPEN_DATA)")?;
     let unipen = data.join("unipen");
     let mut scoh = Vec::new();
     files_of(&unipen.join("data"), "scoh", &mut scoh);

@@ -6,7 +6,7 @@
 use autopen::ink::{Ink, SegmentKind, Stroke};
 use autopen::scan::layout::{Paper, SheetLayout};
 use autopen::scan::read::{ScanOptions, locate, read_page};
-use autopen::scan::simulate::{ScanSim, scan_page};
+use autopen_eval::simulate::{ScanSim, scan_page};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use std::path::Path;
@@ -17,7 +17,7 @@ fn main() -> autopen::Result<()> {
     let page = &sheet.pages[0];
     // Fill the boxes with kai letters (first sample of each), scaled about 2.6x.
     let mut ink = Ink::new();
-    if let Some(data) = autopen::data::shared_data_dir() {
+    if let Some(data) = autopen_eval::data::shared_data_dir() {
         let f = data.join("unipen/data/2/kai/kai0/jhkim0.dat");
         let read = autopen::ink::unipen::read_file(&f, &Default::default())?;
         for cell in &page.cells {

@@ -10,7 +10,7 @@ use autopen::geom::polyline::point_polyline_distance;
 use autopen::ink::{Ink, SegmentKind};
 use autopen::scan::layout::{Paper, SheetLayout};
 use autopen::scan::read::{ScanOptions, read_page};
-use autopen::scan::simulate::{ScanSim, fill_page, scan_page};
+use autopen_eval::simulate::{ScanSim, fill_page, scan_page};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use std::path::Path;
@@ -23,7 +23,7 @@ fn dist(p: Point, lines: &[&[Point]]) -> f64 {
 }
 
 fn main() -> autopen::Result<()> {
-    let Some(data) = autopen::data::shared_data_dir() else {
+    let Some(data) = autopen_eval::data::shared_data_dir() else {
         println!("the shared handwriting data is missing; set AUTOPEN_DATA");
         return Ok(());
     };

@@ -7,16 +7,16 @@
 //! styles, the ratio scan/tablet (target at most 1.25) and both pasted baselines.
 //! Run: `cargo run --release --example bench_scan_style [SEED] [WRITER...]`.
 
-use autopen::eval::KAI_WRITERS;
 use autopen::ink::read::{ReadOptions, read_paths};
-use autopen::scan::roundtrip::{RoundTripOptions, compare_writer};
 use autopen::style::model::Origin;
+use autopen_eval::KAI_WRITERS;
+use autopen_eval::roundtrip::{RoundTripOptions, compare_writer};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use std::time::Instant;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let Some(data) = autopen::data::shared_data_dir() else {
+    let Some(data) = autopen_eval::data::shared_data_dir() else {
         println!("the shared handwriting data is missing; set AUTOPEN_DATA");
         return Ok(());
     };
@@ -98,8 +98,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             r.ink_recall
         );
         if std::env::var_os("AUTOPEN_HYBRID").is_some() {
-            let split = autopen::eval::split_writer(w, &loaded.inks);
-            let held = autopen::eval::real_words(&split.held);
+            let split = autopen_eval::split_writer(w, &loaded.inks);
+            let held = autopen_eval::real_words(&split.held);
             let (t, sc) = (&c.tablet_style, &c.scan_style);
             let mut variants: Vec<(&str, autopen::style::Style)> = Vec::new();
             let mut v = sc.clone();
@@ -146,7 +146,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             for (name, st) in &variants {
                 let mut m = 0.0;
                 for r in 0..4u64 {
-                    let f = autopen::eval::word_figures(
+                    let f = autopen_eval::word_figures(
                         st,
                         &held,
                         &mut ChaCha8Rng::seed_from_u64(100 + r),

@@ -107,7 +107,7 @@ fn median(mut v: Vec<f64>) -> f64 {
 }
 
 fn main() {
-    let Some(data) = autopen::data::shared_data_dir() else {
+    let Some(data) = autopen_eval::data::shared_data_dir() else {
         eprintln!("bench_stream: the shared data folder is missing (set AUTOPEN_DATA)");
         std::process::exit(1);
     };

@@ -7,7 +7,7 @@ use autopen::style::train::{TrainOptions, train};
 use std::time::Instant;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let data = autopen::data::shared_data_dir()
+    let data = autopen_eval::data::shared_data_dir()
         .ok_or("the shared data folder was not found (set AUTOPEN_DATA)")?;
     let writer = std::env::args().nth(1).unwrap_or_else(|| "scoh".into());
     let runs: usize = std::env::args()

@@ -294,7 +294,7 @@ fn main() -> autopen::Result<()> {
             }
         }
     }
-    let Some(data) = autopen::data::shared_data_dir() else {
+    let Some(data) = autopen_eval::data::shared_data_dir() else {
         eprintln!("bench_vpype: the shared data folder is missing (set AUTOPEN_DATA)");
         std::process::exit(2);
     };
@@ -325,7 +325,7 @@ fn main() -> autopen::Result<()> {
     let mut out_paths = Vec::new();
     for (name, tol) in [("ours", None), ("ours-0.1", Some(0.099))] {
         let file = out.join(format!("{name}.gcode"));
-        autopen::cli::gcode::run(&autopen::cli::gcode::GcodeArgs {
+        autopen_cli::cli::gcode::run(&autopen_cli::cli::gcode::GcodeArgs {
             input: json.clone(),
             output: file.clone(),
             machine: "grbl-servo".into(),

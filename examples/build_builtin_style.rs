@@ -8,7 +8,6 @@
 //! Run: `cargo run --release --example build_builtin_style` (the data are read from
 //! `../shared/data` or `$AUTOPEN_DATA`).
 
-use autopen::eval::legibility::required_chars;
 use autopen::ink::read::{ReadOptions, read_paths};
 use autopen::style::Style;
 use autopen::style::borrow::complete;
@@ -16,6 +15,7 @@ use autopen::style::builtin::{HANDS, Hand};
 use autopen::style::drawn::DrawnGlyphs;
 use autopen::style::model::ModelOptions;
 use autopen::style::train::{TrainOptions, train};
+use autopen_eval::legibility::required_chars;
 use std::path::Path;
 
 /// Train a hand on its writer's ink.
@@ -75,7 +75,7 @@ fn save(style: &Style, hand: &Hand, borrowed: &[char]) -> Result<(), Box<dyn std
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let data = autopen::data::shared_data_dir()
+    let data = autopen_eval::data::shared_data_dir()
         .ok_or("the shared data folder was not found (set AUTOPEN_DATA)")?;
     let unipen = data.join("unipen/data");
     let drawn =

@@ -4,15 +4,15 @@
 //! writer's real held-out letters (writer-identity votes). Prints the tables and the time.
 //! Run: `cargo run --release --example faithfulness [SEED]`.
 
-use autopen::eval::{KAI_WRITERS, evaluate};
 use autopen::ink::read::{ReadOptions, read_paths};
 use autopen::style::train::TrainOptions;
+use autopen_eval::{KAI_WRITERS, evaluate};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use std::time::Instant;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let data = autopen::data::shared_data_dir()
+    let data = autopen_eval::data::shared_data_dir()
         .ok_or("the shared data folder was not found (set AUTOPEN_DATA)")?;
     let seed: u64 = std::env::args()
         .nth(1)
@@ -34,14 +34,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!(
         "(c) realism: 5-fold cross-validated ROC AUC of a logistic regression telling synthesized in-word letters from the writer's held-out real ones (0.5: cannot tell); floor: the writer's training letters against the same held-out ones"
     );
-    println!("{}", autopen::eval::realism::TABLE_HEADER);
+    println!("{}", autopen_eval::realism::TABLE_HEADER);
     let t1 = Instant::now();
     for w in KAI_WRITERS {
-        let split = autopen::eval::split_writer(w, &loaded.inks);
+        let split = autopen_eval::split_writer(w, &loaded.inks);
         let style = autopen::style::train::train(&split.train, &TrainOptions::default())?;
         println!(
             "{}",
-            autopen::eval::realism::writer_realism(&split, &style, &mut rng)?
+            autopen_eval::realism::writer_realism(&split, &style, &mut rng)?
         );
     }
     println!("realism {:.2} s", t1.elapsed().as_secs_f64());

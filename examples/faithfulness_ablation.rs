@@ -17,10 +17,6 @@
 //!
 //! Run: `cargo run --release --example faithfulness_ablation [SEED]`.
 
-use autopen::eval::{
-    KAI_WRITERS, chamfer, left_align, pasted_word, pooled, real_words, split_writer,
-    synthesized_word, word_figures,
-};
 use autopen::geom::Point;
 use autopen::geom::polyline::bounds;
 use autopen::ink::read::{ReadOptions, read_paths};
@@ -28,6 +24,10 @@ use autopen::style::Style;
 use autopen::style::joins::PairCount;
 use autopen::style::model::Origin;
 use autopen::style::train::{TrainOptions, train};
+use autopen_eval::{
+    KAI_WRITERS, chamfer, left_align, pasted_word, pooled, real_words, split_writer,
+    synthesized_word, word_figures,
+};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
@@ -103,7 +103,7 @@ fn no_gap_noise(s: &mut Style) {
 type Change = fn(&mut Style);
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let data = autopen::data::shared_data_dir()
+    let data = autopen_eval::data::shared_data_dir()
         .ok_or("the shared data folder was not found (set AUTOPEN_DATA)")?;
     let seed: u64 = std::env::args()
         .nth(1)

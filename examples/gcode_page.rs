@@ -10,7 +10,7 @@ fn main() -> autopen::Result<()> {
         eprintln!("usage: gcode_page OUT.json|OUT.svg|OUT.png");
         std::process::exit(2);
     };
-    let Some(data) = autopen::data::shared_data_dir() else {
+    let Some(data) = autopen_eval::data::shared_data_dir() else {
         eprintln!("gcode_page: the shared data folder is missing (set AUTOPEN_DATA)");
         std::process::exit(2);
     };

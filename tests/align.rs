@@ -4,10 +4,10 @@
 //! `autopen train --text` must learn from ink that has nothing but strokes and a
 //! transcript. Floors sit a little below what examples/bench_align.rs measures.
 
-use autopen::align::eval::{Scores, Unit, compare, strip};
 use autopen::align::{AlignOptions, align_inks};
 use autopen::ink::Ink;
 use autopen::ink::read::{ReadOptions, read_paths};
+use autopen_eval::align::{Scores, Unit, compare, strip};
 use std::path::Path;
 
 fn read(data: &Path, writer: &str) -> Vec<Ink> {
@@ -30,7 +30,7 @@ fn measure(inks: &[Ink], unit: Unit) -> Scores {
 
 #[test]
 fn the_printed_art_writer_is_aligned_stroke_by_stroke() {
-    let Some(data) = autopen::data::for_test("the_printed_art_writer_is_aligned") else {
+    let Some(data) = autopen_eval::data::for_test("the_printed_art_writer_is_aligned") else {
         return;
     };
     let inks = read(&data, "writer08");
@@ -47,7 +47,7 @@ fn the_printed_art_writer_is_aligned_stroke_by_stroke() {
 
 #[test]
 fn kai_words_are_cut_near_the_annotated_boundaries() {
-    let Some(data) = autopen::data::for_test("kai_words_are_cut_near") else {
+    let Some(data) = autopen_eval::data::for_test("kai_words_are_cut_near") else {
         return;
     };
     let mut total = Scores::default();
@@ -70,7 +70,7 @@ fn kai_words_are_cut_near_the_annotated_boundaries() {
 
 #[test]
 fn att_lines_add_letters_to_the_grid() {
-    let Some(data) = autopen::data::for_test("att_lines_add_letters") else {
+    let Some(data) = autopen_eval::data::for_test("att_lines_add_letters") else {
         return;
     };
     let files = [
@@ -97,7 +97,7 @@ fn att_lines_add_letters_to_the_grid() {
 
 #[test]
 fn train_learns_from_bare_strokes_and_a_transcript() {
-    let Some(data) = autopen::data::for_test("train_learns_from_bare_strokes") else {
+    let Some(data) = autopen_eval::data::for_test("train_learns_from_bare_strokes") else {
         return;
     };
     // Four lines of an AT&T writer, as bare strokes in an autopen-ink file.

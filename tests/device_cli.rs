@@ -38,7 +38,8 @@ fn seconds(out: &str, after: &str) -> f64 {
 
 #[test]
 fn dry_run_estimate_matches_the_simulated_plot() {
-    let Some(data) = autopen::data::for_test("dry_run_estimate_matches_the_simulated_plot") else {
+    let Some(data) = autopen_eval::data::for_test("dry_run_estimate_matches_the_simulated_plot")
+    else {
         return;
     };
     let read = autopen::ink::unipen::read_file(
@@ -134,9 +135,15 @@ fn bad_gcode_names_file_and_line() {
         .output()
         .unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    // One line says what is wrong; the advice, naming a flag, is a separate help line.
+    let lines: Vec<&str> = err.trim().lines().collect();
+    assert_eq!(lines.len(), 2, "{err}");
     assert!(
-        err.contains("/dev/autopen-missing: cannot open serial port"),
+        lines[0].contains("/dev/autopen-missing: cannot open serial port"),
+        "{err}"
+    );
+    assert!(
+        lines[1].starts_with("  help: ") && lines[1].contains("--port"),
         "{err}"
     );
 }

@@ -29,7 +29,7 @@ fn within(points: &[Point], strokes: &[Vec<Point>], tol: f64) -> f64 {
 
 #[test]
 fn real_handwriting_through_a_pty_draws_what_was_intended() {
-    let Some(data) = autopen::data::for_test("real_handwriting_through_a_pty") else {
+    let Some(data) = autopen_eval::data::for_test("real_handwriting_through_a_pty") else {
         return;
     };
     let file = data.join("unipen/data/8/ceb/Butsch.dat");

@@ -37,7 +37,7 @@ fn kills_wanted() -> usize {
 /// A G-code job of real handwriting (the first `strokes` strokes of a UNIPEN writer) for
 /// grbl-servo, written in `dir`; None when the shared data is absent.
 fn job(test: &str, dir: &Path, strokes: usize) -> Option<(Machine, PathBuf, String)> {
-    let data = autopen::data::for_test(test)?;
+    let data = autopen_eval::data::for_test(test)?;
     let read = autopen::ink::unipen::read_file(
         &data.join("unipen/data/8/ceb/Butsch.dat"),
         &Default::default(),

@@ -19,7 +19,7 @@ use std::path::Path;
 
 /// The first lines of a page of scoh's words (about a minute of plotting).
 fn job(m: &Machine) -> Option<String> {
-    let data = autopen::data::for_test("device_resume")?;
+    let data = autopen_eval::data::for_test("device_resume")?;
     let mut ink = gcode_support::page_of_writer(
         &data,
         Page {

@@ -5,15 +5,15 @@
 //! more than other seeds move it); the every-writer assertion is the ignored test below, run
 //! it with `--ignored`.
 
-use autopen::eval::{IDENTITY_LETTERS, KAI_WRITERS, Report, evaluate};
 use autopen::ink::read::{ReadOptions, read_paths};
 use autopen::style::train::TrainOptions;
+use autopen_eval::{IDENTITY_LETTERS, KAI_WRITERS, Report, evaluate};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 /// The evaluation with the seed the example uses by default.
 fn report(test: &str) -> Option<Report> {
-    let data = autopen::data::for_test(test)?;
+    let data = autopen_eval::data::for_test(test)?;
     let loaded = read_paths(&[data.join("unipen/data")], &ReadOptions::default()).unwrap();
     let mut rng = ChaCha8Rng::seed_from_u64(2015);
     let report = evaluate(

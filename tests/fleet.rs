@@ -12,11 +12,11 @@ use autopen::device::profile;
 use autopen::device::sim::Sim;
 use autopen::device::sim::pty::PtySim;
 use autopen::device::stream::Quiet;
-use autopen::fleet::status::FleetStatus;
-use autopen::fleet::{JobState, NatsOptions, PlotterState};
 use autopen::geom::Point;
 use autopen::job::{JobSettings, PlotJob};
 use autopen::machine::Machine;
+use autopen_fleet::status::FleetStatus;
+use autopen_fleet::{JobState, NatsOptions, PlotterState};
 use std::io::{BufRead, BufReader};
 use std::net::TcpListener;
 use std::path::{Path, PathBuf};
@@ -249,7 +249,7 @@ fn wait_for(
     let end = Instant::now() + Duration::from_secs_f64(secs);
     let mut last = None;
     while Instant::now() < end {
-        if let Ok(s) = autopen::fleet::status::status(opts) {
+        if let Ok(s) = autopen_fleet::status::status(opts) {
             if done(&s) {
                 return s;
             }
@@ -259,7 +259,7 @@ fn wait_for(
     }
     panic!(
         "timed out waiting for {what}: {}",
-        last.map(|s| autopen::cli::fleet::render_status(&s, true))
+        last.map(|s| autopen_cli::cli::fleet::render_status(&s, true))
             .unwrap_or_else(|| "no status".into())
     );
 }

@@ -16,7 +16,7 @@ const A5: Page = Page {
 };
 
 fn page() -> Option<Ink> {
-    let data = autopen::data::for_test("gcode_emit")?;
+    let data = autopen_eval::data::for_test("gcode_emit")?;
     let ink = page_of_handwriting(&data, A5, 2.0);
     assert!(ink.strokes.len() > 300, "{} strokes", ink.strokes.len());
     Some(ink)

@@ -3,10 +3,10 @@
 
 mod gcode_support;
 
-use autopen::cli::{Cli, run};
 use autopen::gcode::emit::{EmitOptions, emit};
 use autopen::ink::{Page, svg_in};
 use autopen::render::RenderOptions;
+use autopen_cli::cli::{Cli, run};
 use clap::Parser;
 use gcode_support::{page_of_handwriting, replay};
 use std::path::{Path, PathBuf};
@@ -22,7 +22,7 @@ fn temp(name: &str) -> PathBuf {
 
 #[test]
 fn rendered_handwriting_reads_back_as_the_same_strokes() {
-    let Some(data) = autopen::data::for_test("gcode_svg round trip") else {
+    let Some(data) = autopen_eval::data::for_test("gcode_svg round trip") else {
         return;
     };
     let ink = page_of_handwriting(&data, A5, 2.0);
@@ -40,7 +40,7 @@ fn rendered_handwriting_reads_back_as_the_same_strokes() {
 
 #[test]
 fn the_gcode_command_converts_json_and_svg() {
-    let Some(data) = autopen::data::for_test("gcode command") else {
+    let Some(data) = autopen_eval::data::for_test("gcode command") else {
         return;
     };
     let ink = page_of_handwriting(&data, A5, 2.0);

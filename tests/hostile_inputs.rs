@@ -123,7 +123,7 @@ fn unipen_seeds() -> Vec<String> {
             1 << 20,
         ),
     ];
-    if let Some(data) = autopen::data::for_test("unipen mutation seeds") {
+    if let Some(data) = autopen_eval::data::for_test("unipen mutation seeds") {
         let u = data.join("unipen");
         seeds.push(unipen_inline(
             &u.join("data/1c/kai/kai0/hykim0.dat"),
@@ -138,7 +138,7 @@ const UJI_SAMPLE: &str = "//\n// UJI Pen Characters v2 sample\n//\nWORD a trn_UJ
 
 fn uji_seeds() -> Vec<String> {
     let mut seeds = vec![UJI_SAMPLE.to_string()];
-    if let Some(data) = autopen::data::for_test("uji mutation seeds") {
+    if let Some(data) = autopen_eval::data::for_test("uji mutation seeds") {
         seeds.push(text_of(&data.join("ujipen/ujipenchars2-excerpt.txt")));
     }
     seeds

@@ -168,7 +168,7 @@ fn escape(t: &str) -> String {
 
 #[test]
 fn shared_tablet_ink_converted_to_inkml_reads_back_and_trains() {
-    let Some(data) = autopen::data::for_test("shared_tablet_ink_converted_to_inkml") else {
+    let Some(data) = autopen_eval::data::for_test("shared_tablet_ink_converted_to_inkml") else {
         return;
     };
     let loaded = read_paths(

@@ -62,7 +62,7 @@ fn assert_indices_consistent(ink: &Ink) {
 
 #[test]
 fn every_unipen_dat_file_reads_alone_and_together() {
-    let Some(data) = autopen::data::for_test("every_unipen_dat_file") else {
+    let Some(data) = autopen_eval::data::for_test("every_unipen_dat_file") else {
         return;
     };
     let root = data.join("unipen/data");
@@ -99,7 +99,7 @@ fn every_unipen_dat_file_reads_alone_and_together() {
 
 #[test]
 fn kai_isolated_session_scoh0() {
-    let Some(data) = autopen::data::for_test("kai_isolated_session_scoh0") else {
+    let Some(data) = autopen_eval::data::for_test("kai_isolated_session_scoh0") else {
         return;
     };
     let l = read(&[data.join("unipen/data/2/kai/kai0/scoh0.dat")]);
@@ -140,7 +140,7 @@ fn kai_isolated_session_scoh0() {
 
 #[test]
 fn kai_word_session_merges_categories_once() {
-    let Some(data) = autopen::data::for_test("kai_word_session_merges") else {
+    let Some(data) = autopen_eval::data::for_test("kai_word_session_merges") else {
         return;
     };
     let d = data.join("unipen/data");
@@ -199,7 +199,7 @@ fn kai_word_session_merges_categories_once() {
 
 #[test]
 fn cedar_hover_points_and_ranges() {
-    let Some(data) = autopen::data::for_test("cedar_hover_points") else {
+    let Some(data) = autopen_eval::data::for_test("cedar_hover_points") else {
         return;
     };
     let d = data.join("unipen/data");
@@ -246,7 +246,7 @@ fn cedar_hover_points_and_ranges() {
 
 #[test]
 fn art_text_lines_and_resolution() {
-    let Some(data) = autopen::data::for_test("art_text_lines") else {
+    let Some(data) = autopen_eval::data::for_test("art_text_lines") else {
         return;
     };
     let d = data.join("unipen/data");
@@ -283,7 +283,7 @@ fn art_text_lines_and_resolution() {
 
 #[test]
 fn bbd_cursive_sentence_at_400_ppi() {
-    let Some(data) = autopen::data::for_test("bbd_cursive_sentence") else {
+    let Some(data) = autopen_eval::data::for_test("bbd_cursive_sentence") else {
         return;
     };
     let l = read(&[data.join("unipen/data/8/bbd/dsfr/dsfr539.dat")]);
@@ -319,7 +319,7 @@ struct Row {
 
 #[test]
 fn kai_writers_match_the_readme_table() {
-    let Some(data) = autopen::data::for_test("kai_writers_table") else {
+    let Some(data) = autopen_eval::data::for_test("kai_writers_table") else {
         return;
     };
     // From ../shared/data/README.md. `joining` is this reader's count of "\@" segments
@@ -488,7 +488,7 @@ fn kai_writers_match_the_readme_table() {
 
 #[test]
 fn writer_filter_is_exact() {
-    let Some(data) = autopen::data::for_test("writer_filter_is_exact") else {
+    let Some(data) = autopen_eval::data::for_test("writer_filter_is_exact") else {
         return;
     };
     let opts = ReadOptions {
@@ -696,7 +696,7 @@ fn lenient_skips_bad_records_and_reports_them() {
 
 #[test]
 fn uji_excerpt_exactly() {
-    let Some(data) = autopen::data::for_test("uji_excerpt") else {
+    let Some(data) = autopen_eval::data::for_test("uji_excerpt") else {
         return;
     };
     let path = data.join("ujipen/ujipenchars2-excerpt.txt");
@@ -749,7 +749,7 @@ fn uji_excerpt_exactly() {
 
 #[test]
 fn detection_picks_the_right_reader_in_a_mixed_folder() {
-    let Some(data) = autopen::data::for_test("detection_mixed_folder") else {
+    let Some(data) = autopen_eval::data::for_test("detection_mixed_folder") else {
         return;
     };
     let dir = std::env::temp_dir().join(format!("autopen-readers-{}", std::process::id()));
@@ -780,7 +780,7 @@ fn detection_picks_the_right_reader_in_a_mixed_folder() {
 
 #[test]
 fn letter_tail_before_a_pen_lift_stays_with_its_letter() {
-    let Some(data) = autopen::data::for_test("letter_tail_before_a_pen_lift") else {
+    let Some(data) = autopen_eval::data::for_test("letter_tail_before_a_pen_lift") else {
         return;
     };
     let d = data.join("unipen/data");
@@ -811,7 +811,7 @@ fn import_command_saves_what_it_read() {
     use clap::Parser;
     let out = std::env::temp_dir().join(format!("autopen-import-{}.json", std::process::id()));
     let src = fixture("unipen/data/features.dat");
-    let cli = autopen::cli::Cli::try_parse_from([
+    let cli = autopen_cli::cli::Cli::try_parse_from([
         "autopen".as_ref(),
         "import".as_ref(),
         src.as_os_str(),
@@ -819,24 +819,27 @@ fn import_command_saves_what_it_read() {
         out.as_os_str(),
     ])
     .unwrap();
-    autopen::cli::run(cli).unwrap();
+    autopen_cli::cli::run(cli).unwrap();
     let back = json::read(&out).unwrap();
     std::fs::remove_file(&out).unwrap();
     assert_eq!(back, read(&[src]).inks[0]);
     // Bad input is an error, not a panic; --lenient turns it into warnings.
     let bad = fixture("bad/lenient.dat");
-    let cli =
-        autopen::cli::Cli::try_parse_from(["autopen".as_ref(), "import".as_ref(), bad.as_os_str()])
-            .unwrap();
-    assert!(autopen::cli::run(cli).is_err());
-    let cli = autopen::cli::Cli::try_parse_from([
+    let cli = autopen_cli::cli::Cli::try_parse_from([
+        "autopen".as_ref(),
+        "import".as_ref(),
+        bad.as_os_str(),
+    ])
+    .unwrap();
+    assert!(autopen_cli::cli::run(cli).is_err());
+    let cli = autopen_cli::cli::Cli::try_parse_from([
         "autopen".as_ref(),
         "import".as_ref(),
         "--lenient".as_ref(),
         bad.as_os_str(),
     ])
     .unwrap();
-    assert!(autopen::cli::run(cli).is_ok());
+    assert!(autopen_cli::cli::run(cli).is_ok());
 }
 
 #[test]
@@ -885,7 +888,7 @@ fn no_prefix_or_corruption_of_a_file_panics() {
 
 #[test]
 fn an_i_dot_labelled_with_its_neighbour_goes_back_to_the_i() {
-    let Some(data) = autopen::data::for_test("i_dot_labelled_with_its_neighbour") else {
+    let Some(data) = autopen_eval::data::for_test("i_dot_labelled_with_its_neighbour") else {
         return;
     };
     let d = data.join("unipen/data");

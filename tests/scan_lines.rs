@@ -8,14 +8,14 @@
 use autopen::ink::SegmentKind;
 use autopen::ink::read::{ReadOptions, read_paths};
 use autopen::scan::layout::CellKind;
-use autopen::scan::roundtrip::{RoundTripOptions, fill_form, scan_form, word_reading};
-use autopen::scan::simulate::ScanSim;
+use autopen_eval::roundtrip::{RoundTripOptions, fill_form, scan_form, word_reading};
+use autopen_eval::simulate::ScanSim;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 #[test]
 fn lines_with_long_descenders_are_read_from_scans_and_photos() {
-    let Some(data) = autopen::data::for_test("lines_with_long_descenders_are_read") else {
+    let Some(data) = autopen_eval::data::for_test("lines_with_long_descenders_are_read") else {
         return;
     };
     // A printing writer and one who joins nearly everything.

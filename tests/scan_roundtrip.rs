@@ -8,7 +8,7 @@ use autopen::geom::polyline::point_polyline_distance;
 use autopen::ink::{Ink, SegmentKind, Stroke};
 use autopen::scan::layout::{CellKind, PageLayout, Paper, SheetLayout};
 use autopen::scan::read::{ScanOptions, read_page};
-use autopen::scan::simulate::{ScanSim, scan_page};
+use autopen_eval::simulate::{ScanSim, scan_page};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use std::collections::HashMap;
@@ -162,14 +162,14 @@ fn check_errors(what: &str, errors: &[Option<(f64, f64)>]) {
 
 #[test]
 fn kai_characters_survive_a_degraded_scan() {
-    let Some(data) = autopen::data::for_test("kai_characters_survive_a_degraded_scan") else {
+    let Some(data) = autopen_eval::data::for_test("kai_characters_survive_a_degraded_scan") else {
         return;
     };
     let inks = jhkim(&data.join("unipen"), 0..4);
     let sheet = SheetLayout::new(Paper::A4);
     let page = &sheet.pages[0];
     // kai x-height is ~1.5 mm (see the data README): write at ~4 mm.
-    let truth = autopen::scan::simulate::fill_page(page, &inks, 2.6);
+    let truth = autopen_eval::simulate::fill_page(page, &inks, 2.6);
     let sim = ScanSim::default();
     let mut rng = ChaCha8Rng::seed_from_u64(2015);
     let img = scan_page(page, Some(&truth), &sim, &mut rng).unwrap();
@@ -192,13 +192,13 @@ fn kai_characters_survive_a_degraded_scan() {
 
 #[test]
 fn photo_of_a_letter_page_as_jpeg() {
-    let Some(data) = autopen::data::for_test("photo_of_a_letter_page_as_jpeg") else {
+    let Some(data) = autopen_eval::data::for_test("photo_of_a_letter_page_as_jpeg") else {
         return;
     };
     let inks = jhkim(&data.join("unipen"), 0..4);
     let sheet = SheetLayout::new(Paper::Letter);
     let page = &sheet.pages[0];
-    let truth = autopen::scan::simulate::fill_page(page, &inks, 2.6);
+    let truth = autopen_eval::simulate::fill_page(page, &inks, 2.6);
     // A harsher photo: more rotation the other way, stronger perspective and light fall-off,
     // greyer paper, then JPEG compression.
     let sim = ScanSim {
@@ -295,7 +295,7 @@ fn write_line(
 
 #[test]
 fn word_line_is_aligned_to_its_text() {
-    let Some(data) = autopen::data::for_test("word_line_is_aligned_to_its_text") else {
+    let Some(data) = autopen_eval::data::for_test("word_line_is_aligned_to_its_text") else {
         return;
     };
     let unipen = data.join("unipen");

@@ -5,7 +5,7 @@ use autopen::geom::Point;
 use autopen::scan::layout::{Paper, SheetLayout, mark_centres};
 use autopen::scan::raster::Gray;
 use autopen::scan::read::{ScanOptions, locate, read_page};
-use autopen::scan::simulate::{ScanSim, distortion, scan_page};
+use autopen_eval::simulate::{ScanSim, distortion, scan_page};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use std::path::Path;

@@ -9,14 +9,14 @@
 //! the same figures at any seed.
 
 use autopen::ink::read::{ReadOptions, read_paths};
-use autopen::scan::roundtrip::{RoundTripOptions, compare_writer};
+use autopen_eval::roundtrip::{RoundTripOptions, compare_writer};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 #[test]
 fn scanned_style_writes_within_a_quarter_of_the_tablet_style() {
     let Some(data) =
-        autopen::data::for_test("scanned_style_writes_within_a_quarter_of_the_tablet_style")
+        autopen_eval::data::for_test("scanned_style_writes_within_a_quarter_of_the_tablet_style")
     else {
         return;
     };
@@ -28,7 +28,7 @@ fn scanned_style_writes_within_a_quarter_of_the_tablet_style() {
         ..RoundTripOptions::default()
     };
     // Every kai writer with isolated characters and words (docs/scanning.md has the figures).
-    for writer in autopen::eval::KAI_WRITERS[..8].iter().copied() {
+    for writer in autopen_eval::KAI_WRITERS[..8].iter().copied() {
         let mut rng = ChaCha8Rng::seed_from_u64(2015);
         let c = compare_writer(&loaded.inks, writer, &opts, &mut rng).unwrap();
         println!(
@@ -75,7 +75,7 @@ fn scanned_style_writes_within_a_quarter_of_the_tablet_style() {
         // gap in its x-heights (within 1-4% measured), and its lines follow the printed
         // guides.
         let l = &c.scan_style.layout;
-        let written = autopen::scan::roundtrip::WORD_GAP / l.x_height_mm;
+        let written = autopen_eval::roundtrip::WORD_GAP / l.x_height_mm;
         println!(
             "{writer}: word space {:.2} x-heights, {:.3} of the written {written:.2}; line angle {:.2}° ± {:.2}°",
             l.word_space.mean,

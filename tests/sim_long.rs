@@ -82,7 +82,7 @@ fn drive(sim: &mut Sim, lines: &[String], window: usize) -> f64 {
 
 #[test]
 fn a_page_of_gcode_driven_straight_into_the_simulator_completes() {
-    let Some(data) = autopen::data::for_test("sim_long") else {
+    let Some(data) = autopen_eval::data::for_test("sim_long") else {
         return;
     };
     let ink = gcode_support::page_of_writer(&data, A5, 2.0);
@@ -137,7 +137,7 @@ fn a_page_of_gcode_driven_straight_into_the_simulator_completes() {
 
 /// The page's faired program (the longest: about 40,000 lines).
 fn faired_page(m: &Machine) -> Option<Vec<String>> {
-    let data = autopen::data::for_test("sim_long")?;
+    let data = autopen_eval::data::for_test("sim_long")?;
     let ink = gcode_support::page_of_writer(&data, A5, 2.0);
     let opts = EmitOptions {
         offset: Point::new(0.0, 10.0),

@@ -6,12 +6,17 @@
 //! ink, and training succeeds.
 
 use autopen::align::{AlignOptions, align_inks};
-use autopen::ink::read::{ReadOptions, read_paths};
+use autopen::ink::read::{Loaded, ReadOptions};
+
+/// Read as `autopen train` does: tablet-filled sample sheets are placed by the sheet.
+fn read_paths(paths: &[std::path::PathBuf], opts: &ReadOptions) -> autopen::Result<Loaded> {
+    autopen::scan::tablet::read_paths(paths, opts, None)
+}
 use autopen::ink::{Ink, SegmentKind};
 use autopen::scan::layout::{CellKind, PageLayout, Paper, SheetLayout};
-use autopen::scan::roundtrip::{RoundTripOptions, fill_form};
 use autopen::scan::sheet::page_svg;
 use autopen::scan::tablet::{SheetPage, place_ink_on, read_svg_on};
+use autopen_eval::roundtrip::{RoundTripOptions, fill_form};
 use std::fmt::Write as _;
 
 /// Pixels per sheet mm of the app's page (an A4 page shown 1000 px wide, say).
@@ -109,7 +114,7 @@ fn contents(ink: &Ink) -> (Vec<(String, usize)>, Vec<String>) {
 
 #[test]
 fn a_filled_sheet_exported_by_a_notes_app_reads_back_and_trains() {
-    let Some(data) = autopen::data::for_test("a_filled_sheet_exported_by_a_notes_app") else {
+    let Some(data) = autopen_eval::data::for_test("a_filled_sheet_exported_by_a_notes_app") else {
         return;
     };
     let loaded = read_paths(
@@ -264,7 +269,7 @@ fn fill_default_page(inks: &[Ink], page: &PageLayout) -> Ink {
 
 #[test]
 fn train_and_import_take_a_filled_sheet_in_one_command() {
-    let Some(data) = autopen::data::for_test("train_and_import_take_a_filled_sheet") else {
+    let Some(data) = autopen_eval::data::for_test("train_and_import_take_a_filled_sheet") else {
         return;
     };
     let loaded = read_paths(
@@ -358,7 +363,7 @@ fn malformed_and_foreign_files_say_where() {
 
 #[test]
 fn notes_app_svg_strokes_train_with_a_transcript() {
-    let Some(data) = autopen::data::for_test("notes_app_svg_strokes_train_with_a_transcript")
+    let Some(data) = autopen_eval::data::for_test("notes_app_svg_strokes_train_with_a_transcript")
     else {
         return;
     };

@@ -35,7 +35,7 @@ fn style_of(data: &Path, writer: &str, hand: HandChoice) -> Style {
 #[test]
 fn every_writer_gets_a_model_of_every_lower_case_letter() {
     let Some(data) =
-        autopen::data::for_test("every_writer_gets_a_model_of_every_lower_case_letter")
+        autopen_eval::data::for_test("every_writer_gets_a_model_of_every_lower_case_letter")
     else {
         return;
     };
@@ -99,7 +99,8 @@ fn every_writer_gets_a_model_of_every_lower_case_letter() {
 
 #[test]
 fn printed_and_cursive_sessions_are_kept_apart() {
-    let Some(data) = autopen::data::for_test("printed_and_cursive_sessions_are_kept_apart") else {
+    let Some(data) = autopen_eval::data::for_test("printed_and_cursive_sessions_are_kept_apart")
+    else {
         return;
     };
     use autopen::style::model::Origin;
@@ -114,7 +115,7 @@ fn printed_and_cursive_sessions_are_kept_apart() {
 
 #[test]
 fn the_style_file_round_trips_exactly() {
-    let Some(data) = autopen::data::for_test("the_style_file_round_trips_exactly") else {
+    let Some(data) = autopen_eval::data::for_test("the_style_file_round_trips_exactly") else {
         return;
     };
     let style = style_of(&data, "jhkim", HandChoice::Both);
@@ -171,7 +172,7 @@ fn the_cli_reports_bad_training_input_in_one_line() {
 
 #[test]
 fn word_spaces_and_line_angles_are_learned_from_lines_of_text_and_written() {
-    let Some(data) = autopen::data::for_test(
+    let Some(data) = autopen_eval::data::for_test(
         "word_spaces_and_line_angles_are_learned_from_lines_of_text_and_written",
     ) else {
         return;
@@ -243,7 +244,7 @@ fn word_spaces_and_line_angles_are_learned_from_lines_of_text_and_written() {
     .unwrap();
     let spaces: Vec<f64> = pages
         .iter()
-        .flat_map(|p| autopen::eval::word_spaces_mm(p, style.layout.slant_deg))
+        .flat_map(|p| autopen_eval::word_spaces_mm(p, style.layout.slant_deg))
         .map(|mm| mm / size)
         .collect();
     let mean = spaces.iter().sum::<f64>() / spaces.len() as f64;
@@ -262,11 +263,12 @@ fn train_reads_scanned_sheet_pages_directly() {
     // sample sheet, their boxes filled with a writer's isolated characters, scanned (the
     // simulator: a flatbed scan's tilt, blur, noise and JPEG-like grain), and trained on
     // in one command, mixed with nothing else.
-    let Some(data) = autopen::data::for_test("train_reads_scanned_sheet_pages_directly") else {
+    let Some(data) = autopen_eval::data::for_test("train_reads_scanned_sheet_pages_directly")
+    else {
         return;
     };
     use autopen::scan::layout::{Paper, SheetLayout};
-    use autopen::scan::simulate::{ScanSim, fill_page, scan_page};
+    use autopen_eval::simulate::{ScanSim, fill_page, scan_page};
     use rand::SeedableRng;
     let loaded = read_paths(
         &[data.join("unipen/data")],

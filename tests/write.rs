@@ -39,7 +39,7 @@ fn builtin_style() -> Style {
 /// A hand that joins nearly every pair: the kai writer scoh, trained from the shared data
 /// (`None` when it is absent outside CI).
 fn joined_hand() -> Option<Style> {
-    autopen::data::trained_for_test("a joined hand", "scoh")
+    autopen_eval::data::trained_for_test("a joined hand", "scoh")
 }
 
 #[test]
@@ -194,7 +194,7 @@ fn words_are_spaced_as_the_writer_spaces_them_or_as_asked() {
         let spaces: Vec<f64> = write(text, &style, None, &o)
             .unwrap()
             .iter()
-            .flat_map(|p| autopen::eval::word_spaces_mm(p, style.layout.slant_deg))
+            .flat_map(|p| autopen_eval::word_spaces_mm(p, style.layout.slant_deg))
             .collect();
         assert!(spaces.len() >= 15, "{}", spaces.len());
         spaces.iter().sum::<f64>() / spaces.len() as f64
@@ -283,7 +283,7 @@ fn joins_are_continuous_and_smoother_than_naive_concatenation() {
                         assert!(end.contains(&start), "{w}: pair {p} is not on one stroke");
                     }
                 }
-                for (a, b) in autopen::eval::junction_turns_split(&shape) {
+                for (a, b) in autopen_eval::junction_turns_split(&shape) {
                     leaving[k].push(a);
                     entering[k].push(b);
                 }

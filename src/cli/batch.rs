@@ -1,10 +1,10 @@
 //! `autopen batch`: a mail merge, one letter (and envelope) per recipient.
 
-use crate::batch::{self, BatchOptions, Envelope, Template};
-use crate::error::{Error, Result};
-use crate::render::{Format, RenderOptions};
-use crate::synth::page::{Margins, MissingPolicy, PageOptions};
-use crate::synth::word::CursiveMode;
+use crate::cli::values::{CursiveMode, Envelope, MissingPolicy};
+use autopen::batch::{self, BatchOptions, Template};
+use autopen::error::{Error, Result};
+use autopen::render::{Format, RenderOptions};
+use autopen::synth::page::{Margins, PageOptions};
 use std::path::PathBuf;
 
 /// Arguments of `autopen batch`.
@@ -54,7 +54,7 @@ pub struct BatchArgs {
     #[arg(long, requires = "envelope")]
     pub return_address: Option<String>,
     /// Style for rows without a style column: a built-in hand or a style file.
-    #[arg(long, default_value = crate::style::builtin::DEFAULT)]
+    #[arg(long, default_value = autopen::style::builtin::DEFAULT)]
     pub style: String,
     /// The batch's seed.
     #[arg(long, default_value_t = 1)]
@@ -99,11 +99,11 @@ pub fn run(a: BatchArgs) -> Result<()> {
     let template = a.template.clone().ok_or_else(|| missing("TEMPLATE"))?;
     let recipients = a.recipients.clone().ok_or_else(|| missing("RECIPIENTS"))?;
     let output = a.output.clone().ok_or_else(|| missing("--output"))?;
-    let letter = Template::parse(&crate::error::read_text(&template)?, &template)?;
+    let letter = Template::parse(&autopen::error::read_text(&template)?, &template)?;
     let list = batch::recipients::read(&recipients)?;
     let opts = options(&a)?;
     let (plans, mut problems) = batch::plan(&letter, &list, &opts);
-    let styles = batch::Styles::load(&plans, a.missing)?;
+    let styles = batch::Styles::load(&plans, a.missing.into())?;
     // Every row is laid out once before anything is written: a batch never stops half
     // written on a row that could have been checked.
     problems.extend(batch::check(&plans, &styles, &opts));
@@ -166,14 +166,14 @@ fn options(a: &BatchArgs) -> Result<BatchOptions> {
     let envelope = match a.envelope {
         Some(kind) => {
             let text = match &a.address {
-                Some(f) => crate::error::read_text(f)?,
+                Some(f) => autopen::error::read_text(f)?,
                 None => "{name}\n{address}".to_string(),
             };
             let file = a
                 .address
                 .clone()
                 .unwrap_or_else(|| PathBuf::from("<address>"));
-            Some((kind, Template::parse(&text, &file)?))
+            Some((kind.into(), Template::parse(&text, &file)?))
         }
         None => None,
     };
@@ -187,19 +187,19 @@ fn options(a: &BatchArgs) -> Result<BatchOptions> {
         seed: a.seed,
         style: a.style.clone(),
         page: PageOptions {
-            paper: crate::machine::paper::parse(&a.paper)?,
+            paper: autopen::machine::paper::parse(&a.paper)?,
             margins: Margins::parse(&a.margins)?,
             size_mm: a.size,
             line_spacing_mm: None,
             word_spacing_mm: None,
-            cursive: a.cursive,
-            missing: a.missing,
+            cursive: a.cursive.into(),
+            missing: a.missing.into(),
         },
         envelope,
         return_address,
         formats,
         machine: if a.gcode {
-            Some(crate::machine::Machine::load(&a.machine)?)
+            Some(autopen::machine::Machine::load(&a.machine)?)
         } else {
             None
         },

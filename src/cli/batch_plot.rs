@@ -1,16 +1,16 @@
 //! `autopen batch plot`: a written batch on one plotter, sheet by sheet (the library's
-//! [`crate::batch::plot`]); this file parses the arguments, asks for paper and shows the
+//! [`autopen::batch::plot`]); this file parses the arguments, asks for paper and shows the
 //! progress of the sheet and of the batch.
 
 use super::plot::{TermKeys, hms};
-use crate::batch::plot::{
+use autopen::batch::plot::{
     self as bplot, BatchObserver, BatchPlotOptions, FeederLines, PaperFeed, PaperReady, SheetInfo,
 };
-use crate::device::keys;
-use crate::device::stream::{Control, Flow, Progress, ProgressInfo};
-use crate::error::{Error, Result};
-use crate::job::{JobReport, JobSettings, Session};
-use crate::machine::Machine;
+use autopen::device::keys;
+use autopen::device::stream::{Control, Flow, Progress, ProgressInfo};
+use autopen::error::{Error, Result};
+use autopen::job::{JobReport, JobSettings, Session};
+use autopen::machine::Machine;
 use std::io::{BufRead, IsTerminal};
 use std::path::PathBuf;
 
@@ -91,7 +91,7 @@ pub fn run(a: BatchPlotArgs) -> Result<()> {
     }
     let mut link = super::plot::open_port(&port, &machine)?;
     let mut bar = BatchBar::new();
-    let sopts = crate::job::stream_options(&machine, a.unlock);
+    let sopts = autopen::job::stream_options(&machine, a.unlock);
     let mut session = Session::connect(&mut link, &sopts, &mut bar)?;
     let mut feed: Box<dyn PaperFeed> = if !machine.feeder.is_empty() {
         Box::new(FeederLines(machine.feeder.clone()))
@@ -127,7 +127,7 @@ pub fn run(a: BatchPlotArgs) -> Result<()> {
 fn machine_for(a: &BatchPlotArgs) -> Result<Machine> {
     let name = match &a.machine {
         Some(m) => m.clone(),
-        None => crate::batch::Manifest::read(&a.manifest)?
+        None => autopen::batch::Manifest::read(&a.manifest)?
             .machine
             .ok_or_else(|| {
                 Error::Invalid(format!(

@@ -1,7 +1,7 @@
 //! `autopen coverage`: which letter pairs a text covers, against the committed pair table;
 //! and `--build-table` to rebuild that table from a corpus.
 
-use crate::pairs::PairTable;
+use autopen::pairs::PairTable;
 use std::path::PathBuf;
 
 /// Arguments of `autopen coverage`.
@@ -27,15 +27,15 @@ pub struct CoverageArgs {
 }
 
 /// Run `autopen coverage`.
-pub fn run(a: &CoverageArgs) -> crate::Result<()> {
-    let text = crate::error::read_text(&a.text)?;
+pub fn run(a: &CoverageArgs) -> autopen::Result<()> {
+    let text = autopen::error::read_text(&a.text)?;
     if a.build_table {
         let out = a
             .output
             .as_ref()
-            .ok_or_else(|| crate::Error::Invalid("--build-table needs -o FILE".into()))?;
+            .ok_or_else(|| autopen::Error::Invalid("--build-table needs -o FILE".into()))?;
         let t = PairTable::from_text(&text, a.provenance.clone());
-        crate::error::write_file(out, t.to_tsv())?;
+        autopen::error::write_file(out, t.to_tsv())?;
         println!(
             "{}: {} distinct pairs, {} pair occurrences",
             out.display(),

@@ -1,11 +1,11 @@
 //! `autopen fleet …`: many plotters on one batch through a NATS JetStream server
-//! (submit, worker, status, redo). The work is in [`crate::fleet`].
+//! (submit, worker, status, redo). The work is in [`autopen_fleet`].
 
-use crate::fleet::status::FleetStatus;
-use crate::fleet::store::QueueSettings;
-use crate::fleet::submit::{SubmitOptions, Submitted};
-use crate::fleet::worker::{Paper, PaperRequest, WorkerConfig, WorkerHooks};
-use crate::fleet::{FleetError, JobState, NatsOptions, PlotterState};
+use autopen_fleet::status::FleetStatus;
+use autopen_fleet::store::QueueSettings;
+use autopen_fleet::submit::{SubmitOptions, Submitted};
+use autopen_fleet::worker::{Paper, PaperRequest, WorkerConfig, WorkerHooks};
+use autopen_fleet::{FleetError, JobState, NatsOptions, PlotterState};
 use std::io::IsTerminal;
 use std::path::PathBuf;
 
@@ -80,9 +80,9 @@ impl NatsArgs {
         }
     }
 
-    fn queue(&self) -> crate::Result<QueueSettings> {
+    fn queue(&self) -> autopen::Result<QueueSettings> {
         if !(self.ack_wait.is_finite() && self.ack_wait >= 1.0) {
-            return Err(crate::Error::Invalid(format!(
+            return Err(autopen::Error::Invalid(format!(
                 "--ack-wait {}: at least 1 second",
                 self.ack_wait
             )));
@@ -166,7 +166,7 @@ pub struct RedoArgs {
 }
 
 /// Run `autopen fleet …`.
-pub fn run(c: FleetCommand) -> crate::Result<()> {
+pub fn run(c: FleetCommand) -> autopen::Result<()> {
     match c {
         FleetCommand::Submit(a) => submit(a),
         FleetCommand::Worker(a) => worker(a),
@@ -175,19 +175,19 @@ pub fn run(c: FleetCommand) -> crate::Result<()> {
     }
 }
 
-fn submit(a: SubmitArgs) -> crate::Result<()> {
+fn submit(a: SubmitArgs) -> autopen::Result<()> {
     let o = SubmitOptions {
         manifest: a.manifest.clone(),
         batch: a.batch.clone(),
         inline_max: a.inline_max,
         queue: a.nats.queue()?,
     };
-    let mut each = |r: &crate::fleet::JobRecord, s: &Submitted| match s {
+    let mut each = |r: &autopen_fleet::JobRecord, s: &Submitted| match s {
         Submitted::Queued => {}
         Submitted::Requeued => println!("{}: was queued already; queued again", r.id),
         Submitted::Exists(st) => println!("{}: on the server already ({})", r.id, st.name()),
     };
-    let done = crate::fleet::submit::submit(&a.nats.options(), &o, &mut each)?;
+    let done = autopen_fleet::submit::submit(&a.nats.options(), &o, &mut each)?;
     let queued = done
         .iter()
         .filter(|(_, s)| !matches!(s, Submitted::Exists(_)))
@@ -195,7 +195,7 @@ fn submit(a: SubmitArgs) -> crate::Result<()> {
     println!(
         "{queued} of {} jobs queued on {}",
         done.len(),
-        crate::fleet::nats::display_server(&a.nats.url)
+        autopen_fleet::nats::display_server(&a.nats.url)
     );
     Ok(())
 }
@@ -230,15 +230,15 @@ impl WorkerHooks for TermHooks {
     }
 }
 
-fn worker(a: WorkerArgs) -> crate::Result<()> {
-    let machine = crate::machine::Machine::load(&a.port.machine)?;
+fn worker(a: WorkerArgs) -> autopen::Result<()> {
+    let machine = autopen::machine::Machine::load(&a.port.machine)?;
     let paper = match (&a.feeder, a.paper_ready) {
         (Some(cmd), _) => Paper::Command(cmd.clone()),
         (None, true) => Paper::Ready,
         (None, false) if !machine.feeder.is_empty() => Paper::FeederLines(machine.feeder.clone()),
         (None, false) if std::io::stdin().is_terminal() => Paper::Prompt,
         (None, false) => {
-            return Err(crate::Error::Invalid(
+            return Err(autopen::Error::Invalid(
                 "no terminal to ask for paper on: pass --paper-ready (paper always in), \
                  --feeder CMD, or use a machine profile with feeder lines"
                     .into(),
@@ -246,7 +246,7 @@ fn worker(a: WorkerArgs) -> crate::Result<()> {
         }
     };
     if !(a.heartbeat.is_finite() && a.heartbeat > 0.0) {
-        return Err(crate::Error::Invalid(format!(
+        return Err(autopen::Error::Invalid(format!(
             "--heartbeat {}: must be positive",
             a.heartbeat
         )));
@@ -267,10 +267,10 @@ fn worker(a: WorkerArgs) -> crate::Result<()> {
         queue: a.nats.queue()?,
         max_jobs: a.max_jobs,
     };
-    let summary = crate::fleet::worker::run(&a.nats.options(), cfg, Box::new(TermHooks))?;
+    let summary = autopen_fleet::worker::run(&a.nats.options(), cfg, Box::new(TermHooks))?;
     eprintln!("{}: {} jobs done", a.name, summary.done);
     match summary.interrupted {
-        Some(job) => Err(crate::Error::Invalid(format!(
+        Some(job) => Err(autopen::Error::Invalid(format!(
             "{}: job {job} is interrupted on this plotter",
             a.name
         ))),
@@ -278,8 +278,8 @@ fn worker(a: WorkerArgs) -> crate::Result<()> {
     }
 }
 
-fn status(a: StatusArgs) -> crate::Result<()> {
-    let s = crate::fleet::status::status(&a.nats.options())?;
+fn status(a: StatusArgs) -> autopen::Result<()> {
+    let s = autopen_fleet::status::status(&a.nats.options())?;
     print!("{}", render_status(&s, !a.short));
     Ok(())
 }
@@ -359,8 +359,8 @@ pub fn render_status(s: &FleetStatus, jobs: bool) -> String {
     out
 }
 
-fn redo(a: RedoArgs) -> crate::Result<()> {
-    let r = crate::fleet::status::redo(&a.nats.options(), &a.job, 256 * 1024)?;
+fn redo(a: RedoArgs) -> autopen::Result<()> {
+    let r = autopen_fleet::status::redo(&a.nats.options(), &a.job, 256 * 1024)?;
     println!(
         "{}: queued again (attempt {}) for fresh paper",
         r.id, r.attempt

@@ -1,11 +1,11 @@
 //! `autopen gcode`: convert a saved ink file or a single-line SVG into a G-code program for
 //! a machine profile, and print the program's figures.
 
-use crate::error::{Error, Result};
-use crate::gcode::emit::{EmitOptions, emit};
-use crate::geom::Point;
-use crate::ink::Ink;
-use crate::machine::Machine;
+use autopen::error::{Error, Result};
+use autopen::gcode::emit::{EmitOptions, emit};
+use autopen::geom::Point;
+use autopen::ink::Ink;
+use autopen::machine::Machine;
 use std::path::{Path, PathBuf};
 
 /// Arguments of `autopen gcode`.
@@ -64,14 +64,15 @@ pub fn read_input(path: &Path, flatten_tolerance: f64) -> Result<(Ink, bool)> {
         .extension()
         .and_then(|e| e.to_str())
         .is_some_and(|e| e.eq_ignore_ascii_case("svg"));
-    let text = crate::error::read_text(path)?;
-    if is_svg || (!crate::ink::json::looks_like(&text) && crate::ink::svg_in::looks_like(&text)) {
+    let text = autopen::error::read_text(path)?;
+    if is_svg || (!autopen::ink::json::looks_like(&text) && autopen::ink::svg_in::looks_like(&text))
+    {
         Ok((
-            crate::ink::svg_in::from_str(&text, path, flatten_tolerance)?,
+            autopen::ink::svg_in::from_str(&text, path, flatten_tolerance)?,
             true,
         ))
     } else {
-        Ok((crate::ink::json::from_str(&text, path)?, false))
+        Ok((autopen::ink::json::from_str(&text, path)?, false))
     }
 }
 

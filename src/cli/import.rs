@@ -1,9 +1,10 @@
 //! `autopen import`: read handwriting samples (UNIPEN, UJI Pen Characters, autopen-ink JSON),
 //! report what they hold, and optionally save them as autopen-ink JSON, SVG or PNG.
 
-use crate::error::{Error, Result};
-use crate::ink::read::{InputFormat, Loaded, ReadOptions, read_paths};
-use crate::ink::{Ink, SegmentKind};
+use crate::cli::values::InputFormat;
+use autopen::error::{Error, Result};
+use autopen::ink::read::{Loaded, ReadOptions};
+use autopen::ink::{Ink, SegmentKind};
 use std::path::PathBuf;
 
 /// Arguments of `autopen import`.
@@ -31,7 +32,7 @@ pub struct ImportArgs {
     /// the boxes and on the lines of that page. (SVG exports of the sheet are recognised
     /// from its marks without this.)
     #[arg(long, value_name = "PAPER:PAGE")]
-    pub sheet: Option<crate::scan::tablet::SheetPage>,
+    pub sheet: Option<autopen::scan::tablet::SheetPage>,
     /// Save the ink here (.json, .svg or .png); with several inks, give a folder and each is
     /// saved in it as `<n>.json`.
     #[arg(short, long)]
@@ -62,17 +63,16 @@ pub fn describe(ink: &Ink) -> String {
 /// Run `autopen import`: print one line per ink (and the warnings, on stderr).
 pub fn run(a: &ImportArgs) -> Result<()> {
     let opts = ReadOptions {
-        format: a.format,
+        format: a.format.map(Into::into),
         writer: a.writer.clone(),
         include_dir: a.include_dir.clone(),
         lenient: a.lenient,
-        sheet: a.sheet,
     };
     let Loaded {
         inks,
         warnings,
         files,
-    } = read_paths(&a.paths, &opts)?;
+    } = autopen::scan::tablet::read_paths(&a.paths, &opts, a.sheet)?;
     for w in &warnings {
         eprintln!("warning: {w}");
     }
@@ -83,9 +83,9 @@ pub fn run(a: &ImportArgs) -> Result<()> {
     let Some(out) = &a.output else {
         return Ok(());
     };
-    let render = crate::render::RenderOptions::default();
+    let render = autopen::render::RenderOptions::default();
     if inks.len() == 1 && !out.is_dir() {
-        return crate::render::save(&inks[0], out, &render);
+        return autopen::render::save(&inks[0], out, &render);
     }
     if !out.is_dir() {
         return Err(Error::Invalid(format!(
@@ -94,7 +94,7 @@ pub fn run(a: &ImportArgs) -> Result<()> {
         )));
     }
     for (i, ink) in inks.iter().enumerate() {
-        crate::render::save(ink, &out.join(format!("{i}.json")), &render)?;
+        autopen::render::save(ink, &out.join(format!("{i}.json")), &render)?;
     }
     Ok(())
 }

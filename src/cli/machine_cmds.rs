@@ -2,10 +2,10 @@
 //! `home`, `origin`.
 
 use super::plot::{PortArgs, machine, open_port, options};
-use crate::device::grbl::{self, MachineState};
-use crate::device::link::{LineReader, Link};
-use crate::device::stream;
-use crate::device::{DeviceError, port};
+use autopen::device::grbl::{self, MachineState};
+use autopen::device::link::{LineReader, Link};
+use autopen::device::stream;
+use autopen::device::{DeviceError, port};
 use std::io::IsTerminal;
 use std::time::Duration;
 
@@ -55,7 +55,7 @@ pub struct ConnArgs {
 }
 
 /// `autopen ports`: list the serial ports.
-pub fn ports() -> crate::Result<()> {
+pub fn ports() -> autopen::Result<()> {
     let list = port::list()?;
     if list.is_empty() {
         println!("no serial ports found");
@@ -69,7 +69,7 @@ pub fn ports() -> crate::Result<()> {
     Ok(())
 }
 
-fn connect(a: &PortArgs) -> crate::Result<(port::SerialLink, LineReader, stream::StreamOptions)> {
+fn connect(a: &PortArgs) -> autopen::Result<(port::SerialLink, LineReader, stream::StreamOptions)> {
     let m = machine(&a.machine)?;
     let mut link = open_port(a, &m)?;
     let mut reader = LineReader::new();
@@ -93,7 +93,7 @@ fn fmt_status(s: &grbl::Status) -> String {
 }
 
 /// `autopen status`.
-pub fn status(a: ConnArgs) -> crate::Result<()> {
+pub fn status(a: ConnArgs) -> autopen::Result<()> {
     let m = machine(&a.port.machine)?;
     let mut link = open_port(&a.port, &m)?;
     let mut reader = LineReader::new();
@@ -153,7 +153,7 @@ fn work_offset(
 }
 
 /// `autopen pen up|down`.
-pub fn pen(a: PenArgs) -> crate::Result<()> {
+pub fn pen(a: PenArgs) -> autopen::Result<()> {
     let (mut link, mut reader, opts) = connect(&a.port)?;
     let lines = match a.position {
         PenArg::Up => &opts.pen.up,
@@ -164,10 +164,10 @@ pub fn pen(a: PenArgs) -> crate::Result<()> {
 }
 
 /// `autopen home`.
-pub fn home(a: ConnArgs) -> crate::Result<()> {
+pub fn home(a: ConnArgs) -> autopen::Result<()> {
     let m = machine(&a.port.machine)?;
     if !m.homing {
-        return Err(crate::Error::Invalid(format!(
+        return Err(autopen::Error::Invalid(format!(
             "machine {} has no homing switches (homing = false in its profile)",
             m.name
         )));
@@ -187,7 +187,7 @@ pub fn home(a: ConnArgs) -> crate::Result<()> {
 }
 
 /// `autopen origin`: make the current position the work origin (G10 L20 P1 X0 Y0).
-pub fn origin(a: ConnArgs) -> crate::Result<()> {
+pub fn origin(a: ConnArgs) -> autopen::Result<()> {
     let (mut link, mut reader, _) = connect(&a.port)?;
     stream::send_commands(
         &mut link,
@@ -212,7 +212,7 @@ fn jog_once(
 
 /// `autopen jog`: arrow keys move the head by the selected step; 1–4 choose the step,
 /// space cancels a jog, q quits.
-pub fn jog(a: JogArgs) -> crate::Result<()> {
+pub fn jog(a: JogArgs) -> autopen::Result<()> {
     let (mut link, mut reader, _) = connect(&a.port)?;
     if a.x.is_some() || a.y.is_some() {
         jog_once(
@@ -226,7 +226,7 @@ pub fn jog(a: JogArgs) -> crate::Result<()> {
         return Ok(());
     }
     if !std::io::stdin().is_terminal() {
-        return Err(crate::Error::Invalid(
+        return Err(autopen::Error::Invalid(
             "interactive jogging needs a terminal; use --x/--y for a single move".into(),
         ));
     }
@@ -234,8 +234,8 @@ pub fn jog(a: JogArgs) -> crate::Result<()> {
     let steps = [0.1, 1.0, 10.0, 50.0];
     let mut step = 1usize;
     println!("arrows: move; 1-4: step 0.1/1/10/50 mm; space: cancel; q: quit");
-    crossterm::terminal::enable_raw_mode().map_err(|e| crate::Error::io("<terminal>", e))?;
-    let result = (|| -> crate::Result<()> {
+    crossterm::terminal::enable_raw_mode().map_err(|e| autopen::Error::io("<terminal>", e))?;
+    let result = (|| -> autopen::Result<()> {
         loop {
             if !event::poll(Duration::from_millis(250)).unwrap_or(false) {
                 continue;

@@ -5,6 +5,7 @@ pub mod batch_plot;
 pub mod coverage;
 pub mod fleet;
 pub mod gcode;
+pub mod help;
 pub mod import;
 pub mod machine_cmds;
 pub mod plot;
@@ -12,6 +13,7 @@ pub mod scan;
 pub mod sheet;
 pub mod sim;
 pub mod train;
+pub mod values;
 pub mod write;
 
 use clap::{Parser, Subcommand};
@@ -99,7 +101,7 @@ pub struct RenderArgs {
 }
 
 /// Run a parsed command line.
-pub fn run(cli: Cli) -> crate::Result<()> {
+pub fn run(cli: Cli) -> autopen::Result<()> {
     match cli.command {
         Command::Train(a) => train::run(a),
         Command::Write(a) => write::run(a),
@@ -108,13 +110,13 @@ pub fn run(cli: Cli) -> crate::Result<()> {
         Command::Style(StyleCommand::List) => train::list(),
         Command::Import(a) => import::run(&a),
         Command::Render(a) => {
-            let ink = crate::ink::json::read(&a.input)?;
-            let opts = crate::render::RenderOptions {
+            let ink = autopen::ink::json::read(&a.input)?;
+            let opts = autopen::render::RenderOptions {
                 pen_width: a.pen_width,
                 dpi: a.dpi,
                 ..Default::default()
             };
-            crate::render::save(&ink, &a.output, &opts)
+            autopen::render::save(&ink, &a.output, &opts)
         }
         Command::Sheet(a) => sheet::run(&a),
         Command::Coverage(a) => coverage::run(&a),

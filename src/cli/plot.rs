@@ -1,11 +1,11 @@
 //! `autopen plot`: stream a G-code file to a plotter (or the simulator), estimate it
 //! without a device (`--dry-run`), resume an interrupted job (`--resume`).
 
-use crate::device::keys::{self, Key, KeySource};
-use crate::device::port;
-use crate::device::stream::{Control, Flow, OnError, Progress, ProgressInfo, StreamOptions};
-use crate::job::{JobSettings, PlotJob, Session, Start};
-use crate::machine::Machine;
+use autopen::device::keys::{self, Key, KeySource};
+use autopen::device::port;
+use autopen::device::stream::{Control, Flow, OnError, Progress, ProgressInfo, StreamOptions};
+use autopen::job::{JobSettings, PlotJob, Session, Start};
+use autopen::machine::Machine;
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::time::Duration;
@@ -73,25 +73,25 @@ pub struct PlotArgs {
 }
 
 /// Load a machine profile.
-pub fn machine(name: &str) -> crate::Result<Machine> {
+pub fn machine(name: &str) -> autopen::Result<Machine> {
     Machine::load(name)
 }
 
 /// Stream options for a machine.
 pub fn options(m: &Machine, unlock: bool) -> StreamOptions {
-    crate::job::stream_options(m, unlock)
+    autopen::job::stream_options(m, unlock)
 }
 
 /// Open the port the arguments name (`auto`: choose among the system's ports, asking on a
 /// terminal when several could be the plotter).
-pub fn open_port(a: &PortArgs, m: &Machine) -> crate::Result<port::SerialLink> {
-    crate::job::open_port(&a.port, a.baud, m, &mut ask_port)
+pub fn open_port(a: &PortArgs, m: &Machine) -> autopen::Result<port::SerialLink> {
+    autopen::job::open_port(&a.port, a.baud, m, &mut ask_port)
 }
 
-fn ask_port(candidates: &[port::PortInfo]) -> crate::Result<String> {
+fn ask_port(candidates: &[port::PortInfo]) -> autopen::Result<String> {
     if !std::io::stdin().is_terminal() {
         let list: Vec<String> = candidates.iter().map(|p| p.path.clone()).collect();
-        return Err(crate::device::DeviceError::NoPort(format!(
+        return Err(autopen::device::DeviceError::NoPort(format!(
             "several serial ports could be the plotter ({}); choose one with --port",
             list.join(", ")
         ))
@@ -105,15 +105,15 @@ fn ask_port(candidates: &[port::PortInfo]) -> crate::Result<String> {
     let mut s = String::new();
     std::io::stdin()
         .read_line(&mut s)
-        .map_err(|e| crate::Error::io("<stdin>", e))?;
+        .map_err(|e| autopen::Error::io("<stdin>", e))?;
     let n: usize = s
         .trim()
         .parse()
-        .map_err(|_| crate::Error::Invalid(format!("not a port number: {:?}", s.trim())))?;
+        .map_err(|_| autopen::Error::Invalid(format!("not a port number: {:?}", s.trim())))?;
     candidates
         .get(n.wrapping_sub(1))
         .map(|p| p.path.clone())
-        .ok_or_else(|| crate::Error::Invalid(format!("no port number {n}")))
+        .ok_or_else(|| autopen::Error::Invalid(format!("no port number {n}")))
 }
 
 /// The terminal as a key source: keys read with crossterm in raw mode.
@@ -178,7 +178,7 @@ impl KeySource for TermKeys {
 }
 
 /// A progress bar with keys (from the terminal, [`TermKeys`]): space holds/resumes, `q`
-/// or Ctrl-C stops the job ([`crate::device::keys::request`]).
+/// or Ctrl-C stops the job ([`autopen::device::keys::request`]).
 pub struct TermProgress {
     bar: indicatif::ProgressBar,
     keys: TermKeys,
@@ -254,7 +254,7 @@ fn settings(a: &PlotArgs) -> JobSettings {
 
 /// Run `autopen plot`: plan the job, then estimate it, simulate it, or connect to the
 /// plotter and stream (or resume) it.
-pub fn run(a: PlotArgs) -> crate::Result<()> {
+pub fn run(a: PlotArgs) -> autopen::Result<()> {
     let m = machine(&a.port.machine)?;
     let job = PlotJob::load(&a.input, &m, &settings(&a))?;
     if a.dry_run {
@@ -264,7 +264,7 @@ pub fn run(a: PlotArgs) -> crate::Result<()> {
         return sim_plot(&a, &job);
     }
     if a.capture.is_some() {
-        return Err(crate::Error::Invalid("--capture needs --sim".into()));
+        return Err(autopen::Error::Invalid("--capture needs --sim".into()));
     }
     let mut link = open_port(&a.port, &m)?;
     let mut progress = TermProgress::new(job.lines());
@@ -285,7 +285,7 @@ pub fn run(a: PlotArgs) -> crate::Result<()> {
 }
 
 /// `--dry-run`: the estimate, printed.
-fn dry_run(job: &PlotJob) -> crate::Result<()> {
+fn dry_run(job: &PlotJob) -> autopen::Result<()> {
     let e = job.estimate()?;
     println!(
         "{}: {} lines for {}; drawing {:.1} mm, travel {:.1} mm, {} pen lifts",
@@ -320,7 +320,7 @@ pub fn hms(t: f64) -> String {
 }
 
 /// `--sim`: the job on the simulator, its figures printed and its drawing saved.
-fn sim_plot(a: &PlotArgs, job: &PlotJob) -> crate::Result<()> {
+fn sim_plot(a: &PlotArgs, job: &PlotJob) -> autopen::Result<()> {
     let mut progress = TermProgress::new(job.lines());
     let (report, sim) = job.simulate(a.sim_speed, &mut progress)?;
     progress.finish();
@@ -347,15 +347,15 @@ fn sim_plot(a: &PlotArgs, job: &PlotJob) -> crate::Result<()> {
 /// The simulator's drawing saved (SVG, PNG or JSON by extension), in bed coordinates with
 /// the page upright (y down).
 pub fn save_drawing(
-    sim: &crate::device::sim::Sim,
+    sim: &autopen::device::sim::Sim,
     m: &Machine,
     path: &std::path::Path,
-) -> crate::Result<()> {
+) -> autopen::Result<()> {
     let mut ink = sim.drawing();
     for s in &mut ink.strokes {
         for p in &mut s.points {
             *p = m.machine_to_bed(*p);
         }
     }
-    crate::render::save(&ink, path, &crate::render::RenderOptions::default())
+    autopen::render::save(&ink, path, &autopen::render::RenderOptions::default())
 }

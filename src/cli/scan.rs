@@ -1,8 +1,8 @@
 //! `autopen scan`: read filled-in, scanned sample sheets into ink files (native JSON), with
 //! optional images of every stage for checking what the reader saw.
 
-use crate::scan::raster::Gray;
-use crate::scan::read::{ScanOptions, read_page};
+use autopen::scan::raster::Gray;
+use autopen::scan::read::{ScanOptions, read_page};
 use std::path::PathBuf;
 
 /// Arguments of `autopen scan`.
@@ -21,8 +21,8 @@ pub struct ScanArgs {
 }
 
 /// Run `autopen scan`.
-pub fn run(a: &ScanArgs) -> crate::Result<()> {
-    std::fs::create_dir_all(&a.out_dir).map_err(|e| crate::Error::io(&a.out_dir, e))?;
+pub fn run(a: &ScanArgs) -> autopen::Result<()> {
+    std::fs::create_dir_all(&a.out_dir).map_err(|e| autopen::Error::io(&a.out_dir, e))?;
     for img_path in &a.images {
         let stem = img_path
             .file_stem()
@@ -39,11 +39,11 @@ pub fn run(a: &ScanArgs) -> crate::Result<()> {
             eprintln!("warning: {w}");
         }
         let out = a.out_dir.join(format!("{stem}.json"));
-        crate::ink::json::write(&ink, &out)?;
+        autopen::ink::json::write(&ink, &out)?;
         let chars = ink
             .segments
             .iter()
-            .filter(|s| s.kind == crate::ink::SegmentKind::Char)
+            .filter(|s| s.kind == autopen::ink::SegmentKind::Char)
             .count();
         println!(
             "{}: {} strokes, {chars} characters, {} lines, {} skipped → {}",

@@ -1,6 +1,7 @@
 //! `autopen sheet`: write the printable sample sheet.
 
-use crate::scan::layout::{Paper, SheetLayout};
+use crate::cli::values::Paper;
+use autopen::scan::layout::SheetLayout;
 use std::path::PathBuf;
 
 /// Arguments of `autopen sheet`.
@@ -15,9 +16,9 @@ pub struct SheetArgs {
 }
 
 /// Run `autopen sheet`.
-pub fn run(a: &SheetArgs) -> crate::Result<()> {
-    let sheet = SheetLayout::new(a.paper);
-    for f in crate::scan::sheet::save(&sheet, &a.output)? {
+pub fn run(a: &SheetArgs) -> autopen::Result<()> {
+    let sheet = SheetLayout::new(a.paper.into());
+    for f in autopen::scan::sheet::save(&sheet, &a.output)? {
         println!("wrote {}", f.display());
     }
     Ok(())

@@ -1,8 +1,8 @@
 //! `autopen sim --pty`: run the simulated plotter on a pseudo-terminal for any G-code sender.
 
-use crate::device::profile;
-use crate::device::sim::pty::Pty;
-use crate::device::sim::{Faults, Sim};
+use autopen::device::profile;
+use autopen::device::sim::pty::Pty;
+use autopen::device::sim::{Faults, Sim};
 use std::sync::atomic::AtomicBool;
 
 /// Arguments of `autopen sim`.
@@ -29,10 +29,10 @@ pub struct SimArgs {
 }
 
 /// Parse `--fault` specifications into the simulator's [`Faults`].
-pub fn parse_faults(specs: &[String]) -> crate::Result<Faults> {
+pub fn parse_faults(specs: &[String]) -> autopen::Result<Faults> {
     let mut f = Faults::default();
     for spec in specs {
-        let bad = |why: &str| crate::Error::Invalid(format!("--fault {spec:?}: {why}"));
+        let bad = |why: &str| autopen::Error::Invalid(format!("--fault {spec:?}: {why}"));
         let mut parts = spec.split(':');
         let kind = parts.next().unwrap_or_default();
         let nums: Vec<u64> = parts
@@ -41,9 +41,9 @@ pub fn parse_faults(specs: &[String]) -> crate::Result<Faults> {
                     .parse::<u64>()
                     .map_err(|_| bad("not a whole number"))
             })
-            .collect::<crate::Result<_>>()?;
+            .collect::<autopen::Result<_>>()?;
         let k = *nums.first().ok_or_else(|| bad("needs a line count K"))?;
-        let code = || -> crate::Result<u8> {
+        let code = || -> autopen::Result<u8> {
             let n = *nums.get(1).ok_or_else(|| bad("needs a code N"))?;
             u8::try_from(n).map_err(|_| bad("the code is at most 255"))
         };
@@ -69,19 +69,19 @@ pub fn parse_faults(specs: &[String]) -> crate::Result<Faults> {
 }
 
 /// Run `autopen sim`.
-pub fn run(a: SimArgs) -> crate::Result<()> {
+pub fn run(a: SimArgs) -> autopen::Result<()> {
     if !a.pty {
-        return Err(crate::Error::Invalid(
+        return Err(autopen::Error::Invalid(
             "autopen sim serves the simulator on a pseudo-terminal: pass --pty (to plot a file on it, use `autopen plot FILE --sim`)".into(),
         ));
     }
     if a.speedup.is_nan() || a.speedup <= 0.0 {
-        return Err(crate::Error::Invalid(format!(
+        return Err(autopen::Error::Invalid(format!(
             "--speedup must be positive, not {}",
             a.speedup
         )));
     }
-    let m = crate::machine::Machine::load(&a.machine)?;
+    let m = autopen::machine::Machine::load(&a.machine)?;
     let mut sim = Sim::new(profile::sim_config(&m));
     sim.inject(parse_faults(&a.faults)?);
     let mut pty = Pty::open()?;
@@ -111,7 +111,7 @@ pub fn run(a: SimArgs) -> crate::Result<()> {
                     *p = m.machine_to_bed(*p);
                 }
             }
-            crate::render::save(&ink, path, &crate::render::RenderOptions::default())?;
+            autopen::render::save(&ink, path, &autopen::render::RenderOptions::default())?;
         },
     }
     Ok(())

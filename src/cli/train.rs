@@ -1,9 +1,10 @@
 //! `autopen train` and `autopen style show`.
 
-use crate::error::{Error, Result};
-use crate::ink::read::{InputFormat, ReadOptions, read_paths};
-use crate::style::model::ModelOptions;
-use crate::style::train::{HandChoice, TrainOptions, train};
+use crate::cli::values::{HandChoice, InputFormat};
+use autopen::error::{Error, Result};
+use autopen::ink::read::ReadOptions;
+use autopen::style::model::ModelOptions;
+use autopen::style::train::{TrainOptions, train};
 use std::path::PathBuf;
 
 /// Arguments of `autopen train`.
@@ -55,14 +56,14 @@ pub struct TrainArgs {
     pub text: Option<PathBuf>,
     /// Words aligned to their transcript with a lower confidence (0..1) are left out of
     /// training and listed.
-    #[arg(long, default_value_t = crate::align::DEFAULT_MIN_CONFIDENCE)]
+    #[arg(long, default_value_t = autopen::align::DEFAULT_MIN_CONFIDENCE)]
     pub min_confidence: f64,
     /// InkML of strokes only, written on a page of the sample sheet (`autopen sheet`): the
     /// page, as PAGE or PAPER:PAGE (a4 or letter, e.g. `a4:1`). Its strokes are placed in
     /// the boxes and on the lines of that page. (SVG exports of the sheet are recognised
     /// from its marks without this.)
     #[arg(long, value_name = "PAPER:PAGE")]
-    pub sheet: Option<crate::scan::tablet::SheetPage>,
+    pub sheet: Option<autopen::scan::tablet::SheetPage>,
     /// Leave the characters the writer never wrote out of the style, instead of borrowing
     /// them from the built-in hands (fitted to this writer's slant and proportions).
     #[arg(long)]
@@ -73,7 +74,7 @@ pub struct TrainArgs {
 #[derive(Debug, clap::Args)]
 pub struct StyleShowArgs {
     /// A style file, or a built-in hand (`autopen style list`).
-    #[arg(default_value = crate::style::builtin::DEFAULT)]
+    #[arg(default_value = autopen::style::builtin::DEFAULT)]
     pub style: String,
     /// Also list every sample left out of training, with its place and the reason.
     #[arg(long)]
@@ -87,11 +88,11 @@ pub fn run(a: TrainArgs) -> Result<()> {
         .paths
         .iter()
         .cloned()
-        .partition(|p| p.is_file() && crate::scan::read::is_image(p));
+        .partition(|p| p.is_file() && autopen::scan::read::is_image(p));
     let mut loaded = if others.is_empty() {
-        crate::ink::read::Loaded::default()
+        autopen::ink::read::Loaded::default()
     } else {
-        read_paths(&others, &read_options(&a))?
+        autopen::scan::tablet::read_paths(&others, &read_options(&a), a.sheet)?
     };
     if let Some(t) = &a.text {
         give_transcript(&mut loaded.inks, t)?;
@@ -106,7 +107,7 @@ pub fn run(a: TrainArgs) -> Result<()> {
     one_writer(&loaded, &a)?;
     align_lines(&mut loaded.inks, from_files, &a)?;
     let opts = TrainOptions {
-        hand: a.hand,
+        hand: a.hand.into(),
         model: ModelOptions {
             fit_tolerance: a.tolerance,
             variance_share: a.variance,
@@ -119,7 +120,7 @@ pub fn run(a: TrainArgs) -> Result<()> {
         complete_from_builtin(&mut style)?;
     }
     style.save(&a.output)?;
-    print!("{}", crate::style::summary::summary(&style));
+    print!("{}", autopen::style::summary::summary(&style));
     println!("read {} files; wrote {}", loaded.files, a.output.display());
     Ok(())
 }
@@ -144,11 +145,10 @@ fn check_shares(a: &TrainArgs) -> Result<()> {
 /// How the ink files are read.
 fn read_options(a: &TrainArgs) -> ReadOptions {
     ReadOptions {
-        format: a.format,
+        format: a.format.map(Into::into),
         writer: a.writer.clone(),
         include_dir: a.include_dir.clone(),
         lenient: a.lenient,
-        sheet: a.sheet,
     }
 }
 
@@ -157,14 +157,14 @@ fn read_options(a: &TrainArgs) -> ReadOptions {
 fn read_pages(
     images: &[PathBuf],
     a: &TrainArgs,
-    loaded: &mut crate::ink::read::Loaded,
+    loaded: &mut autopen::ink::read::Loaded,
 ) -> Result<()> {
-    let sopts = crate::scan::read::ScanOptions {
+    let sopts = autopen::scan::read::ScanOptions {
         debug: a.debug.clone(),
         writer: a.writer.clone(),
         ..Default::default()
     };
-    let report = crate::scan::read::read_scans(images, &sopts)?;
+    let report = autopen::scan::read::read_scans(images, &sopts)?;
     eprintln!(
         "read {} scanned page(s): {} skipped boxes or lines{}",
         report.inks.len(),
@@ -181,7 +181,7 @@ fn read_pages(
 }
 
 /// Some ink, of one writer (or `--writer` chose one).
-fn one_writer(loaded: &crate::ink::read::Loaded, a: &TrainArgs) -> Result<()> {
+fn one_writer(loaded: &autopen::ink::read::Loaded, a: &TrainArgs) -> Result<()> {
     if loaded.inks.is_empty() {
         return Err(Error::Invalid(match &a.writer {
             Some(w) => format!("no ink of writer \"{w}\" in the given paths"),
@@ -205,10 +205,10 @@ fn one_writer(loaded: &crate::ink::read::Loaded, a: &TrainArgs) -> Result<()> {
 }
 
 /// Give the one ink read from files the transcript of `--text`.
-fn give_transcript(inks: &mut [crate::ink::Ink], path: &std::path::Path) -> Result<()> {
-    let lines = crate::align::text::read_transcript(path)?;
+fn give_transcript(inks: &mut [autopen::ink::Ink], path: &std::path::Path) -> Result<()> {
+    let lines = autopen::align::text::read_transcript(path)?;
     match inks {
-        [ink] => crate::align::text::apply_transcript(ink, &lines, path),
+        [ink] => autopen::align::text::apply_transcript(ink, &lines, path),
         _ => Err(Error::Invalid(format!(
             "--text {}: a transcript goes with one ink file, and {} inks were read",
             path.display(),
@@ -220,18 +220,18 @@ fn give_transcript(inks: &mut [crate::ink::Ink], path: &std::path::Path) -> Resu
 /// Align every line that has a transcript but no letters, and say how many letters each
 /// kind of input gave (ink files are the first `from_files` inks, scanned sheets the rest)
 /// and which words were left out.
-fn align_lines(inks: &mut [crate::ink::Ink], from_files: usize, a: &TrainArgs) -> Result<()> {
+fn align_lines(inks: &mut [autopen::ink::Ink], from_files: usize, a: &TrainArgs) -> Result<()> {
     if !(0.0..=1.0).contains(&a.min_confidence) {
         return Err(Error::Invalid(format!(
             "--min-confidence {}: expected a value in [0, 1]",
             a.min_confidence
         )));
     }
-    let opts = crate::align::AlignOptions {
+    let opts = autopen::align::AlignOptions {
         min_confidence: a.min_confidence,
         ..Default::default()
     };
-    let report = crate::align::align_inks(inks, &opts);
+    let report = autopen::align::align_inks(inks, &opts);
     for f in &report.failed_lines {
         eprintln!("warning: not aligned: {f}");
     }
@@ -245,7 +245,7 @@ fn align_lines(inks: &mut [crate::ink::Ink], from_files: usize, a: &TrainArgs) -
             let letters = inks[i]
                 .segments
                 .iter()
-                .filter(|s| s.kind == crate::ink::SegmentKind::Char);
+                .filter(|s| s.kind == autopen::ink::SegmentKind::Char);
             for s in letters {
                 c[usize::from(s.word.is_some())] += 1;
             }
@@ -281,8 +281,8 @@ fn align_lines(inks: &mut [crate::ink::Ink], from_files: usize, a: &TrainArgs) -
     {
         let mut n = 0;
         for (i, ink) in inks.iter().enumerate() {
-            n +=
-                crate::align::debug::write_line_pictures(ink, &format!("ink{}", i + 1), dir)?.len();
+            n += autopen::align::debug::write_line_pictures(ink, &format!("ink{}", i + 1), dir)?
+                .len();
         }
         eprintln!(
             "drew {n} aligned lines (letters coloured, left-out words grey) in {}",
@@ -295,8 +295,8 @@ fn align_lines(inks: &mut [crate::ink::Ink], from_files: usize, a: &TrainArgs) -
 /// Complete a trained style with the characters every built-in hand writes (a-z, A-Z,
 /// 0-9 and common punctuation) that its writer never wrote, borrowed from the built-in
 /// hands most like it and fitted to it; says which.
-pub fn complete_from_builtin(style: &mut crate::style::Style) -> Result<()> {
-    let borrowed = crate::style::builtin::complete(style)?;
+pub fn complete_from_builtin(style: &mut autopen::style::Style) -> Result<()> {
+    let borrowed = autopen::style::builtin::complete(style)?;
     if !borrowed.is_empty() {
         let list: String = borrowed.iter().collect();
         eprintln!(
@@ -310,7 +310,7 @@ pub fn complete_from_builtin(style: &mut crate::style::Style) -> Result<()> {
 /// Run `autopen style show`.
 pub fn show(a: StyleShowArgs) -> Result<()> {
     let style = crate::cli::write::load_style(&a.style)?;
-    print!("{}", crate::style::summary::summary(&style));
+    print!("{}", autopen::style::summary::summary(&style));
     if a.left_out {
         for l in &style.training.left_out {
             println!("  left out: {l}");
@@ -321,7 +321,7 @@ pub fn show(a: StyleShowArgs) -> Result<()> {
 
 /// Run `autopen style list`.
 pub fn list() -> Result<()> {
-    use crate::style::builtin::{CREDIT, DEFAULT, HANDS};
+    use autopen::style::builtin::{CREDIT, DEFAULT, HANDS};
     for h in &HANDS {
         let style = h.style()?;
         let own = style

@@ -1,12 +1,12 @@
 //! `autopen write`: text in a learned hand, as SVG, PNG, JSON or G-code.
 
-use crate::error::{Error, Result};
-use crate::ink::Ink;
-use crate::render::{Format, RenderOptions};
-use crate::style::Style;
-use crate::synth::page::{Margins, MissingPolicy, PageOptions, Progress};
-use crate::synth::word::CursiveMode;
-use crate::synth::{WriteOptions, write_into};
+use crate::cli::values::{CursiveMode, MissingPolicy};
+use autopen::error::{Error, Result};
+use autopen::ink::Ink;
+use autopen::render::{Format, RenderOptions};
+use autopen::style::Style;
+use autopen::synth::page::{Margins, PageOptions, Progress};
+use autopen::synth::{WriteOptions, write_into};
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 
@@ -27,7 +27,7 @@ pub struct WriteArgs {
     pub output: PathBuf,
     /// Style: a built-in hand (print, cursive, mixed; `autopen style list`) or a style
     /// file made by `autopen train`.
-    #[arg(long, default_value = crate::style::builtin::DEFAULT, value_name = "NAME|PATH")]
+    #[arg(long, default_value = autopen::style::builtin::DEFAULT, value_name = "NAME|PATH")]
     pub style: String,
     /// Seed of the random generator: the same seed, text and style give the same output.
     #[arg(long, default_value_t = 1)]
@@ -75,13 +75,13 @@ pub struct WriteArgs {
 
 /// Load a style: a built-in hand by name (`autopen style list`), or a style file.
 pub fn load_style(spec: &str) -> Result<Style> {
-    crate::style::builtin::load_spec(spec)
+    autopen::style::builtin::load_spec(spec)
 }
 
 /// The text to write, from the argument, a file or standard input.
 fn input_text(a: &WriteArgs) -> Result<String> {
     match (&a.text, &a.file) {
-        (_, Some(f)) => crate::error::read_text(f),
+        (_, Some(f)) => autopen::error::read_text(f),
         (Some(t), None) if t == "-" => {
             let mut s = String::new();
             std::io::stdin()
@@ -101,7 +101,7 @@ pub fn run(a: WriteArgs) -> Result<()> {
     let text = input_text(&a)?.replace("\r\n", "\n");
     let style = load_style(&a.style)?;
     let fallback = if a.missing == MissingPolicy::Fallback {
-        Some(crate::style::builtin::style()?)
+        Some(autopen::style::builtin::style()?)
     } else {
         None
     };
@@ -116,19 +116,19 @@ pub fn run(a: WriteArgs) -> Result<()> {
         let mut out = std::io::stdout().lock();
         let mut sink = |p: Ink, at| {
             bar.update(at);
-            out.write_all(crate::render::svg::to_string(&p, &render).as_bytes())
+            out.write_all(autopen::render::svg::to_string(&p, &render).as_bytes())
                 .map_err(|e| Error::io("<stdout>", e))
         };
         return write_into(&text, &style, fallback.as_ref(), &opts, &mut sink);
     }
     let machine = if is_gcode(&a.output) {
-        Some(crate::machine::Machine::load(&a.port.machine)?)
+        Some(autopen::machine::Machine::load(&a.port.machine)?)
     } else {
         None
     };
     let mut written = Vec::new();
     let mut sink = |p: Ink, at: Progress| {
-        let path = crate::render::page_path(&a.output, written.len());
+        let path = autopen::render::page_path(&a.output, written.len());
         save_page(&p, &path, machine.as_ref(), &render)?;
         bar.println(&format!("wrote {}", path.display()));
         bar.update(at);
@@ -146,13 +146,13 @@ pub fn run(a: WriteArgs) -> Result<()> {
 /// The synthesis and rendering options of the arguments, checked.
 fn options(a: &WriteArgs) -> Result<(WriteOptions, RenderOptions)> {
     let page = PageOptions {
-        paper: crate::machine::paper::parse(&a.paper)?,
+        paper: autopen::machine::paper::parse(&a.paper)?,
         margins: Margins::parse(&a.margins)?,
         size_mm: a.size,
         line_spacing_mm: a.line_spacing,
         word_spacing_mm: a.word_spacing,
-        cursive: a.cursive,
-        missing: a.missing,
+        cursive: a.cursive.into(),
+        missing: a.missing.into(),
     };
     let render = RenderOptions {
         pen_width: a.pen_width,
@@ -205,16 +205,16 @@ fn is_gcode(path: &Path) -> bool {
 fn save_page(
     p: &Ink,
     path: &Path,
-    machine: Option<&crate::machine::Machine>,
+    machine: Option<&autopen::machine::Machine>,
     render: &RenderOptions,
 ) -> Result<()> {
     if let Some(machine) = machine {
         let program =
-            crate::gcode::emit::emit(p, machine, &crate::gcode::emit::EmitOptions::default())?;
-        return crate::error::write_file(path, program.to_string());
+            autopen::gcode::emit::emit(p, machine, &autopen::gcode::emit::EmitOptions::default())?;
+        return autopen::error::write_file(path, program.to_string());
     }
     match Format::from_path(path) {
-        Some(_) => crate::render::save(p, path, render),
+        Some(_) => autopen::render::save(p, path, render),
         None => Err(Error::Invalid(format!(
             "{}: unknown output format (use .svg, .png, .json or .gcode)",
             path.display()
