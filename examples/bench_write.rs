@@ -7,7 +7,7 @@
 use autopen::ink::Ink;
 use autopen::render::RenderOptions;
 use autopen::style::builtin;
-use autopen::synth::page::{Margins, MissingPolicy, PageOptions, Progress};
+use autopen::synth::page::{Margins, MissingPolicy, PageOptions, PageProgress};
 use autopen::synth::{WriteOptions, write_into};
 use std::time::Instant;
 
@@ -52,19 +52,31 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         for _ in 0..runs {
             let t = Instant::now();
             let mut count = 0;
-            write_into(&text, &style, None, &opts, &mut |p: Ink, _: Progress| {
-                count += 1;
-                std::hint::black_box(p);
-                Ok(())
-            })?;
+            write_into(
+                &text,
+                &style,
+                None,
+                &opts,
+                &mut |p: Ink, _: PageProgress| {
+                    count += 1;
+                    std::hint::black_box(p);
+                    Ok(())
+                },
+            )?;
             synth.push(t.elapsed().as_secs_f64());
             pages = count;
             let t = Instant::now();
             let mut bytes = 0;
-            write_into(&text, &style, None, &opts, &mut |p: Ink, _: Progress| {
-                bytes += autopen::render::svg::to_string(&p, &render).len();
-                Ok(())
-            })?;
+            write_into(
+                &text,
+                &style,
+                None,
+                &opts,
+                &mut |p: Ink, _: PageProgress| {
+                    bytes += autopen::render::svg::to_string(&p, &render).len();
+                    Ok(())
+                },
+            )?;
             std::hint::black_box(bytes);
             svg.push(t.elapsed().as_secs_f64());
         }

@@ -42,17 +42,8 @@ const MAX_FUNCTION_LINES: usize = 100;
 /// Core functions still over the limit (`file:function`), being split into named steps;
 /// a function that is no longer long must leave this list, and none may join it.
 const KNOWN_LONG: &[&str] = &[
-    "ink/unipen/build.rs:build",
     "style/summary.rs:summary",
-    "scan/read.rs:read_located",
     "align/scan.rs:align_word",
-    "ink/ujipen.rs:parse",
-    "ink/svg_in/path.rs:parse_path",
-    "scan/trace.rs:trace",
-    "scan/trace.rs:from_skeleton",
-    "ink/unipen/stream.rs:walk",
-    "ink/unipen/stream.rs:finish",
-    "ink/unipen/lex.rs:lex",
     "align/merge.rs:best_merge",
 ];
 

@@ -214,8 +214,25 @@ fn words_are_spaced_as_the_writer_spaces_them_or_as_asked() {
     }
     let mut o = options(9);
     o.page.word_spacing_mm = Some(-1.0);
-    let e = write(text, &style, None, &o).unwrap_err().to_string();
-    assert!(e.contains("--word-spacing"), "{e}");
+    // The core says what is wrong in its own words; the command line's help names the flag.
+    let e = write(text, &style, None, &o).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            autopen::Error::OutOfRange {
+                what: autopen::error::Setting::WordSpacing,
+                ..
+            }
+        ),
+        "{e:?}"
+    );
+    assert!(
+        e.to_string()
+            .starts_with("word spacing -1: must be at least 0 mm"),
+        "{e}"
+    );
+    let help = autopen_cli::cli::help::help(&e).unwrap_or_default();
+    assert!(help.contains("--word-spacing"), "{help}");
 }
 
 #[test]
@@ -226,7 +243,26 @@ fn json_output_parses_back_and_labels_every_character_once() {
     assert_eq!(pages.len(), 1);
     let json = autopen::ink::json::to_string(&pages[0]);
     let back = autopen::ink::json::from_str(&json, std::path::Path::new("out.json")).unwrap();
-    assert!(back == pages[0], "the JSON does not round-trip exactly");
+    // Coordinates are written to 0.001 mm: everything but the rounding survives, and
+    // writing what was read gives the same file.
+    let page = &pages[0];
+    assert_eq!(back.segments, page.segments);
+    assert_eq!((&back.words, &back.lines), (&page.words, &page.lines));
+    assert_eq!(back.strokes.len(), page.strokes.len());
+    for (a, b) in back.strokes.iter().zip(&page.strokes) {
+        assert_eq!(a.points.len(), b.points.len());
+        assert!(
+            a.points
+                .iter()
+                .zip(&b.points)
+                .all(|(p, q)| p.dist(*q) <= 0.000_71)
+        );
+    }
+    assert_eq!(
+        autopen::ink::json::to_string(&back),
+        json,
+        "rewriting changes the file"
+    );
     let mut seen = vec![0; text.chars().count()];
     for s in back.segments.iter().filter(|s| s.kind == SegmentKind::Char) {
         let c = text.chars().nth(s.index).unwrap();
@@ -359,7 +395,7 @@ fn pages_are_handed_out_as_they_are_laid_out_each_with_its_own_text() {
     let whole = write(&text, &style, None, &opts).unwrap();
     assert!(whole.len() >= 3, "{} pages", whole.len());
     let mut streamed: Vec<Ink> = Vec::new();
-    let mut seen: Vec<autopen::synth::page::Progress> = Vec::new();
+    let mut seen: Vec<autopen::synth::page::PageProgress> = Vec::new();
     autopen::synth::write_into(&text, &style, None, &opts, &mut |p: Ink, at| {
         streamed.push(p);
         seen.push(at);

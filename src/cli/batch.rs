@@ -1,10 +1,10 @@
 //! `autopen batch`: a mail merge, one letter (and envelope) per recipient.
 
-use crate::cli::values::{CursiveMode, Envelope, MissingPolicy};
+use crate::cli::layout::LayoutArgs;
+use crate::cli::values::Envelope;
 use autopen::batch::{self, BatchOptions, Template};
 use autopen::error::{Error, Result};
 use autopen::render::{Format, RenderOptions};
-use autopen::synth::page::{Margins, PageOptions};
 use std::path::PathBuf;
 
 /// Arguments of `autopen batch`.
@@ -53,27 +53,9 @@ pub struct BatchArgs {
     /// The return address on every envelope (its lines separated by commas or line breaks).
     #[arg(long, requires = "envelope")]
     pub return_address: Option<String>,
-    /// Style for rows without a style column: a built-in hand or a style file.
-    #[arg(long, default_value = autopen::style::builtin::DEFAULT)]
-    pub style: String,
-    /// The batch's seed.
-    #[arg(long, default_value_t = 1)]
-    pub seed: u64,
-    /// Paper of the letters.
-    #[arg(long, default_value = "a5")]
-    pub paper: String,
-    /// Margins in mm: M, V,H or T,R,B,L.
-    #[arg(long, default_value = "15")]
-    pub margins: String,
-    /// x-height of the writing, mm.
-    #[arg(long, default_value_t = 3.0)]
-    pub size: f64,
-    /// Joining of letters.
-    #[arg(long, value_enum, default_value_t = CursiveMode::Auto)]
-    pub cursive: CursiveMode,
-    /// Characters a style lacks: refuse, leave out, or borrow from the built-in hands.
-    #[arg(long, value_enum, default_value_t = MissingPolicy::Error)]
-    pub missing: MissingPolicy,
+    /// Style, seed, paper, margins, size, joining, missing characters.
+    #[command(flatten)]
+    pub layout: LayoutArgs,
     /// A letter longer than this many pages is a problem of its row (a card: 1).
     #[arg(long)]
     pub max_pages: Option<usize>,
@@ -103,13 +85,21 @@ pub fn run(a: BatchArgs) -> Result<()> {
     let list = batch::recipients::read(&recipients)?;
     let opts = options(&a)?;
     let (plans, mut problems) = batch::plan(&letter, &list, &opts);
-    let styles = batch::Styles::load(&plans, a.missing.into())?;
+    let styles = batch::Styles::load(&plans, a.layout.missing.into())?;
     // Every row is laid out once before anything is written: a batch never stops half
     // written on a row that could have been checked.
     problems.extend(batch::check(&plans, &styles, &opts));
     problems.sort_by_key(|p| p.row);
     for p in &problems {
-        eprintln!("{}: {p}", recipients.display());
+        // The advice goes on the row's own line, so that each problem reads whole.
+        match p.setting {
+            Some(s) => eprintln!(
+                "{}: {p} (help: {})",
+                recipients.display(),
+                super::help::setting_help(s)
+            ),
+            None => eprintln!("{}: {p}", recipients.display()),
+        }
     }
     if !problems.is_empty() {
         let rows: std::collections::BTreeSet<usize> = problems.iter().map(|p| p.row).collect();
@@ -184,17 +174,9 @@ fn options(a: &BatchArgs) -> Result<BatchOptions> {
     let render = RenderOptions::default();
     render.validate()?;
     Ok(BatchOptions {
-        seed: a.seed,
-        style: a.style.clone(),
-        page: PageOptions {
-            paper: autopen::machine::paper::parse(&a.paper)?,
-            margins: Margins::parse(&a.margins)?,
-            size_mm: a.size,
-            line_spacing_mm: None,
-            word_spacing_mm: None,
-            cursive: a.cursive.into(),
-            missing: a.missing.into(),
-        },
+        seed: a.layout.seed,
+        style: a.layout.style.clone(),
+        page: a.layout.page_options()?,
         envelope,
         return_address,
         formats,

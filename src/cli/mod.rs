@@ -7,6 +7,7 @@ pub mod fleet;
 pub mod gcode;
 pub mod help;
 pub mod import;
+pub mod layout;
 pub mod machine_cmds;
 pub mod plot;
 pub mod scan;

@@ -1,11 +1,12 @@
 //! `autopen write`: text in a learned hand, as SVG, PNG, JSON or G-code.
 
-use crate::cli::values::{CursiveMode, MissingPolicy};
+use crate::cli::layout::LayoutArgs;
+use crate::cli::values::MissingPolicy;
 use autopen::error::{Error, Result};
 use autopen::ink::Ink;
 use autopen::render::{Format, RenderOptions};
 use autopen::style::Style;
-use autopen::synth::page::{Margins, PageOptions, Progress};
+use autopen::synth::page::{PageOptions, PageProgress};
 use autopen::synth::{WriteOptions, write_into};
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
@@ -25,22 +26,9 @@ pub struct WriteArgs {
     /// output. A text longer than a page writes one file per page (name-2.svg, …).
     #[arg(short, long, value_name = "FILE")]
     pub output: PathBuf,
-    /// Style: a built-in hand (print, cursive, mixed; `autopen style list`) or a style
-    /// file made by `autopen train`.
-    #[arg(long, default_value = autopen::style::builtin::DEFAULT, value_name = "NAME|PATH")]
-    pub style: String,
-    /// Seed of the random generator: the same seed, text and style give the same output.
-    #[arg(long, default_value_t = 1)]
-    pub seed: u64,
-    /// Paper: a3, a4, a5, a6, letter (add -landscape), or WxH in mm.
-    #[arg(long, default_value = "a5")]
-    pub paper: String,
-    /// Margins in mm: M, V,H or T,R,B,L.
-    #[arg(long, default_value = "15")]
-    pub margins: String,
-    /// x-height of the writing in mm.
-    #[arg(long, default_value_t = 3.0)]
-    pub size: f64,
+    /// Style, seed, paper, margins, size, joining, missing characters.
+    #[command(flatten)]
+    pub layout: LayoutArgs,
     /// Distance between lines in mm (default: the writer's, relative to --size).
     #[arg(long, value_name = "MM")]
     pub line_spacing: Option<f64>,
@@ -48,13 +36,6 @@ pub struct WriteArgs {
     /// spaces still vary around it as the writer's do.
     #[arg(long, value_name = "MM")]
     pub word_spacing: Option<f64>,
-    /// Joining of letters: with the writer's probabilities, never, or always.
-    #[arg(long, value_enum, default_value_t = CursiveMode::Auto)]
-    pub cursive: CursiveMode,
-    /// Characters the style lacks: refuse (listing them), leave out, or borrow from the
-    /// built-in hands, fitted to the style's slant and proportions.
-    #[arg(long, value_enum, default_value_t = MissingPolicy::Error)]
-    pub missing: MissingPolicy,
     /// Pen width for SVG and PNG, mm.
     #[arg(long, default_value_t = 0.4)]
     pub pen_width: f64,
@@ -99,8 +80,8 @@ fn input_text(a: &WriteArgs) -> Result<String> {
 /// Run `autopen write`.
 pub fn run(a: WriteArgs) -> Result<()> {
     let text = input_text(&a)?.replace("\r\n", "\n");
-    let style = load_style(&a.style)?;
-    let fallback = if a.missing == MissingPolicy::Fallback {
+    let style = load_style(&a.layout.style)?;
+    let fallback = if a.layout.missing == MissingPolicy::Fallback {
         Some(autopen::style::builtin::style()?)
     } else {
         None
@@ -127,7 +108,7 @@ pub fn run(a: WriteArgs) -> Result<()> {
         None
     };
     let mut written = Vec::new();
-    let mut sink = |p: Ink, at: Progress| {
+    let mut sink = |p: Ink, at: PageProgress| {
         let path = autopen::render::page_path(&a.output, written.len());
         save_page(&p, &path, machine.as_ref(), &render)?;
         bar.println(&format!("wrote {}", path.display()));
@@ -146,13 +127,9 @@ pub fn run(a: WriteArgs) -> Result<()> {
 /// The synthesis and rendering options of the arguments, checked.
 fn options(a: &WriteArgs) -> Result<(WriteOptions, RenderOptions)> {
     let page = PageOptions {
-        paper: autopen::machine::paper::parse(&a.paper)?,
-        margins: Margins::parse(&a.margins)?,
-        size_mm: a.size,
         line_spacing_mm: a.line_spacing,
         word_spacing_mm: a.word_spacing,
-        cursive: a.cursive.into(),
-        missing: a.missing.into(),
+        ..a.layout.page_options()?
     };
     let render = RenderOptions {
         pen_width: a.pen_width,
@@ -160,7 +137,13 @@ fn options(a: &WriteArgs) -> Result<(WriteOptions, RenderOptions)> {
         ..Default::default()
     };
     render.validate()?;
-    Ok((WriteOptions { seed: a.seed, page }, render))
+    Ok((
+        WriteOptions {
+            seed: a.layout.seed,
+            page,
+        },
+        render,
+    ))
 }
 
 /// `--plot`: stream the written G-code pages one after another, asking for fresh paper
@@ -247,7 +230,7 @@ impl PageBar {
         PageBar { bar }
     }
 
-    fn update(&mut self, at: Progress) {
+    fn update(&mut self, at: PageProgress) {
         if let Some(bar) = &self.bar {
             bar.set_position(at.chars_done as u64);
             bar.set_message(format!("{} pages", at.pages));

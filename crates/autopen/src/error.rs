@@ -52,6 +52,57 @@ pub enum Error {
         /// Whether the built-in hands could lend them.
         lendable: bool,
     },
+    /// A setting's value outside the range it may take (`x-height 0 mm: must be more than
+    /// 0 and at most 200 mm`).
+    #[error("{what} {}: {}", show_number(*value), range_text(*what, *min, *max, *min_included))]
+    OutOfRange {
+        /// The setting.
+        what: Setting,
+        /// The value asked for.
+        value: f64,
+        /// The smallest value allowed.
+        min: f64,
+        /// The largest value allowed (infinite when there is no upper bound).
+        max: f64,
+        /// Whether `min` itself is allowed.
+        min_included: bool,
+    },
+    /// A setting's value that is malformed or does not suit the request.
+    #[error("{message}")]
+    Setting {
+        /// The setting.
+        what: Setting,
+        /// What is wrong with it, and where.
+        message: String,
+    },
+    /// Writing that does not fit its place at the size asked (a word between the margins,
+    /// an address block on its envelope).
+    #[error("{message}")]
+    DoesNotFit {
+        /// What does not fit where.
+        message: String,
+        /// The place it must fit: the page's margins, or the envelope.
+        place: Setting,
+    },
+    /// A batch that cannot be begun or continued as asked; `next` says what can be done.
+    #[error("{message}")]
+    Batch {
+        /// What is wrong with the batch, and where.
+        message: String,
+        /// How the batch can go on.
+        next: BatchNext,
+    },
+    /// A batch stopped at one of its sheets (the sheet's own error is kept whole).
+    #[error("{source}\nthe batch stopped in {sheet}{}", failed_row.map_or_else(String::new, |r| format!(": row {r} failed")))]
+    BatchStopped {
+        /// Why the sheet stopped.
+        source: Box<Error>,
+        /// The sheet (`row 3, sheet 2`).
+        sheet: String,
+        /// The row whose sheet failed for good (it needs fresh paper), when it did; `None`
+        /// when the sheet can be continued on the same paper.
+        failed_row: Option<usize>,
+    },
     /// A G-code file that is unsafe to plot (cut short, or leaving the pen down).
     #[error("{}{}: {message}", file.display(), line_suffix(*line))]
     Unsafe {
@@ -62,6 +113,104 @@ pub enum Error {
         /// What is wrong.
         message: String,
     },
+}
+
+/// A setting of a request that an error is about, so that a front end can say how to
+/// change it (the command line names its flag); shown in the core's own words.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum Setting {
+    /// The resolution of a PNG image, dots per inch.
+    Dpi,
+    /// The width of the pen drawn in images, mm.
+    PenWidth,
+    /// The page margins, mm.
+    Margins,
+    /// The x-height of the writing, mm.
+    Size,
+    /// The distance between baselines, mm.
+    LineSpacing,
+    /// The space between words, mm.
+    WordSpacing,
+    /// The sample sheet and page that strokes were written on.
+    Sheet,
+    /// The most pages a letter of a batch may take.
+    MaxPages,
+    /// The envelope a batch addresses.
+    Envelope,
+}
+
+impl Setting {
+    /// The unit the setting is given in ("" for none).
+    pub fn unit(self) -> &'static str {
+        match self {
+            Setting::Dpi => "dpi",
+            Setting::PenWidth
+            | Setting::Margins
+            | Setting::Size
+            | Setting::LineSpacing
+            | Setting::WordSpacing => "mm",
+            Setting::Sheet | Setting::MaxPages | Setting::Envelope => "",
+        }
+    }
+}
+
+impl std::fmt::Display for Setting {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Setting::Dpi => "PNG resolution",
+            Setting::PenWidth => "pen width",
+            Setting::Margins => "margins",
+            Setting::Size => "x-height",
+            Setting::LineSpacing => "line spacing",
+            Setting::WordSpacing => "word spacing",
+            Setting::Sheet => "sheet",
+            Setting::MaxPages => "page limit",
+            Setting::Envelope => "envelope",
+        })
+    }
+}
+
+/// How a batch that cannot go on as asked can go on.
+#[derive(Clone, Debug, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum BatchNext {
+    /// The output folder holds a batch: choose another, or replace it.
+    Overwrite,
+    /// The batch has no G-code: write it for this machine.
+    WriteGcode {
+        /// The machine profile's name.
+        machine: String,
+    },
+    /// The G-code was written for another machine: name that one, or write it again.
+    OtherMachine {
+        /// The machine the G-code was written for.
+        written_for: String,
+    },
+    /// A row to replot does not exist.
+    NoSuchRow,
+    /// There is nothing to resume: plot the batch from its start.
+    NothingToResume,
+    /// The batch was begun: continue it, replot a row, or start over.
+    Begun,
+}
+
+/// `must be ... unit` for an [`Error::OutOfRange`].
+fn range_text(what: Setting, min: f64, max: f64, min_included: bool) -> String {
+    let unit = match what.unit() {
+        "" => String::new(),
+        u => format!(" {u}"),
+    };
+    let low = if min_included {
+        format!("at least {}", show_number(min))
+    } else {
+        format!("more than {}", show_number(min))
+    };
+    if max.is_finite() {
+        format!("must be {low} and at most {}{unit}", show_number(max))
+    } else {
+        format!("must be {low}{unit}")
+    }
 }
 
 /// Why a plot job stopped before its end.
@@ -100,6 +249,28 @@ impl Error {
             file: file.into(),
             line,
             message: message.into(),
+        }
+    }
+
+    /// The setting this error is about, if any (for advice on changing it): for writing
+    /// that does not fit, its size.
+    pub fn setting(&self) -> Option<Setting> {
+        match self {
+            Error::OutOfRange { what, .. } | Error::Setting { what, .. } => Some(*what),
+            // Smaller writing fits more often than anything else changed.
+            Error::DoesNotFit { .. } => Some(Setting::Size),
+            _ => None,
+        }
+    }
+
+    /// `value` out of `range` for `what` (both ends allowed).
+    pub fn out_of_range(what: Setting, value: f64, range: &std::ops::RangeInclusive<f64>) -> Self {
+        Error::OutOfRange {
+            what,
+            value,
+            min: *range.start(),
+            max: *range.end(),
+            min_included: true,
         }
     }
 

@@ -178,40 +178,6 @@ impl PairTable {
             share,
         }
     }
-
-    /// Greedily pick up to `n` words from `candidates` that add the most uncovered pair
-    /// frequency to `base` (the paper's way of topping up a paragraph with a few words).
-    pub fn pick_words<'a>(&self, base: &str, candidates: &[&'a str], n: usize) -> Vec<&'a str> {
-        let mut seen = Self::pairs_of(base);
-        let mut picked = Vec::new();
-        for _ in 0..n {
-            let gain = |w: &str| {
-                let mut local = seen.clone();
-                let mut g = 0u64;
-                for_each_pair(w, |a, b| {
-                    let i = pair_index(a, b);
-                    if !local[i] {
-                        local[i] = true;
-                        g += self.counts[i];
-                    }
-                });
-                g
-            };
-            let best = candidates
-                .iter()
-                .filter(|w| !picked.contains(*w))
-                .map(|w| (gain(w), std::cmp::Reverse(w.len()), *w))
-                .max();
-            match best {
-                Some((g, _, w)) if g > 0 => {
-                    for_each_pair(w, |a, b| seen[pair_index(a, b)] = true);
-                    picked.push(w);
-                }
-                _ => break,
-            }
-        }
-        picked
-    }
 }
 
 #[cfg(test)]

@@ -6,7 +6,7 @@
 //! return address sits in the top-left corner, smaller; the top-right corner stays free
 //! for the stamp.
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, Setting};
 use crate::ink::{Ink, Page};
 use crate::style::Style;
 use crate::synth::page::{Margins, PageOptions, lay_out};
@@ -74,10 +74,13 @@ pub fn write(
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
         let mut pages = lay_out(text, style, fallback, &opts, &mut rng)?;
         if pages.len() != 1 {
-            return Err(Error::Invalid(format!(
-                "the address block \"{}\" does not fit its place on a {envelope:?} envelope at {size} mm (try a smaller --size or a larger --envelope)",
-                text.lines().next().unwrap_or("")
-            )));
+            return Err(Error::DoesNotFit {
+                message: format!(
+                    "the address block \"{}\" does not fit its place on a {envelope:?} envelope at {size} mm",
+                    text.lines().next().unwrap_or("")
+                ),
+                place: Setting::Envelope,
+            });
         }
         Ok(pages.remove(0))
     };

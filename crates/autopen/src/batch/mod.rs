@@ -14,7 +14,7 @@ pub mod plot;
 pub mod recipients;
 pub mod template;
 
-use crate::error::{Error, Result};
+use crate::error::{BatchNext, Error, Result, Setting};
 use crate::ink::{Ink, Page};
 use crate::render::{Format, RenderOptions};
 use crate::style::Style;
@@ -78,6 +78,8 @@ pub struct Problem {
     pub line: usize,
     /// What is wrong.
     pub message: String,
+    /// The setting that would let the row through, when one would (for advice).
+    pub setting: Option<Setting>,
 }
 
 impl std::fmt::Display for Problem {
@@ -113,6 +115,7 @@ pub fn plan(
                 row: row.number,
                 line: row.line,
                 message,
+                setting: None,
             })
         };
         let missing_text = |m: Vec<template::MissingField>| {
@@ -149,7 +152,12 @@ pub fn plan(
                 style,
                 page,
             }),
-            Err(e) => report(e.to_string()),
+            Err(e) => problems.push(Problem {
+                row: row.number,
+                line: row.line,
+                message: e.to_string(),
+                setting: e.setting(),
+            }),
         }
     }
     (plans, problems)
@@ -265,11 +273,14 @@ pub fn compose(p: &RowPlan, styles: &Styles, opts: &BatchOptions) -> Result<Writ
     if let Some(max) = opts.max_pages
         && pages.len() > max
     {
-        return Err(Error::Invalid(format!(
-            "the letter takes {} pages of {}, more than --max-pages {max}",
-            pages.len(),
-            paper_name(p.page.paper)
-        )));
+        return Err(Error::Setting {
+            what: Setting::MaxPages,
+            message: format!(
+                "the letter takes {} pages of {}, more than the {max} allowed",
+                pages.len(),
+                paper_name(p.page.paper)
+            ),
+        });
     }
     let envelope = match (&opts.envelope, &p.address) {
         (Some((kind, _)), Some(address)) => Some(envelope::write(
@@ -299,6 +310,7 @@ pub fn check(plans: &[RowPlan], styles: &Styles, opts: &BatchOptions) -> Vec<Pro
                 row: p.row.number,
                 line: p.row.line,
                 message: e.to_string(),
+                setting: e.setting(),
             })
         })
         .collect()
@@ -504,10 +516,10 @@ fn contact_sheet(pages: &[Ink]) -> Ink {
 /// holds a manifest (a batch is not overwritten by accident).
 pub fn prepare_output(out: &Path, overwrite: bool) -> Result<PathBuf> {
     if out.join("manifest.json").exists() && !overwrite {
-        return Err(Error::Invalid(format!(
-            "{} already holds a batch (manifest.json): choose another folder, or --overwrite",
-            out.display()
-        )));
+        return Err(Error::Batch {
+            message: format!("{} already holds a batch (manifest.json)", out.display()),
+            next: BatchNext::Overwrite,
+        });
     }
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
     Ok(out.to_path_buf())

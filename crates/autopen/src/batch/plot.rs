@@ -11,7 +11,7 @@
 use super::manifest::{Manifest, ManifestRow, Sheet};
 use crate::device::journal::{self, Journal};
 use crate::device::stream::{Outcome, Progress};
-use crate::error::{Error, Result};
+use crate::error::{BatchNext, Error, Result};
 use crate::job::{JobReport, JobSettings, PlotJob, Session, Start};
 use crate::machine::Machine;
 use serde::{Deserialize, Serialize};
@@ -238,18 +238,23 @@ pub fn load_manifest(path: &Path, machine: &Machine) -> Result<(Manifest, String
     let shown = file.display();
     match &manifest.machine {
         None => {
-            return Err(Error::Invalid(format!(
-                "{shown}: the batch has no G-code; write it with `autopen batch … --gcode \
-                 --machine {}`",
-                machine.name
-            )));
+            return Err(Error::Batch {
+                message: format!("{shown}: the batch has no G-code"),
+                next: BatchNext::WriteGcode {
+                    machine: machine.name.clone(),
+                },
+            });
         }
         Some(m) if *m != machine.name => {
-            return Err(Error::Invalid(format!(
-                "{shown}: the G-code was written for {m}, not {}; pass --machine {m} or \
-                 write the batch again for {}",
-                machine.name, machine.name
-            )));
+            return Err(Error::Batch {
+                message: format!(
+                    "{shown}: the G-code was written for {m}, not {}",
+                    machine.name
+                ),
+                next: BatchNext::OtherMachine {
+                    written_for: m.clone(),
+                },
+            });
         }
         Some(_) => {}
     }
@@ -270,18 +275,19 @@ fn open_journal(
     let on_disk = BatchJournal::read(path, fingerprint)?;
     for &row in &opts.redo {
         if manifest.row(row).is_none_or(|r| r.sheets.is_empty()) {
-            return Err(Error::Invalid(format!(
-                "--redo {row}: the batch has no row {row} with G-code"
-            )));
+            return Err(Error::Batch {
+                message: format!("row {row} to replot: the batch has no row {row} with G-code"),
+                next: BatchNext::NoSuchRow,
+            });
         }
     }
     let mut j = match on_disk {
         Some(j) => j,
         None if opts.resume => {
-            return Err(Error::Invalid(format!(
-                "{}: no batch journal, so nothing to resume; plot the batch without --resume",
-                path.display()
-            )));
+            return Err(Error::Batch {
+                message: format!("{}: no batch journal, so nothing to resume", path.display()),
+                next: BatchNext::NothingToResume,
+            });
         }
         None => BatchJournal::new(manifest, fingerprint.to_string()),
     };
@@ -294,16 +300,17 @@ fn open_journal(
     } else if !opts.resume {
         let c = j.counts();
         if c.done + c.plotting + c.failed > 0 {
-            return Err(Error::Invalid(format!(
-                "{}: this batch was begun ({} of {} sheets done, {} in progress, {} failed): \
-                 go on with --resume, replot a row with --redo ROW, or move the journal away \
-                 to start over",
-                path.display(),
-                c.done,
-                j.sheets.len(),
-                c.plotting,
-                c.failed
-            )));
+            return Err(Error::Batch {
+                message: format!(
+                    "{}: this batch was begun ({} of {} sheets done, {} in progress, {} failed)",
+                    path.display(),
+                    c.done,
+                    j.sheets.len(),
+                    c.plotting,
+                    c.failed
+                ),
+                next: BatchNext::Begun,
+            });
         }
     }
     Ok(j)
@@ -502,17 +509,16 @@ impl BatchPlan<'_> {
         self.set(i, SheetState::Plotting, None)?;
         observer.sheet_started(info);
         let result = job.run(session, start, observer);
-        let stopped_in = |e: Error| {
-            Error::Invalid(format!(
-                "{e}\nthe batch stopped in {}: `--resume` continues it on the same paper",
-                info.label
-            ))
+        let stopped_in = |e: Error, failed_row: Option<usize>| Error::BatchStopped {
+            source: Box::new(e),
+            sheet: info.label.clone(),
+            failed_row,
         };
         let report = match result {
             Ok(r) => r,
             Err(e) => {
                 self.set(i, SheetState::Plotting, Some(e.to_string()))?;
-                return Err(stopped_in(e));
+                return Err(stopped_in(e, None));
             }
         };
         let (state, note) = record_outcome(&report.stream.outcome);
@@ -520,11 +526,8 @@ impl BatchPlan<'_> {
         observer.sheet_finished(info, &report);
         let row = info.row;
         report.check().map(Some).map_err(|e| match state {
-            SheetState::Failed => Error::Invalid(format!(
-                "{e}\nrow {row} failed; the batch stopped: go on with the other rows with \
-                 --resume, and replot this one on fresh paper with --redo {row}"
-            )),
-            _ => stopped_in(e),
+            SheetState::Failed => stopped_in(e, Some(row)),
+            _ => stopped_in(e, None),
         })
     }
 

@@ -4,7 +4,7 @@
 //! names are a public interface: `format`, `version`, `units`, `strokes[].points`,
 //! `segments[].{kind,text,index,ranges}` keep their names and meaning.
 
-use super::Ink;
+use super::{Ink, Stroke};
 use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -14,15 +14,6 @@ pub const FORMAT: &str = "autopen-ink";
 /// The version this build reads and writes.
 pub const VERSION: u32 = 1;
 
-#[derive(Serialize)]
-struct InkFileOut<'a> {
-    format: &'static str,
-    version: u32,
-    units: &'static str,
-    #[serde(flatten)]
-    ink: &'a Ink,
-}
-
 #[derive(Deserialize)]
 struct Header {
     format: Option<String>,
@@ -30,16 +21,114 @@ struct Header {
     units: Option<String>,
 }
 
-/// Serialize an ink as pretty-printed JSON.
+/// Decimal places of written coordinates and time stamps: 0.001 mm (one micrometre) is
+/// far below anything a pen, a plotter (steps of 5 to 12 µm, repeatability of tens) or a
+/// tablet (0.01 to 0.1 mm) can show, and below the 0.01 mm resolution of autopen's SVG and
+/// G-code; one ms / 1000 is likewise far below any tablet's sampling interval. Full double
+/// precision took 17 digits a number and tripled the file for nothing a reader can use.
+pub const DECIMALS: u32 = 3;
+
+/// Serialize an ink compactly: the header and metadata on the first line, then one line
+/// per stroke (`{"points":[[x,y],...],"t":[...]}`, numbers to [`DECIMALS`] places, written
+/// by [`crate::decimal`]), then one line per segment, word and line span. No indentation:
+/// an A5 page is a few hundred kilobytes instead of 3 MB, yet a diff still shows which
+/// stroke changed. Writing the same ink twice, or reading and rewriting it, gives the
+/// same text.
 pub fn to_string(ink: &Ink) -> String {
-    let out = InkFileOut {
-        format: FORMAT,
-        version: VERSION,
-        units: "mm",
-        ink,
-    };
-    // Serializing plain data structures into a String cannot fail.
-    serde_json::to_string_pretty(&out).unwrap_or_default()
+    let mut out = String::with_capacity(256 + 16 * ink.point_count() + 64 * ink.segments.len());
+    out.push_str("{\"format\":\"");
+    out.push_str(FORMAT);
+    out.push_str("\",\"version\":");
+    out.push_str(itoa::Buffer::new().format(VERSION));
+    out.push_str(",\"units\":\"mm\"");
+    push_field(&mut out, "writer", ink.writer.as_ref());
+    push_field(&mut out, "hand", ink.hand.as_ref());
+    push_field(&mut out, "source", ink.source.as_ref());
+    push_field(&mut out, "license", ink.license.as_ref());
+    push_field(&mut out, "page", ink.page.as_ref());
+    push_field(&mut out, "text", ink.text.as_ref());
+    out.push_str(",\n\"strokes\":[");
+    for (i, stroke) in ink.strokes.iter().enumerate() {
+        out.push_str(if i == 0 { "\n" } else { ",\n" });
+        push_stroke(&mut out, stroke);
+    }
+    out.push_str("\n]");
+    // `segments` is always written (as before); the spans only when there are any.
+    push_list(&mut out, "segments", &ink.segments);
+    if !ink.words.is_empty() {
+        push_list(&mut out, "words", &ink.words);
+    }
+    if !ink.lines.is_empty() {
+        push_list(&mut out, "lines", &ink.lines);
+    }
+    out.push_str("}\n");
+    out
+}
+
+/// Append `,"key":value` when the value is present (serde's compact JSON of it).
+fn push_field<T: Serialize>(out: &mut String, key: &str, value: Option<&T>) {
+    if let Some(v) = value {
+        out.push_str(",\"");
+        out.push_str(key);
+        out.push_str("\":");
+        push_json(out, v);
+    }
+}
+
+/// Append the compact JSON of a plain value (strings, numbers, small structs; serializing
+/// them cannot fail).
+fn push_json<T: Serialize>(out: &mut String, value: &T) {
+    out.push_str(&serde_json::to_string(value).unwrap_or_else(|_| "null".into()));
+}
+
+/// Append `,\n"key":[` and one element a line.
+fn push_list<T: Serialize>(out: &mut String, key: &str, items: &[T]) {
+    out.push_str(",\n\"");
+    out.push_str(key);
+    out.push_str("\":[");
+    for (i, item) in items.iter().enumerate() {
+        out.push_str(if i == 0 { "\n" } else { ",\n" });
+        push_json(out, item);
+    }
+    out.push_str(if items.is_empty() { "]" } else { "\n]" });
+}
+
+/// Append one stroke: its points as `[x,y]` pairs and its time stamps, if any.
+fn push_stroke(out: &mut String, stroke: &Stroke) {
+    out.push_str("{\"points\":[");
+    for (i, p) in stroke.points.iter().enumerate() {
+        if i > 0 {
+            out.push(',');
+        }
+        out.push('[');
+        push_number(out, p.x);
+        out.push(',');
+        push_number(out, p.y);
+        out.push(']');
+    }
+    out.push(']');
+    if let Some(times) = &stroke.times {
+        out.push_str(",\"t\":[");
+        for (i, &t) in times.iter().enumerate() {
+            if i > 0 {
+                out.push(',');
+            }
+            push_number(out, t);
+        }
+        out.push(']');
+    }
+    out.push('}');
+}
+
+/// Append `v` rounded to [`DECIMALS`] places (a checked ink's numbers are finite; anything
+/// else is written as JSON's `null` so that the file still parses and the reader names it).
+fn push_number(out: &mut String, v: f64) {
+    let scaled = (v * 10f64.powi(DECIMALS as i32)).round();
+    if scaled.is_finite() && scaled.abs() < 9e15 {
+        crate::decimal::push_fixed(out, scaled as i64, DECIMALS);
+    } else {
+        out.push_str("null");
+    }
 }
 
 /// Parse an ink file's text; `file` names it in errors.
@@ -164,6 +253,29 @@ mod tests {
         let back = from_str(&text, Path::new("t.json")).unwrap();
         assert_eq!(back, ink);
         assert_eq!(to_string(&back), text);
+    }
+
+    #[test]
+    fn writes_one_point_per_element_to_a_micrometre_and_rewrites_identically() {
+        let mut ink = sample();
+        ink.strokes[0].points[0] = Point::new(0.123_456_789, -2.000_4);
+        ink.strokes[0].times = Some(vec![0.000_4, 10.5, 1e6 / 3.0]);
+        let text = to_string(&ink);
+        assert!(
+            text.contains("{\"points\":[[0.123,-2],[1,2],[1.5,1]],\"t\":[0,10.5,333333.333]}"),
+            "{text}"
+        );
+        assert!(!text.contains("  "), "no indentation: {text}");
+        let back = from_str(&text, Path::new("t.json")).unwrap();
+        assert!((back.strokes[0].points[0].x - 0.123).abs() < 1e-12);
+        assert_eq!(to_string(&back), text);
+    }
+
+    #[test]
+    fn reads_old_pretty_files_at_full_precision() {
+        let old = "{\n  \"format\": \"autopen-ink\",\n  \"version\": 1,\n  \"units\": \"mm\",\n  \"strokes\": [\n    {\n      \"points\": [\n        [\n          0.123456789012345,\n          2.0\n        ]\n      ]\n    }\n  ],\n  \"segments\": []\n}";
+        let ink = from_str(old, Path::new("old.json")).unwrap();
+        assert_eq!(ink.strokes[0].points[0], Point::new(0.123456789012345, 2.0));
     }
 
     #[test]

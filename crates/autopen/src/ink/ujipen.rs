@@ -96,6 +96,7 @@ fn parse_session(id: &str) -> std::result::Result<(String, String, f64), String>
     Ok((writer.to_string(), rep.to_string(), units))
 }
 
+/// A record being read: its strokes so far and the count its NUMSTROKES line declared.
 struct Open {
     rec: Record,
     expected: usize,
@@ -105,47 +106,16 @@ struct Open {
 /// Parse the text of a UJI Pen Characters file; `file` names it in errors. With `lenient`,
 /// a bad record is skipped and reported in the returned warnings (`file:line: message`).
 pub fn parse(text: &str, file: &Path, lenient: bool) -> Result<(Vec<Record>, Vec<String>)> {
-    let mut records = Vec::new();
-    let mut warnings = Vec::new();
-    let mut open: Option<Open> = None;
-    let mut skipping = false;
+    let mut p = Parser {
+        file,
+        lenient,
+        records: Vec::new(),
+        warnings: Vec::new(),
+        open: None,
+        skipping: false,
+    };
     let mut last_line = 0;
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    // Close the open record, checking its stroke count.
-    let close =
-        |open: Option<Open>, line: usize| -> std::result::Result<Option<Record>, (usize, String)> {
-            let Some(o) = open else { return Ok(None) };
-            if !o.declared {
-                return Err((
-                    line,
-                    format!(
-                        "record `WORD {} ...` of line {} has no NUMSTROKES line",
-                        o.rec.character, o.rec.line
-                    ),
-                ));
-            }
-            if o.rec.strokes.len() != o.expected {
-                return Err((
-                    line,
-                    format!(
-                        "record `WORD {} ...` of line {} declares {} strokes but has {}",
-                        o.rec.character,
-                        o.rec.line,
-                        o.expected,
-                        o.rec.strokes.len()
-                    ),
-                ));
-            }
-            Ok(Some(o.rec))
-        };
-    let fail = |warnings: &mut Vec<String>, line: usize, msg: String| -> Result<()> {
-        if lenient {
-            warnings.push(format!("{}:{line}: {msg} (record skipped)", file.display()));
-            Ok(())
-        } else {
-            Err(Error::parse(file, line, msg))
-        }
-    };
     for (i, raw) in text.split('\n').enumerate() {
         let lineno = i + 1;
         let line = raw.strip_suffix('\r').unwrap_or(raw).trim();
@@ -153,83 +123,64 @@ pub fn parse(text: &str, file: &Path, lenient: bool) -> Result<(Vec<Record>, Vec
             continue;
         }
         last_line = lineno;
+        p.line(lineno, line)?;
+    }
+    p.close(last_line.max(1), " (file truncated?)")?;
+    Ok((p.records, p.warnings))
+}
+
+/// The state of a parse: the records read, the warnings, the record open, and whether the
+/// lines of a rejected record are being skipped.
+struct Parser<'f> {
+    file: &'f Path,
+    lenient: bool,
+    records: Vec<Record>,
+    warnings: Vec<String>,
+    open: Option<Open>,
+    skipping: bool,
+}
+
+impl Parser<'_> {
+    /// Report a bad record: a warning when lenient, else the error.
+    fn fail(&mut self, line: usize, msg: String) -> Result<()> {
+        if self.lenient {
+            self.warnings.push(format!(
+                "{}:{line}: {msg} (record skipped)",
+                self.file.display()
+            ));
+            Ok(())
+        } else {
+            Err(Error::parse(self.file, line, msg))
+        }
+    }
+
+    /// Report a bad record and skip the rest of it.
+    fn reject(&mut self, line: usize, msg: String) -> Result<()> {
+        self.fail(line, msg)?;
+        self.open = None;
+        self.skipping = true;
+        Ok(())
+    }
+
+    /// Close the open record (if any) at `line`, keeping it if its stroke count checks.
+    fn close(&mut self, line: usize, note: &str) -> Result<()> {
+        match close_record(self.open.take(), line) {
+            Ok(Some(r)) => self.records.push(r),
+            Ok(None) => {}
+            Err((l, m)) => self.fail(l, format!("{m}{note}"))?,
+        }
+        Ok(())
+    }
+
+    /// Read one non-blank, non-comment line.
+    fn line(&mut self, lineno: usize, line: &str) -> Result<()> {
         let mut fields = line.split_whitespace();
-        let head = fields.next().unwrap_or("");
-        match head {
-            "WORD" => {
-                match close(open.take(), lineno) {
-                    Ok(Some(r)) => records.push(r),
-                    Ok(None) => {}
-                    Err((l, m)) => fail(&mut warnings, l, m)?,
-                }
-                skipping = false;
-                let f: Vec<&str> = fields.collect();
-                let parsed = match f.as_slice() {
-                    [c, id] if c.chars().count() == 1 => parse_session(id),
-                    [c, _] => Err(format!("`{c}` is not a single character")),
-                    _ => Err(format!(
-                        "expected `WORD <char> <session id>`, found `{line}`"
-                    )),
-                };
-                match parsed {
-                    Ok((writer, repetition, units_per_mm)) => {
-                        open = Some(Open {
-                            rec: Record {
-                                character: f[0].to_string(),
-                                writer,
-                                repetition,
-                                units_per_mm,
-                                strokes: Vec::new(),
-                                line: lineno,
-                            },
-                            expected: 0,
-                            declared: false,
-                        });
-                    }
-                    Err(m) => {
-                        fail(&mut warnings, lineno, m)?;
-                        skipping = true;
-                    }
-                }
-            }
-            _ if skipping => {}
-            "NUMSTROKES" => {
-                let n = fields.next().and_then(|t| t.parse::<usize>().ok());
-                match (open.as_mut(), n, fields.next()) {
-                    (Some(o), Some(n), None) if !o.declared && n > 0 => {
-                        o.expected = n;
-                        o.declared = true;
-                    }
-                    (None, ..) => {
-                        fail(
-                            &mut warnings,
-                            lineno,
-                            "NUMSTROKES outside a record (no WORD line before it)".into(),
-                        )?;
-                        skipping = true;
-                    }
-                    (Some(o), ..) if o.declared => {
-                        fail(
-                            &mut warnings,
-                            lineno,
-                            "second NUMSTROKES line in one record".into(),
-                        )?;
-                        open = None;
-                        skipping = true;
-                    }
-                    _ => {
-                        fail(
-                            &mut warnings,
-                            lineno,
-                            format!("bad stroke count in `{line}`"),
-                        )?;
-                        open = None;
-                        skipping = true;
-                    }
-                }
-            }
+        match fields.next().unwrap_or("") {
+            "WORD" => self.word(lineno, line, fields.collect()),
+            _ if self.skipping => Ok(()),
+            "NUMSTROKES" => self.numstrokes(lineno, line, fields),
             "POINTS" => {
-                let result = match open.as_mut() {
+                let result = match self.open.as_mut() {
                     None => Err("POINTS outside a record (no WORD line before it)".to_string()),
                     Some(o) if !o.declared => Err("POINTS before NUMSTROKES".to_string()),
                     Some(o) if o.rec.strokes.len() == o.expected => Err(format!(
@@ -238,29 +189,101 @@ pub fn parse(text: &str, file: &Path, lenient: bool) -> Result<(Vec<Record>, Vec
                     )),
                     Some(o) => points(line, o.rec.units_per_mm).map(|s| o.rec.strokes.push(s)),
                 };
-                if let Err(m) = result {
-                    fail(&mut warnings, lineno, m)?;
-                    open = None;
-                    skipping = true;
+                match result {
+                    Ok(()) => Ok(()),
+                    Err(m) => self.reject(lineno, m),
                 }
             }
-            _ => {
-                fail(
-                    &mut warnings,
-                    lineno,
-                    format!("unexpected line `{}`", short(line)),
-                )?;
-                open = None;
-                skipping = true;
-            }
+            _ => self.reject(lineno, format!("unexpected line `{}`", short(line))),
         }
     }
-    match close(open.take(), last_line.max(1)) {
-        Ok(Some(r)) => records.push(r),
-        Ok(None) => {}
-        Err((l, m)) => fail(&mut warnings, l, format!("{m} (file truncated?)"))?,
+
+    /// `WORD <char> <session id>`: close the open record and open a new one.
+    fn word(&mut self, lineno: usize, line: &str, f: Vec<&str>) -> Result<()> {
+        self.close(lineno, "")?;
+        self.skipping = false;
+        let parsed = match f.as_slice() {
+            [c, id] if c.chars().count() == 1 => parse_session(id),
+            [c, _] => Err(format!("`{c}` is not a single character")),
+            _ => Err(format!(
+                "expected `WORD <char> <session id>`, found `{line}`"
+            )),
+        };
+        match parsed {
+            Ok((writer, repetition, units_per_mm)) => {
+                self.open = Some(Open {
+                    rec: Record {
+                        character: f[0].to_string(),
+                        writer,
+                        repetition,
+                        units_per_mm,
+                        strokes: Vec::new(),
+                        line: lineno,
+                    },
+                    expected: 0,
+                    declared: false,
+                });
+                Ok(())
+            }
+            Err(m) => self.reject(lineno, m),
+        }
     }
-    Ok((records, warnings))
+
+    /// `NUMSTROKES <n>`: the open record's stroke count, declared once.
+    fn numstrokes<'l>(
+        &mut self,
+        lineno: usize,
+        line: &str,
+        mut fields: impl Iterator<Item = &'l str>,
+    ) -> Result<()> {
+        let n = fields.next().and_then(|t| t.parse::<usize>().ok());
+        match (self.open.as_mut(), n, fields.next()) {
+            (Some(o), Some(n), None) if !o.declared && n > 0 => {
+                o.expected = n;
+                o.declared = true;
+                Ok(())
+            }
+            (None, ..) => self.reject(
+                lineno,
+                "NUMSTROKES outside a record (no WORD line before it)".into(),
+            ),
+            (Some(o), ..) if o.declared => {
+                self.reject(lineno, "second NUMSTROKES line in one record".into())
+            }
+            _ => self.reject(lineno, format!("bad stroke count in `{line}`")),
+        }
+    }
+}
+
+/// The open record, closed at `line`, if its NUMSTROKES line came and its stroke count
+/// matches; else the line and message of the error.
+fn close_record(
+    open: Option<Open>,
+    line: usize,
+) -> std::result::Result<Option<Record>, (usize, String)> {
+    let Some(o) = open else { return Ok(None) };
+    if !o.declared {
+        return Err((
+            line,
+            format!(
+                "record `WORD {} ...` of line {} has no NUMSTROKES line",
+                o.rec.character, o.rec.line
+            ),
+        ));
+    }
+    if o.rec.strokes.len() != o.expected {
+        return Err((
+            line,
+            format!(
+                "record `WORD {} ...` of line {} declares {} strokes but has {}",
+                o.rec.character,
+                o.rec.line,
+                o.expected,
+                o.rec.strokes.len()
+            ),
+        ));
+    }
+    Ok(Some(o.rec))
 }
 
 /// At most 40 characters of a text, for messages.

@@ -301,9 +301,10 @@ impl Machine {
     /// Parse and validate a profile's TOML text; `file` names it in errors.
     pub fn from_toml(text: &str, file: &Path) -> Result<Machine> {
         let m: Machine = toml::from_str(text).map_err(|e| {
-            let line = e.span().map(|s| line_of(text, s.start)).unwrap_or_default();
+            let offset = e.span().map(|s| s.start);
+            let line = offset.map(|o| line_of(text, o)).unwrap_or_default();
             let message = e.message().trim();
-            let message = match key_at(text, line) {
+            let message = match offset.and_then(|o| key_at(text, o)) {
                 Some(key) if !message.contains(&format!("`{key}`")) => format!("{key}: {message}"),
                 _ => message.to_string(),
             };
@@ -544,47 +545,59 @@ fn line_of(text: &str, offset: usize) -> usize {
         + 1
 }
 
-/// The dotted key set on a 1-based line (`motion.draw_feed`), if that line sets one.
-fn key_at(text: &str, line: usize) -> Option<String> {
-    let mut table = String::new();
-    for (i, l) in text.lines().enumerate().take(line) {
-        let l = l.trim();
-        if let Some(h) = l.strip_prefix('[') {
-            table = h.trim_end_matches(']').trim().to_string();
-        } else if i + 1 == line {
-            let (key, _) = l.split_once('=')?;
-            let key = key.trim();
-            return Some(if table.is_empty() {
-                key.to_string()
-            } else {
-                format!("{table}.{key}")
-            });
+/// A key of a TOML document that holds a value (not a table): its dotted name, the
+/// 1-based line of the key, and the bytes from the key to the end of its value.
+struct KeySpan {
+    dotted: String,
+    line: usize,
+    span: std::ops::Range<usize>,
+}
+
+/// Every key holding a value in `text`, found from the parser's spans (a document that
+/// does not parse gives what could be recovered).
+fn key_spans(text: &str) -> Vec<KeySpan> {
+    let (doc, _) = toml::de::DeTable::parse_recoverable(text);
+    let mut out = Vec::new();
+    collect_keys(text, doc.get_ref(), "", &mut out);
+    out
+}
+
+/// The keys of `table` (whose dotted name is `prefix`) into `out`, nested tables walked.
+fn collect_keys(text: &str, table: &toml::de::DeTable, prefix: &str, out: &mut Vec<KeySpan>) {
+    for (key, value) in table {
+        let dotted = if prefix.is_empty() {
+            key.get_ref().to_string()
+        } else {
+            format!("{prefix}.{}", key.get_ref())
+        };
+        match value.get_ref() {
+            toml::de::DeValue::Table(inner) => collect_keys(text, inner, &dotted, out),
+            _ => out.push(KeySpan {
+                line: line_of(text, key.span().start),
+                span: key.span().start..value.span().end,
+                dotted,
+            }),
         }
     }
-    None
+}
+
+/// The dotted key (`motion.draw_feed`) whose entry holds byte `offset`, or that is set on
+/// the line of `offset`.
+fn key_at(text: &str, offset: usize) -> Option<String> {
+    let keys = key_spans(text);
+    let line = line_of(text, offset);
+    keys.iter()
+        .find(|k| k.span.contains(&offset))
+        .or_else(|| keys.iter().find(|k| k.line == line))
+        .map(|k| k.dotted.clone())
 }
 
 /// 1-based line where a dotted key (`motion.draw_feed`, `tolerance`) is set, 0 if not found.
 fn key_line(text: &str, dotted: &str) -> usize {
-    let (table, key) = match dotted.rsplit_once('.') {
-        Some((t, k)) => (t, k),
-        None => ("", dotted),
-    };
-    let mut current = String::new();
-    for (i, line) in text.lines().enumerate() {
-        let l = line.trim();
-        if let Some(h) = l.strip_prefix('[') {
-            current = h.trim_end_matches(']').trim().to_string();
-            continue;
-        }
-        if current == table
-            && let Some(rest) = l.strip_prefix(key)
-            && rest.trim_start().starts_with('=')
-        {
-            return i + 1;
-        }
-    }
-    0
+    key_spans(text)
+        .into_iter()
+        .find(|k| k.dotted == dotted)
+        .map_or(0, |k| k.line)
 }
 
 #[cfg(test)]
@@ -598,9 +611,21 @@ mod tests {
         assert_eq!(key_line(text, "motion.draw_feed"), 3);
         assert_eq!(key_line(text, "pen.down"), 5);
         assert_eq!(key_line(text, "pen.up"), 0);
-        assert_eq!(key_at(text, 3).as_deref(), Some("motion.draw_feed"));
-        assert_eq!(key_at(text, 1).as_deref(), Some("tolerance"));
-        assert_eq!(key_at(text, 2), None);
+        let at = |needle: &str| text.find(needle).unwrap();
+        assert_eq!(key_at(text, at("3")).as_deref(), Some("motion.draw_feed"));
+        assert_eq!(
+            key_at(text, at("draw")).as_deref(),
+            Some("motion.draw_feed")
+        );
+        assert_eq!(key_at(text, 0).as_deref(), Some("tolerance"));
+        assert_eq!(key_at(text, at("[motion]")), None);
+        // A value over several lines is found from any of them.
+        let text = "[pen]\ndown = [\n  \"M3\",\n  4,\n]\n";
+        assert_eq!(
+            key_at(text, text.find('4').unwrap()).as_deref(),
+            Some("pen.down")
+        );
+        assert_eq!(key_line(text, "pen.down"), 2);
     }
 
     #[test]

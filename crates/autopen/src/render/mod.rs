@@ -4,7 +4,7 @@
 pub mod png;
 pub mod svg;
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, Setting};
 use crate::geom::{Point, Rect};
 use crate::ink::{Ink, Page};
 use std::path::Path;
@@ -37,23 +37,18 @@ impl RenderOptions {
     /// The thinnest and widest pen, mm.
     pub const PEN_WIDTH: std::ops::RangeInclusive<f64> = 0.01..=10.0;
 
-    /// An error naming the option when a value is out of its range (or not a number).
+    /// An [`Error::OutOfRange`] naming the setting when a value is out of its range (or
+    /// not a number).
     pub fn validate(&self) -> Result<()> {
         if !Self::DPI.contains(&self.dpi) {
-            return Err(Error::Invalid(format!(
-                "--dpi {}: the PNG resolution must be between {} and {} dots per inch",
-                self.dpi,
-                Self::DPI.start(),
-                Self::DPI.end()
-            )));
+            return Err(Error::out_of_range(Setting::Dpi, self.dpi, &Self::DPI));
         }
         if !Self::PEN_WIDTH.contains(&self.pen_width) {
-            return Err(Error::Invalid(format!(
-                "--pen-width {}: the pen width must be between {} and {} mm",
+            return Err(Error::out_of_range(
+                Setting::PenWidth,
                 self.pen_width,
-                Self::PEN_WIDTH.start(),
-                Self::PEN_WIDTH.end()
-            )));
+                &Self::PEN_WIDTH,
+            ));
         }
         if !(self.margin.is_finite() && self.margin >= 0.0) {
             return Err(Error::Invalid(format!(

@@ -1,7 +1,7 @@
 //! PNG previews: the ink drawn with a round pen of the given width on white paper.
 
 use super::{RenderOptions, canvas};
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, Setting};
 use crate::ink::Ink;
 use tiny_skia::{LineCap, LineJoin, Paint, PathBuilder, Pixmap, Stroke, Transform};
 
@@ -18,9 +18,13 @@ pub fn to_pixmap(ink: &Ink, opts: &RenderOptions) -> Result<Pixmap> {
     let w = (page.width * px_per_mm).ceil().max(1.0) as u32;
     let h = (page.height * px_per_mm).ceil().max(1.0) as u32;
     if w > MAX_SIDE || h > MAX_SIDE {
-        return Err(Error::Invalid(format!(
-            "a {w}×{h} pixel image is too large; lower --dpi"
-        )));
+        return Err(Error::Setting {
+            what: Setting::Dpi,
+            message: format!(
+                "a {w}×{h} pixel image is too large (at most {MAX_SIDE} pixels a side at {} dpi)",
+                opts.dpi
+            ),
+        });
     }
     let mut pixmap =
         Pixmap::new(w, h).ok_or_else(|| Error::Invalid(format!("cannot make a {w}×{h} image")))?;

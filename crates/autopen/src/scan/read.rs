@@ -11,7 +11,7 @@ use super::layout::{
 };
 use super::raster::{Gray, Integral, Mask};
 use super::trace::{TraceOptions, trace};
-use crate::align::scan::LetterWidths;
+use crate::align::scan::{AlignedLine, LetterWidths};
 use crate::geom::Point;
 use crate::ink::{Ink, Page, PointRef, Range, Segment, SegmentKind, Span, Stroke};
 use crate::{Error, Result};
@@ -737,36 +737,7 @@ pub fn read_located(
     let (w, h) = page.size();
     let name = file.display().to_string();
     if let Some(dir) = &opts.debug {
-        std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-        let whole = crate::geom::Rect {
-            min: Point::new(0.0, 0.0),
-            max: Point::new(w, h),
-        };
-        let o = ScanOptions {
-            px_per_mm: 4.0,
-            ..opts.clone()
-        };
-        let r = binarize_region(img, &it, &loc.to_image, whole, &o);
-        let mut g = r.mask.to_gray();
-        let p = dir.join(format!("page{}-binarized.png", page.number));
-        crate::error::write_file(&p, g.to_png()?)?;
-        // The cut of every box and line, outlined in grey on the binarized page.
-        for cell in &page.cells {
-            let c = cell.cut();
-            let (x0, y0) = ((c.min.x * 4.0) as usize, (c.min.y * 4.0) as usize);
-            let (x1, y1) = ((c.max.x * 4.0) as usize, (c.max.y * 4.0) as usize);
-            let (x1, y1) = (x1.min(g.width - 1), y1.min(g.height - 1));
-            for x in x0..=x1 {
-                g.data[y0 * g.width + x] = 128;
-                g.data[y1 * g.width + x] = 128;
-            }
-            for y in y0..=y1 {
-                g.data[y * g.width + x0] = 128;
-                g.data[y * g.width + x1] = 128;
-            }
-        }
-        let p = dir.join(format!("page{}-boxes.png", page.number));
-        crate::error::write_file(&p, g.to_png()?)?;
+        save_page_debug(img, &it, loc, page, opts, dir)?;
     }
     let mut ink = Ink::new();
     ink.source = Some(format!("scan {name}, sheet page {}", page.number));
@@ -804,31 +775,21 @@ pub fn read_located(
             }
             CellInk::Strokes(s) => s,
         };
-        let first = ink.strokes.len();
         match cell.kind {
-            CellKind::Char => {
-                let ranges = strokes
-                    .iter()
-                    .enumerate()
-                    .map(|(k, s)| Range::whole_stroke(first + k, s.len()))
-                    .collect();
-                ink.strokes.extend(strokes.into_iter().map(Stroke::new));
-                ink.segments.push(Segment {
-                    kind: SegmentKind::Char,
-                    text: cell.text.clone(),
-                    index,
-                    ranges,
-                    word: None,
-                });
-            }
+            CellKind::Char => add_box(&mut ink, &cell.text, index, strokes),
             CellKind::Words | CellKind::Paragraph => {
                 let widths = match &opts.letter_widths {
                     Some(w) => w,
                     None => page_widths
                         .get_or_insert_with(|| LetterWidths::measure(std::slice::from_ref(&ink))),
                 };
-                let a = match crate::align::scan::align_line(&cell.text, strokes, widths) {
-                    Ok(a) => a,
+                let at = format!("{name}: page {}: line \"{}\"", page.number, cell.text);
+                match crate::align::scan::align_line(&cell.text, strokes, widths) {
+                    Ok(a) => {
+                        warnings
+                            .extend(unread_letters(&cell.text, &a).map(|w| format!("{at}: {w}")));
+                        add_line(&mut ink, &cell.text, index, a);
+                    }
                     Err(why) => {
                         let picture = opts.debug.as_deref().map_or_else(String::new, |d| {
                             format!(
@@ -837,71 +798,9 @@ pub fn read_located(
                                     .display()
                             )
                         });
-                        warnings.push(format!(
-                            "{name}: page {}: line \"{}\": {why}; skipped{picture}",
-                            page.number, cell.text
-                        ));
-                        continue;
+                        warnings.push(format!("{at}: {why}; skipped{picture}"));
                     }
-                };
-                let inked: std::collections::HashSet<usize> = a
-                    .segments
-                    .iter()
-                    .filter(|s| s.kind == SegmentKind::Char)
-                    .map(|s| s.index)
-                    .collect();
-                let missing: Vec<String> = cell
-                    .text
-                    .chars()
-                    .enumerate()
-                    .filter(|(i, c)| !c.is_whitespace() && !inked.contains(i))
-                    .map(|(_, c)| format!("'{c}'"))
-                    .collect();
-                if !missing.is_empty() {
-                    warnings.push(format!(
-                        "{name}: page {}: line \"{}\": no ink found for {} (the neighbouring letters took it)",
-                        page.number,
-                        cell.text,
-                        missing.join(", ")
-                    ));
                 }
-                let line_no = ink.lines.len();
-                let word0 = ink.words.len();
-                let shift = |r: &Range| {
-                    Range::new(
-                        PointRef::new(r.from.stroke + first, r.from.point),
-                        PointRef::new(r.to.stroke + first, r.to.point),
-                    )
-                };
-                let whole = |ks: &[usize], strokes: &[Vec<Point>]| -> Vec<Range> {
-                    ks.iter()
-                        .map(|&k| Range::whole_stroke(first + k, strokes[k].len()))
-                        .collect()
-                };
-                ink.lines.push(Span {
-                    text: cell.text.clone(),
-                    index,
-                    ranges: whole(&(0..a.strokes.len()).collect::<Vec<_>>(), &a.strokes),
-                    line: None,
-                });
-                for wd in &a.words {
-                    ink.words.push(Span {
-                        text: wd.text.clone(),
-                        index: index + wd.index,
-                        ranges: whole(&wd.strokes, &a.strokes),
-                        line: Some(line_no),
-                    });
-                }
-                for s in &a.segments {
-                    ink.segments.push(Segment {
-                        kind: s.kind,
-                        text: s.text.clone(),
-                        index: index + s.index,
-                        ranges: s.ranges.iter().map(shift).collect(),
-                        word: Some(word0 + s.word),
-                    });
-                }
-                ink.strokes.extend(a.strokes.into_iter().map(Stroke::new));
             }
         }
     }
@@ -909,4 +808,129 @@ pub fn read_located(
     ink.check()
         .map_err(|m| Error::Invalid(format!("{name}: internal error building ink: {m}")))?;
     Ok((ink, warnings))
+}
+
+/// Save the binarized page, and the cut of every box and line outlined in grey on it, to
+/// the debug directory.
+fn save_page_debug(
+    img: &Gray,
+    it: &Integral,
+    loc: &Located,
+    page: &PageLayout,
+    opts: &ScanOptions,
+    dir: &Path,
+) -> Result<()> {
+    let (w, h) = page.size();
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    let whole = crate::geom::Rect {
+        min: Point::new(0.0, 0.0),
+        max: Point::new(w, h),
+    };
+    let o = ScanOptions {
+        px_per_mm: 4.0,
+        ..opts.clone()
+    };
+    let r = binarize_region(img, it, &loc.to_image, whole, &o);
+    let mut g = r.mask.to_gray();
+    let p = dir.join(format!("page{}-binarized.png", page.number));
+    crate::error::write_file(&p, g.to_png()?)?;
+    for cell in &page.cells {
+        let c = cell.cut();
+        let (x0, y0) = ((c.min.x * 4.0) as usize, (c.min.y * 4.0) as usize);
+        let (x1, y1) = ((c.max.x * 4.0) as usize, (c.max.y * 4.0) as usize);
+        let (x1, y1) = (x1.min(g.width - 1), y1.min(g.height - 1));
+        for x in x0..=x1 {
+            g.data[y0 * g.width + x] = 128;
+            g.data[y1 * g.width + x] = 128;
+        }
+        for y in y0..=y1 {
+            g.data[y * g.width + x0] = 128;
+            g.data[y * g.width + x1] = 128;
+        }
+    }
+    let p = dir.join(format!("page{}-boxes.png", page.number));
+    crate::error::write_file(&p, g.to_png()?)
+}
+
+/// Add the strokes of a letter box to `ink` as one character segment at `index`.
+fn add_box(ink: &mut Ink, text: &str, index: usize, strokes: Vec<Vec<Point>>) {
+    let first = ink.strokes.len();
+    let ranges = strokes
+        .iter()
+        .enumerate()
+        .map(|(k, s)| Range::whole_stroke(first + k, s.len()))
+        .collect();
+    ink.strokes.extend(strokes.into_iter().map(Stroke::new));
+    ink.segments.push(Segment {
+        kind: SegmentKind::Char,
+        text: text.to_string(),
+        index,
+        ranges,
+        word: None,
+    });
+}
+
+/// The warning for letters of a line's `text` the alignment gave no ink, if any.
+fn unread_letters(text: &str, a: &AlignedLine) -> Option<String> {
+    let inked: std::collections::HashSet<usize> = a
+        .segments
+        .iter()
+        .filter(|s| s.kind == SegmentKind::Char)
+        .map(|s| s.index)
+        .collect();
+    let missing: Vec<String> = text
+        .chars()
+        .enumerate()
+        .filter(|(i, c)| !c.is_whitespace() && !inked.contains(i))
+        .map(|(_, c)| format!("'{c}'"))
+        .collect();
+    (!missing.is_empty()).then(|| {
+        format!(
+            "no ink found for {} (the neighbouring letters took it)",
+            missing.join(", ")
+        )
+    })
+}
+
+/// Add an aligned line to `ink` (its text starting at `index`): the line span, its words,
+/// its segments, and its strokes after those already there.
+fn add_line(ink: &mut Ink, text: &str, index: usize, a: AlignedLine) {
+    let first = ink.strokes.len();
+    let line_no = ink.lines.len();
+    let word0 = ink.words.len();
+    let shift = |r: &Range| {
+        Range::new(
+            PointRef::new(r.from.stroke + first, r.from.point),
+            PointRef::new(r.to.stroke + first, r.to.point),
+        )
+    };
+    let whole = |ks: &[usize], strokes: &[Vec<Point>]| -> Vec<Range> {
+        ks.iter()
+            .map(|&k| Range::whole_stroke(first + k, strokes[k].len()))
+            .collect()
+    };
+    ink.lines.push(Span {
+        text: text.to_string(),
+        index,
+        ranges: whole(&(0..a.strokes.len()).collect::<Vec<_>>(), &a.strokes),
+        line: None,
+    });
+    for wd in &a.words {
+        ink.words.push(Span {
+            text: wd.text.clone(),
+            index: index + wd.index,
+            ranges: whole(&wd.strokes, &a.strokes),
+            line: Some(line_no),
+        });
+    }
+    for s in &a.segments {
+        ink.segments.push(Segment {
+            kind: s.kind,
+            text: s.text.clone(),
+            index: index + s.index,
+            ranges: s.ranges.iter().map(shift).collect(),
+            word: Some(word0 + s.word),
+        });
+    }
+    ink.strokes.extend(a.strokes.into_iter().map(Stroke::new));
 }

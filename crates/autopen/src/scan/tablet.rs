@@ -17,7 +17,7 @@ use super::layout::{
     id_cell_centre, mark_centres,
 };
 use super::sheet::{Shape as Art, page_shapes};
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, Setting};
 use crate::geom::polyline::point_segment_distance;
 use crate::geom::{Affine, Point, Rect};
 use crate::ink::svg_in::{self, Drawing, Shape, ShapeKind};
@@ -100,14 +100,18 @@ impl std::str::FromStr for SheetPage {
 /// The default form's page `spec`, or an error naming the pages there are.
 pub fn layout_page(spec: SheetPage) -> Result<PageLayout> {
     let sheet = SheetLayout::new(spec.paper);
-    sheet.page(spec.page).cloned().ok_or_else(|| {
-        Error::Invalid(format!(
-            "--sheet: the {:?} sheet has pages 1 to {}, not {}",
-            spec.paper,
-            sheet.pages.len(),
-            spec.page
-        ))
-    })
+    sheet
+        .page(spec.page)
+        .cloned()
+        .ok_or_else(|| Error::Setting {
+            what: Setting::Sheet,
+            message: format!(
+                "sheet page {}: the {:?} sheet has pages 1 to {}",
+                spec.page,
+                spec.paper,
+                sheet.pages.len()
+            ),
+        })
 }
 
 /// Read an SVG file: a filled sample sheet is placed by its layout; any other drawing is
@@ -155,14 +159,19 @@ pub fn place_ink_on(ink: Ink, page: &PageLayout, file: &Path) -> Result<(Ink, Ve
         || b.max.x > w + slack
         || b.max.y > h + slack
     {
-        return Err(Error::parse(
-            file,
-            1,
-            format!(
-                "--sheet {:?}:{}: the strokes ({:.0}..{:.0} x {:.0}..{:.0} mm) do not lie on the {w:.0} x {h:.0} mm page",
-                page.paper, page.number, b.min.x, b.max.x, b.min.y, b.max.y
+        return Err(Error::Setting {
+            what: Setting::Sheet,
+            message: format!(
+                "{}: the strokes ({:.0}..{:.0} x {:.0}..{:.0} mm) do not lie on page {} of the {:?} sheet ({w:.0} x {h:.0} mm)",
+                file.display(),
+                b.min.x,
+                b.max.x,
+                b.min.y,
+                b.max.y,
+                page.number,
+                page.paper
             ),
-        ));
+        });
     }
     let (mut placed, warnings) = place(ink.strokes, page, &file.display().to_string());
     placed.writer = ink.writer;

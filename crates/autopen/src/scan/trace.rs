@@ -50,36 +50,107 @@ fn path_length(p: &[Point]) -> f64 {
     crate::geom::polyline::length(p)
 }
 
-impl Graph {
-    fn from_skeleton(s: &Mask) -> Graph {
-        let (w, h) = (s.width as isize, s.height as isize);
-        let idx = |x: isize, y: isize| (y * w + x) as usize;
-        let pt = |i: usize| Point::new((i % s.width) as f64 + 0.5, (i / s.width) as f64 + 0.5);
-        let neighbours = |i: usize| {
-            let (x, y) = ((i % s.width) as isize, (i / s.width) as isize);
-            let mut out = Vec::with_capacity(8);
-            for dy in -1..=1 {
-                for dx in -1..=1 {
-                    if (dx, dy) != (0, 0) && s.get(x + dx, y + dy) {
-                        out.push(idx(x + dx, y + dy));
-                    }
+/// The pixels of a skeleton: positions (pixel centres), 8-neighbours, and walks along
+/// one-pixel-wide paths.
+struct Pixels<'m> {
+    s: &'m Mask,
+}
+
+/// No node: the marker in `node_of` for a pixel inside a path.
+const NO_NODE: usize = usize::MAX;
+
+impl Pixels<'_> {
+    fn pt(&self, i: usize) -> Point {
+        Point::new(
+            (i % self.s.width) as f64 + 0.5,
+            (i / self.s.width) as f64 + 0.5,
+        )
+    }
+
+    fn neighbours(&self, i: usize) -> Vec<usize> {
+        let w = self.s.width as isize;
+        let (x, y) = ((i % self.s.width) as isize, (i / self.s.width) as isize);
+        let mut out = Vec::with_capacity(8);
+        for dy in -1..=1 {
+            for dx in -1..=1 {
+                if (dx, dy) != (0, 0) && self.s.get(x + dx, y + dy) {
+                    out.push(((y + dy) * w + x + dx) as usize);
                 }
             }
-            out
-        };
-        let on: Vec<usize> = (0..(w * h) as usize).filter(|&i| s.data[i]).collect();
-        // Node pixels: end points, junctions, isolated pixels.
-        let mut node_of = vec![usize::MAX; s.data.len()];
-        let mut nodes: Vec<Point> = Vec::new();
-        let is_node_px: Vec<bool> = {
-            let mut v = vec![false; s.data.len()];
-            for &i in &on {
-                v[i] = neighbours(i).len() != 2;
+        }
+        out
+    }
+
+    /// Walk from node pixel `start` through `first` along path pixels (marking them
+    /// used) to the next node; returns the path and the node reached.
+    fn walk(
+        &self,
+        start: usize,
+        first: usize,
+        used: &mut [bool],
+        node_of: &[usize],
+    ) -> (Vec<Point>, usize) {
+        let mut path = vec![self.pt(start), self.pt(first)];
+        let (mut prev, mut cur) = (start, first);
+        used[cur] = true;
+        loop {
+            if node_of[cur] != NO_NODE && cur != first {
+                return (path, node_of[cur]);
             }
-            v
+            let next = self
+                .neighbours(cur)
+                .into_iter()
+                .find(|&k| k != prev && (node_of[k] != NO_NODE || !used[k]));
+            match next {
+                Some(k) if node_of[k] != NO_NODE => {
+                    path.push(self.pt(k));
+                    return (path, node_of[k]);
+                }
+                Some(k) => {
+                    used[k] = true;
+                    path.push(self.pt(k));
+                    prev = cur;
+                    cur = k;
+                    if k == start {
+                        return (path, node_of[start]);
+                    }
+                }
+                None => return (path, node_of[cur]),
+            }
+        }
+    }
+}
+
+impl Graph {
+    /// The graph of a skeleton: nodes at end points, junctions and isolated pixels (a
+    /// clump of touching node pixels is one node, at its centroid), edges along the
+    /// one-pixel paths between them, and a node on every closed ring that has none.
+    fn from_skeleton(s: &Mask) -> Graph {
+        let px = Pixels { s };
+        let on: Vec<usize> = (0..s.data.len()).filter(|&i| s.data[i]).collect();
+        let (nodes, mut node_of) = Self::nodes(&px, &on);
+        let mut g = Graph {
+            nodes,
+            edges: Vec::new(),
         };
-        for &i in &on {
-            if !is_node_px[i] || node_of[i] != usize::MAX {
+        let mut used = vec![false; s.data.len()];
+        g.edges_between_nodes(&px, &on, &node_of, &mut used);
+        g.rings(&px, &on, &mut node_of, &mut used);
+        g
+    }
+
+    /// The nodes (end points, junctions, isolated pixels, touching ones merged) and the
+    /// node of each pixel ([`NO_NODE`] for path pixels).
+    fn nodes(px: &Pixels, on: &[usize]) -> (Vec<Point>, Vec<usize>) {
+        let len = px.s.data.len();
+        let mut node_of = vec![NO_NODE; len];
+        let mut nodes: Vec<Point> = Vec::new();
+        let mut is_node_px = vec![false; len];
+        for &i in on {
+            is_node_px[i] = px.neighbours(i).len() != 2;
+        }
+        for &i in on {
+            if !is_node_px[i] || node_of[i] != NO_NODE {
                 continue;
             }
             let id = nodes.len();
@@ -88,10 +159,10 @@ impl Graph {
             let mut sum = Point::new(0.0, 0.0);
             let mut n = 0.0;
             while let Some(j) = stack.pop() {
-                sum += pt(j);
+                sum += px.pt(j);
                 n += 1.0;
-                for k in neighbours(j) {
-                    if is_node_px[k] && node_of[k] == usize::MAX {
+                for k in px.neighbours(j) {
+                    if is_node_px[k] && node_of[k] == NO_NODE {
                         node_of[k] = id;
                         stack.push(k);
                     }
@@ -99,52 +170,29 @@ impl Graph {
             }
             nodes.push(sum / n);
         }
-        let mut edges = Vec::new();
-        let mut used = vec![false; s.data.len()];
-        let walk = |start: usize,
-                    first: usize,
-                    used: &mut Vec<bool>,
-                    node_of: &Vec<usize>|
-         -> (Vec<Point>, usize) {
-            let mut path = vec![pt(start), pt(first)];
-            let (mut prev, mut cur) = (start, first);
-            used[cur] = true;
-            loop {
-                if node_of[cur] != usize::MAX && cur != first {
-                    return (path, node_of[cur]);
-                }
-                let next = neighbours(cur)
-                    .into_iter()
-                    .find(|&k| k != prev && (node_of[k] != usize::MAX || !used[k]));
-                match next {
-                    Some(k) if node_of[k] != usize::MAX => {
-                        path.push(pt(k));
-                        return (path, node_of[k]);
-                    }
-                    Some(k) => {
-                        used[k] = true;
-                        path.push(pt(k));
-                        prev = cur;
-                        cur = k;
-                        if k == start {
-                            return (path, node_of[start]);
-                        }
-                    }
-                    None => return (path, node_of[cur]),
-                }
-            }
-        };
-        for &i in &on {
-            if node_of[i] == usize::MAX {
+        (nodes, node_of)
+    }
+
+    /// The edges leaving every node: straight to a touching node, or along a path (short
+    /// paths back to the same node are dropped).
+    fn edges_between_nodes(
+        &mut self,
+        px: &Pixels,
+        on: &[usize],
+        node_of: &[usize],
+        used: &mut [bool],
+    ) {
+        for &i in on {
+            if node_of[i] == NO_NODE {
                 continue;
             }
-            for q in neighbours(i) {
-                if node_of[q] != usize::MAX {
+            for q in px.neighbours(i) {
+                if node_of[q] != NO_NODE {
                     if node_of[q] != node_of[i] && i < q {
-                        edges.push(Edge {
+                        self.edges.push(Edge {
                             a: node_of[i],
                             b: node_of[q],
-                            pts: vec![pt(i), pt(q)],
+                            pts: vec![px.pt(i), px.pt(q)],
                             alive: true,
                         });
                     }
@@ -153,12 +201,12 @@ impl Graph {
                 if used[q] {
                     continue;
                 }
-                let (path, end) = walk(i, q, &mut used, &node_of);
-                let end = if end == usize::MAX { node_of[i] } else { end };
+                let (path, end) = px.walk(i, q, used, node_of);
+                let end = if end == NO_NODE { node_of[i] } else { end };
                 if end == node_of[i] && path.len() < 5 {
                     continue;
                 }
-                edges.push(Edge {
+                self.edges.push(Edge {
                     a: node_of[i],
                     b: end,
                     pts: path,
@@ -166,30 +214,33 @@ impl Graph {
                 });
             }
         }
-        // Closed loops without any node (an o written as a clean ring).
-        for &i in &on {
-            if used[i] || node_of[i] != usize::MAX {
+    }
+
+    /// Closed loops without any node (an o written as a clean ring): a node at their
+    /// first pixel and one edge around.
+    fn rings(&mut self, px: &Pixels, on: &[usize], node_of: &mut [usize], used: &mut [bool]) {
+        for &i in on {
+            if used[i] || node_of[i] != NO_NODE {
                 continue;
             }
-            let id = nodes.len();
-            nodes.push(pt(i));
+            let id = self.nodes.len();
+            self.nodes.push(px.pt(i));
             node_of[i] = id;
             used[i] = true;
-            let Some(first) = neighbours(i).into_iter().next() else {
+            let Some(first) = px.neighbours(i).into_iter().next() else {
                 continue;
             };
-            let (mut path, _) = walk(i, first, &mut used, &node_of);
-            if path.last() != Some(&pt(i)) {
-                path.push(pt(i));
+            let (mut path, _) = px.walk(i, first, used, node_of);
+            if path.last() != Some(&px.pt(i)) {
+                path.push(px.pt(i));
             }
-            edges.push(Edge {
+            self.edges.push(Edge {
                 a: id,
                 b: id,
                 pts: path,
                 alive: true,
             });
         }
-        Graph { nodes, edges }
     }
 
     fn degree(&self) -> Vec<usize> {
@@ -343,7 +394,40 @@ pub fn trace(skeleton: &Mask, opts: &TraceOptions) -> Vec<Vec<Point>> {
     g.prune_spurs(opts.spur);
     g.merge_junctions(opts.merge);
     g.prune_spurs(opts.spur);
-    // Connected components of the graph.
+    let (comp, ncomp) = components(&g);
+    let n = g.nodes.len();
+    let mut t = Tracer {
+        deg: g.degree(),
+        visited: vec![false; g.edges.len()],
+        g,
+        comp,
+        opts,
+        strokes: Vec::new(),
+    };
+    for c in 0..ncomp {
+        let members: Vec<usize> = (0..n).filter(|&v| t.comp[v] == c).collect();
+        let has_edges = t.g.edges.iter().any(|e| e.alive && t.comp[e.a] == c);
+        if !has_edges {
+            // An isolated dot.
+            if let Some(&v) = members.first()
+                && isolated[v]
+            {
+                t.strokes.push(vec![t.g.nodes[v]]);
+            }
+            continue;
+        }
+        if t.lone_loop(c) {
+            continue;
+        }
+        if let Some(start) = t.start(c, &members) {
+            t.draw_from(start, c);
+        }
+    }
+    crate::geom::polyline::order_strokes(t.strokes)
+}
+
+/// The connected component of every node, and how many there are.
+fn components(g: &Graph) -> (Vec<usize>, usize) {
     let n = g.nodes.len();
     let mut comp = vec![usize::MAX; n];
     let mut ncomp = 0;
@@ -365,117 +449,146 @@ pub fn trace(skeleton: &Mask, opts: &TraceOptions) -> Vec<Vec<Point>> {
         }
         ncomp += 1;
     }
-    let mut deg = g.degree();
-    let mut visited = vec![false; g.edges.len()];
-    let mut strokes = Vec::new();
-    for c in 0..ncomp {
-        let members: Vec<usize> = (0..n).filter(|&v| comp[v] == c).collect();
-        let has_edges = g.edges.iter().any(|e| e.alive && comp[e.a] == c);
-        if !has_edges {
-            // An isolated dot.
-            if let Some(&v) = members.first()
-                && isolated[v]
-            {
-                strokes.push(vec![g.nodes[v]]);
-            }
-            continue;
-        }
-        // A closed loop alone (an o or O): written from its top, counter-clockwise on the
-        // page (leaving to the left), as most hands do, so that every instance of a letter
-        // starts at the same place and runs the same way.
+    (comp, ncomp)
+}
+
+/// The state of tracing a graph into strokes: the graph, each node's component and
+/// degree, the edges drawn, and the strokes so far.
+struct Tracer<'o> {
+    g: Graph,
+    comp: Vec<usize>,
+    deg: Vec<usize>,
+    visited: Vec<bool>,
+    opts: &'o TraceOptions,
+    strokes: Vec<Vec<Point>>,
+}
+
+impl Tracer<'_> {
+    /// A closed loop alone in component `c` (an o or O): written from its top,
+    /// counter-clockwise on the page (leaving to the left), as most hands do, so that
+    /// every instance of a letter starts at the same place and runs the same way. True
+    /// when the component was such a loop and is drawn.
+    fn lone_loop(&mut self, c: usize) -> bool {
+        let g = &self.g;
         let loops: Vec<usize> = (0..g.edges.len())
-            .filter(|&k| g.edges[k].alive && comp[g.edges[k].a] == c)
+            .filter(|&k| g.edges[k].alive && self.comp[g.edges[k].a] == c)
             .collect();
         if let [k] = loops[..]
             && g.edges[k].a == g.edges[k].b
-            && !visited[k]
+            && !self.visited[k]
         {
-            visited[k] = true;
-            strokes.push(canonical_loop(&g.edges[k].pts));
-            continue;
+            self.visited[k] = true;
+            self.strokes.push(canonical_loop(&g.edges[k].pts));
+            return true;
         }
-        let key = |v: usize| g.nodes[v].x + g.nodes[v].y;
-        let ends: Vec<usize> = members.iter().copied().filter(|&v| deg[v] == 1).collect();
-        let pool = if ends.is_empty() { &members } else { &ends };
-        let Some(&start) = pool
+        false
+    }
+
+    /// Where to start drawing component `c`: the top of its loops when it has one long
+    /// enough (split there into a node of its own), else its top-left end point (or
+    /// node, when it has no end).
+    fn start(&mut self, c: usize, members: &[usize]) -> Option<usize> {
+        let key = |v: usize| self.g.nodes[v].x + self.g.nodes[v].y;
+        let ends: Vec<usize> = members
             .iter()
-            .filter(|&&v| deg[v] > 0)
-            .min_by(|&&a, &&b| key(a).total_cmp(&key(b)))
-        else {
-            continue;
-        };
-        let start = match top_of_loops(&g, c, &comp, opts.loop_start) {
-            Some((k, i)) => {
-                let v = split_edge(&mut g, k, i);
-                if comp.len() < g.nodes.len() {
-                    comp.push(c);
+            .copied()
+            .filter(|&v| self.deg[v] == 1)
+            .collect();
+        let pool = if ends.is_empty() { members } else { &ends };
+        let start = *pool
+            .iter()
+            .filter(|&&v| self.deg[v] > 0)
+            .min_by(|&&a, &&b| key(a).total_cmp(&key(b)))?;
+        Some(
+            match top_of_loops(&self.g, c, &self.comp, self.opts.loop_start) {
+                Some((k, i)) => {
+                    let v = split_edge(&mut self.g, k, i);
+                    if self.comp.len() < self.g.nodes.len() {
+                        self.comp.push(c);
+                    }
+                    self.visited.resize(self.g.edges.len(), false);
+                    self.deg = self.g.degree();
+                    v
                 }
-                visited.resize(g.edges.len(), false);
-                deg = g.degree();
-                v
-            }
-            None => start,
-        };
-        let mut stroke = vec![g.nodes[start]];
+                None => start,
+            },
+        )
+    }
+
+    /// Draw component `c` from node `start`: at each node the undrawn edge that goes on
+    /// most straight, and when none is left, retrace drawn ink to the nearest node with
+    /// undrawn edges, or lift the pen when that is farther than the retrace allowed.
+    fn draw_from(&mut self, start: usize, c: usize) {
+        let mut stroke = vec![self.g.nodes[start]];
         let mut cur = start;
         let mut dir: Option<Point> = None;
         loop {
-            let open: Vec<usize> = (0..g.edges.len())
-                .filter(|&k| {
-                    g.edges[k].alive && !visited[k] && (g.edges[k].a == cur || g.edges[k].b == cur)
-                })
-                .collect();
-            if let Some(&k) = open.iter().max_by(|&&k1, &&k2| {
-                let score = |k: usize| {
-                    let (p, _) = g.oriented(k, cur);
-                    let d = leaving_direction(&p, opts.direction_reach);
-                    match dir {
-                        Some(din) => d.dot(din),
-                        None => d.dot(Point::new(-0.6, 0.8)),
-                    }
-                };
-                score(k1).total_cmp(&score(k2))
-            }) {
-                let (p, to) = g.oriented(k, cur);
-                visited[k] = true;
-                let mut back = p.clone();
-                back.reverse();
-                dir = Some(-leaving_direction(&back, opts.direction_reach));
-                stroke.extend(p.into_iter().skip(1));
-                cur = to;
+            if let Some(k) = self.straightest(cur, dir) {
+                self.visited[k] = true;
+                dir = Some(self.follow(k, &mut cur, &mut stroke));
                 continue;
             }
-            // Nothing left here: retrace drawn ink to the nearest node with undrawn edges.
-            match shortest_to_open(&g, &visited, cur, c, &comp) {
+            match shortest_to_open(&self.g, &self.visited, cur, c, &self.comp) {
                 Some(path)
                     if path
                         .iter()
-                        .map(|&(k, _)| path_length(&g.edges[k].pts))
+                        .map(|&(k, _)| path_length(&self.g.edges[k].pts))
                         .sum::<f64>()
-                        > opts.retrace =>
+                        > self.opts.retrace =>
                 {
                     // Lift the pen instead: a new stroke from the nearest undrawn branch.
-                    let to = path.last().map_or(cur, |&(k, from)| g.oriented(k, from).1);
-                    strokes.push(std::mem::replace(&mut stroke, vec![g.nodes[to]]));
+                    let to = path
+                        .last()
+                        .map_or(cur, |&(k, from)| self.g.oriented(k, from).1);
+                    let lifted = std::mem::replace(&mut stroke, vec![self.g.nodes[to]]);
+                    self.strokes.push(lifted);
                     cur = to;
                     dir = None;
                 }
                 Some(path) => {
                     for (k, from) in path {
-                        let (p, to) = g.oriented(k, from);
-                        let mut back = p.clone();
-                        back.reverse();
-                        dir = Some(-leaving_direction(&back, opts.direction_reach));
-                        stroke.extend(p.into_iter().skip(1));
-                        cur = to;
+                        cur = from;
+                        dir = Some(self.follow(k, &mut cur, &mut stroke));
                     }
                 }
                 None => break,
             }
         }
-        strokes.push(stroke);
+        self.strokes.push(stroke);
     }
-    crate::geom::polyline::order_strokes(strokes)
+
+    /// The undrawn edge at node `cur` that leaves closest to the direction `dir` of
+    /// arrival (at the start: down and to the left, as a pen starts a letter).
+    fn straightest(&self, cur: usize, dir: Option<Point>) -> Option<usize> {
+        let g = &self.g;
+        let open: Vec<usize> = (0..g.edges.len())
+            .filter(|&k| {
+                g.edges[k].alive && !self.visited[k] && (g.edges[k].a == cur || g.edges[k].b == cur)
+            })
+            .collect();
+        let score = |k: usize| {
+            let (p, _) = g.oriented(k, cur);
+            let d = leaving_direction(&p, self.opts.direction_reach);
+            match dir {
+                Some(din) => d.dot(din),
+                None => d.dot(Point::new(-0.6, 0.8)),
+            }
+        };
+        open.into_iter()
+            .max_by(|&k1, &k2| score(k1).total_cmp(&score(k2)))
+    }
+
+    /// Draw edge `k` from node `*cur` onto `stroke`, moving `*cur` to its other end;
+    /// returns the direction of arrival there.
+    fn follow(&self, k: usize, cur: &mut usize, stroke: &mut Vec<Point>) -> Point {
+        let (p, to) = self.g.oriented(k, *cur);
+        let mut back = p.clone();
+        back.reverse();
+        let dir = -leaving_direction(&back, self.opts.direction_reach);
+        stroke.extend(p.into_iter().skip(1));
+        *cur = to;
+        dir
+    }
 }
 
 /// True when edge `k` lies on a cycle of the graph (a self-loop, or its ends stay connected

@@ -4,7 +4,7 @@
 //! wrap at the right margin, and a full page continues on the next.
 
 use super::word::{CursiveMode, Letter, WordShape, compose};
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, Setting};
 use crate::geom::polyline::sheared_extent;
 use crate::geom::{Affine, Point, Rect};
 use crate::ink::{Ink, Page, PointRef, Range, Segment, SegmentKind, Span, Stroke};
@@ -44,13 +44,9 @@ impl Margins {
             .split(',')
             .map(|x| x.trim().parse::<f64>())
             .collect::<std::result::Result<_, _>>()
-            .map_err(|_| {
-                Error::Invalid(format!("--margins {s:?}: expected M, V,H or T,R,B,L in mm"))
-            })?;
+            .map_err(|_| margins(format!("margins {s:?}: expected M, V,H or T,R,B,L in mm")))?;
         if v.iter().any(|x| !x.is_finite() || *x < 0.0) {
-            return Err(Error::Invalid(format!(
-                "--margins {s:?}: margins must be non-negative"
-            )));
+            return Err(margins(format!("margins {s:?}: must be 0 mm or more")));
         }
         match v.as_slice() {
             [m] => Ok(Margins::uniform(*m)),
@@ -66,10 +62,18 @@ impl Margins {
                 bottom: *b,
                 left: *l,
             }),
-            _ => Err(Error::Invalid(format!(
-                "--margins {s:?}: expected 1, 2 or 4 numbers"
+            _ => Err(margins(format!(
+                "margins {s:?}: expected 1, 2 or 4 numbers"
             ))),
         }
+    }
+}
+
+/// An error in the margins asked for.
+fn margins(message: String) -> Error {
+    Error::Setting {
+        what: Setting::Margins,
+        message,
     }
 }
 
@@ -269,9 +273,13 @@ impl Area {
         let size = opts.size_mm;
         let m = opts.margins;
         if !(size > 0.0 && size <= MAX_SIZE_MM) {
-            return Err(Error::Invalid(format!(
-                "--size {size}: the x-height must be a positive number of mm, at most {MAX_SIZE_MM}"
-            )));
+            return Err(Error::OutOfRange {
+                what: Setting::Size,
+                value: size,
+                min: 0.0,
+                max: MAX_SIZE_MM,
+                min_included: false,
+            });
         }
         let l = &style.layout;
         let area = Area {
@@ -287,9 +295,12 @@ impl Area {
         if let Some(mm) = opts.line_spacing_mm
             && !(mm.is_finite() && mm >= size)
         {
-            return Err(Error::Invalid(format!(
-                "--line-spacing {mm}: lines closer than the x-height ({size} mm) would be written over each other"
-            )));
+            return Err(Error::Setting {
+                what: Setting::LineSpacing,
+                message: format!(
+                    "line spacing {mm} mm: lines closer than the x-height ({size} mm) would be written over each other"
+                ),
+            });
         }
         if area.right - area.left < 4.0 * size
             || area.bottom - area.top < area.ascent + area.descent
@@ -337,9 +348,13 @@ impl Spacing {
         let size = opts.size_mm;
         let (space_mean, space_sd) = match opts.word_spacing_mm {
             Some(mm) if !(mm >= 0.0 && mm.is_finite()) => {
-                return Err(Error::Invalid(format!(
-                    "--word-spacing {mm}: the space between words must be a number of mm, 0 or more"
-                )));
+                return Err(Error::OutOfRange {
+                    what: Setting::WordSpacing,
+                    value: mm,
+                    min: 0.0,
+                    max: f64::INFINITY,
+                    min_included: true,
+                });
             }
             Some(mm) => {
                 // The writer's variation relative to their mean space; the default's when
@@ -471,7 +486,7 @@ impl<'a> Writer<'a> {
     /// Hand the finished pages to `sink`, with how far through the text they reach.
     fn flush(&mut self, sink: &mut dyn PageSink) -> Result<()> {
         for page in self.pages.drain(..) {
-            let progress = Progress {
+            let progress = PageProgress {
                 chars_done: self.chars_done,
                 chars_total: self.chars.len(),
                 pages: self.pages_done,
@@ -657,9 +672,12 @@ impl<'a> Writer<'a> {
         }
         if b.max.y > area.bottom {
             if self.page.is_empty() {
-                return Err(Error::Invalid(format!(
-                    "a word does not fit between the top and bottom margins at {size} mm (try a smaller --size or margins)"
-                )));
+                return Err(Error::DoesNotFit {
+                    message: format!(
+                        "a word does not fit between the top and bottom margins at {size} mm"
+                    ),
+                    place: Setting::Margins,
+                });
             }
             self.page.end_line();
             self.turn_page();
@@ -675,10 +693,20 @@ impl<'a> Writer<'a> {
                 return Ok(None);
             }
             let text: String = word.iter().map(|(c, _)| c).collect();
-            return Err(Error::Invalid(format!(
-                "cannot fit the word \"{text}\" inside the margins at {size} mm (its box {:.1}..{:.1} × {:.1}..{:.1} mm, the area {:.1}..{:.1} × {:.1}..{:.1}; try a smaller --size or margins)",
-                b.min.x, b.max.x, b.min.y, b.max.y, area.left, area.right, area.top, area.bottom
-            )));
+            return Err(Error::DoesNotFit {
+                message: format!(
+                    "cannot fit the word \"{text}\" inside the margins at {size} mm (its box {:.1}..{:.1} × {:.1}..{:.1} mm, the area {:.1}..{:.1} × {:.1}..{:.1})",
+                    b.min.x,
+                    b.max.x,
+                    b.min.y,
+                    b.max.y,
+                    area.left,
+                    area.right,
+                    area.top,
+                    area.bottom
+                ),
+                place: Setting::Margins,
+            });
         }
         Ok(Some((level, b)))
     }
@@ -700,7 +728,7 @@ impl<'a> Writer<'a> {
 
 /// How far a text has been laid out, given with every finished page.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Progress {
+pub struct PageProgress {
     /// Characters of the text on the pages finished so far (counting spaces and line ends).
     pub chars_done: usize,
     /// Characters of the whole text.
@@ -713,18 +741,18 @@ pub struct Progress {
 /// lets it go (a long text never has to fit in memory), [`lay_out`] collects them.
 pub trait PageSink {
     /// Take a finished page.
-    fn page(&mut self, page: Ink, progress: Progress) -> Result<()>;
+    fn page(&mut self, page: Ink, progress: PageProgress) -> Result<()>;
 }
 
 impl PageSink for Vec<Ink> {
-    fn page(&mut self, page: Ink, _: Progress) -> Result<()> {
+    fn page(&mut self, page: Ink, _: PageProgress) -> Result<()> {
         self.push(page);
         Ok(())
     }
 }
 
-impl<F: FnMut(Ink, Progress) -> Result<()>> PageSink for F {
-    fn page(&mut self, page: Ink, progress: Progress) -> Result<()> {
+impl<F: FnMut(Ink, PageProgress) -> Result<()>> PageSink for F {
+    fn page(&mut self, page: Ink, progress: PageProgress) -> Result<()> {
         self(page, progress)
     }
 }

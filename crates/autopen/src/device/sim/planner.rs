@@ -404,18 +404,6 @@ impl Planner {
         ))
     }
 
-    /// Time the rest of the front block takes under the current plan.
-    pub fn front_time_left(&self) -> f64 {
-        self.front_profile().map_or(0.0, |p| {
-            if self.hold {
-                // during a hold the block may not finish; the stop time is the bound
-                p.total().min(self.speed / p.accel.max(1e-9))
-            } else {
-                p.total()
-            }
-        })
-    }
-
     /// Advance the motion by at most `dt` seconds; stops early at the end of the front
     /// block or when a feed hold comes to rest, so callers can react.
     pub fn step(&mut self, dt: f64) -> Step {

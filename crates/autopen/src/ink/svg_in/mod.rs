@@ -27,7 +27,7 @@ mod attr;
 mod path;
 mod style;
 
-use attr::{numbers, parse_transform};
+use attr::{MM_PER_PX, numbers, parse_transform, physical, user_units};
 use path::parse_path;
 use style::{Sheet, paints};
 
@@ -40,9 +40,6 @@ const MAX_NODES: u32 = 4_000_000;
 
 /// The deepest element nesting read (the walk recurses once per level).
 const MAX_DEPTH: usize = 256;
-
-/// Millimetres per CSS pixel (SVG user unit without a viewBox).
-const MM_PER_PX: f64 = 25.4 / 96.0;
 
 /// Elements whose content is never drawn where it stands.
 const HIDDEN: &[&str] = &[
@@ -337,7 +334,7 @@ fn coords(node: Node, keys: [&str; 4]) -> Result<[f64; 4], String> {
     let mut v = [0.0; 4];
     for (slot, key) in v.iter_mut().zip(keys) {
         if let Some(s) = node.attribute(key) {
-            *slot = length(s).map_err(|m| format!("{key}: {m}"))?;
+            *slot = user_units(s).map_err(|m| format!("{key}: {m}"))?;
         }
     }
     Ok(v)
@@ -401,41 +398,6 @@ fn viewport<'a>(attr: &dyn Fn(&str) -> Option<&'a str>) -> Result<(Affine, Optio
         .then(&Affine::scale(sx, sy))
         .then(&Affine::translate(Point::new(tx, ty)));
     Ok((m, Some(Page { width, height })))
-}
-
-/// A length with a physical unit, in mm (a bare number is CSS pixels).
-fn physical(s: &str) -> Result<f64, String> {
-    let t = s.trim();
-    let split = t
-        .find(|c: char| c.is_ascii_alphabetic() && c != 'e' && c != 'E')
-        .unwrap_or(t.len());
-    let (num, unit) = t.split_at(split);
-    let v: f64 = num
-        .trim()
-        .parse()
-        .map_err(|_| format!("\"{s}\" is not a length"))?;
-    let k = match unit.trim() {
-        "mm" => 1.0,
-        "cm" => 10.0,
-        "in" => 25.4,
-        "pt" => 25.4 / 72.0,
-        "pc" => 25.4 / 6.0,
-        "px" | "" => MM_PER_PX,
-        u => return Err(format!("unknown unit \"{u}\" in \"{s}\"")),
-    };
-    if !(v.is_finite() && v > 0.0) {
-        return Err(format!("\"{s}\" must be a positive length"));
-    }
-    Ok(v * k)
-}
-
-/// A coordinate attribute in user units (`px` suffix allowed).
-fn length(s: &str) -> Result<f64, String> {
-    let t = s.trim().trim_end_matches("px");
-    t.parse()
-        .ok()
-        .filter(|v: &f64| v.is_finite())
-        .ok_or_else(|| format!("\"{s}\" is not a number in user units"))
 }
 
 /// The largest factor by which the map stretches any direction (its top singular value).

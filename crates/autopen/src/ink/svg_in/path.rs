@@ -1,164 +1,207 @@
-//! Path data (`d`): the commands `M L H V C S Q T A Z`, absolute and relative, flattened
-//! into polylines within a tolerance.
+//! Path data (`d`): the commands `M L H V C S Q T A Z`, absolute and relative, read by
+//! `svgtypes` and flattened here into polylines within a tolerance (svgtypes' own
+//! simplifier turns arcs into cubics at a fixed tolerance in user units, too coarse for a
+//! drawing that is scaled up, so arcs are flattened here against the caller's tolerance).
 
-use super::attr::Scanner;
 use crate::geom::Point;
+use svgtypes::PathSegment;
 
 /// Parse path data into subpaths of points (user units), curves flattened within `tol`.
 /// Fails once the flattened points exceed `budget` (huge curves at a fine tolerance would
 /// otherwise take gigabytes from a few kilobytes of text).
 pub(super) fn parse_path(d: &str, tol: f64, budget: usize) -> Result<Vec<Vec<Point>>, String> {
-    let mut sc = Scanner::new(d);
-    let mut out: Vec<Vec<Point>> = Vec::new();
-    let mut cur: Vec<Point> = Vec::new();
-    let mut pos = Point::ZERO;
-    let mut start = Point::ZERO;
-    // The reflected control point for S/T: (the last control point, whether the last
-    // command was cubic (true) or quadratic (false)).
-    let mut last_ctrl: Option<(Point, bool)> = None;
-    let mut cmd: Option<char> = None;
-    let flush = |cur: &mut Vec<Point>, out: &mut Vec<Vec<Point>>| {
-        if !cur.is_empty() {
-            out.push(std::mem::take(cur));
-        }
-    };
-    // Points in the finished subpaths.
-    let mut done = 0usize;
-    loop {
-        if done + cur.len() > budget {
+    let mut pen = Pen::new(tol);
+    for segment in svgtypes::PathParser::from(d) {
+        pen.draw(segment.map_err(|e| e.to_string())?);
+        if pen.points() > budget {
             return Err(format!(
                 "flattens to more than {budget} points at this tolerance (raise the tolerance or simplify the drawing)"
             ));
         }
-        sc.skip_separators();
-        if sc.done() {
-            break;
-        }
-        let c = match sc.peek() {
-            Some(ch) if ch.is_ascii_alphabetic() && ch != 'e' && ch != 'E' => {
-                sc.bump();
-                ch
-            }
-            _ => match cmd {
-                // Numbers after M/m continue as L/l.
-                Some('M') => 'L',
-                Some('m') => 'l',
-                Some(c) if !matches!(c, 'Z' | 'z') => c,
-                _ => return Err(format!("expected a command at character {}", sc.at())),
-            },
-        };
-        cmd = Some(c);
-        let rel = c.is_ascii_lowercase();
-        let base = if rel { pos } else { Point::ZERO };
-        let pt = |sc: &mut Scanner| -> Result<Point, String> {
-            let x = sc.number()?;
-            sc.skip_separators();
-            let y = sc.number()?;
-            Ok(base + Point::new(x, y))
-        };
-        let begin = |cur: &mut Vec<Point>, pos: Point| {
-            if cur.is_empty() {
-                cur.push(pos);
-            }
-        };
-        match c.to_ascii_uppercase() {
-            'M' => {
-                done += cur.len();
-                flush(&mut cur, &mut out);
-                pos = pt(&mut sc)?;
-                start = pos;
-                cur.push(pos);
-                last_ctrl = None;
-            }
-            'L' => {
-                begin(&mut cur, pos);
-                pos = pt(&mut sc)?;
-                cur.push(pos);
-                last_ctrl = None;
-            }
-            'H' | 'V' => {
-                begin(&mut cur, pos);
-                let v = sc.number()?;
-                pos = if c.eq_ignore_ascii_case(&'H') {
-                    Point::new(if rel { pos.x + v } else { v }, pos.y)
-                } else {
-                    Point::new(pos.x, if rel { pos.y + v } else { v })
-                };
-                cur.push(pos);
-                last_ctrl = None;
-            }
-            'C' | 'S' => {
-                begin(&mut cur, pos);
-                let c1 = if c.eq_ignore_ascii_case(&'C') {
-                    let p = pt(&mut sc)?;
-                    sc.skip_separators();
-                    p
-                } else {
-                    match last_ctrl {
-                        Some((q, true)) => pos * 2.0 - q,
-                        _ => pos,
-                    }
-                };
-                let c2 = pt(&mut sc)?;
-                sc.skip_separators();
-                let end = pt(&mut sc)?;
-                cubic(&mut cur, pos, c1, c2, end, tol, 0);
-                last_ctrl = Some((c2, true));
-                pos = end;
-            }
-            'Q' | 'T' => {
-                begin(&mut cur, pos);
-                let q = if c.eq_ignore_ascii_case(&'Q') {
-                    let p = pt(&mut sc)?;
-                    sc.skip_separators();
-                    p
-                } else {
-                    match last_ctrl {
-                        Some((q, false)) => pos * 2.0 - q,
-                        _ => pos,
-                    }
-                };
-                let end = pt(&mut sc)?;
-                // A quadratic is the cubic with control points 2/3 of the way to q.
-                let c1 = pos + (q - pos) * (2.0 / 3.0);
-                let c2 = end + (q - end) * (2.0 / 3.0);
-                cubic(&mut cur, pos, c1, c2, end, tol, 0);
-                last_ctrl = Some((q, false));
-                pos = end;
-            }
-            'A' => {
-                begin(&mut cur, pos);
-                let rx = sc.number()?;
-                sc.skip_separators();
-                let ry = sc.number()?;
-                sc.skip_separators();
-                let rot = sc.number()?;
-                sc.skip_separators();
-                let large = sc.flag()?;
-                sc.skip_separators();
-                let sweep = sc.flag()?;
-                sc.skip_separators();
-                let end = pt(&mut sc)?;
-                elliptic_arc(&mut cur, pos, rx, ry, rot, large, sweep, end, tol);
-                pos = end;
-                last_ctrl = None;
-            }
-            'Z' => {
-                if !cur.is_empty() {
-                    cur.push(start);
-                }
-                done += cur.len();
-                flush(&mut cur, &mut out);
-                pos = start;
-                last_ctrl = None;
-            }
-            _ => return Err(format!("unknown command '{c}' at character {}", sc.at())),
-        }
     }
-    flush(&mut cur, &mut out);
-    Ok(out)
+    Ok(pen.finish())
 }
 
+/// The state of a walk over path data: the finished subpaths, the one being drawn, and
+/// the current and start points in absolute user units.
+struct Pen {
+    tol: f64,
+    out: Vec<Vec<Point>>,
+    cur: Vec<Point>,
+    /// Points in the finished subpaths.
+    done: usize,
+    pos: Point,
+    start: Point,
+    /// The control point S/T reflect: (the last control point, whether the last command
+    /// was cubic (true) or quadratic (false)).
+    last_ctrl: Option<(Point, bool)>,
+}
+
+impl Pen {
+    fn new(tol: f64) -> Self {
+        Pen {
+            tol,
+            out: Vec::new(),
+            cur: Vec::new(),
+            done: 0,
+            pos: Point::ZERO,
+            start: Point::ZERO,
+            last_ctrl: None,
+        }
+    }
+
+    /// Points flattened so far.
+    fn points(&self) -> usize {
+        self.done + self.cur.len()
+    }
+
+    /// The point (x, y), made absolute against the current point when relative.
+    fn at(&self, abs: bool, x: f64, y: f64) -> Point {
+        let p = Point::new(x, y);
+        if abs { p } else { self.pos + p }
+    }
+
+    /// Start the current subpath at the current point if it is empty.
+    fn begin(&mut self) {
+        if self.cur.is_empty() {
+            self.cur.push(self.pos);
+        }
+    }
+
+    /// Finish the current subpath (if any) and keep it.
+    fn flush(&mut self) {
+        if !self.cur.is_empty() {
+            self.done += self.cur.len();
+            self.out.push(std::mem::take(&mut self.cur));
+        }
+    }
+
+    /// Draw one segment.
+    fn draw(&mut self, segment: PathSegment) {
+        use PathSegment as S;
+        let ctrl = match segment {
+            S::MoveTo { abs, x, y } => {
+                self.flush();
+                self.pos = self.at(abs, x, y);
+                self.start = self.pos;
+                self.cur.push(self.pos);
+                None
+            }
+            S::LineTo { abs, x, y } => self.line(self.at(abs, x, y)),
+            S::HorizontalLineTo { abs, x } => {
+                self.line(Point::new(if abs { x } else { self.pos.x + x }, self.pos.y))
+            }
+            S::VerticalLineTo { abs, y } => {
+                self.line(Point::new(self.pos.x, if abs { y } else { self.pos.y + y }))
+            }
+            S::CurveTo {
+                abs,
+                x1,
+                y1,
+                x2,
+                y2,
+                x,
+                y,
+            } => {
+                let c1 = self.at(abs, x1, y1);
+                self.cubic(c1, self.at(abs, x2, y2), self.at(abs, x, y))
+            }
+            S::SmoothCurveTo { abs, x2, y2, x, y } => {
+                let c1 = self.reflected(true);
+                self.cubic(c1, self.at(abs, x2, y2), self.at(abs, x, y))
+            }
+            S::Quadratic { abs, x1, y1, x, y } => {
+                self.quadratic(self.at(abs, x1, y1), self.at(abs, x, y))
+            }
+            S::SmoothQuadratic { abs, x, y } => {
+                self.quadratic(self.reflected(false), self.at(abs, x, y))
+            }
+            S::EllipticalArc {
+                abs,
+                rx,
+                ry,
+                x_axis_rotation,
+                large_arc,
+                sweep,
+                x,
+                y,
+            } => {
+                self.begin();
+                let end = self.at(abs, x, y);
+                let arc = Arc {
+                    rx,
+                    ry,
+                    rot_deg: x_axis_rotation,
+                    large: large_arc,
+                    sweep,
+                };
+                elliptic_arc(&mut self.cur, self.pos, &arc, end, self.tol);
+                self.pos = end;
+                None
+            }
+            S::ClosePath { .. } => {
+                if !self.cur.is_empty() {
+                    self.cur.push(self.start);
+                }
+                self.flush();
+                self.pos = self.start;
+                None
+            }
+        };
+        self.last_ctrl = ctrl;
+    }
+
+    /// A straight line to `end`.
+    fn line(&mut self, end: Point) -> Option<(Point, bool)> {
+        self.begin();
+        self.pos = end;
+        self.cur.push(end);
+        None
+    }
+
+    /// The first control point of a smooth curve: the last one of the same kind
+    /// (`cubic` or quadratic) reflected about the current point, else the current point.
+    fn reflected(&self, cubic: bool) -> Point {
+        match self.last_ctrl {
+            Some((q, was_cubic)) if was_cubic == cubic => self.pos * 2.0 - q,
+            _ => self.pos,
+        }
+    }
+
+    /// A cubic Bézier to `end`.
+    fn cubic(&mut self, c1: Point, c2: Point, end: Point) -> Option<(Point, bool)> {
+        self.begin();
+        cubic(&mut self.cur, self.pos, c1, c2, end, self.tol, 0);
+        self.pos = end;
+        Some((c2, true))
+    }
+
+    /// A quadratic Bézier to `end`: the cubic with control points 2/3 of the way to `q`.
+    fn quadratic(&mut self, q: Point, end: Point) -> Option<(Point, bool)> {
+        self.begin();
+        let pos = self.pos;
+        let c1 = pos + (q - pos) * (2.0 / 3.0);
+        let c2 = end + (q - end) * (2.0 / 3.0);
+        cubic(&mut self.cur, pos, c1, c2, end, self.tol, 0);
+        self.pos = end;
+        Some((q, false))
+    }
+
+    /// The subpaths drawn.
+    fn finish(mut self) -> Vec<Vec<Point>> {
+        self.flush();
+        self.out
+    }
+}
+
+/// The shape of an elliptical arc segment: radii, x-axis rotation (degrees) and flags.
+struct Arc {
+    rx: f64,
+    ry: f64,
+    rot_deg: f64,
+    large: bool,
+    sweep: bool,
+}
 /// Append a cubic Bézier from `p0` (already in `out`) to `p3`, subdivided until the control
 /// points lie within `tol` of the chord (which bounds the curve's distance from it).
 fn cubic(out: &mut Vec<Point>, p0: Point, p1: Point, p2: Point, p3: Point, tol: f64, depth: u32) {
@@ -176,19 +219,9 @@ fn cubic(out: &mut Vec<Point>, p0: Point, p1: Point, p2: Point, p3: Point, tol: 
 }
 
 /// Append an SVG elliptical arc (endpoint parametrization, SVG 1.1 appendix F.6).
-#[allow(clippy::too_many_arguments)]
-fn elliptic_arc(
-    out: &mut Vec<Point>,
-    p0: Point,
-    rx: f64,
-    ry: f64,
-    rot_deg: f64,
-    large: bool,
-    sweep: bool,
-    p1: Point,
-    tol: f64,
-) {
-    let (mut rx, mut ry) = (rx.abs(), ry.abs());
+fn elliptic_arc(out: &mut Vec<Point>, p0: Point, arc: &Arc, p1: Point, tol: f64) {
+    let (mut rx, mut ry) = (arc.rx.abs(), arc.ry.abs());
+    let (large, sweep) = (arc.large, arc.sweep);
     if p0 == p1 {
         return;
     }
@@ -196,7 +229,7 @@ fn elliptic_arc(
         out.push(p1);
         return;
     }
-    let phi = rot_deg.to_radians();
+    let phi = arc.rot_deg.to_radians();
     let (s, c) = phi.sin_cos();
     let h = (p0 - p1) * 0.5;
     let x1 = c * h.x + s * h.y;

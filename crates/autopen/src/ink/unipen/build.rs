@@ -69,11 +69,72 @@ pub(super) struct Char {
     index: usize,
 }
 
+/// The parts of the merged segments, sorted in writing order: letters (with their word),
+/// `\@` marks, words and lines.
+struct Parts<'d> {
+    chars: Vec<Char>,
+    marks: Vec<&'d RawSegment>,
+    words: Vec<&'d RawSegment>,
+    lines: Vec<&'d RawSegment>,
+}
+
+/// What the `\@` marks turned out to be: joining strokes between two letters (`(from,
+/// to, range)`), pieces to add to a letter, and delayed strokes still to be placed.
+#[derive(Default)]
+struct Marks {
+    ligatures: Vec<(usize, usize, Range)>,
+    additions: Vec<(usize, Vec<Range>)>,
+    delayed: Vec<Vec<Range>>,
+}
+
+/// One piece of the ink's text, in writing order.
+enum Unit {
+    Word(usize),
+    Char(usize),
+    Line(usize),
+}
+
 /// Build one `Ink` from the documents that share an ink file (`docs` non-empty, in a
 /// deterministic order). Returns the ink and its warnings.
 pub(crate) fn build(docs: &[Doc]) -> (Ink, Vec<String>) {
     let mut warnings = Vec::new();
-    let head = &docs[0];
+    let mut ink = new_ink(&docs[0]);
+    let segs = merge_segments(docs, &ink, &mut warnings);
+    let Parts {
+        mut chars,
+        marks,
+        words,
+        lines,
+    } = sort_parts(segs);
+    let mut found = classify_marks(&ink, &chars, marks);
+    let letters_of = letters_by_word(&chars, words.len());
+    let delayed = std::mem::take(&mut found.delayed);
+    let dropped = place_delayed(&ink, &chars, &words, &letters_of, delayed, &mut found);
+    for (i, rs) in std::mem::take(&mut found.additions) {
+        chars[i].ranges.extend(rs);
+        chars[i].ranges = merged(std::mem::take(&mut chars[i].ranges));
+    }
+    super::dots::reclaim_dots(&ink, &mut chars);
+    if dropped > 0 {
+        warnings.push(format!(
+            "{}: dropped {dropped} `\\@` segment(s) that are neither a joining stroke nor overlap a letter of their word",
+            ink.source.as_deref().unwrap_or("UNIPEN")
+        ));
+    }
+    let units = text_units(&words, &chars, &lines);
+    let (text, word_index, line_self_index) = compose_text(&units, &words, &mut chars, &lines);
+    index_letters_in_words(&words, &letters_of, &word_index, &mut chars, &mut warnings);
+    ink.words = word_spans(&words, &lines, &word_index);
+    ink.lines = line_spans(&lines, &ink.words, &chars, &line_self_index);
+    ink.segments = segments(&chars, found.ligatures);
+    if !text.is_empty() {
+        ink.text = Some(text);
+    }
+    (ink, warnings)
+}
+
+/// The ink of the first document with its metadata (writer, hand, source, license).
+fn new_ink(head: &Doc) -> Ink {
     let mut ink = Ink::new();
     ink.writer = head.writer.clone();
     ink.hand = head.style.as_deref().and_then(|s| match s {
@@ -85,8 +146,16 @@ pub(crate) fn build(docs: &[Doc]) -> (Ink, Vec<String>) {
     ink.source = Some(format!("UNIPEN {}", head.rel));
     ink.license = Some(LICENSE.to_string());
     ink.strokes = head.ink.strokes();
+    ink
+}
 
-    // Merge: every distinct (type, delineation, label) once.
+/// Every distinct (type, delineation, label) of the documents once; a document whose ink
+/// has another number of strokes is ignored with a warning.
+fn merge_segments<'d>(
+    docs: &'d [Doc],
+    ink: &Ink,
+    warnings: &mut Vec<String>,
+) -> Vec<&'d RawSegment> {
     let mut seen = FxSet::default();
     let mut segs: Vec<&RawSegment> = Vec::new();
     for d in docs {
@@ -108,39 +177,51 @@ pub(crate) fn build(docs: &[Doc]) -> (Ink, Vec<String>) {
             }
         }
     }
+    segs
+}
 
-    let mut chars: Vec<Char> = Vec::new();
-    let mut marks: Vec<&RawSegment> = Vec::new();
-    let mut words: Vec<&RawSegment> = Vec::new();
-    let mut lines: Vec<&RawSegment> = Vec::new();
+/// Sort the segments into letters, marks, words and lines, each in writing order, and
+/// give every letter the word it starts in.
+fn sort_parts(segs: Vec<&RawSegment>) -> Parts<'_> {
+    let mut p = Parts {
+        chars: Vec::new(),
+        marks: Vec::new(),
+        words: Vec::new(),
+        lines: Vec::new(),
+    };
     for s in segs {
         match s.kind {
-            SegType::Character if s.label.is_mark() => marks.push(s),
-            SegType::Character => chars.push(Char {
+            SegType::Character if s.label.is_mark() => p.marks.push(s),
+            SegType::Character => p.chars.push(Char {
                 text: s.label.text.clone(),
                 ranges: s.ranges.clone(),
                 word: None,
                 index: 0,
             }),
-            SegType::Word => words.push(s),
-            SegType::Text => lines.push(s),
+            SegType::Word => p.words.push(s),
+            SegType::Text => p.lines.push(s),
             SegType::Other => {}
         }
     }
-    chars.sort_by_key(|c| first(&c.ranges));
-    words.sort_by_key(|w| first(&w.ranges));
-    lines.sort_by_key(|l| first(&l.ranges));
-    let word_spans: Vec<&[Range]> = words.iter().map(|w| w.ranges.as_slice()).collect();
-    let char_firsts: Vec<PointRef> = chars.iter().map(|c| first(&c.ranges)).collect();
-    for (c, w) in chars
+    p.chars.sort_by_key(|c| first(&c.ranges));
+    p.words.sort_by_key(|w| first(&w.ranges));
+    p.lines.sort_by_key(|l| first(&l.ranges));
+    let word_spans: Vec<&[Range]> = p.words.iter().map(|w| w.ranges.as_slice()).collect();
+    let char_firsts: Vec<PointRef> = p.chars.iter().map(|c| first(&c.ranges)).collect();
+    for (c, w) in p
+        .chars
         .iter_mut()
         .zip(first_containing(&word_spans, &char_firsts))
     {
         c.word = w;
     }
+    p
+}
 
-    // Ligatures: a mark inside one stroke, right between the end of one letter and the
-    // start of the next. Everything else is a delayed stroke or noise.
+/// Ligatures: a mark inside one stroke, right between the end of one letter and the start
+/// of the next. A mark touching one letter only is part of it; everything else is a
+/// delayed stroke or noise.
+fn classify_marks(ink: &Ink, chars: &[Char], marks: Vec<&RawSegment>) -> Marks {
     let mut ends: FxMap<PointRef, usize> = FxMap::default();
     let mut starts: FxMap<PointRef, usize> = FxMap::default();
     for (i, c) in chars.iter().enumerate() {
@@ -149,13 +230,11 @@ pub(crate) fn build(docs: &[Doc]) -> (Ink, Vec<String>) {
             starts.entry(r.from).or_insert(i);
         }
     }
-    let mut ligatures: Vec<(usize, usize, Range)> = Vec::new();
-    let mut delayed: Vec<Vec<Range>> = Vec::new();
-    let mut additions: Vec<(usize, Vec<Range>)> = Vec::new();
+    let mut out = Marks::default();
     for m in marks {
         // A mark may run over several strokes (`12:194-14:4`: the tail of a letter, an i-dot
         // and a t-bar written after the word): judge each stroke's piece on its own.
-        for range in per_stroke(&ink, &m.ranges) {
+        for range in per_stroke(ink, &m.ranges) {
             let prev = range
                 .from
                 .point
@@ -166,83 +245,98 @@ pub(crate) fn build(docs: &[Doc]) -> (Ink, Vec<String>) {
                 .copied();
             match (prev, next) {
                 // Between two letters in one stroke: the joining stroke.
-                (Some(p), Some(n)) => ligatures.push((p, n, range)),
+                (Some(p), Some(n)) => out.ligatures.push((p, n, range)),
                 // The tail of a letter before a pen lift, or the lead-in of one after it:
                 // part of that letter's stroke.
-                (Some(c), None) | (None, Some(c)) => additions.push((c, vec![range])),
-                (None, None) => delayed.push(vec![range]),
+                (Some(c), None) | (None, Some(c)) => out.additions.push((c, vec![range])),
+                (None, None) => out.delayed.push(vec![range]),
             }
         }
     }
+    out
+}
+
+/// Give each delayed stroke to the letter of its word (or, without words, of the run of
+/// letters before it) it overlaps most horizontally, preferring letters that take
+/// delayed strokes (i, j, t, x, f), as an addition in `found`. Returns how many
+/// overlap no letter and are dropped.
+fn place_delayed(
+    ink: &Ink,
+    chars: &[Char],
+    words: &[&RawSegment],
+    letters_of: &[Vec<usize>],
+    delayed: Vec<Vec<Range>>,
+    found: &mut Marks,
+) -> usize {
     let mut dropped = 0;
-    let extents: Vec<Option<(f64, f64)>> =
-        chars.iter().map(|c| x_extent(&ink, &c.ranges)).collect();
+    let extents: Vec<Option<(f64, f64)>> = chars.iter().map(|c| x_extent(ink, &c.ranges)).collect();
     // Which letter and which word each delayed stroke starts in, found for all at once
     // (a file of many marks and many letters must not cost their product).
     let mark_firsts: Vec<PointRef> = delayed.iter().map(|m| first(m)).collect();
     let char_spans: Vec<&[Range]> = chars.iter().map(|c| c.ranges.as_slice()).collect();
+    let word_spans: Vec<&[Range]> = words.iter().map(|w| w.ranges.as_slice()).collect();
     let in_char = first_containing(&char_spans, &mark_firsts);
     let in_word = first_containing(&word_spans, &mark_firsts);
-    let letters_of = letters_by_word(&chars, words.len());
     for (k, m) in delayed.into_iter().enumerate() {
-        let p = mark_firsts[k];
         if in_char[k].is_some() {
             continue; // already part of a letter: nothing to add, nothing to count twice
         }
         let candidates: Vec<usize> = if words.is_empty() {
-            preceding_run(&chars, &extents, p)
+            preceding_run(chars, &extents, mark_firsts[k])
         } else {
             in_word[k].map_or_else(Vec::new, |w| letters_of[w].clone())
         };
-        let target = x_extent(&ink, &m).and_then(|(lo, hi)| {
-            let overlapping: Vec<(usize, f64)> = candidates
-                .iter()
-                .filter_map(|&i| {
-                    let (clo, chi) = extents[i]?;
-                    (clo <= hi && lo <= chi).then(|| (i, hi.min(chi) - lo.max(clo)))
-                })
-                .collect();
-            let preferred: Vec<(usize, f64)> = overlapping
-                .iter()
-                .copied()
-                .filter(|(i, _)| DELAYED_LETTERS.contains(&chars[*i].text.as_str()))
-                .collect();
-            let pool = if preferred.is_empty() {
-                overlapping
-            } else {
-                preferred
-            };
-            pool.into_iter()
-                .fold(None, |best: Option<(usize, f64)>, (i, o)| match best {
-                    Some((_, bo)) if bo >= o => best,
-                    _ => Some((i, o)),
-                })
-                .map(|(i, _)| i)
-        });
+        let target = x_extent(ink, &m)
+            .and_then(|(lo, hi)| most_overlapped(chars, &extents, &candidates, lo, hi));
         match target {
-            Some(i) => additions.push((i, m)),
+            Some(i) => found.additions.push((i, m)),
             None => dropped += 1,
         }
     }
-    for (i, rs) in additions {
-        chars[i].ranges.extend(rs);
-        chars[i].ranges = merged(std::mem::take(&mut chars[i].ranges));
-    }
-    super::dots::reclaim_dots(&ink, &mut chars);
-    if dropped > 0 {
-        warnings.push(format!(
-            "{}: dropped {dropped} `\\@` segment(s) that are neither a joining stroke nor overlap a letter of their word",
-            ink.source.as_deref().unwrap_or("UNIPEN")
-        ));
-    }
+    dropped
+}
 
-    // The text: words, characters outside words, and lines holding neither, in writing
-    // order, joined by single spaces.
-    enum Unit {
-        Word(usize),
-        Char(usize),
-        Line(usize),
-    }
+/// Of the `candidates`, the letter whose horizontal extent overlaps `lo..=hi` most (the
+/// first of equals), among the letters that take delayed strokes if any overlaps.
+fn most_overlapped(
+    chars: &[Char],
+    extents: &[Option<(f64, f64)>],
+    candidates: &[usize],
+    lo: f64,
+    hi: f64,
+) -> Option<usize> {
+    let overlapping: Vec<(usize, f64)> = candidates
+        .iter()
+        .filter_map(|&i| {
+            let (clo, chi) = extents[i]?;
+            (clo <= hi && lo <= chi).then(|| (i, hi.min(chi) - lo.max(clo)))
+        })
+        .collect();
+    let preferred: Vec<(usize, f64)> = overlapping
+        .iter()
+        .copied()
+        .filter(|(i, _)| DELAYED_LETTERS.contains(&chars[*i].text.as_str()))
+        .collect();
+    let pool = if preferred.is_empty() {
+        overlapping
+    } else {
+        preferred
+    };
+    pool.into_iter()
+        .fold(None, |best: Option<(usize, f64)>, (i, o)| match best {
+            Some((_, bo)) if bo >= o => best,
+            _ => Some((i, o)),
+        })
+        .map(|(i, _)| i)
+}
+
+/// The pieces of the text in writing order: words, characters outside words, and lines
+/// holding neither.
+fn text_units(
+    words: &[&RawSegment],
+    chars: &[Char],
+    lines: &[&RawSegment],
+) -> Vec<(PointRef, Unit)> {
     let mut units: Vec<(PointRef, Unit)> = Vec::new();
     for (i, w) in words.iter().enumerate() {
         units.push((first(&w.ranges), Unit::Word(i)));
@@ -268,11 +362,22 @@ pub(crate) fn build(docs: &[Doc]) -> (Ink, Vec<String>) {
         }
     }
     units.sort_by_key(|u| u.0);
+    units
+}
+
+/// The text: the units joined by single spaces. Sets the index of characters outside
+/// words; returns the text, each word's index and the index of each line that is a unit.
+fn compose_text(
+    units: &[(PointRef, Unit)],
+    words: &[&RawSegment],
+    chars: &mut [Char],
+    lines: &[&RawSegment],
+) -> (String, Vec<usize>, Vec<Option<usize>>) {
     let mut text = String::new();
     let mut pos = 0usize;
     let mut word_index = vec![0usize; words.len()];
     let mut line_self_index = vec![None; lines.len()];
-    for (_, u) in &units {
+    for (_, u) in units {
         if !text.is_empty() {
             text.push(' ');
             pos += 1;
@@ -294,7 +399,18 @@ pub(crate) fn build(docs: &[Doc]) -> (Ink, Vec<String>) {
         text.push_str(t);
         pos += t.chars().count();
     }
-    // Letters inside words: their place in the word's spelling.
+    (text, word_index, line_self_index)
+}
+
+/// Letters inside words: their place in the word's spelling (a warning when the letters
+/// do not spell the word).
+fn index_letters_in_words(
+    words: &[&RawSegment],
+    letters_of: &[Vec<usize>],
+    word_index: &[usize],
+    chars: &mut [Char],
+    warnings: &mut Vec<String>,
+) {
     for (w, word) in words.iter().enumerate() {
         let spelled: Vec<char> = word.label.text.chars().collect();
         let mut cursor = 0;
@@ -327,11 +443,14 @@ pub(crate) fn build(docs: &[Doc]) -> (Ink, Vec<String>) {
             ));
         }
     }
+}
 
+/// The word spans, each with its index and the line it starts in.
+fn word_spans(words: &[&RawSegment], lines: &[&RawSegment], word_index: &[usize]) -> Vec<Span> {
     let line_spans: Vec<&[Range]> = lines.iter().map(|l| l.ranges.as_slice()).collect();
     let word_firsts: Vec<PointRef> = words.iter().map(|w| first(&w.ranges)).collect();
     let line_of_word = first_containing(&line_spans, &word_firsts);
-    ink.words = words
+    words
         .iter()
         .enumerate()
         .map(|(i, w)| Span {
@@ -340,11 +459,20 @@ pub(crate) fn build(docs: &[Doc]) -> (Ink, Vec<String>) {
             ranges: w.ranges.clone(),
             line: line_of_word[i],
         })
-        .collect();
-    // The first character position inside each line: of its words, and of the letters
-    // that start inside it (a range minimum over the letters in writing order).
+        .collect()
+}
+
+/// The line spans, each indexed at the first character position inside it: of its words,
+/// of the letters that start inside it (a range minimum over the letters in writing
+/// order), or its own place in the text.
+fn line_spans(
+    lines: &[&RawSegment],
+    words: &[Span],
+    chars: &[Char],
+    line_self_index: &[Option<usize>],
+) -> Vec<Span> {
     let mut first_word_index = vec![None; lines.len()];
-    for w in &ink.words {
+    for w in words {
         if let Some(slot) = w.line.and_then(|l| first_word_index.get_mut(l)) {
             *slot = Some(slot.map_or(w.index, |x: usize| x.min(w.index)));
         }
@@ -353,7 +481,7 @@ pub(crate) fn build(docs: &[Doc]) -> (Ink, Vec<String>) {
         chars.iter().map(|c| (first(&c.ranges), c.index)).collect();
     letters.sort_unstable();
     let letter_min = RangeMin::new(letters.iter().map(|l| l.1).collect());
-    ink.lines = lines
+    lines
         .iter()
         .enumerate()
         .map(|(i, l)| {
@@ -375,8 +503,11 @@ pub(crate) fn build(docs: &[Doc]) -> (Ink, Vec<String>) {
                 line: None,
             }
         })
-        .collect();
+        .collect()
+}
 
+/// The character and ligature segments in writing order.
+fn segments(chars: &[Char], ligatures: Vec<(usize, usize, Range)>) -> Vec<Segment> {
     let mut segments: Vec<Segment> = chars
         .iter()
         .map(|c| Segment {
@@ -397,11 +528,7 @@ pub(crate) fn build(docs: &[Doc]) -> (Ink, Vec<String>) {
         });
     }
     segments.sort_by_key(|s| first(&s.ranges));
-    ink.segments = segments;
-    if !text.is_empty() {
-        ink.text = Some(text);
-    }
-    (ink, warnings)
+    segments
 }
 
 /// For each query point, the index of the first span (in `spans` order) one of whose ranges

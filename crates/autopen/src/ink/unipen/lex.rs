@@ -136,87 +136,128 @@ fn is_space(b: &u8) -> bool {
 
 /// Lex the text of one UNIPEN file; `file` names it in errors and warnings.
 pub(crate) fn lex(text: &str, file: &Path, lenient: bool) -> Result<Lexed> {
-    let mut out = Lexed::default();
-    // What the current non-keyword line belongs to.
-    enum Cur {
-        None,
-        Keep(usize),
-        Skip,
-        Points(usize),
-    }
-    let mut cur = Cur::None;
-    let bad = |out: &mut Lexed, line: usize, msg: String| -> Result<()> {
-        if lenient {
-            out.warnings
-                .push(format!("{}:{line}: {msg} (skipped)", file.display()));
-            Ok(())
-        } else {
-            Err(Error::parse(file, line, msg))
-        }
+    let mut lx = Lexer {
+        out: Lexed::default(),
+        cur: Cur::None,
+        file,
+        lenient,
     };
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     for (i, raw) in text.split('\n').enumerate() {
         let lineno = i + 1;
         let line = raw.strip_suffix('\r').unwrap_or(raw);
-        let bytes = line.as_bytes();
-        if let Some(rest) = line.strip_prefix('.') {
-            let (name, args) = match rest.find([' ', '\t']) {
-                Some(p) => (&rest[..p], rest[p..].trim()),
-                None => (rest, ""),
-            };
-            if name.is_empty() || !name.bytes().all(|b| b.is_ascii_alphanumeric() || b == b'_') {
-                bad(
-                    &mut out,
-                    lineno,
-                    format!("`{}` is not a UNIPEN keyword", truncate(line)),
-                )?;
-                cur = Cur::Skip;
-                continue;
-            }
-            match name {
-                "PEN_DOWN" | "PEN_UP" => {
-                    let n = out.rows.len() as u32;
-                    out.entries.push(Entry::Component(Component {
-                        down: name == "PEN_DOWN",
-                        line: lineno as u32,
-                        first: n,
-                        end: n,
-                        min_fields: u32::MAX,
-                        placeholder: false,
-                    }));
-                    let k = out.entries.len() - 1;
-                    cur = Cur::Points(k);
-                    if !args.is_empty() {
-                        add_points(&mut out, k, args.as_bytes(), lineno, true)
-                            .or_else(|m| bad(&mut out, lineno, m))?;
-                    }
-                }
-                _ if let Some(&known) = INTERPRETED.iter().find(|k| **k == name) => {
-                    out.entries.push(Entry::Keyword {
-                        name: known,
-                        args: args.to_string(),
-                        line: lineno as u32,
-                    });
-                    cur = Cur::Keep(out.entries.len() - 1);
-                }
-                _ => cur = Cur::Skip,
-            }
-            continue;
+        match line.strip_prefix('.') {
+            Some(rest) => lx.keyword(lineno, line, rest)?,
+            None => lx.content(lineno, line)?,
         }
-        match cur {
+    }
+    let mut out = lx.out;
+    for e in &mut out.entries {
+        if let Entry::Component(c) = e
+            && c.min_fields == u32::MAX
+        {
+            c.min_fields = 0;
+        }
+    }
+    Ok(out)
+}
+
+/// What the current non-keyword line belongs to.
+enum Cur {
+    /// Nothing yet (before the first keyword).
+    None,
+    /// The arguments of the interpreted keyword entry `k`, continued.
+    Keep(usize),
+    /// A keyword autopen does not interpret, or a bad line: ignored.
+    Skip,
+    /// The points of the pen component entry `k`.
+    Points(usize),
+}
+
+/// The state of lexing one file.
+struct Lexer<'f> {
+    out: Lexed,
+    cur: Cur,
+    file: &'f Path,
+    lenient: bool,
+}
+
+impl Lexer<'_> {
+    /// Report a bad line: a warning when lenient, else the error.
+    fn bad(&mut self, line: usize, msg: String) -> Result<()> {
+        if self.lenient {
+            self.out
+                .warnings
+                .push(format!("{}:{line}: {msg} (skipped)", self.file.display()));
+            Ok(())
+        } else {
+            Err(Error::parse(self.file, line, msg))
+        }
+    }
+
+    /// A keyword line `.NAME args` (`rest` is the line after the dot).
+    fn keyword(&mut self, lineno: usize, line: &str, rest: &str) -> Result<()> {
+        let (name, args) = match rest.find([' ', '\t']) {
+            Some(p) => (&rest[..p], rest[p..].trim()),
+            None => (rest, ""),
+        };
+        if name.is_empty() || !name.bytes().all(|b| b.is_ascii_alphanumeric() || b == b'_') {
+            self.cur = Cur::Skip;
+            return self.bad(
+                lineno,
+                format!("`{}` is not a UNIPEN keyword", truncate(line)),
+            );
+        }
+        match name {
+            "PEN_DOWN" | "PEN_UP" => {
+                let n = self.out.rows.len() as u32;
+                self.out.entries.push(Entry::Component(Component {
+                    down: name == "PEN_DOWN",
+                    line: lineno as u32,
+                    first: n,
+                    end: n,
+                    min_fields: u32::MAX,
+                    placeholder: false,
+                }));
+                let k = self.out.entries.len() - 1;
+                self.cur = Cur::Points(k);
+                if !args.is_empty()
+                    && let Err(m) = add_points(&mut self.out, k, args.as_bytes(), lineno, true)
+                {
+                    self.bad(lineno, m)?;
+                }
+            }
+            _ if let Some(&known) = INTERPRETED.iter().find(|k| **k == name) => {
+                self.out.entries.push(Entry::Keyword {
+                    name: known,
+                    args: args.to_string(),
+                    line: lineno as u32,
+                });
+                self.cur = Cur::Keep(self.out.entries.len() - 1);
+            }
+            _ => self.cur = Cur::Skip,
+        }
+        Ok(())
+    }
+
+    /// A line that is not a keyword: points, a continued argument, or an error.
+    fn content(&mut self, lineno: usize, line: &str) -> Result<()> {
+        let bytes = line.as_bytes();
+        match self.cur {
             Cur::Skip => {}
             Cur::Points(k) => {
                 if bytes.iter().all(is_space) {
-                    continue;
+                    return Ok(());
                 }
                 let indented = bytes.first().is_some_and(is_space);
-                add_points(&mut out, k, bytes, lineno, indented)
-                    .or_else(|m| bad(&mut out, lineno, m))?;
+                if let Err(m) = add_points(&mut self.out, k, bytes, lineno, indented) {
+                    self.bad(lineno, m)?;
+                }
             }
             Cur::Keep(k) => {
                 let content = line.trim();
                 if let (false, Some(Entry::Keyword { args, .. })) =
-                    (content.is_empty(), out.entries.get_mut(k))
+                    (content.is_empty(), self.out.entries.get_mut(k))
                 {
                     if !args.is_empty() {
                         args.push(' ');
@@ -227,8 +268,7 @@ pub(crate) fn lex(text: &str, file: &Path, lenient: bool) -> Result<Lexed> {
             Cur::None => {
                 let content = line.trim();
                 if !content.is_empty() {
-                    bad(
-                        &mut out,
+                    self.bad(
                         lineno,
                         format!(
                             "expected a keyword line starting with `.`, found `{}`",
@@ -238,15 +278,8 @@ pub(crate) fn lex(text: &str, file: &Path, lenient: bool) -> Result<Lexed> {
                 }
             }
         }
+        Ok(())
     }
-    for e in &mut out.entries {
-        if let Entry::Component(c) = e
-            && c.min_fields == u32::MAX
-        {
-            c.min_fields = 0;
-        }
-    }
-    Ok(out)
 }
 
 /// Append one point line to component `k` (the last entry). `indented` tells whether the

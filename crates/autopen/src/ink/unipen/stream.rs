@@ -424,6 +424,8 @@ pub(crate) fn read_stream(
     finish(st, path, opts)
 }
 
+/// Interpret the entries of one lexed file (`lexed_id` in `st.lexed`, `file` in
+/// `st.files`) in order, following includes.
 fn walk(
     lexed: &Lexed,
     lexed_id: usize,
@@ -433,113 +435,161 @@ fn walk(
     cache: &mut Cache,
     opts: &StreamOptions,
 ) -> Result<()> {
-    let lenient = opts.lenient;
     for (i, e) in lexed.entries.iter().enumerate() {
+        let at = At {
+            lexed_id,
+            file,
+            entry: i,
+        };
         match e {
-            Entry::Component(c) => {
-                if c.len() == 0 {
-                    continue; // empty components are not counted
-                }
-                let coord = st.coord.unwrap_or((0, 1, None));
-                let need = coord.0.max(coord.1).max(coord.2.unwrap_or(0)) + 1;
-                let mut keep = None;
-                if (c.min_fields as usize) < need {
-                    let mut kept = Vec::new();
-                    for r in c.first..c.end {
-                        let row = lexed.rows[r as usize];
-                        if (row.len as usize) < need {
-                            let msg = format!(
-                                "point line has {} of the {need} numbers `.COORD` declares",
-                                row.len
-                            );
-                            st.fail(lenient, file, row.line as usize, msg)?;
-                        } else {
-                            kept.push(r);
-                        }
-                    }
-                    keep = Some(kept);
-                }
-                let len = keep.as_ref().map_or(c.len(), Vec::len);
-                if len == 0 {
-                    continue;
-                }
-                st.comps.push(Comp {
-                    down: c.down,
-                    placeholder: c.placeholder,
-                    lexed: lexed_id,
-                    entry: i,
-                    keep,
-                    len,
-                    coord,
-                    file,
-                    line: c.line,
-                });
-            }
+            Entry::Component(c) => component(lexed, c, at, st, opts.lenient)?,
             Entry::Keyword { name, args, line } => {
                 let line = *line as usize;
                 match *name {
                     "INCLUDE" => include(args, line, file, st, stack, cache, opts)?,
-                    "COORD" => {
-                        let fields: Vec<String> = args
-                            .split_ascii_whitespace()
-                            .map(|f| f.to_ascii_uppercase())
-                            .collect();
-                        let pos = |n: &str| fields.iter().position(|f| f == n);
-                        match (pos("X"), pos("Y")) {
-                            (Some(x), Some(y)) => st.coord = Some((x, y, pos("T"))),
-                            _ => {
-                                return Err(Error::parse(
-                                    &*st.files[file],
-                                    line,
-                                    format!("`.COORD {args}` does not declare both X and Y"),
-                                ));
-                            }
-                        }
-                    }
-                    "X_POINTS_PER_INCH" | "Y_POINTS_PER_INCH" | "X_POINTS_PER_MM"
-                    | "Y_POINTS_PER_MM" | "X_DIM" | "Y_DIM" | "DT" => {
-                        let v = number_arg(args).filter(|v| *v > 0.0 || *name == "DT");
-                        let Some(v) = v.filter(|v| *v >= 0.0) else {
-                            let msg = format!("`.{name}` needs a positive number, found `{args}`");
-                            st.fail(lenient, file, line, msg)?;
-                            continue;
-                        };
-                        let per_mm = if name.ends_with("_INCH") { v / 25.4 } else { v };
-                        if name.contains("_POINTS_PER_") && per_mm < MIN_POINTS_PER_MM {
-                            let msg = format!(
-                                "`.{name} {args}` is below {MIN_POINTS_PER_MM} points per mm: not a tablet's resolution"
-                            );
-                            st.fail(lenient, file, line, msg)?;
-                            continue;
-                        }
-                        match *name {
-                            "X_POINTS_PER_INCH" => st.x_res = Some(v / 25.4),
-                            "Y_POINTS_PER_INCH" => st.y_res = Some(v / 25.4),
-                            "X_POINTS_PER_MM" => st.x_res = Some(v),
-                            "Y_POINTS_PER_MM" => st.y_res = Some(v),
-                            "Y_DIM" => st.y_dim = Some(v),
-                            // `.X_DIM` is not needed; `.DT` (time where points were dropped)
-                            // only matters for synthesised time stamps, which this reader
-                            // does not make: T fields are kept as recorded.
-                            _ => {}
-                        }
-                    }
-                    "WRITER_ID" => st.writer = Some(args.trim().to_string()),
-                    "STYLE" => {
-                        st.style = args.split_ascii_whitespace().next().map(str::to_string);
-                    }
-                    "START_SET" => st.sets.push(st.comps.len()),
-                    "SEGMENT" => st.pending.push(Pending {
-                        lexed: lexed_id,
-                        entry: i,
-                        file,
-                        line: line as u32,
-                        set: st.sets.len() - 1,
-                    }),
-                    _ => {}
+                    _ => keyword(name, args, line, at, st, opts.lenient)?,
                 }
             }
         }
+    }
+    Ok(())
+}
+
+/// Where an entry is: its lexed file, its file and its index there.
+#[derive(Clone, Copy)]
+struct At {
+    lexed_id: usize,
+    file: usize,
+    entry: usize,
+}
+
+/// Keep a pen component that has points, without the point lines that hold fewer
+/// numbers than `.COORD` declares (each reported).
+fn component(
+    lexed: &Lexed,
+    c: &lex::Component,
+    at: At,
+    st: &mut State,
+    lenient: bool,
+) -> Result<()> {
+    if c.len() == 0 {
+        return Ok(()); // empty components are not counted
+    }
+    let coord = st.coord.unwrap_or((0, 1, None));
+    let need = coord.0.max(coord.1).max(coord.2.unwrap_or(0)) + 1;
+    let mut keep = None;
+    if (c.min_fields as usize) < need {
+        let mut kept = Vec::new();
+        for r in c.first..c.end {
+            let row = lexed.rows[r as usize];
+            if (row.len as usize) < need {
+                let msg = format!(
+                    "point line has {} of the {need} numbers `.COORD` declares",
+                    row.len
+                );
+                st.fail(lenient, at.file, row.line as usize, msg)?;
+            } else {
+                kept.push(r);
+            }
+        }
+        keep = Some(kept);
+    }
+    let len = keep.as_ref().map_or(c.len(), Vec::len);
+    if len == 0 {
+        return Ok(());
+    }
+    st.comps.push(Comp {
+        down: c.down,
+        placeholder: c.placeholder,
+        lexed: at.lexed_id,
+        entry: at.entry,
+        keep,
+        len,
+        coord,
+        file: at.file,
+        line: c.line,
+    });
+    Ok(())
+}
+
+/// Interpret one header or segment keyword (all but `.INCLUDE`).
+fn keyword(
+    name: &str,
+    args: &str,
+    line: usize,
+    at: At,
+    st: &mut State,
+    lenient: bool,
+) -> Result<()> {
+    match name {
+        "COORD" => {
+            let fields: Vec<String> = args
+                .split_ascii_whitespace()
+                .map(|f| f.to_ascii_uppercase())
+                .collect();
+            let pos = |n: &str| fields.iter().position(|f| f == n);
+            match (pos("X"), pos("Y")) {
+                (Some(x), Some(y)) => st.coord = Some((x, y, pos("T"))),
+                _ => {
+                    return Err(Error::parse(
+                        &*st.files[at.file],
+                        line,
+                        format!("`.COORD {args}` does not declare both X and Y"),
+                    ));
+                }
+            }
+        }
+        "X_POINTS_PER_INCH" | "Y_POINTS_PER_INCH" | "X_POINTS_PER_MM" | "Y_POINTS_PER_MM"
+        | "X_DIM" | "Y_DIM" | "DT" => dimension(name, args, line, at.file, st, lenient)?,
+        "WRITER_ID" => st.writer = Some(args.trim().to_string()),
+        "STYLE" => {
+            st.style = args.split_ascii_whitespace().next().map(str::to_string);
+        }
+        "START_SET" => st.sets.push(st.comps.len()),
+        "SEGMENT" => st.pending.push(Pending {
+            lexed: at.lexed_id,
+            entry: at.entry,
+            file: at.file,
+            line: line as u32,
+            set: st.sets.len() - 1,
+        }),
+        _ => {}
+    }
+    Ok(())
+}
+
+/// A resolution, dimension or `.DT` keyword: a positive number (`.DT` may be 0), and a
+/// resolution no coarser than [`MIN_POINTS_PER_MM`].
+fn dimension(
+    name: &str,
+    args: &str,
+    line: usize,
+    file: usize,
+    st: &mut State,
+    lenient: bool,
+) -> Result<()> {
+    let v = number_arg(args).filter(|v| *v > 0.0 || name == "DT");
+    let Some(v) = v.filter(|v| *v >= 0.0) else {
+        let msg = format!("`.{name}` needs a positive number, found `{args}`");
+        return st.fail(lenient, file, line, msg);
+    };
+    let per_mm = if name.ends_with("_INCH") { v / 25.4 } else { v };
+    if name.contains("_POINTS_PER_") && per_mm < MIN_POINTS_PER_MM {
+        let msg = format!(
+            "`.{name} {args}` is below {MIN_POINTS_PER_MM} points per mm: not a tablet's resolution"
+        );
+        return st.fail(lenient, file, line, msg);
+    }
+    match name {
+        "X_POINTS_PER_INCH" => st.x_res = Some(v / 25.4),
+        "Y_POINTS_PER_INCH" => st.y_res = Some(v / 25.4),
+        "X_POINTS_PER_MM" => st.x_res = Some(v),
+        "Y_POINTS_PER_MM" => st.y_res = Some(v),
+        "Y_DIM" => st.y_dim = Some(v),
+        // `.X_DIM` is not needed; `.DT` (time where points were dropped) only matters for
+        // synthesised time stamps, which this reader does not make: T fields are kept as
+        // recorded.
+        _ => {}
     }
     Ok(())
 }
@@ -622,19 +672,9 @@ fn include(
     Ok(())
 }
 
+/// Make the document of a walked stream: its strokes, resolution, name and segments.
 fn finish(mut st: State, path: &Path, opts: &StreamOptions) -> Result<(Doc, Vec<String>)> {
-    let lenient = opts.lenient;
-    // Strokes: pen-down components that are not placeholders.
-    let mut stroke_of: Vec<Option<usize>> = Vec::with_capacity(st.comps.len());
-    let mut n = 0;
-    for c in &st.comps {
-        if c.down && !c.placeholder {
-            stroke_of.push(Some(n));
-            n += 1;
-        } else {
-            stroke_of.push(None);
-        }
-    }
+    let (stroke_of, n) = strokes_of(&st.comps);
     let (mut x_res, mut y_res) = (1.0, 1.0);
     if n > 0 {
         let Some(xr) = st.x_res else {
@@ -658,66 +698,11 @@ fn finish(mut st: State, path: &Path, opts: &StreamOptions) -> Result<(Doc, Vec<
             .file_name()
             .map_or_else(String::new, |f| f.to_string_lossy().into_owned()),
     };
-
     let mut segments = Vec::with_capacity(st.pending.len());
-    let pending = std::mem::take(&mut st.pending);
-    for p in pending {
-        let line = p.line as usize;
-        let args = match &st.lexed[p.lexed].entries[p.entry] {
-            Entry::Keyword { args, .. } => args.as_str(),
-            Entry::Component(_) => "",
-        };
-        let parsed = match segment::parse_segment(args) {
-            Ok(s) => s,
-            Err(m) => {
-                st.fail(lenient, p.file, line, m)?;
-                continue;
-            }
-        };
-        let base = st.sets[p.set];
-        let end = st.sets.get(p.set + 1).copied().unwrap_or(st.comps.len());
-        let mut ranges = Vec::with_capacity(parsed.parts.len());
-        let mut error = None;
-        for part in &parsed.parts {
-            match resolve(part, base, end, &st.comps, &stroke_of) {
-                Ok(Some(r)) => ranges.push(r),
-                Ok(None) => {}
-                Err(m) => {
-                    error = Some(m);
-                    break;
-                }
-            }
+    for p in std::mem::take(&mut st.pending) {
+        if let Some(s) = raw_segment(&mut st, &p, &stroke_of, opts.lenient)? {
+            segments.push(s);
         }
-        if let Some(m) = error {
-            st.fail(lenient, p.file, line, m)?;
-            continue;
-        }
-        if ranges.is_empty() {
-            st.warnings.push(format!(
-                "{}:{line}: segment covers no pen-down ink (dropped)",
-                st.files[p.file].display()
-            ));
-            continue;
-        }
-        if parsed.quality == Some(Quality::Bad) {
-            st.warnings.push(format!(
-                "{}:{line}: segment marked BAD (illegible): dropped",
-                st.files[p.file].display()
-            ));
-            continue;
-        }
-        segments.push(RawSegment {
-            kind: match parsed.kind.as_str() {
-                "CHARACTER" => SegType::Character,
-                "WORD" => SegType::Word,
-                "TEXT" | "LINE" => SegType::Text,
-                _ => SegType::Other,
-            },
-            label: parsed.label.unwrap_or_default(),
-            ranges,
-            file: st.files[p.file].clone(),
-            line,
-        });
     }
     let doc = Doc {
         key,
@@ -734,6 +719,81 @@ fn finish(mut st: State, path: &Path, opts: &StreamOptions) -> Result<(Doc, Vec<
         segments,
     };
     Ok((doc, st.warnings))
+}
+
+/// The stroke number of each component (pen-down components that are not placeholders
+/// are strokes) and the number of strokes.
+fn strokes_of(comps: &[Comp]) -> (Vec<Option<usize>>, usize) {
+    let mut stroke_of: Vec<Option<usize>> = Vec::with_capacity(comps.len());
+    let mut n = 0;
+    for c in comps {
+        if c.down && !c.placeholder {
+            stroke_of.push(Some(n));
+            n += 1;
+        } else {
+            stroke_of.push(None);
+        }
+    }
+    (stroke_of, n)
+}
+
+/// The segment of one pending `.SEGMENT` line, its delineation resolved to strokes; `None`
+/// when it is bad (lenient), covers no pen-down ink, or is marked BAD (both warned).
+fn raw_segment(
+    st: &mut State,
+    p: &Pending,
+    stroke_of: &[Option<usize>],
+    lenient: bool,
+) -> Result<Option<RawSegment>> {
+    let line = p.line as usize;
+    let args = match &st.lexed[p.lexed].entries[p.entry] {
+        Entry::Keyword { args, .. } => args.as_str(),
+        Entry::Component(_) => "",
+    };
+    let parsed = match segment::parse_segment(args) {
+        Ok(s) => s,
+        Err(m) => {
+            st.fail(lenient, p.file, line, m)?;
+            return Ok(None);
+        }
+    };
+    let base = st.sets[p.set];
+    let end = st.sets.get(p.set + 1).copied().unwrap_or(st.comps.len());
+    let mut ranges = Vec::with_capacity(parsed.parts.len());
+    for part in &parsed.parts {
+        match resolve(part, base, end, &st.comps, stroke_of) {
+            Ok(Some(r)) => ranges.push(r),
+            Ok(None) => {}
+            Err(m) => {
+                st.fail(lenient, p.file, line, m)?;
+                return Ok(None);
+            }
+        }
+    }
+    let dropped = if ranges.is_empty() {
+        Some("segment covers no pen-down ink (dropped)")
+    } else if parsed.quality == Some(Quality::Bad) {
+        Some("segment marked BAD (illegible): dropped")
+    } else {
+        None
+    };
+    if let Some(why) = dropped {
+        let file = st.files[p.file].display().to_string();
+        st.warnings.push(format!("{file}:{line}: {why}"));
+        return Ok(None);
+    }
+    Ok(Some(RawSegment {
+        kind: match parsed.kind.as_str() {
+            "CHARACTER" => SegType::Character,
+            "WORD" => SegType::Word,
+            "TEXT" | "LINE" => SegType::Text,
+            _ => SegType::Other,
+        },
+        label: parsed.label.unwrap_or_default(),
+        ranges,
+        file: st.files[p.file].clone(),
+        line,
+    }))
 }
 
 /// Resolve one delineation part of the set starting at component `base` (exclusive end

@@ -1,0 +1,85 @@
+//! Benchmark: write 100,000 characters (not counting spaces) with the built-in cursive
+//! hand, the way `autopen write` does (pages streamed out one at a time), encoded as the
+//! native JSON ink and as SVG; prints the median of several runs of each, with and
+//! without synthesis, and the bytes written. Target (issue 24): JSON at least as fast as
+//! SVG (before the compact writer: JSON 3.1 s, SVG 1.1 s for the whole write).
+//! `cargo run --release --example bench_json [RUNS]`.
+
+use autopen::ink::Ink;
+use autopen::render::{Format, RenderOptions, encode};
+use autopen::style::builtin;
+use autopen::synth::page::{Margins, MissingPolicy, PageOptions, PageProgress};
+use autopen::synth::{WriteOptions, write_into};
+use std::time::{Duration, Instant};
+
+const PARAGRAPH: &str = "It was a bright cold day in April, and the garden behind the old house was full of \
+light. She wrote to her brother about the roses, the long walks by the river and the small \
+things of every day, as she had done each week for many years.";
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// One full write in `format`: (total seconds, seconds spent encoding, bytes).
+fn run(
+    text: &str,
+    style: &autopen::style::Style,
+    opts: &WriteOptions,
+    format: Format,
+) -> Result<(f64, f64, usize), Box<dyn std::error::Error>> {
+    let render = RenderOptions::default();
+    let (mut bytes, mut encoding) = (0, Duration::ZERO);
+    let t = Instant::now();
+    write_into(text, style, None, opts, &mut |p: Ink, _: PageProgress| {
+        let e = Instant::now();
+        bytes += std::hint::black_box(encode(&p, format, &render)?).len();
+        encoding += e.elapsed();
+        Ok(())
+    })?;
+    Ok((t.elapsed().as_secs_f64(), encoding.as_secs_f64(), bytes))
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let runs: usize = std::env::args()
+        .nth(1)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(5)
+        .max(1);
+    let mut text = String::new();
+    while text.chars().filter(|c| !c.is_whitespace()).count() < 100_000 {
+        text.push_str(PARAGRAPH);
+        text.push_str("\n\n");
+    }
+    let chars = text.chars().filter(|c| !c.is_whitespace()).count();
+    let opts = WriteOptions {
+        seed: 1,
+        page: PageOptions {
+            paper: autopen::machine::paper::parse("a5")?,
+            margins: Margins::uniform(15.0),
+            missing: MissingPolicy::Skip,
+            ..PageOptions::default()
+        },
+    };
+    let style = builtin::load("cursive")?;
+    println!("{chars} characters, cursive, A5, median of {runs} runs:");
+    println!("| format | write s | of which encoding s | MB | chars/s |");
+    println!("| --- | --- | --- | --- | --- |");
+    for (name, format) in [("JSON", Format::Json), ("SVG", Format::Svg)] {
+        let (mut total, mut enc, mut bytes) = (Vec::new(), Vec::new(), 0);
+        for _ in 0..runs {
+            let (t, e, b) = run(&text, &style, &opts, format)?;
+            total.push(t);
+            enc.push(e);
+            bytes = b;
+        }
+        let (t, e) = (median(total), median(enc));
+        println!(
+            "| {name} | {t:.2} | {e:.2} | {:.1} | {:.0} |",
+            bytes as f64 / 1e6,
+            chars as f64 / t
+        );
+    }
+    println!("target: JSON no slower than SVG");
+    Ok(())
+}
