@@ -3,11 +3,13 @@
 pub mod batch;
 pub mod batch_plot;
 pub mod coverage;
+pub mod ebb_plot;
 pub mod fleet;
 pub mod gcode;
 pub mod help;
 pub mod import;
 pub mod machine_cmds;
+pub mod machine_profiles;
 pub mod plot;
 pub mod scan;
 pub mod sheet;
@@ -72,6 +74,9 @@ pub enum Command {
     Origin(machine_cmds::ConnArgs),
     /// Convert an ink file or a single-line SVG into G-code for a machine profile.
     Gcode(gcode::GcodeArgs),
+    /// The machine profiles: list the built-in ones, show one.
+    #[command(subcommand)]
+    Machine(machine_profiles::MachineCommand),
 }
 
 /// `autopen style …`
@@ -131,5 +136,6 @@ pub fn run(cli: Cli) -> autopen::Result<()> {
         Command::Home(a) => machine_cmds::home(a),
         Command::Origin(a) => machine_cmds::origin(a),
         Command::Gcode(a) => gcode::run(&a),
+        Command::Machine(c) => machine_profiles::run(&c),
     }
 }

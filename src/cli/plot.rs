@@ -28,7 +28,7 @@ pub struct PortArgs {
     /// Serial speed (default: the machine profile's).
     #[arg(long)]
     pub baud: Option<u32>,
-    /// Machine profile: a built-in name (grbl-servo, grbl-z, marlin-servo) or a TOML file.
+    /// Machine profile: a built-in name (`autopen machine list`) or a TOML file.
     #[arg(long, default_value = "grbl-servo")]
     pub machine: String,
     /// Send `$X` when the controller starts in alarm.
@@ -256,6 +256,9 @@ fn settings(a: &PlotArgs) -> JobSettings {
 /// plotter and stream (or resume) it.
 pub fn run(a: PlotArgs) -> autopen::Result<()> {
     let m = machine(&a.port.machine)?;
+    if m.ebb.is_some() {
+        return crate::cli::ebb_plot::run(&a, &m);
+    }
     let job = PlotJob::load(&a.input, &m, &settings(&a))?;
     if a.dry_run {
         return dry_run(&job);
@@ -351,7 +354,16 @@ pub fn save_drawing(
     m: &Machine,
     path: &std::path::Path,
 ) -> autopen::Result<()> {
-    let mut ink = sim.drawing();
+    save_drawing_ink(sim.drawing(), m, path)
+}
+
+/// A drawing in machine coordinates saved (SVG, PNG or JSON by extension), in bed
+/// coordinates with the page upright.
+pub fn save_drawing_ink(
+    mut ink: autopen::ink::Ink,
+    m: &Machine,
+    path: &std::path::Path,
+) -> autopen::Result<()> {
     for s in &mut ink.strokes {
         for p in &mut s.points {
             *p = m.machine_to_bed(*p);

@@ -21,7 +21,8 @@ pub struct SimArgs {
     /// every few seconds to this file (SVG, PNG or JSON by extension).
     #[arg(long)]
     pub capture: Option<std::path::PathBuf>,
-    /// Misbehave, to try a sender: `noise:K`, `garbled-ok:K`, `overlong:K[:BYTES]`,
+    /// Misbehave, to try a sender (for an EBB machine: `button:K`, the PRG button pressed
+    /// after K motion commands, or `firmware:X.Y.Z`): `noise:K`, `garbled-ok:K`, `overlong:K[:BYTES]`,
     /// `silent:K`, `nan-status:K`, `alarm:K:N`, `error:K:N`, `reset:K` (K: after that many
     /// answered lines; for `error`, on that line). Repeatable.
     #[arg(long = "fault", value_name = "FAULT")]
@@ -82,6 +83,9 @@ pub fn run(a: SimArgs) -> autopen::Result<()> {
         )));
     }
     let m = autopen::machine::Machine::load(&a.machine)?;
+    if m.ebb.is_some() {
+        return crate::cli::ebb_plot::serve(&m, a.speedup, &a.faults);
+    }
     let mut sim = Sim::new(profile::sim_config(&m));
     sim.inject(parse_faults(&a.faults)?);
     let mut pty = Pty::open()?;

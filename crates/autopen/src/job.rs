@@ -202,6 +202,20 @@ impl PlotJob {
         })
     }
 
+    /// The pen-down paths the program draws (machine mm, in drawing order), read from its
+    /// moves by playing it on the simulator (arcs and all): how a G-code file is fed to a
+    /// plotter that takes paths rather than G-code (an EBB: AxiDraw, NextDraw).
+    pub fn pen_paths(&self) -> Result<Vec<Vec<crate::geom::Point>>> {
+        let (report, sim) = self.simulate(None, &mut crate::device::stream::Quiet)?;
+        report.check()?;
+        Ok(sim
+            .drawing()
+            .strokes
+            .into_iter()
+            .map(|s| s.points)
+            .collect())
+    }
+
     /// The whole job on the built-in simulator (no journal: nothing survives the process),
     /// at `speed` times real time (`None`: as fast as the computer goes). Returns the
     /// report and the simulator, which holds the drawing.

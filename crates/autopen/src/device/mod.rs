@@ -3,6 +3,7 @@
 //! resuming ([`journal`]), keyboard control of a job ([`keys`]), and a simulated GRBL
 //! plotter ([`sim`]).
 
+pub mod ebb;
 pub mod grbl;
 pub mod journal;
 pub mod keys;
@@ -92,6 +93,9 @@ pub enum DeviceError {
         /// What came.
         message: String,
     },
+    /// An EBB board (AxiDraw, NextDraw) refused or misunderstood something.
+    #[error(transparent)]
+    Ebb(#[from] ebb::EbbError),
     /// A journal could not be used.
     #[error("{}: {message}", path.display())]
     Journal {

@@ -118,6 +118,7 @@ pub fn known_adapter(vid: u16, pid: u16) -> Option<&'static str> {
         (0x10c4, 0xea60) => "CP210x",
         (0x0483, 0x5740) => "STM32 virtual COM",
         (0x067b, 0x2303) => "PL2303",
+        (0x04d8, 0xfd92) => "EiBotBoard: AxiDraw, NextDraw, EggBot",
         _ => return None,
     })
 }

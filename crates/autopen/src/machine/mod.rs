@@ -4,6 +4,7 @@
 //! under `config/machines/` are embedded in the binary so `--machine grbl-servo` works
 //! anywhere, and `--machine PATH` loads a user's file. Paper sizes live in [`paper`].
 
+pub mod ebb;
 pub mod paper;
 pub mod pen;
 
@@ -27,6 +28,18 @@ const BUILTIN: &[(&str, &str)] = &[
     (
         "marlin-servo",
         include_str!("../../../../config/machines/marlin-servo.toml"),
+    ),
+    (
+        "axidraw-v3",
+        include_str!("../../../../config/machines/axidraw-v3.toml"),
+    ),
+    (
+        "axidraw-se-a3",
+        include_str!("../../../../config/machines/axidraw-se-a3.toml"),
+    ),
+    (
+        "nextdraw-8511",
+        include_str!("../../../../config/machines/nextdraw-8511.toml"),
     ),
 ];
 
@@ -171,6 +184,9 @@ pub struct Machine {
     pub motion: Motion,
     /// Pen commands.
     pub pen: Pen,
+    /// Driven directly over the EiBotBoard protocol (AxiDraw, NextDraw): its settings.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ebb: Option<ebb::Ebb>,
 }
 
 /// Largest side of a work area, mm (10 m: beyond any pen plotter).
@@ -266,6 +282,11 @@ impl Machine {
         BUILTIN.iter().map(|(n, _)| *n).collect()
     }
 
+    /// The TOML text of an embedded profile (for `autopen machine show`).
+    pub fn builtin_text(name: &str) -> Option<&'static str> {
+        BUILTIN.iter().find(|(n, _)| *n == name).map(|(_, t)| *t)
+    }
+
     /// An embedded profile by name, `None` when there is none of that name.
     pub fn builtin(name: &str) -> Option<Result<Machine>> {
         BUILTIN.iter().find(|(n, _)| *n == name).map(|(n, text)| {
@@ -325,7 +346,8 @@ impl Machine {
         self.validate_area()?;
         self.validate_motion()?;
         self.validate_pen()?;
-        self.validate_park()
+        self.validate_park()?;
+        self.ebb.as_ref().map_or(Ok(()), ebb::Ebb::validate)
     }
 
     /// Name, baud, precision and tolerance.
