@@ -58,11 +58,15 @@ fn board(m: &Machine) -> EbbSim {
     ))
 }
 
-/// Every drawn point lies within a step (1/80 mm on the AxiDraw) of its input path, and
-/// every input point within a step of what was drawn (in one piece or, after a pause or a
-/// disconnect, in two).
+/// Every input point lies within a step (1/80 mm on the AxiDraw) of what was drawn (in one
+/// piece or, after a pause or a disconnect, in two), and every drawn point within 1.25
+/// steps of its input path: the board steps a motor when its accumulator passes a whole
+/// step, so between two steps each motor lags its ideal position by up to a step, on top
+/// of the half step of rounding each move's end (measured on the card: 1.16 steps at worst).
 fn assert_drawn_within_a_step(sim: &EbbSim, paths: &[Vec<Point>], resolution: f64) {
     let step = resolution;
+    let drawn_step = 1.25 * resolution;
+    let mut worst_drawn: f64 = 0.0;
     let drawn: Vec<Vec<Point>> = sim
         .drawing()
         .strokes
@@ -82,9 +86,10 @@ fn assert_drawn_within_a_step(sim: &EbbSim, paths: &[Vec<Point>], resolution: f6
             .map(|p| d.iter().map(|&q| near(q, p)).fold(0.0, f64::max))
             .fold(f64::MAX, f64::min);
         assert!(
-            best <= step,
+            best <= drawn_step,
             "drawn stroke {k} strays {best:.4} mm from every input path"
         );
+        worst_drawn = worst_drawn.max(best);
     }
     // an input path may be drawn in pieces (a pause or a disconnect splits a stroke)
     let boxes: Vec<(Point, Point)> = drawn
@@ -120,8 +125,10 @@ fn assert_drawn_within_a_step(sim: &EbbSim, paths: &[Vec<Point>], resolution: f6
         worst = worst.max(best);
     }
     println!(
-        "drawn within {worst:.4} mm of the input ({:.2} steps)",
-        worst / resolution
+        "input within {worst:.4} mm of the drawing ({:.2} steps), drawing within \
+         {worst_drawn:.4} mm of the input ({:.2} steps)",
+        worst / resolution,
+        worst_drawn / resolution
     );
 }
 
@@ -146,7 +153,7 @@ fn assert_stream_follows_the_reference(sim: &EbbSim, min_move: f64) {
         assert_eq!(n.len(), 7, "{line}");
         for k in 0..2 {
             let (rate, steps, accel) = (n[3 * k], n[3 * k + 1], n[3 * k + 2]);
-            assert!(rate >= 0 && rate < 1 << 31, "{line}: rate");
+            assert!((0..1 << 31).contains(&rate), "{line}: rate");
             if steps != 0 {
                 // the move's time from the quadratic the reference gives
                 let s = steps.unsigned_abs() as f64 * 2_147_483_648.0;

@@ -1,7 +1,7 @@
 //! Talking to a plotter controller: serial ports ([`port`]), the GRBL protocol and its
 //! responses ([`grbl`]), the streamer with flow control ([`stream`]), the job journal for
-//! resuming ([`journal`]), keyboard control of a job ([`keys`]), and a simulated GRBL
-//! plotter ([`sim`]).
+//! resuming ([`journal`]), keyboard control of a job ([`keys`]), a simulated GRBL
+//! plotter ([`sim`]), and AxiDraw/NextDraw boards over the EBB protocol ([`ebb`]).
 
 pub mod ebb;
 pub mod grbl;

@@ -196,8 +196,8 @@ pub fn low_level(d: [i64; 2], b: &Block, signed_steps: bool) -> LowLevel {
     let n = ticks(b) as f64;
     let len = b.length().max(1e-12);
     let mut ll = LowLevel::default();
-    for k in 0..2 {
-        let s = d[k].unsigned_abs() as f64;
+    for (k, &dk) in d.iter().enumerate() {
+        let s = dk.unsigned_abs() as f64;
         if s == 0.0 {
             continue;
         }
@@ -205,14 +205,14 @@ pub fn low_level(d: [i64; 2], b: &Block, signed_steps: bool) -> LowLevel {
         let r1 = s * b.v1 / len * TICK * STEP;
         let accel = ((r1 - r0) / n).round();
         let rate = ((s * STEP - accel * n * n / 2.0) / n).ceil().max(1.0);
-        let sign = d[k].signum();
+        let sign = dk.signum();
         if signed_steps {
             ll.rate[k] = rate as i64;
-            ll.steps[k] = d[k];
+            ll.steps[k] = dk;
             ll.accel[k] = accel as i64;
         } else {
             ll.rate[k] = sign * rate as i64;
-            ll.steps[k] = d[k].abs();
+            ll.steps[k] = dk.abs();
             ll.accel[k] = sign * accel as i64;
         }
     }
@@ -269,7 +269,12 @@ mod tests {
                 Point::new(20.0 + t * 3.0, 30.0 + (t * 2.3).sin() * 4.0)
             })
             .collect();
-        let prog = compile(&[path.clone()], &e, Point::ZERO, Version(3, 0, 2));
+        let prog = compile(
+            std::slice::from_ref(&path),
+            &e,
+            Point::ZERO,
+            Version(3, 0, 2),
+        );
         let mut at = [0i64, 0];
         for s in &prog.steps {
             if let Command::Move(ll) = &s.command {

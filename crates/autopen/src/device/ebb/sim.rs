@@ -83,6 +83,10 @@ struct Running {
     moving: [bool; 2],
 }
 
+/// What the step engine did in one move: ticks taken, the tick each motor took its last
+/// step, and the step events `(tick, delta)`.
+type EngineRun = (u64, [u64; 2], Vec<(u64, [i64; 2])>);
+
 /// A simulated EBB.
 pub struct EbbSim {
     cfg: EbbSimConfig,
@@ -387,7 +391,7 @@ impl EbbSim {
     /// Run the engine: every tick the rate grows by the acceleration and is added to the
     /// accumulator; each 2³¹ is a step. Returns the ticks taken, the tick each motor took
     /// its last step, and the step events `(tick, delta)`.
-    fn step_engine(&mut self, e: &Engine) -> (u64, [u64; 2], Vec<(u64, [i64; 2])>) {
+    fn step_engine(&mut self, e: &Engine) -> EngineRun {
         const LIMIT: u64 = 25_000 * 3600;
         let mut rate = [e.rate[0] - e.accel[0] / 2, e.rate[1] - e.accel[1] / 2];
         let mut taken = [0u64; 2];
