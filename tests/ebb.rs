@@ -437,3 +437,40 @@ fn the_cli_lists_the_profiles_and_estimates_and_simulates_an_ebb_plot() {
     );
     assert!(svg.is_file());
 }
+
+#[test]
+fn a_profile_with_impossible_ebb_settings_is_refused_with_its_key() {
+    let text = Machine::builtin_text("axidraw-v3").unwrap();
+    let file = Path::new("my-axidraw.toml");
+    for (from, to, key) in [
+        (
+            "microstepping = 16",
+            "microstepping = 3",
+            "ebb.microstepping",
+        ),
+        ("travel_speed = 200.0", "travel_speed = 400.0", "25000"),
+        ("min_move = 0.008", "min_move = 0.0001", "ebb.min_move"),
+        (
+            "min_firmware = \"2.7.0\"",
+            "min_firmware = \"new\"",
+            "ebb.min_firmware",
+        ),
+        ("servo_max = 27831", "servo_max = 70000", "ebb.servo_max"),
+    ] {
+        assert!(text.contains(from), "{from}");
+        let e = Machine::from_toml(&text.replace(from, to), file)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains(key) && e.contains("my-axidraw.toml"),
+            "{to}: {e}"
+        );
+    }
+    let e = Machine::from_toml(
+        &text.replace("cornering = 0.127", "cornering = 0.127\nspeed = 3"),
+        file,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("speed"), "{e}");
+}
