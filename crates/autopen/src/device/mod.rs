@@ -1,8 +1,9 @@
 //! Talking to a plotter controller: serial ports ([`port`]), the GRBL protocol and its
 //! responses ([`grbl`]), the streamer with flow control ([`stream`]), the job journal for
-//! resuming ([`journal`]), keyboard control of a job ([`keys`]), and a simulated GRBL
-//! plotter ([`sim`]).
+//! resuming ([`journal`]), keyboard control of a job ([`keys`]), a simulated GRBL
+//! plotter ([`sim`]), and AxiDraw/NextDraw boards over the EBB protocol ([`ebb`]).
 
+pub mod ebb;
 pub mod grbl;
 pub mod journal;
 pub mod keys;
@@ -92,6 +93,9 @@ pub enum DeviceError {
         /// What came.
         message: String,
     },
+    /// An EBB board (AxiDraw, NextDraw) refused or misunderstood something.
+    #[error(transparent)]
+    Ebb(#[from] ebb::EbbError),
     /// A journal could not be used.
     #[error("{}: {message}", path.display())]
     Journal {
