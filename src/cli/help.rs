@@ -135,11 +135,7 @@ mod tests {
 
     #[test]
     fn a_setting_out_of_range_is_said_in_core_terms_and_the_help_names_its_flag() {
-        let e = Error::out_of_range(
-            Setting::Dpi,
-            5.0,
-            &autopen::render::RenderOptions::DPI,
-        );
+        let e = Error::out_of_range(Setting::Dpi, 5.0, &autopen::render::RenderOptions::DPI);
         assert_eq!(
             e.to_string(),
             "PNG resolution 5: must be at least 10 and at most 2400 dpi"
@@ -178,7 +174,11 @@ mod tests {
             sheet: "row 3".into(),
             failed_row: Some(3),
         };
-        assert!(failed.to_string().ends_with("the batch stopped in row 3: row 3 failed"));
+        assert!(
+            failed
+                .to_string()
+                .ends_with("the batch stopped in row 3: row 3 failed")
+        );
         assert!(help(&failed).unwrap_or_default().contains("--redo 3"));
         let fit = Error::DoesNotFit {
             message: "cannot fit".into(),
