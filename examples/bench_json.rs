@@ -21,23 +21,42 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
-/// One full write in `format`: (total seconds, seconds spent encoding, bytes).
+/// How a page is encoded: one of the writers `autopen write` uses, or the JSON writer
+/// before the compact one (serde_json, pretty-printed, full precision), for comparison.
+#[derive(Clone, Copy)]
+enum Encoding {
+    Native(Format),
+    PrettyJson,
+}
+
+/// One full write: (total seconds, seconds spent encoding, bytes).
 fn run(
     text: &str,
     style: &autopen::style::Style,
     opts: &WriteOptions,
-    format: Format,
+    encoding: Encoding,
 ) -> Result<(f64, f64, usize), Box<dyn std::error::Error>> {
     let render = RenderOptions::default();
-    let (mut bytes, mut encoding) = (0, Duration::ZERO);
+    let (mut bytes, mut encoding_time) = (0, Duration::ZERO);
     let t = Instant::now();
     write_into(text, style, None, opts, &mut |p: Ink, _: PageProgress| {
         let e = Instant::now();
-        bytes += std::hint::black_box(encode(&p, format, &render)?).len();
-        encoding += e.elapsed();
+        bytes += match encoding {
+            Encoding::Native(format) => std::hint::black_box(encode(&p, format, &render)?).len(),
+            Encoding::PrettyJson => std::hint::black_box(
+                serde_json::to_string_pretty(&p)
+                    .map_err(|e| autopen::Error::Invalid(e.to_string()))?,
+            )
+            .len(),
+        };
+        encoding_time += e.elapsed();
         Ok(())
     })?;
-    Ok((t.elapsed().as_secs_f64(), encoding.as_secs_f64(), bytes))
+    Ok((
+        t.elapsed().as_secs_f64(),
+        encoding_time.as_secs_f64(),
+        bytes,
+    ))
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -65,10 +84,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!("{chars} characters, cursive, A5, median of {runs} runs:");
     println!("| format | write s | of which encoding s | MB | chars/s |");
     println!("| --- | --- | --- | --- | --- |");
-    for (name, format) in [("JSON", Format::Json), ("SVG", Format::Svg)] {
+    for (name, encoding) in [
+        ("JSON", Encoding::Native(Format::Json)),
+        ("SVG", Encoding::Native(Format::Svg)),
+        ("JSON before (pretty, full precision)", Encoding::PrettyJson),
+    ] {
         let (mut total, mut enc, mut bytes) = (Vec::new(), Vec::new(), 0);
         for _ in 0..runs {
-            let (t, e, b) = run(&text, &style, &opts, format)?;
+            let (t, e, b) = run(&text, &style, &opts, encoding)?;
             total.push(t);
             enc.push(e);
             bytes = b;
