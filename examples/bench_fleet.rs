@@ -146,6 +146,7 @@ fn main() {
             paper: Paper::Ready,
             resume: false,
             heartbeat: 1.0,
+            grace: autopen_fleet::model::DEFAULT_GRACE_S,
             queue: QueueSettings::default(),
             max_jobs: None,
         };

@@ -31,6 +31,11 @@ const SPEEDUP: f64 = 100.0;
 const ACK_WAIT: &str = "2";
 /// Heartbeats of the test workers, seconds.
 const HEARTBEAT: &str = "0.3";
+/// Seconds a test worker may be unheard, while the server is up, before it is gone.
+const GRACE: &str = "3";
+/// How long the server stays down in the restart test: longer than the grace, so a
+/// judgement made from the gap the outage left would call every plotter gone.
+const OUTAGE: Duration = Duration::from_secs(4);
 
 /// A nats-server with JetStream on a free loopback port and a temporary store.
 struct Server {
@@ -150,6 +155,8 @@ impl Worker {
             .args([
                 "--heartbeat",
                 HEARTBEAT,
+                "--restart-grace",
+                GRACE,
                 "--ack-wait",
                 ACK_WAIT,
                 "--nats",
@@ -384,6 +391,47 @@ fn a_batch_of_thirty_letters_and_envelopes_is_plotted_once_each_on_three_plotter
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains("30 done"), "{text}");
     assert!(text.contains("p1") && text.contains("cards-r030"), "{text}");
+    // ... and as JSON, with the documented fields
+    let out = Command::new(BIN)
+        .args(["fleet", "status", "--json", "--nats", &server.url()])
+        .output()
+        .unwrap();
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).expect("status --json");
+    assert_eq!(v["totals"]["done"], 30, "{v:#}");
+    assert_eq!(v["totals"]["interrupted"], 0, "{v:#}");
+    assert_eq!(v["jobs"].as_array().map(Vec::len), Some(30));
+    let j = &v["jobs"][0];
+    assert_eq!(j["state"], "done");
+    assert_eq!(j["sheets"], 2);
+    assert!(
+        j["plotter"].is_string() && j["finished"].is_number(),
+        "{j:#}"
+    );
+    let p = &v["plotters"][0];
+    assert!(
+        p["presence"].is_string() && p["heard_s_ago"].is_number(),
+        "{p:#}"
+    );
+    // a repeated submit adds nothing, and says so
+    let out = Command::new(BIN)
+        .args(["fleet", "submit"])
+        .arg(&manifest)
+        .args(["--nats", &server.url(), "--batch", "cards"])
+        .output()
+        .unwrap();
+    let said = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{said}");
+    assert!(
+        said.contains("0 of 30 jobs queued") && said.contains("nothing was duplicated"),
+        "{said}"
+    );
+    assert!(
+        said.contains("cards-r001: already on the server (done)"),
+        "{said}"
+    );
+    let s = autopen_fleet::status::status(&opts).unwrap();
+    assert_eq!(count(&s, JobState::Done), 30);
+    assert_eq!(count(&s, JobState::Queued), 0);
 }
 
 #[test]
@@ -418,6 +466,18 @@ fn a_worker_killed_mid_job_leaves_it_interrupted_and_resumes_it() {
         .find(|p| p.record.name == "p1")
         .and_then(|p| p.record.job.clone())
         .unwrap();
+    // just after, p1 has not been unheard for its grace: it may still be drawing, so a
+    // redo is refused, saying why and how to insist
+    let out = Command::new(BIN)
+        .args(["fleet", "redo", &victim, "--nats", &server.url()])
+        .output()
+        .unwrap();
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "redone while p1 may draw it: {e}");
+    assert!(
+        e.contains("not redone: p1") && e.contains("drawing it") && e.contains("--force"),
+        "{e}"
+    );
     let s = wait_for(&opts, 120.0, "the others done", |s| {
         count(s, JobState::Done) == 7
     });
@@ -526,11 +586,50 @@ fn a_server_restarted_mid_batch_loses_no_job() {
         count(s, JobState::Done) >= 3
     });
     server.stop();
-    std::thread::sleep(Duration::from_millis(800));
+    std::thread::sleep(OUTAGE);
     server.start();
-    let s = wait_for(&opts, 120.0, "12 jobs done", |s| {
-        count(s, JobState::Done) == 12
-    });
+    // as an operator would: watch the status and redo every job it calls interrupted;
+    // none is (the plotters kept drawing through the outage), and nothing is drawn twice
+    let end = Instant::now() + Duration::from_secs(120);
+    let mut redone = Vec::new();
+    let s = loop {
+        assert!(
+            Instant::now() < end,
+            "the batch did not finish after the restart"
+        );
+        let Ok(s) = autopen_fleet::status::status(&opts) else {
+            continue;
+        };
+        for j in s.jobs.iter().filter(|j| j.state == JobState::Interrupted) {
+            let out = Command::new(BIN)
+                .args(["fleet", "redo", &j.record.id, "--nats", &server.url()])
+                .output()
+                .unwrap();
+            redone.push((
+                j.record.id.clone(),
+                out.status.success(),
+                String::from_utf8_lossy(&out.stderr).to_string(),
+            ));
+        }
+        let offline: Vec<&str> = s
+            .plotters
+            .iter()
+            .filter(|p| p.state == PlotterState::Offline)
+            .map(|p| p.record.name.as_str())
+            .collect();
+        assert!(
+            offline.is_empty(),
+            "shown offline after the restart: {offline:?}"
+        );
+        if count(&s, JobState::Done) == 12 {
+            break s;
+        }
+        std::thread::sleep(Duration::from_millis(150));
+    };
+    assert!(
+        redone.is_empty(),
+        "jobs shown interrupted after the restart: {redone:?}"
+    );
     done_once(&s);
     drop(workers);
     let sims: Vec<Sim> = sims.into_iter().map(|p| p.stop().unwrap()).collect();

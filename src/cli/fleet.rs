@@ -1,6 +1,7 @@
 //! `autopen fleet …`: many plotters on one batch through a NATS JetStream server
 //! (submit, worker, status, redo). The work is in [`autopen_fleet`].
 
+use autopen_fleet::model::Presence;
 use autopen_fleet::status::FleetStatus;
 use autopen_fleet::store::QueueSettings;
 use autopen_fleet::submit::{SubmitOptions, Submitted};
@@ -136,6 +137,11 @@ pub struct WorkerArgs {
     /// Seconds between heartbeats.
     #[arg(long, default_value_t = 2.0)]
     pub heartbeat: f64,
+    /// Seconds this plotter may go unheard, while the server is up, before the fleet
+    /// takes it as gone (its job interrupted): longer than a restart of the server and a
+    /// reconnection take.
+    #[arg(long, default_value_t = autopen_fleet::model::DEFAULT_GRACE_S)]
+    pub restart_grace: f64,
     /// Stop after this many jobs.
     #[arg(long)]
     pub max_jobs: Option<usize>,
@@ -148,8 +154,11 @@ pub struct WorkerArgs {
 #[derive(Debug, clap::Args)]
 pub struct StatusArgs {
     /// Only the plotters and totals, not every job.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "json")]
     pub short: bool,
+    /// Print the status as one JSON object (fields in the README, "fleet status --json").
+    #[arg(long)]
+    pub json: bool,
     /// The server.
     #[command(flatten)]
     pub nats: NatsArgs,
@@ -160,6 +169,10 @@ pub struct StatusArgs {
 pub struct RedoArgs {
     /// The job id (as `fleet status` lists it).
     pub job: String,
+    /// Redo it even though its plotter may still be drawing it (the card may then be
+    /// drawn twice).
+    #[arg(long)]
+    pub force: bool,
     /// The server.
     #[command(flatten)]
     pub nats: NatsArgs,
@@ -184,19 +197,31 @@ fn submit(a: SubmitArgs) -> autopen::Result<()> {
     };
     let mut each = |r: &autopen_fleet::JobRecord, s: &Submitted| match s {
         Submitted::Queued => {}
-        Submitted::Requeued => println!("{}: was queued already; queued again", r.id),
-        Submitted::Exists(st) => println!("{}: on the server already ({})", r.id, st.name()),
+        Submitted::Requeued => println!(
+            "{}: already on the queue, not added again (still waiting for a plotter)",
+            r.id
+        ),
+        Submitted::Exists(st) => println!(
+            "{}: already on the server ({}), not added again",
+            r.id,
+            st.name()
+        ),
     };
     let done = autopen_fleet::submit::submit(&a.nats.options(), &o, &mut each)?;
-    let queued = done
+    let new = done
         .iter()
-        .filter(|(_, s)| !matches!(s, Submitted::Exists(_)))
+        .filter(|(_, s)| matches!(s, Submitted::Queued))
         .count();
-    println!(
-        "{queued} of {} jobs queued on {}",
-        done.len(),
-        autopen_fleet::nats::display_server(&a.nats.url)
-    );
+    let server = autopen_fleet::nats::display_server(&a.nats.url);
+    match done.len() - new {
+        0 => println!("{new} of {} jobs queued on {server}", done.len()),
+        old => println!(
+            "{new} of {} jobs queued on {server}; {old} were submitted before and left as \
+             they are: nothing was duplicated (each job is plotted once; `autopen fleet \
+             redo JOB` plots one again)",
+            done.len()
+        ),
+    }
     Ok(())
 }
 
@@ -245,6 +270,12 @@ fn worker(a: WorkerArgs) -> autopen::Result<()> {
             ));
         }
     };
+    if !(a.restart_grace.is_finite() && a.restart_grace > 0.0) {
+        return Err(autopen::Error::Invalid(format!(
+            "--restart-grace {}: must be positive",
+            a.restart_grace
+        )));
+    }
     if !(a.heartbeat.is_finite() && a.heartbeat > 0.0) {
         return Err(autopen::Error::Invalid(format!(
             "--heartbeat {}: must be positive",
@@ -264,6 +295,7 @@ fn worker(a: WorkerArgs) -> autopen::Result<()> {
         paper,
         resume: a.resume,
         heartbeat: a.heartbeat,
+        grace: a.restart_grace,
         queue: a.nats.queue()?,
         max_jobs: a.max_jobs,
     };
@@ -280,7 +312,11 @@ fn worker(a: WorkerArgs) -> autopen::Result<()> {
 
 fn status(a: StatusArgs) -> autopen::Result<()> {
     let s = autopen_fleet::status::status(&a.nats.options())?;
-    print!("{}", render_status(&s, !a.short));
+    if a.json {
+        println!("{:#}", autopen_fleet::status::to_json(&s));
+    } else {
+        print!("{}", render_status(&s, !a.short));
+    }
     Ok(())
 }
 
@@ -295,6 +331,12 @@ pub fn render_status(s: &FleetStatus, jobs: bool) -> String {
     for p in &s.plotters {
         let r = &p.record;
         let job = r.job.as_deref().unwrap_or("");
+        let silent = match p.presence {
+            Presence::Silent { heard_s_ago } => {
+                format!(" (not heard for {heard_s_ago:.0} s; may still be working)")
+            }
+            _ => String::new(),
+        };
         let what = match p.state {
             PlotterState::Plotting => format!(
                 "plotting {job} {:.1}%{}",
@@ -309,7 +351,7 @@ pub fn render_status(s: &FleetStatus, jobs: bool) -> String {
         };
         let _ = writeln!(
             out,
-            "  {:<16} {what}  [{} done, {}]",
+            "  {:<16} {what}{silent}  [{} done, {}]",
             r.name, r.done, r.port
         );
     }
@@ -318,7 +360,10 @@ pub fn render_status(s: &FleetStatus, jobs: bool) -> String {
         for j in &s.jobs {
             let r = &j.record;
             let extra = match (j.state, j.progress) {
-                (JobState::Plotting, Some((p, _))) => format!(" {p:.1}%"),
+                (JobState::Plotting, Some((p, _))) => match j.silent_s {
+                    Some(t) => format!(" {p:.1}% (plotter not heard for {t:.0} s)"),
+                    None => format!(" {p:.1}%"),
+                },
                 (JobState::Interrupted | JobState::Failed, _) => r
                     .error
                     .as_ref()
@@ -360,7 +405,7 @@ pub fn render_status(s: &FleetStatus, jobs: bool) -> String {
 }
 
 fn redo(a: RedoArgs) -> autopen::Result<()> {
-    let r = autopen_fleet::status::redo(&a.nats.options(), &a.job, 256 * 1024)?;
+    let r = autopen_fleet::status::redo(&a.nats.options(), &a.job, 256 * 1024, a.force)?;
     println!(
         "{}: queued again (attempt {}) for fresh paper",
         r.id, r.attempt

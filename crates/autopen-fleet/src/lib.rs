@@ -16,7 +16,8 @@
 //!   exactly one worker (queued → plotting), so a message delivered twice never draws on
 //!   two plotters, and a job is done once;
 //! - one record per plotter in a KV bucket ([`names::PLOTTERS`]): its state, current job,
-//!   percent and ETA, rewritten as a heartbeat; a plotter whose heartbeat is old is offline.
+//!   percent and ETA, rewritten as a heartbeat; a plotter unheard for longer than its grace
+//!   while the server was up (not merely since an outage) is gone, and its job interrupted.
 //!
 //! The rest of autopen is synchronous: async-nats and tokio stay inside this module, and
 //! every entry point ([`submit::submit`], [`worker::run`], [`status::status`],

@@ -42,6 +42,18 @@ pub struct Connection {
     pub server: String,
     /// The last permissions violation the server reported, if any.
     pub violation: Arc<Mutex<Option<String>>>,
+    /// When (Unix seconds, this host's clock) the current connection began: the first
+    /// connection, or the last reconnection after the server went away.
+    pub since: Arc<Mutex<f64>>,
+    /// Told on every reconnection (so a worker writes its heartbeat at once).
+    pub reconnected: Arc<tokio::sync::Notify>,
+}
+
+impl Connection {
+    /// When the current connection began (see [`Connection::since`]).
+    pub fn connected_since(&self) -> f64 {
+        self.since.lock().map(|s| *s).unwrap_or(0.0)
+    }
 }
 
 impl Connection {
@@ -132,6 +144,8 @@ fn transient(kind: async_nats::ConnectErrorKind) -> bool {
 async fn client_options(
     o: &NatsOptions,
     violation: Arc<Mutex<Option<String>>>,
+    since: Arc<Mutex<f64>>,
+    reconnected: Arc<tokio::sync::Notify>,
 ) -> Result<async_nats::ConnectOptions, FleetError> {
     let mut c = match &o.creds {
         Some(path) => async_nats::ConnectOptions::with_credentials_file(path)
@@ -181,9 +195,23 @@ async fn client_options(
     }
     Ok(c.connection_timeout(Duration::from_secs(3))
         .request_timeout(Some(Duration::from_secs(5)))
+        // back soon after a server restart: a tenth of a second more per attempt, at
+        // most one second apart (the client's own backoff grows to several seconds,
+        // which others would see as a plotter's silence)
+        .reconnect_delay_callback(|attempts| {
+            Duration::from_millis((100 * attempts as u64).min(1000))
+        })
         .event_callback(move |event| {
             let violation = violation.clone();
+            let since = since.clone();
+            let reconnected = reconnected.clone();
             async move {
+                if matches!(event, async_nats::Event::Connected) {
+                    if let Ok(mut s) = since.lock() {
+                        *s = super::unix_now();
+                    }
+                    reconnected.notify_waiters();
+                }
                 if let async_nats::Event::ServerError(async_nats::ServerError::Other(m)) = &event
                     && m.to_ascii_lowercase().contains("permissions violation")
                     && let Ok(mut v) = violation.lock()
@@ -217,13 +245,20 @@ async fn connect_inner(
     let mut pause = Duration::from_millis(100);
     loop {
         let violation = Arc::new(Mutex::new(None));
-        let opts = client_options(o, violation.clone()).await?;
+        let since = Arc::new(Mutex::new(super::unix_now()));
+        let reconnected = Arc::new(tokio::sync::Notify::new());
+        let opts = client_options(o, violation.clone(), since.clone(), reconnected.clone()).await?;
         match opts.connect(split_credentials(&o.url).0.as_str()).await {
             Ok(client) => {
+                if let Ok(mut s) = since.lock() {
+                    *s = super::unix_now();
+                }
                 return Ok(Connection {
                     client,
                     server,
                     violation,
+                    since,
+                    reconnected,
                 });
             }
             Err(e) => {

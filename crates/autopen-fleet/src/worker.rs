@@ -6,7 +6,9 @@
 //! The plotter is driven on a blocking thread (the device code is synchronous); the
 //! queue, the records and the timers live on the async side.
 
-use super::model::{JobMessage, JobRecord, JobState, PlotterRecord, PlotterState};
+use super::model::{
+    JobMessage, JobRecord, JobState, PlotterRecord, PlotterState, Presence, server_up_since,
+};
 use super::nats::{self, NatsOptions};
 use super::plotter::{Device, Live, LocalSheet, SheetEnd, SheetProgress};
 use super::store::{Fleet, QueueSettings, Versioned};
@@ -57,6 +59,9 @@ pub struct WorkerConfig {
     pub resume: bool,
     /// Seconds between heartbeats.
     pub heartbeat: f64,
+    /// Seconds of silence (while the server is up) after which others take this plotter
+    /// as gone: longer than a restart of the server takes.
+    pub grace: f64,
     /// Queue settings, when this worker creates the queue.
     pub queue: QueueSettings,
     /// Stop after this many jobs (tests, benchmarks).
@@ -180,6 +185,8 @@ impl Worker {
             eta_s: None,
             heartbeat: unix_now(),
             interval_s: cfg.heartbeat,
+            grace_s: cfg.grace,
+            connected_since: fleet.conn.connected_since(),
             port: cfg.port.clone(),
             done: 0,
         };
@@ -233,7 +240,10 @@ impl Worker {
         Ok(None)
     }
 
-    /// Write the plotter's record every heartbeat, with the live percent and ETA.
+    /// Write the plotter's record every heartbeat, with the live percent and ETA, and at
+    /// once after a reconnection (the record then says since when this connection holds,
+    /// on this worker's clock). A write the server does not take within a heartbeat or
+    /// two is given up, so a restart never delays the next one.
     fn spawn_heartbeat(&self) -> tokio::task::JoinHandle<()> {
         let (fleet, me, live, hooks) = (
             self.fleet.clone(),
@@ -242,13 +252,18 @@ impl Worker {
             self.hooks.clone(),
         );
         let every = Duration::from_secs_f64(self.cfg.heartbeat.max(0.05));
+        let patience = (every * 2).max(Duration::from_secs(1));
         tokio::spawn(async move {
             loop {
-                tokio::time::sleep(every).await;
+                tokio::select! {
+                    _ = tokio::time::sleep(every) => {}
+                    _ = fleet.conn.reconnected.notified() => {}
+                }
                 let rec = {
                     let l = live.lock().map(|l| l.clone()).unwrap_or_default();
                     let Ok(mut m) = me.lock() else { return };
                     m.heartbeat = unix_now();
+                    m.connected_since = fleet.conn.connected_since();
                     if m.state == PlotterState::Plotting {
                         m.percent = (l.fraction() * 1000.0).round() / 10.0;
                         m.eta_s = l.eta().map(|t| t.round());
@@ -258,7 +273,7 @@ impl Worker {
                     }
                     m.clone()
                 };
-                let _ = fleet.put_plotter(&rec).await;
+                let _ = tokio::time::timeout(patience, fleet.put_plotter(&rec)).await;
             }
         })
     }
@@ -298,6 +313,7 @@ impl Worker {
             }
             m.done = self.done as u32;
             m.heartbeat = unix_now();
+            m.connected_since = self.fleet.conn.connected_since();
             m.clone()
         };
         let _ = self.fleet.put_plotter(&rec).await;
@@ -381,16 +397,22 @@ impl Worker {
         Ok(Take::Drop)
     }
 
-    /// A redelivered job plotting on another plotter: if that plotter's heartbeat stopped
-    /// (or it is on another job), its worker died mid-job: the job is interrupted, its
-    /// paper is there, and it is never plotted here. `false` while the owner looks alive.
+    /// A redelivered job plotting on another plotter: if that plotter is gone (silent
+    /// for longer than its grace while the server was up, judged with this worker's own
+    /// connection as a witness of the server's uptime, so a restart's gap does not count;
+    /// or on another job), its worker died mid-job: the job is interrupted, its paper is
+    /// there, and it is never plotted here. `false` while the owner may still be drawing.
     async fn mark_if_owner_gone(&self, r: &JobRecord) -> Result<bool, FleetError> {
         let Some(owner) = r.plotter.clone() else {
             return Ok(true);
         };
-        let rec = self.fleet.plotter(&owner).await?;
-        let alive = rec.is_some_and(|p| p.alive(unix_now()) && p.job.as_deref() == Some(&r.id));
-        if alive {
+        let now = unix_now();
+        let all = self.fleet.all_plotters().await?;
+        let up = server_up_since(&all, now, Some(self.fleet.conn.connected_since()));
+        let rec = all.into_iter().find(|p| p.name == owner);
+        let present = rec
+            .is_some_and(|p| p.on_job(r) && !matches!(p.presence(now, up), Presence::Gone { .. }));
+        if present {
             return Ok(false);
         }
         let attempt = r.attempt;
