@@ -63,9 +63,17 @@ struct Plot {
 }
 
 fn plot(m: &Machine, file: &Path) -> Plot {
+    plot_at(m, file, None)
+}
+
+/// [`plot`], at `baud` instead of the profile's when given.
+fn plot_at(m: &Machine, file: &Path, baud: Option<u32>) -> Plot {
     let text = std::fs::read_to_string(file).expect("read G-code");
     let prog = parse_program(&text, file).expect("parse G-code");
-    let cfg = profile::sim_config(m);
+    let mut cfg = profile::sim_config(m);
+    if let Some(b) = baud {
+        cfg.baud = b;
+    }
     let lines: Vec<String> = prog.iter().map(|l| l.text.clone()).collect();
     let pure = Sim::estimate(cfg.clone(), &lines).time;
     let mut sim = Sim::new(cfg);
@@ -106,6 +114,34 @@ fn plot(m: &Machine, file: &Path) -> Plot {
         bytes: text.len(),
         max_unacked: report.max_unacked,
         drawing,
+    }
+}
+
+/// The estimate (`PlotJob::estimate`: the simulator's planner fed by the serial-line model)
+/// against the plot time measured on the simulated GRBL 1.1 with the real streamer over its
+/// modelled wire (bytes at the baud rate, 128-byte receive buffer, `ok` per planned line), at
+/// several baud rates, and the ideal-link estimate the estimate used to be.
+fn estimate_check(m: &Machine, file: &Path) {
+    let text = std::fs::read_to_string(file).expect("read G-code");
+    let prog = parse_program(&text, file).expect("parse G-code");
+    let lines: Vec<String> = prog.iter().map(|l| l.text.clone()).collect();
+    let mut ideal = profile::sim_config(m);
+    ideal.baud = u32::MAX;
+    ideal.latency = 0.0;
+    let ideal = Sim::estimate(ideal, &lines).time;
+    println!(
+        "estimate against the streamed plot on the simulated GRBL 1.1 ({}):",
+        file.display()
+    );
+    for baud in [115_200, 57_600, 38_400, 19_200] {
+        let p = plot_at(m, file, Some(baud));
+        println!(
+            "  {baud:>6} baud: estimate {:.1} s, streamed {:.1} s: {:+.2}% (ideal-link estimate {ideal:.1} s: {:+.2}%)",
+            p.pure,
+            p.time,
+            100.0 * (p.pure - p.time) / p.time,
+            100.0 * (ideal - p.time) / p.time
+        );
     }
 }
 
@@ -249,7 +285,7 @@ fn run_vpype(svg: &Path, tolerance: Option<&str>, target: &Path) -> bool {
 
 fn print(name: &str, p: &Plot, f: &Fidelity, breaks: usize) {
     println!(
-        "{name:<6} {:>8.1} s  (pure motion {:.1} s; drawing {:.1} s, travel {:.1} s, dwells/stops {:.1} s)",
+        "{name:<6} {:>8.1} s  (estimate {:.1} s; drawing {:.1} s, travel {:.1} s, dwells/stops {:.1} s)",
         p.time,
         p.pure,
         p.draw_time,
@@ -377,6 +413,7 @@ fn main() -> autopen::Result<()> {
             println!("  = {:.1}% of {vname}'s plot time", 100.0 * floor / vtime);
         }
     }
+    estimate_check(&m, &out.join("ours.gcode"));
     for (name, t) in &ours {
         for (vname, vtime) in &vpype {
             println!(

@@ -14,6 +14,7 @@
 
 pub mod config;
 pub(crate) mod interp;
+pub mod pace;
 pub mod planner;
 pub mod pty;
 
@@ -1273,8 +1274,29 @@ impl Sim {
         (self.stats.errors > errors).then(|| self.last_error.unwrap_or(0))
     }
 
-    /// Run a whole program with an ideal link and report time, counts and bounds.
+    /// Run the clock until the main loop can take a line (motion and dwells go on).
+    fn wait_main(&mut self) {
+        while self.main_blocked() && !self.critical {
+            let t = self.dwell_until.unwrap_or(self.now + 3600.0);
+            self.run_motion(t);
+            self.main_loop();
+        }
+    }
+
+    /// Run the clock to `t` while the main loop is free (a line still on the wire).
+    fn run_until(&mut self, t: f64) {
+        while self.now < t && !self.critical && !self.main_blocked() {
+            self.run_motion(t);
+            self.main_loop();
+        }
+    }
+
+    /// Run a whole program and report time, counts and bounds: the lines streamed by
+    /// character counting over the configured serial line ([`pace::SerialPace`]: baud,
+    /// latency, receive buffer), each taken by the main loop once it has arrived and the
+    /// line before is answered, so that the time includes a planner the wire lets run dry.
     pub fn estimate(cfg: SimConfig, lines: &[String]) -> Estimate {
+        let mut pace = pace::SerialPace::new(cfg.baud, cfg.latency, cfg.rx_buffer);
         let mut sim = Sim::new(cfg);
         sim.to_host.queue.clear();
         // a machine with homing starts locked in alarm (every line error:9): a plot
@@ -1282,6 +1304,14 @@ impl Sim {
         sim.alarm = None;
         let mut errors = Vec::new();
         for (i, l) in lines.iter().enumerate() {
+            sim.wait_main();
+            if pace.unanswered() {
+                pace.answered(sim.now);
+            }
+            // sent as the streamer sends it: without whitespace, with a newline
+            let sent = l.bytes().filter(|b| !b.is_ascii_whitespace()).count() + 1;
+            let arrived = pace.send(sent).unwrap_or(sim.now);
+            sim.run_until(arrived);
             if let Some(code) = sim.feed_direct(l) {
                 errors.push((i, code));
             }
