@@ -366,7 +366,10 @@ mod tests {
         );
         assert_eq!(p2.presence(165.0, up), Presence::Live);
         // nobody has reconnected: nothing vouches for the server, so nobody is gone
-        assert_eq!(server_up_since(&[p1.clone()], 165.0, None), None);
+        assert_eq!(
+            server_up_since(std::slice::from_ref(&p1), 165.0, None),
+            None
+        );
         assert!(matches!(p1.presence(500.0, None), Presence::Silent { .. }));
         // p1 stays unheard for longer than its grace after p2 reconnected: gone
         let p2 = plotter("p2", 175.0, 161.0);
