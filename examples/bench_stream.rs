@@ -2,9 +2,17 @@
 //! (UNIPEN text lines stacked on the grbl-servo bed) streamed with character counting and
 //! with send-wait; prints the simulated plot time of each, their ratio to the pure motion
 //! time (the planner fed without any link), and the `--dry-run` estimate against the
-//! simulator. Run with `cargo run --release --example bench_stream [-- OUT.gcode]`.
+//! simulator. Then the cost of streaming in real time: the same G-code on the same
+//! simulated GRBL served on a pseudo-terminal at a fixed speed-up
+//! (`AUTOPEN_BENCH_SPEEDUP`, default 8), plotted by our streamer as `autopen plot` does
+//! (journal, status polls) and by a minimal character-counting sender written here;
+//! prints the medians and their ratio (target: ours within 1 %). Run with
+//! `cargo run --release --example bench_stream [-- OUT.gcode]`.
 
+use autopen::device::link::{LineReader, Link};
+use autopen::device::port::SerialLink;
 use autopen::device::profile;
+use autopen::device::sim::pty::PtySim;
 use autopen::device::sim::{Sim, SimLink};
 use autopen::device::stream::{self, Flow, Outcome, StreamOptions};
 use autopen::gcode::parse::parse_program;
@@ -101,6 +109,96 @@ fn stream_time(
     (r.plot_time, r.max_unacked, wall.elapsed().as_secs_f64())
 }
 
+/// Our streamer on a simulator served on a pseudo-terminal at `speedup`, with the
+/// journal beside `gcode` as `autopen plot` keeps it: plot seconds (the simulator's),
+/// from the first line sent to the end of motion.
+fn ours_on_pty(
+    m: &Machine,
+    prog: &[autopen::gcode::parse::ProgramLine],
+    gcode: &Path,
+    text: &str,
+    speedup: f64,
+) -> f64 {
+    let _ = std::fs::remove_file(autopen::device::journal::path_for(gcode));
+    let pty = PtySim::spawn(Sim::new(profile::sim_config(m)), speedup).expect("pty");
+    let opts = StreamOptions {
+        pen: profile::pen_commands(m),
+        banner_timeout: 1.0,
+        ..Default::default()
+    };
+    let r = {
+        let mut link = SerialLink::open(pty.path(), m.baud).expect("open pty");
+        stream::run_job(
+            &mut link,
+            prog,
+            &opts,
+            Some((gcode, text)),
+            &mut stream::Quiet,
+        )
+        .expect("stream")
+        .1
+    };
+    let _ = pty.stop();
+    assert_eq!(r.outcome, Outcome::Completed);
+    r.plot_time * speedup
+}
+
+/// A minimal character-counting sender, as simple GRBL senders are: wait for the banner,
+/// keep at most `rx` bytes unacknowledged, read `ok`s, and at the end poll `?` (every
+/// 0.2 s, as ours does) until Idle. Plot seconds from the first line to Idle.
+fn plain_on_pty(m: &Machine, lines: &[String], rx: usize, speedup: f64) -> f64 {
+    let pty = PtySim::spawn(Sim::new(profile::sim_config(m)), speedup).expect("pty");
+    let t = {
+        let mut link = SerialLink::open(pty.path(), m.baud).expect("open pty");
+        let mut reader = LineReader::new();
+        let banner_by = link.now() + 1.0;
+        while let Some(l) = reader.read_until(&mut link, banner_by).expect("read") {
+            if l.starts_with("Grbl") {
+                break;
+            }
+        }
+        let t0 = link.now();
+        let mut inflight = std::collections::VecDeque::new();
+        let mut used = 0;
+        let mut next_ok = |link: &mut SerialLink, reader: &mut LineReader| loop {
+            let l = reader
+                .read_line(link, std::time::Duration::from_secs(30))
+                .expect("read")
+                .expect("an answer");
+            if l == "ok" || l.starts_with("error:") {
+                return;
+            }
+        };
+        for l in lines {
+            let len = l.len() + 1;
+            while !inflight.is_empty() && used + len > rx {
+                next_ok(&mut link, &mut reader);
+                used -= inflight.pop_front().unwrap_or(0);
+            }
+            link.write(format!("{l}\n").as_bytes()).expect("write");
+            inflight.push_back(len);
+            used += len;
+        }
+        while inflight.pop_front().is_some() {
+            next_ok(&mut link, &mut reader);
+        }
+        loop {
+            link.write(b"?").expect("write");
+            let by = link.now() + 0.2;
+            let mut idle = false;
+            while let Some(l) = reader.read_until(&mut link, by).expect("read") {
+                idle |= l.starts_with("<Idle");
+            }
+            if idle {
+                break;
+            }
+        }
+        link.now() - t0
+    };
+    let _ = pty.stop();
+    t * speedup
+}
+
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(|a, b| a.total_cmp(b));
     v[v.len() / 2]
@@ -194,6 +292,7 @@ fn main() {
         cost,
         100.0 * cost / jr.0
     );
+    pty_comparison(&m, &prog, &gpath, &text);
     let dev = (pure - cc.0).abs() / cc.0;
     println!(
         "dry-run estimate vs simulator (character counting): {:.2}% apart (target: within 5%)",
@@ -202,5 +301,31 @@ fn main() {
     println!(
         "character counting within 2% of pure motion: {}",
         if cc.0 / pure <= 1.02 { "yes" } else { "NO" }
+    );
+}
+
+/// Ours against the plain sender on the pseudo-terminal, alternating, 3 runs each.
+fn pty_comparison(
+    m: &Machine,
+    prog: &[autopen::gcode::parse::ProgramLine],
+    gpath: &Path,
+    text: &str,
+) {
+    let speedup: f64 = std::env::var("AUTOPEN_BENCH_SPEEDUP")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .filter(|s: &f64| *s > 0.0)
+        .unwrap_or(8.0);
+    let lines: Vec<String> = prog.iter().map(|l| l.text.clone()).collect();
+    let (mut ours, mut plain) = (Vec::new(), Vec::new());
+    for _ in 0..3 {
+        plain.push(plain_on_pty(m, &lines, 128, speedup));
+        ours.push(ours_on_pty(m, prog, gpath, text, speedup));
+    }
+    let (o, p) = (median(ours.clone()), median(plain.clone()));
+    println!(
+        "pty at {speedup}x: plain character-counting sender {p:.2} s, ours (journal, status polls) {o:.2} s (medians of 3; plain {plain:.2?}, ours {ours:.2?}): ours/plain = {:.4} ({:+.2}%; target within 1%)",
+        o / p,
+        100.0 * (o / p - 1.0)
     );
 }

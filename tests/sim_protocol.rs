@@ -346,7 +346,8 @@ fn a_disconnect_then_resume_draws_the_same_as_one_run() {
             let mut link = SimLink::new(&mut sim);
             let mut reader = LineReader::new();
             let hello = stream::connect(&mut link, &mut reader, &opts).unwrap();
-            assert!(hello.reset, "no banner without a reset after reconnecting");
+            // a controller that kept running sends no banner: it is asked ($I), not reset
+            assert!(!hello.reset, "reset a controller that answered");
             let pos = hello
                 .status
                 .as_ref()

@@ -42,6 +42,10 @@ fn device_help(e: &DeviceError) -> Option<&'static str> {
         DeviceError::Garbled { .. } => {
             Some("check the cable and the baud rate (--baud), then run again with --resume")
         }
+        DeviceError::Stalled { .. } => Some(
+            "reset the controller (or power it off and on), then continue on the same paper \
+             with --resume",
+        ),
         DeviceError::Disconnected(_) => Some("reconnect the plotter and run again with --resume"),
         DeviceError::Open { .. } | DeviceError::NoPort(_) => {
             Some("list the serial ports with `autopen ports`, then pass one with --port")

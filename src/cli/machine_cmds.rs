@@ -103,7 +103,12 @@ pub fn status(a: ConnArgs) -> autopen::Result<()> {
     };
     match stream::connect(&mut link, &mut reader, &opts) {
         Ok(h) => {
-            println!("{}: Grbl {}", link.name(), h.version);
+            if opts.dialect == autopen::device::sim::Dialect::Marlin {
+                println!("{}: Marlin", link.name());
+            } else {
+                // firmware, version, receive buffer and planner sizes, board
+                println!("{}: {}", link.name(), h.identity.describe());
+            }
             if let Some(mut s) = h.status.clone() {
                 // status reports carry the work offset only now and then: ask for it
                 if s.wco.is_none() && s.wpos.is_none() {

@@ -60,8 +60,9 @@ pub struct PlotArgs {
     #[arg(long)]
     pub capture: Option<PathBuf>,
     /// With --sim: play the plot at this many times real time, so that it can be watched
-    /// and steered with the keys (default: as fast as the computer goes).
-    #[arg(long, requires = "sim")]
+    /// and steered with the keys (default: as fast as the computer goes). The same name as
+    /// `autopen sim --speedup`; `--sim-speed` is kept as an alias.
+    #[arg(long = "speedup", visible_alias = "sim-speed", requires = "sim")]
     pub sim_speed: Option<f64>,
     /// Validate and estimate without any device: bounds, counts, time.
     #[arg(long, conflicts_with_all = ["sim", "resume"])]
@@ -89,6 +90,16 @@ pub fn open_port(a: &PortArgs, m: &Machine) -> autopen::Result<port::SerialLink>
 }
 
 fn ask_port(candidates: &[port::PortInfo]) -> autopen::Result<String> {
+    if let [only] = candidates {
+        // one port, and not a USB adapter: a built-in serial port, rarely the plotter
+        return Err(autopen::device::DeviceError::NoPort(format!(
+            "no USB serial port found; the only serial port is {} (not a USB adapter, \
+             rarely a plotter): if the plotter is on it, pass --port {}",
+            only.describe(),
+            only.path
+        ))
+        .into());
+    }
     if !std::io::stdin().is_terminal() {
         let list: Vec<String> = candidates.iter().map(|p| p.path.clone()).collect();
         return Err(autopen::device::DeviceError::NoPort(format!(

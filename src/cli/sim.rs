@@ -2,7 +2,7 @@
 
 use autopen::device::profile;
 use autopen::device::sim::pty::Pty;
-use autopen::device::sim::{Faults, Sim};
+use autopen::device::sim::{Faults, Firmware, Sim};
 use std::sync::atomic::AtomicBool;
 
 /// Arguments of `autopen sim`.
@@ -14,18 +14,50 @@ pub struct SimArgs {
     /// Machine profile the simulator plays.
     #[arg(long, default_value = "grbl-servo")]
     pub machine: String,
-    /// Run this many times faster than real time.
-    #[arg(long, default_value_t = 1.0)]
+    /// Run this many times faster than real time (`--sim-speed` is an alias, the name
+    /// `plot --sim` also accepts).
+    #[arg(long, visible_alias = "sim-speed", default_value_t = 1.0)]
     pub speedup: f64,
+    /// The GRBL-family firmware to play: `grbl` (1.1h), `grblhal` (1 KiB receive buffer,
+    /// no reset when the port opens), `fluidnc` (ESP32 boot log, then the banner).
+    #[arg(long, value_enum, default_value = "grbl")]
+    pub firmware: FirmwareArg,
+    /// Play a board that does not reset when its port opens (no banner until asked), or
+    /// with `--reset-on-open true`, one that does (grblHAL's default is not to).
+    #[arg(long)]
+    pub reset_on_open: Option<bool>,
     /// When the process ends (Ctrl-C), nothing is saved; with this, the drawing is saved
     /// every few seconds to this file (SVG, PNG or JSON by extension).
     #[arg(long)]
     pub capture: Option<std::path::PathBuf>,
     /// Misbehave, to try a sender: `noise:K`, `garbled-ok:K`, `overlong:K[:BYTES]`,
-    /// `silent:K`, `nan-status:K`, `alarm:K:N`, `error:K:N`, `reset:K` (K: after that many
-    /// answered lines; for `error`, on that line). Repeatable.
+    /// `silent:K`, `nan-status:K`, `alarm:K:N`, `error:K:N`, `reset:K`, `stall:K` (hold
+    /// every later line unanswered, reporting Idle), `freeze:K` (stop moving, reporting
+    /// Run) (K: after that many answered lines; for `error`, on that line). Repeatable.
     #[arg(long = "fault", value_name = "FAULT")]
     pub faults: Vec<String>,
+}
+
+/// `--firmware`: which GRBL-family firmware the simulator plays.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum FirmwareArg {
+    /// Classic GRBL 1.1h.
+    Grbl,
+    /// grblHAL.
+    Grblhal,
+    /// FluidNC.
+    Fluidnc,
+}
+
+impl FirmwareArg {
+    /// The simulator's firmware.
+    pub fn firmware(self) -> Firmware {
+        match self {
+            FirmwareArg::Grbl => Firmware::Grbl,
+            FirmwareArg::Grblhal => Firmware::GrblHal,
+            FirmwareArg::Fluidnc => Firmware::FluidNc,
+        }
+    }
 }
 
 /// Parse `--fault` specifications into the simulator's [`Faults`].
@@ -62,6 +94,8 @@ pub fn parse_faults(specs: &[String]) -> autopen::Result<Faults> {
             "alarm" => f.alarm_after = Some((k, code()?)),
             "error" => f.error_on = Some((k, code()?)),
             "reset" => f.reset_after = Some(k),
+            "stall" => f.stall_after = Some(k),
+            "freeze" => f.freeze_after = Some(k),
             _ => return Err(bad("unknown fault")),
         }
     }
@@ -82,13 +116,19 @@ pub fn run(a: SimArgs) -> autopen::Result<()> {
         )));
     }
     let m = autopen::machine::Machine::load(&a.machine)?;
-    let mut sim = Sim::new(profile::sim_config(&m));
+    let firmware = a.firmware.firmware();
+    let mut cfg = profile::sim_config(&m).for_firmware(firmware);
+    if let Some(r) = a.reset_on_open {
+        cfg.resets_on_open = r;
+    }
+    let mut sim = Sim::new(cfg);
     sim.inject(parse_faults(&a.faults)?);
     let mut pty = Pty::open()?;
     println!("{}", pty.path());
     println!(
-        "simulated {} (GRBL 1.1h protocol) on {} at {}x real time; Ctrl-C to stop",
+        "simulated {} ({} protocol) on {} at {}x real time; Ctrl-C to stop",
         m.name,
+        firmware.name(),
         pty.path(),
         a.speedup
     );

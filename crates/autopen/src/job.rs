@@ -161,6 +161,8 @@ impl PlotJob {
     ) -> Result<JobReport> {
         session.ready_for_job()?;
         let source = (self.file.as_path(), self.text.as_str());
+        // the controller's own receive buffer and error tables
+        let options = session.hello.tune(&self.options);
         let (resumed, stream) = match start {
             Start::Fresh => {
                 let source = self.journal.then_some(source);
@@ -168,7 +170,7 @@ impl PlotJob {
                     session.link,
                     &mut session.reader,
                     &self.program,
-                    &self.options,
+                    &options,
                     source,
                     progress,
                 )?;
@@ -187,7 +189,7 @@ impl PlotJob {
                     &mut session.reader,
                     position,
                     &self.program,
-                    &self.options,
+                    &options,
                     source,
                     progress,
                 )?;
@@ -258,8 +260,8 @@ impl<'l> Session<'l> {
         Ok(Session {
             link,
             reader,
+            options: hello.tune(options),
             hello,
-            options: options.clone(),
             jobs: 0,
         })
     }
@@ -364,12 +366,12 @@ impl JobReport {
                 message: format!(
                     "{:?} rejected: error:{code} ({}); job stopped, pen up",
                     excerpt(text),
-                    grbl::error_message(*code)
+                    self.stream.identity.error_message(*code)
                 ),
             },
             Outcome::Alarm(code) => stopped(Stop::Alarm {
                 code: *code,
-                meaning: grbl::alarm_message(*code).to_string(),
+                meaning: self.stream.identity.alarm_message(*code),
             }),
             Outcome::Disconnected => stopped(Stop::Disconnected),
             Outcome::Reset => stopped(Stop::Reset),

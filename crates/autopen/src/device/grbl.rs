@@ -1,6 +1,10 @@
 //! The GRBL 1.1 protocol as the host sees it: the lines a controller sends back (`ok`,
 //! `error:N`, `ALARM:N`, `[MSG:…]`, `<…>` status reports, the banner) parsed into
-//! [`Response`], and the meaning of every error and alarm number.
+//! [`Response`], and the meaning of every error and alarm number — for classic GRBL and
+//! for the two descendants that speak its protocol with differences a sender must know,
+//! grblHAL and FluidNC ([`Firmware`], [`Identity`]).
+
+pub use super::firmware::{Firmware, Identity};
 
 /// GRBL's serial receive buffer, the budget for character-counting streaming.
 pub const RX_BUFFER: usize = 128;
@@ -14,6 +18,8 @@ pub const CYCLE_START: u8 = b'~';
 pub const SOFT_RESET: u8 = 0x18;
 /// Real-time command: jog cancel.
 pub const JOG_CANCEL: u8 = 0x85;
+/// Real-time command (grblHAL only): the tool change is done; a cycle start continues.
+pub const TOOL_CHANGE_ACK: u8 = 0xA3;
 
 /// The machine state of a status report.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -36,6 +42,11 @@ pub enum MachineState {
     Home,
     /// Sleep.
     Sleep,
+    /// grblHAL: a tool change (`M6`) waits for the operator (acknowledge with
+    /// [`TOOL_CHANGE_ACK`], then cycle start).
+    Tool,
+    /// FluidNC: still starting up (not yet accepting motion).
+    Starting,
 }
 
 impl MachineState {
@@ -54,6 +65,8 @@ impl MachineState {
             "Check" => MachineState::Check,
             "Home" => MachineState::Home,
             "Sleep" => MachineState::Sleep,
+            "Tool" => MachineState::Tool,
+            "Starting" => MachineState::Starting,
             _ => return None,
         })
     }
@@ -70,6 +83,8 @@ impl MachineState {
             MachineState::Check => "Check".into(),
             MachineState::Home => "Home".into(),
             MachineState::Sleep => "Sleep".into(),
+            MachineState::Tool => "Tool".into(),
+            MachineState::Starting => "Starting".into(),
         }
     }
 }
@@ -240,8 +255,7 @@ pub fn parse_response(line: &str) -> Response {
     if let Some(body) = l.strip_prefix('[').and_then(|s| s.strip_suffix(']')) {
         return Response::Feedback(body.to_string());
     }
-    if let Some(rest) = l.strip_prefix("Grbl ") {
-        let version = rest.split_whitespace().next().unwrap_or("").to_string();
+    if let Some((_, version)) = super::firmware::banner(l) {
         return Response::Banner(version);
     }
     if let Some(rest) = l.strip_prefix('$')

@@ -3,6 +3,7 @@
 //! resuming ([`journal`]), keyboard control of a job ([`keys`]), and a simulated GRBL
 //! plotter ([`sim`]).
 
+pub mod firmware;
 pub mod grbl;
 pub mod journal;
 pub mod keys;
@@ -75,6 +76,23 @@ pub enum DeviceError {
         seconds: f64,
         /// What was awaited.
         what: String,
+    },
+    /// The controller still answers but makes no progress: lines held unacknowledged
+    /// while it reports Idle, or no movement while it says Run with nothing to wait for.
+    /// What it received is recorded in the journal, so the job can be resumed.
+    #[error(
+        "{port}: the controller makes no progress: {seen} for {seconds:.1} s \
+         ({held} lines sent and not acknowledged); stopped sending"
+    )]
+    Stalled {
+        /// The port path.
+        port: String,
+        /// Seconds since the last progress (an acknowledgement or a movement).
+        seconds: f64,
+        /// What the controller reported meanwhile (`Idle at X10 Y20`).
+        seen: String,
+        /// Lines sent and not yet acknowledged.
+        held: usize,
     },
     /// No serial port could be chosen.
     #[error("{0}")]

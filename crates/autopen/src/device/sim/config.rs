@@ -12,6 +12,7 @@ pub enum Dialect {
     Marlin,
 }
 
+pub use crate::device::firmware::Firmware;
 pub use crate::machine::pen::PenModel;
 
 /// The simulated machine and its serial link.
@@ -19,6 +20,13 @@ pub use crate::machine::pen::PenModel;
 pub struct SimConfig {
     /// Firmware dialect.
     pub dialect: Dialect,
+    /// Which GRBL-family firmware a GRBL dialect plays: its banner, `$I`, states and
+    /// log lines (see [`SimConfig::for_firmware`] for each one's buffers).
+    pub firmware: Firmware,
+    /// Whether opening the port resets the board (an Arduino's DTR, an ESP32's), so that
+    /// the client reads the banner (FluidNC: a boot log first); `false` plays a native-USB
+    /// board that has been running for a while and says nothing until asked.
+    pub resets_on_open: bool,
     /// Planner limits: max rates, accelerations, junction deviation.
     pub limits: Limits,
     /// Serial speed, bits per second (10 bits per byte).
@@ -50,6 +58,8 @@ impl Default for SimConfig {
     fn default() -> Self {
         SimConfig {
             dialect: Dialect::Grbl,
+            firmware: Firmware::Grbl,
+            resets_on_open: true,
             limits: Limits {
                 max_rate: [5000.0, 5000.0, 1000.0],
                 accel: [800.0, 800.0, 400.0],
@@ -71,6 +81,28 @@ impl Default for SimConfig {
 }
 
 impl SimConfig {
+    /// This configuration played by `firmware`, with its own buffers: grblHAL's 1 KiB
+    /// receive buffer and 100 planner blocks (it does not reset when the port opens),
+    /// FluidNC's 16 planner blocks behind the ESP32's 128-byte UART FIFO.
+    pub fn for_firmware(mut self, firmware: Firmware) -> SimConfig {
+        self.firmware = firmware;
+        match firmware {
+            Firmware::Grbl => {}
+            Firmware::GrblHal => {
+                self.rx_buffer = 1024;
+                self.planner_blocks = 100;
+                self.line_buffer = 256;
+                self.resets_on_open = false;
+            }
+            Firmware::FluidNc => {
+                self.rx_buffer = 128;
+                self.planner_blocks = 16;
+                self.line_buffer = 255;
+            }
+        }
+        self
+    }
+
     /// Seconds one byte takes on the wire.
     pub fn byte_time(&self) -> f64 {
         10.0 / f64::from(self.baud.max(1))

@@ -31,6 +31,9 @@ pub(crate) enum Op {
     HomeDone,
     /// `$10` status report mask.
     SetStatusMask(u32),
+    /// grblHAL: wait in the `Tool` state until the tool change is acknowledged and a
+    /// cycle start continues.
+    ToolWait,
 }
 
 /// G-code modal state, positions in machine millimetres.

@@ -17,7 +17,7 @@ pub(crate) mod interp;
 pub mod planner;
 pub mod pty;
 
-pub use config::{Dialect, PenModel, SimConfig};
+pub use config::{Dialect, Firmware, PenModel, SimConfig};
 
 /// Faults a misbehaving controller shows, injected into a [`Sim`] with
 /// [`Sim::inject`] so that tests can watch the streamer cope. Each is keyed on the count
@@ -43,6 +43,12 @@ pub struct Faults {
     /// After answering this many lines, reset itself (a brown-out): banner, and ALARM:3
     /// when it was moving.
     pub reset_after: Option<u64>,
+    /// After answering this many lines, take no more lines (hold them unanswered) while
+    /// answering status reports, Idle once the motion planned ends: a stuck firmware.
+    pub stall_after: Option<u64>,
+    /// After answering this many lines, stop moving while reporting Run (a stuck step
+    /// generator); lines are taken until the planner is full. A reset clears it.
+    pub freeze_after: Option<u64>,
 }
 pub use interp::Modal;
 
@@ -180,6 +186,15 @@ pub struct Sim {
     nan_status: bool,
     /// Virtual time of the first fault that fired.
     fault_time: Option<f64>,
+    /// The stall fault fired: no more lines are taken until a reset.
+    stalled: bool,
+    /// The freeze fault fired: no motion until a reset.
+    frozen: bool,
+    /// grblHAL: an `M6` waits for the tool change acknowledgement (and whether it came).
+    tool_wait: bool,
+    tool_acked: bool,
+    /// FluidNC: reports `Starting` and takes no lines until this virtual time.
+    starting_until: Option<f64>,
 }
 
 impl Sim {
@@ -220,12 +235,19 @@ impl Sim {
             silent: false,
             nan_status: false,
             fault_time: None,
+            stalled: false,
+            frozen: false,
+            tool_wait: false,
+            tool_acked: false,
+            starting_until: None,
         };
         // GRBL with homing enabled starts locked; Marlin has no such lock
         if s.cfg.homing && s.cfg.dialect == Dialect::Grbl {
             s.alarm = Some(0);
         }
-        s.banner();
+        if s.cfg.resets_on_open {
+            s.boot();
+        }
         s
     }
 
@@ -259,8 +281,8 @@ impl Sim {
         &self.events
     }
 
-    /// Keep every line the controller executes (normalised), to check that none was lost,
-    /// duplicated or reordered on the way.
+    /// Keep every G-code line the controller executes (normalised; not `$` system
+    /// commands), to check that none was lost, duplicated or reordered on the way.
     pub fn log_lines(&mut self, on: bool) {
         self.log_lines = on;
     }
@@ -272,7 +294,13 @@ impl Sim {
 
     /// The machine state as a status report would give it.
     pub fn state(&self) -> MachineState {
-        if self.alarm.is_some() {
+        if self.starting_until.is_some_and(|t| self.now < t) {
+            MachineState::Starting
+        } else if self.tool_wait {
+            MachineState::Tool
+        } else if self.frozen {
+            MachineState::Run
+        } else if self.alarm.is_some() {
             MachineState::Alarm
         } else if self.homing {
             MachineState::Home
@@ -401,6 +429,9 @@ impl Sim {
             if let Some(t) = self.dwell_until {
                 t_next = t_next.min(t);
             }
+            if let Some(t) = self.starting_until.filter(|&t| t > self.now) {
+                t_next = t_next.min(t);
+            }
             if let Some(t) = new_output {
                 t_next = t_next.min(t);
             }
@@ -425,6 +456,10 @@ impl Sim {
 
     /// Advance motion up to `t`, handling block ends and hold stops on the way.
     fn run_motion(&mut self, t: f64) {
+        if self.frozen {
+            self.now = self.now.max(t);
+            return;
+        }
         while self.now < t {
             let was_moving = !self.planner.is_empty();
             match self.planner.step(t - self.now) {
@@ -550,7 +585,10 @@ impl Sim {
     }
 
     fn main_blocked(&self) -> bool {
-        !self.ops.is_empty() || self.critical
+        !self.ops.is_empty()
+            || self.critical
+            || self.stalled
+            || self.starting_until.is_some_and(|t| self.now < t)
     }
 
     fn deliver(&mut self) {
@@ -571,6 +609,7 @@ impl Sim {
                 grbl::FEED_HOLD => self.feed_hold(),
                 grbl::CYCLE_START => self.cycle_start(),
                 grbl::SOFT_RESET => self.soft_reset(),
+                grbl::TOOL_CHANGE_ACK if self.tool_wait => self.tool_acked = true,
                 grbl::JOG_CANCEL if self.state() == MachineState::Jog => {
                     self.jog_cancel = true;
                     self.planner.start_hold();
@@ -583,12 +622,31 @@ impl Sim {
             self.stats.dropped_bytes += 1;
             return;
         }
+        if self.starting_until.is_some_and(|t| self.now < t) {
+            // an ESP32 still booting has no UART yet: what it is sent is lost
+            return;
+        }
         self.rx.push_back(b);
         self.stats.max_rx_fill = self.stats.max_rx_fill.max(self.rx.len());
     }
 
     fn emit(&mut self, text: &str) {
+        if self.cfg.firmware == Firmware::FluidNc {
+            // FluidNC's UART ends its lines in \n alone
+            let t = text.replace("\r\n", "\n");
+            return self.emit_bytes(t.as_bytes());
+        }
         self.emit_bytes(text.as_bytes());
+    }
+
+    /// Power-up (or a brown-out): FluidNC's ESP32 prints its ROM boot log and startup
+    /// messages and says `Starting` for a moment; then the banner.
+    fn boot(&mut self) {
+        if self.cfg.dialect == Dialect::Grbl && self.cfg.firmware == Firmware::FluidNc {
+            self.emit(FLUIDNC_BOOT_LOG);
+            self.starting_until = Some(self.now + 0.3);
+        }
+        self.banner();
     }
 
     fn emit_bytes(&mut self, bytes: &[u8]) {
@@ -603,7 +661,13 @@ impl Sim {
     fn banner(&mut self) {
         match self.cfg.dialect {
             Dialect::Grbl => {
-                self.emit("\r\nGrbl 1.1h ['$' for help]\r\n");
+                self.emit(match self.cfg.firmware {
+                    Firmware::Grbl => "\r\nGrbl 1.1h ['$' for help]\r\n",
+                    Firmware::GrblHal => "\r\nGrblHAL 1.1f ['$' or '$HELP' for help]\r\n",
+                    Firmware::FluidNc => {
+                        "\r\nGrbl 3.9 [FluidNC v3.9.5 (wifi-esp32) '$' for help]\r\n"
+                    }
+                });
                 if self.alarm.is_some() {
                     self.emit("[MSG:'$H'|'$X' to unlock]\r\n");
                 }
@@ -634,6 +698,16 @@ impl Sim {
     }
 
     fn cycle_start(&mut self) {
+        if self.tool_wait && self.tool_acked {
+            self.tool_wait = false;
+            self.tool_acked = false;
+            if matches!(self.ops.front(), Some(Op::ToolWait)) {
+                self.ops.pop_front();
+            }
+            self.events
+                .push(format!("{:.3} tool change done", self.now));
+            return;
+        }
         if self.planner.holding() {
             if self.planner.speed() > 1e-9 {
                 self.resume_pending = true;
@@ -658,6 +732,13 @@ impl Sim {
     }
 
     fn soft_reset(&mut self) {
+        self.soft_reset_quiet();
+        self.banner();
+    }
+
+    /// A reset without its banner: motion stops (ALARM:3 when moving), buffers and
+    /// modal state cleared, faults that hold the controller undone.
+    fn soft_reset_quiet(&mut self) {
         self.stats.resets += 1;
         let moving = matches!(
             self.state(),
@@ -682,9 +763,12 @@ impl Sim {
         self.critical = false;
         self.resume_pending = false;
         self.jog_cancel = false;
+        self.stalled = false;
+        self.frozen = false;
+        self.tool_wait = false;
+        self.tool_acked = false;
         self.modal.reset(self.idle_pos);
         self.set_pen(false);
-        self.banner();
     }
 
     fn status_report(&mut self) {
@@ -703,7 +787,8 @@ impl Sim {
             p[1],
             p[2]
         );
-        if self.status_mask & 2 != 0 {
+        // grblHAL and FluidNC report the buffers by default
+        if self.status_mask & 2 != 0 || self.cfg.firmware != Firmware::Grbl {
             let free_blocks = self.cfg.planner_blocks.saturating_sub(self.planner.len());
             let free_rx = self.cfg.rx_buffer.saturating_sub(1 + self.rx.len());
             s.push_str(&format!("|Bf:{free_blocks},{free_rx}"));
@@ -716,6 +801,10 @@ impl Sim {
         if self.report_count.is_multiple_of(10) {
             let o = self.modal.work_offset();
             s.push_str(&format!("|WCO:{:.3},{:.3},{:.3}", o[0], o[1], o[2]));
+            if self.cfg.firmware == Firmware::GrblHal {
+                // fields classic GRBL does not have, which a sender must ignore
+                s.push_str("|WCS:G54|T:0");
+            }
         } else if self.report_count % 10 == 1 {
             s.push_str("|Ov:100,100,100");
         }
@@ -728,7 +817,7 @@ impl Sim {
 
     fn main_loop(&mut self) {
         loop {
-            if self.critical {
+            if self.critical || self.stalled || self.starting_until.is_some_and(|t| self.now < t) {
                 return;
             }
             if !self.ops.is_empty() {
@@ -818,7 +907,18 @@ impl Sim {
         if due(&self.faults.reset_after) {
             self.faults.reset_after = None;
             self.note_fault();
-            self.soft_reset();
+            self.soft_reset_quiet();
+            self.boot();
+        }
+        if due(&self.faults.stall_after) {
+            self.faults.stall_after = None;
+            self.note_fault();
+            self.stalled = true;
+        }
+        if due(&self.faults.freeze_after) {
+            self.faults.freeze_after = None;
+            self.note_fault();
+            self.frozen = true;
         }
         if due(&self.faults.silent_after) {
             self.faults.silent_after = None;
@@ -860,8 +960,14 @@ impl Sim {
             self.note_fault();
             return self.respond_error(code);
         }
-        if self.log_lines {
+        // program lines only: a sender's own `$` commands ($I, $X, …) are not the job's
+        if self.log_lines && !norm.starts_with('$') {
             self.executed.push(norm.to_string());
+        }
+        if self.cfg.firmware == Firmware::GrblHal && is_tool_change(&norm) {
+            self.ops = vec![Op::Sync, Op::ToolWait].into();
+            self.line_ok_pending = true;
+            return;
         }
         let result = if self.cfg.dialect == Dialect::Grbl && norm.starts_with('$') {
             self.system_command(&norm)
@@ -938,6 +1044,14 @@ impl Sim {
                     self.alarm = None;
                 }
                 Op::SetStatusMask(m) => self.status_mask = m,
+                Op::ToolWait => {
+                    // ended by the acknowledgement and a cycle start (which pop it)
+                    if !self.tool_wait {
+                        self.tool_wait = true;
+                        self.events.push(format!("{:.3} tool change", self.now));
+                    }
+                    return false;
+                }
             }
             self.ops.pop_front();
         }
@@ -962,9 +1076,7 @@ impl Sim {
                 "[GC:{}]\r\n",
                 self.modal.gc_text()
             ))]),
-            "$I" => Ok(vec![Op::Output(
-                "[VER:1.1h.20190830:autopen simulator]\r\n[OPT:V,15,128]\r\n".into(),
-            )]),
+            "$I" => Ok(vec![Op::Output(self.build_info())]),
             "$#" => {
                 let o = self.modal.wcs();
                 let g = self.modal.g92();
@@ -988,6 +1100,24 @@ impl Sim {
 
     /// `$H`: homing, when the machine has it and is idle or in alarm: Z up clear of the
     /// paper first, then X and Y to their minimum.
+    /// The `$I` answer as each firmware writes it.
+    fn build_info(&self) -> String {
+        let (rx, blocks) = (self.cfg.rx_buffer, self.cfg.planner_blocks);
+        match self.cfg.firmware {
+            Firmware::Grbl => {
+                format!("[VER:1.1h.20190830:autopen simulator]\r\n[OPT:V,{blocks},{rx}]\r\n")
+            }
+            Firmware::GrblHal => format!(
+                "[VER:1.1f.20240101:]\r\n[OPT:VNMHTSL,{blocks},{},3,0]\r\n[AXS:3:XYZ]\r\n\
+                 [NEWOPT:ENUMS,RT+,TC]\r\n[FIRMWARE:grblHAL]\r\n[BOARD:autopen simulator]\r\n",
+                rx - 1
+            ),
+            Firmware::FluidNc => "[VER:3.9 FluidNC v3.9.5 (wifi-esp32) :]\r\n[OPT:PHS]\r\n\
+                 [MSG:Machine: autopen simulator]\r\n"
+                .into(),
+        }
+    }
+
     fn home(&mut self, idle_or_alarm: bool) -> Result<Vec<Op>, u8> {
         if !self.cfg.homing {
             return Err(5);
@@ -1110,6 +1240,39 @@ impl Sim {
     }
 }
 
+/// What FluidNC prints when its ESP32 starts: the ROM boot log, then its startup
+/// messages (plain and `[MSG:…]` lines).
+const FLUIDNC_BOOT_LOG: &str = "ets Jul 29 2019 12:21:46\r\n\r\n\
+rst:0x1 (POWERON_RESET),boot:0x13 (SPI_FAST_FLASH_BOOT)\r\n\
+configsip: 0, SPIWP:0xee\r\n\
+mode:DIO, clock div:1\r\n\
+load:0x3fff0030,len:1184\r\n\
+entry 0x400805e4\r\n\
+[MSG:INFO: FluidNC v3.9.5 https://github.com/bdring/FluidNC]\r\n\
+[MSG:INFO: Compiled with ESP32 SDK:v4.4.7]\r\n\
+[MSG:INFO: Local filesystem type is littlefs]\r\n\
+[MSG:INFO: Configuration file:config.yaml]\r\n\
+[MSG:INFO: Machine autopen simulator]\r\n\
+[MSG:INFO: Board None]\r\n";
+
+/// Whether a normalised line asks for a tool change (an `M6` word).
+fn is_tool_change(norm: &str) -> bool {
+    let mut chars = norm.chars().peekable();
+    while let Some(c) = chars.next() {
+        if c.eq_ignore_ascii_case(&'M') {
+            let mut num = String::new();
+            while let Some(&d) = chars.peek().filter(|d| d.is_ascii_digit() || **d == '.') {
+                num.push(d);
+                chars.next();
+            }
+            if num.parse::<f64>() == Ok(6.0) {
+                return true;
+            }
+        }
+    }
+    false
+}
+
 fn is_realtime(b: u8, dialect: Dialect) -> bool {
     dialect == Dialect::Grbl
         && matches!(
@@ -1119,6 +1282,7 @@ fn is_realtime(b: u8, dialect: Dialect) -> bool {
                 | grbl::CYCLE_START
                 | grbl::SOFT_RESET
                 | grbl::JOG_CANCEL
+                | grbl::TOOL_CHANGE_ACK
         )
 }
 

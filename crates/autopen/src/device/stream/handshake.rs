@@ -4,14 +4,14 @@
 
 use super::StreamOptions;
 use crate::device::DeviceError;
-use crate::device::grbl::{self, MachineState, Response, Status};
+use crate::device::grbl::{self, Firmware, Identity, MachineState, Response, Status};
 use crate::device::link::{LineReader, Link};
 use crate::device::sim::Dialect;
 
 /// What the controller said when we connected.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Hello {
-    /// Version from the banner (`1.1h`), or `marlin`.
+    /// Version from the banner or the build info (`1.1h`, `3.9.5`), or `marlin`.
     pub version: String,
     /// Whether a soft reset was needed to get the banner.
     pub reset: bool,
@@ -19,10 +19,34 @@ pub struct Hello {
     pub status: Option<Status>,
     /// Messages seen while connecting.
     pub messages: Vec<String>,
+    /// Which GRBL-family firmware it is, its version and buffer sizes (classic GRBL
+    /// for Marlin, which says nothing of the kind).
+    pub identity: Identity,
 }
 
-/// Wait for the banner (soft-reset once if it does not come), report an alarm state
-/// (unlocking with `$X` when `opts.unlock`), and return what the controller said.
+impl Hello {
+    /// `opts` for streaming to this controller: its error and alarm meanings, and its
+    /// real receive buffer for character counting.
+    pub fn tune(&self, opts: &StreamOptions) -> StreamOptions {
+        let mut o = opts.clone();
+        if o.dialect == Dialect::Grbl {
+            if let Some(rx) = self.identity.rx_buffer.filter(|&rx| rx >= 64) {
+                o.rx_buffer = rx;
+            }
+            o.identity = self.identity.clone();
+        }
+        o
+    }
+}
+
+/// Seconds to wait for the answer to `$I` (build info); a controller that gives none
+/// is taken for what its banner says.
+const BUILD_INFO_TIMEOUT: f64 = 1.0;
+
+/// Wait for the banner (a board that does not reset when the port opens is asked
+/// instead; soft-reset once if nothing answers), identify the firmware (`$I`), report an
+/// alarm state (unlocking with `$X` when `opts.unlock`), and return what the controller
+/// said.
 pub fn connect(
     link: &mut dyn Link,
     reader: &mut LineReader,
@@ -30,19 +54,32 @@ pub fn connect(
 ) -> Result<Hello, DeviceError> {
     let banner = wait_for_banner(link, reader, opts)?;
     let mut messages = banner.messages;
+    let mut identity = banner.identity;
     if opts.dialect == Dialect::Marlin {
         return Ok(Hello {
-            version: banner.version,
+            version: identity.version.clone(),
             reset: banner.reset,
             status: None,
             messages,
+            identity,
         });
     }
-    let version = banner.version;
-    if version.split('.').next() != Some("1") || !version.starts_with("1.1") {
+    if !banner.asked {
+        messages.extend(build_info(link, reader, &mut identity)?);
+    }
+    let version = identity.version.clone();
+    if identity.firmware != Firmware::FluidNc && !version.starts_with("1.1") {
         messages.push(format!("untested GRBL version {version}"));
     }
-    let status = check_alarm(link, reader, opts, banner.alarm)?;
+    let mut opts = opts.clone();
+    opts.identity = identity.clone();
+    let status = check_alarm(link, reader, &opts, banner.alarm)?;
+    if let Some(s) = status
+        .as_ref()
+        .filter(|s| s.state == Some(MachineState::Idle))
+    {
+        identity.note_idle_status(s);
+    }
     // noise before the banner (a board booting, a stale line) is not the job's concern
     let _ = reader.take_fault();
     Ok(Hello {
@@ -50,33 +87,69 @@ pub fn connect(
         reset: banner.reset,
         status,
         messages,
+        identity,
     })
+}
+
+/// Ask for the build info (`$I`) and take in what it says (`[VER:]`, `[OPT:]`,
+/// `[FIRMWARE:]`, …); its `[MSG:…]` lines are returned. A controller that does not
+/// answer, or rejects it, keeps the identity its banner gave.
+fn build_info(
+    link: &mut dyn Link,
+    reader: &mut LineReader,
+    identity: &mut Identity,
+) -> Result<Vec<String>, DeviceError> {
+    link.write(b"$I\n")?;
+    let mut messages = Vec::new();
+    let end = link.now() + BUILD_INFO_TIMEOUT;
+    while let Some(l) = reader.read_until(link, end)? {
+        match grbl::parse_response(&l) {
+            Response::Ok | Response::Error(_) => break,
+            Response::Feedback(f) => identity.note_feedback(&f),
+            Response::Message(m) => {
+                identity.note_feedback(&format!("MSG:{m}"));
+                messages.push(m);
+            }
+            _ => {}
+        }
+    }
+    Ok(messages)
 }
 
 /// What came before and with the banner.
 struct Banner {
-    /// Version from the banner (`1.1h`), or `marlin`.
-    version: String,
+    /// What the banner (or the build info, for a board that sent none) says.
+    identity: Identity,
     /// Whether a soft reset was needed to get it.
     reset: bool,
+    /// Whether the identity came from asking (`$I`) a board that sent no banner.
+    asked: bool,
     /// An `ALARM:N` seen meanwhile.
     alarm: Option<u8>,
     /// `[MSG:…]` lines seen meanwhile.
     messages: Vec<String>,
 }
 
-/// Read lines until the banner (GRBL) or `start`/`ok` (Marlin) comes; when none comes
-/// within the banner timeout, reset once (GRBL: after letting a moving machine stop) and
-/// wait again. Nothing that answers like a controller is an error saying what came.
+/// What the lines before the banner said.
+#[derive(Default)]
+struct Heard {
+    /// Other lines (a boot log, noise), for the error when no controller answers.
+    seen: Vec<String>,
+    alarm: Option<u8>,
+    messages: Vec<String>,
+}
+
+/// Read lines until the banner (GRBL, grblHAL, FluidNC) or `start`/`ok` (Marlin) comes.
+/// When none comes within the banner timeout, a GRBL-family board that does not reset
+/// when its port opens is asked (`?`, then `$I`) without resetting it; when nothing
+/// answers, reset once (after letting a moving machine stop) and wait again. Nothing that
+/// answers like a controller is an error saying what came.
 fn wait_for_banner(
     link: &mut dyn Link,
     reader: &mut LineReader,
     opts: &StreamOptions,
 ) -> Result<Banner, DeviceError> {
-    let mut seen: Vec<String> = Vec::new();
-    let mut alarm: Option<u8> = None;
-    let mut messages = Vec::new();
-    let mut version = None;
+    let mut heard = Heard::default();
     for attempt in 0..2 {
         if attempt == 1 {
             match opts.dialect {
@@ -90,30 +163,19 @@ fn wait_for_banner(
                 Dialect::Marlin => link.write(b"M115\n")?,
             }
         }
-        let end = link.now() + opts.banner_timeout;
-        while link.now() < end && version.is_none() {
-            let Some(l) = reader.read_until(link, end)? else {
-                break;
-            };
-            match grbl::parse_response(&l) {
-                Response::Banner(v) if opts.dialect == Dialect::Grbl => version = Some(v),
-                Response::MarlinStart if opts.dialect == Dialect::Marlin => {
-                    version = Some("marlin".into())
-                }
-                Response::Ok if opts.dialect == Dialect::Marlin && attempt == 1 => {
-                    version = Some("marlin".into())
-                }
-                Response::Alarm(n) => alarm = Some(n),
-                Response::Message(m) => messages.push(m),
-                _ => seen.push(l),
-            }
+        let mut found = listen_for_banner(link, reader, opts, attempt, &mut heard)?;
+        let mut asked = false;
+        if found.is_none() && attempt == 0 && opts.dialect == Dialect::Grbl {
+            found = ask_without_reset(link, reader, opts)?;
+            asked = found.is_some();
         }
-        if let Some(version) = version.take() {
+        if let Some(identity) = found {
             return Ok(Banner {
-                version,
+                identity,
                 reset: attempt == 1,
-                alarm,
-                messages,
+                asked,
+                alarm: heard.alarm,
+                messages: heard.messages,
             });
         }
     }
@@ -121,7 +183,7 @@ fn wait_for_banner(
         Dialect::Grbl => "no 'Grbl 1.1' banner",
         Dialect::Marlin => "no Marlin 'start' or 'ok'",
     };
-    let got = match seen.first() {
+    let got = match heard.seen.first() {
         Some(l) => format!(" (it sent {:?})", l.chars().take(40).collect::<String>()),
         None => " (it sent nothing)".into(),
     };
@@ -134,6 +196,62 @@ fn wait_for_banner(
     })
 }
 
+/// Listen for the banner for the banner timeout; every other line is noted in `heard`
+/// (an ESP32's boot log, FluidNC's startup messages).
+fn listen_for_banner(
+    link: &mut dyn Link,
+    reader: &mut LineReader,
+    opts: &StreamOptions,
+    attempt: usize,
+    heard: &mut Heard,
+) -> Result<Option<Identity>, DeviceError> {
+    let end = link.now() + opts.banner_timeout;
+    while let Some(l) = reader.read_until(link, end)? {
+        match grbl::parse_response(&l) {
+            Response::Banner(_) if opts.dialect == Dialect::Grbl => {
+                return Ok(Identity::from_banner(&l));
+            }
+            Response::MarlinStart if opts.dialect == Dialect::Marlin => {
+                return Ok(Some(marlin()));
+            }
+            Response::Ok if opts.dialect == Dialect::Marlin && attempt == 1 => {
+                return Ok(Some(marlin()));
+            }
+            Response::Alarm(n) => heard.alarm = Some(n),
+            Response::Message(m) => heard.messages.push(m),
+            _ => heard.seen.push(l),
+        }
+    }
+    Ok(None)
+}
+
+fn marlin() -> Identity {
+    Identity {
+        version: "marlin".into(),
+        ..Identity::default()
+    }
+}
+
+/// A board that sent no banner may simply not have been reset by opening its port
+/// (native USB, grblHAL): when it answers a status query, wait until it stands still and
+/// ask for its build info; a `[VER:…]` there identifies it without a reset.
+fn ask_without_reset(
+    link: &mut dyn Link,
+    reader: &mut LineReader,
+    opts: &StreamOptions,
+) -> Result<Option<Identity>, DeviceError> {
+    if query_status(link, reader, 0.5)?.is_none() {
+        return Ok(None);
+    }
+    wait_until_stopped(link, reader, opts.ack_timeout)?;
+    let mut identity = Identity {
+        version: String::new(),
+        ..Identity::default()
+    };
+    build_info(link, reader, &mut identity)?;
+    Ok((!identity.version.is_empty()).then_some(identity))
+}
+
 /// The first status report, after unlocking (`$X`, when `opts.unlock`) a controller in
 /// alarm (`alarm`: an `ALARM:N` already seen) — or the alarm as an error saying what to do.
 pub fn check_alarm(
@@ -142,7 +260,18 @@ pub fn check_alarm(
     opts: &StreamOptions,
     alarm: Option<u8>,
 ) -> Result<Option<Status>, DeviceError> {
-    let status = query_status(link, reader, 1.0)?;
+    let mut status = query_status(link, reader, 1.0)?;
+    // FluidNC says `Starting` until it is ready: its real state comes after
+    let ready_by = link.now() + 5.0;
+    while status
+        .as_ref()
+        .is_some_and(|s| s.state == Some(MachineState::Starting))
+        && link.now() < ready_by
+    {
+        let pause = link.now() + 0.1;
+        while reader.read_until(link, pause)?.is_some() {}
+        status = query_status(link, reader, 1.0)?;
+    }
     let in_alarm = status
         .as_ref()
         .is_some_and(|s| s.state == Some(MachineState::Alarm));
@@ -157,7 +286,7 @@ pub fn check_alarm(
             meaning: if code == 0 {
                 "locked; homing or unlock required".into()
             } else {
-                grbl::alarm_message(code).into()
+                opts.identity.alarm_message(code)
             },
             hint: "; home it (autopen home) or pass --unlock to send $X".into(),
         });

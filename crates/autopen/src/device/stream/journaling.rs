@@ -7,6 +7,8 @@ use crate::device::grbl::{MachineState, Status};
 use crate::device::journal::Journal;
 use crate::device::sim::{Dialect, PenModel};
 use std::path::PathBuf;
+use std::sync::mpsc::{self, Receiver, Sender};
+use std::sync::{Arc, Condvar, Mutex};
 
 /// How many program lines past the next one to send a journal write reserves: enough
 /// that the journal is written once every few dozen lines, few enough that the window a
@@ -21,12 +23,15 @@ const SYNC_INTERVAL: f64 = 1.0;
 const NEAR: f64 = 0.01;
 
 /// The journal as the streamer keeps it: the state in memory, the `sent` bound on disk,
-/// and for each job line the earlier lines a resume could mistake it for.
+/// and for each job line the earlier lines a resume could mistake it for. Writes go to a
+/// [`Writer`] thread, so the streamer never waits for the disk between lines: the next
+/// reservation is asked for while the lines of the current one go out, and a line waits
+/// only when the journal on disk does not cover it yet.
 pub(super) struct Journaling {
-    path: PathBuf,
     pub(super) journal: Journal,
-    /// The `sent` bound on disk: lines up to it may go out without writing again.
-    reserved: Option<usize>,
+    writer: Writer,
+    /// The `sent` bound of the last reservation asked for, and its write's number.
+    requested: Option<(usize, u64)>,
     /// Link time of the last write, and of the last one synced to the disk.
     last_write: f64,
     last_sync: f64,
@@ -45,9 +50,9 @@ impl Journaling {
         opts: &StreamOptions,
     ) -> Journaling {
         Journaling {
-            path,
             journal,
-            reserved: None,
+            writer: Writer::spawn(path),
+            requested: None,
             last_write: f64::NEG_INFINITY,
             last_sync: f64::NEG_INFINITY,
             interval: opts.journal_interval,
@@ -55,20 +60,21 @@ impl Journaling {
         }
     }
 
-    /// Write the journal now (durably).
+    /// Write the journal now, durably, and wait until it is on the disk.
     pub(super) fn write(&mut self, now: f64) -> Result<(), DeviceError> {
-        self.journal.write(&self.path)?;
+        let seq = self.writer.submit(self.journal.clone(), true);
         self.last_write = now;
         self.last_sync = now;
-        Ok(())
+        self.writer.wait(seq)
     }
 
-    /// Write the journal now for a status report: atomically, and synced to the disk
-    /// at most every [`SYNC_INTERVAL`] seconds (a killed sender loses nothing either
-    /// way; a crash of the computer at most that much of the positions).
+    /// Write the journal for a status report, without waiting: atomically, and synced to
+    /// the disk at most every [`SYNC_INTERVAL`] seconds (a killed sender loses nothing
+    /// either way; a crash of the computer at most that much of the positions).
     fn write_status(&mut self, now: f64) -> Result<(), DeviceError> {
+        self.writer.failed()?;
         let sync = now - self.last_sync >= SYNC_INTERVAL;
-        self.journal.save(&self.path, sync)?;
+        self.writer.submit(self.journal.clone(), sync);
         self.last_write = now;
         if sync {
             self.last_sync = now;
@@ -78,9 +84,11 @@ impl Journaling {
 
     /// Make sure the journal on disk covers job line `k` before it is sent: when it does
     /// not, reserve up to [`RESERVE_AHEAD`] lines further (stopping before any line a
-    /// resume could mistake for an earlier one of the window) and write. False when line
-    /// `k` itself cannot be reserved until more lines are acknowledged (unless `force`:
-    /// nothing is in flight, so waiting would wait forever).
+    /// resume could mistake for an earlier one of the window) and wait for the write.
+    /// Once past the middle of a reservation the next one is asked for ahead, off the
+    /// path of the lines. False when line `k` itself cannot be reserved until more lines
+    /// are acknowledged (unless `force`: nothing is in flight, so waiting would wait
+    /// forever).
     pub(super) fn cover(
         &mut self,
         lines: &[JobLine],
@@ -91,14 +99,55 @@ impl Journaling {
         let Some(idx) = lines[k].index else {
             return Ok(true);
         };
-        if self.reserved.is_some_and(|r| r >= idx) {
+        if self.writer.durable().is_some_and(|r| r >= idx) {
+            self.reserve_ahead(lines, k, idx, now)?;
             return Ok(true);
         }
+        if let Some((hi, seq)) = self.requested.filter(|&(hi, _)| hi >= idx) {
+            // asked for ahead, not on the disk yet: the one wait on the path
+            self.writer.wait(seq)?;
+            debug_assert!(self.writer.durable().is_some_and(|r| r >= hi));
+            return Ok(true);
+        }
+        let Some(hi) = self.reservation(lines, k, idx, force) else {
+            return Ok(false);
+        };
+        let seq = self.request(hi, now);
+        self.writer.wait(seq)?;
+        Ok(true)
+    }
+
+    /// Past the middle of the reservation on disk, and none pending: ask for the next one
+    /// now (from line `k` on), so it is on the disk before the lines reach its end.
+    fn reserve_ahead(
+        &mut self,
+        lines: &[JobLine],
+        k: usize,
+        idx: usize,
+        now: f64,
+    ) -> Result<(), DeviceError> {
+        self.writer.failed()?;
+        let Some((hi, seq)) = self.requested else {
+            return Ok(());
+        };
+        let pending = !self.writer.done(seq);
+        if pending || hi >= idx + RESERVE_AHEAD / 2 {
+            return Ok(());
+        }
+        if let Some(next) = self.reservation(lines, k, idx, false).filter(|&n| n > hi) {
+            self.request(next, now);
+        }
+        Ok(())
+    }
+
+    /// The `sent` bound a reservation from job line `k` (program line `idx`) may take, or
+    /// `None` when line `k` cannot be reserved yet (and `force` is not given).
+    fn reservation(&self, lines: &[JobLine], k: usize, idx: usize, force: bool) -> Option<usize> {
         // a resume searches from the last acknowledged line on
         let from = self.journal.acked.map_or(0, |a| a + 1);
         let safe = |j: usize| self.clash[j].is_none_or(|c| c < from);
         if !safe(k) && !force {
-            return Ok(false);
+            return None;
         }
         let mut hi = idx;
         for (j, l) in lines.iter().enumerate().skip(k + 1).take(RESERVE_AHEAD) {
@@ -109,10 +158,17 @@ impl Journaling {
                 hi = i;
             }
         }
+        Some(hi)
+    }
+
+    /// Ask the writer for a synced write reserving up to `hi`; the write's number.
+    fn request(&mut self, hi: usize, now: f64) -> u64 {
         self.journal.sent = Some(hi);
-        self.write(now)?;
-        self.reserved = Some(hi);
-        Ok(true)
+        let seq = self.writer.submit(self.journal.clone(), true);
+        self.requested = Some((hi, seq));
+        self.last_write = now;
+        self.last_sync = now;
+        seq
     }
 
     /// Note an acknowledged program line (written with the next write).
@@ -201,4 +257,146 @@ fn clashes(lines: &[JobLine], pen: PenModel, dialect: Dialect) -> Vec<Option<usi
         insert(&mut cells, (cx, cy), group, key);
     }
     out
+}
+
+/// What the writer thread has done, shared with the streamer.
+#[derive(Default)]
+struct Done {
+    /// Number of the last write finished.
+    seq: u64,
+    /// The `sent` bound of the last write synced to the disk.
+    durable: Option<usize>,
+    /// The first write that failed, and why.
+    error: Option<String>,
+}
+
+type Shared = Arc<(Mutex<Done>, Condvar)>;
+
+/// A thread that writes journal snapshots in order, each atomically (synced when asked):
+/// when several are waiting it writes only the latest (every field of a journal only
+/// grows during a run), synced if any of them asked to be.
+struct Writer {
+    path: PathBuf,
+    tx: Option<Sender<(u64, Journal, bool)>>,
+    shared: Shared,
+    handle: Option<std::thread::JoinHandle<()>>,
+    seq: u64,
+}
+
+impl Writer {
+    fn spawn(path: PathBuf) -> Writer {
+        let (tx, rx) = mpsc::channel();
+        let shared: Shared = Arc::default();
+        let (p, sh) = (path.clone(), shared.clone());
+        let handle = std::thread::Builder::new()
+            .name("journal".into())
+            .spawn(move || write_loop(&p, &rx, &sh))
+            .ok();
+        Writer {
+            path,
+            tx: Some(tx),
+            shared,
+            handle,
+            seq: 0,
+        }
+    }
+
+    fn lock(&self) -> std::sync::MutexGuard<'_, Done> {
+        self.shared.0.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    /// Queue a snapshot; its write's number. Without a thread (it could not be
+    /// started) the write is made at once.
+    fn submit(&mut self, journal: Journal, sync: bool) -> u64 {
+        self.seq += 1;
+        let seq = self.seq;
+        let unsent = match (&self.tx, &self.handle) {
+            (Some(tx), Some(_)) => tx.send((seq, journal, sync)).err().map(|e| e.0),
+            _ => Some((seq, journal, sync)),
+        };
+        if let Some((seq, journal, sync)) = unsent {
+            let r = journal.save(&self.path, sync);
+            finish_write(&self.shared, seq, &journal, sync, r);
+        }
+        seq
+    }
+
+    /// Wait until write `seq` is done; its error, or an earlier one.
+    fn wait(&self, seq: u64) -> Result<(), DeviceError> {
+        let mut d = self.lock();
+        while d.seq < seq && d.error.is_none() {
+            d = self.shared.1.wait(d).unwrap_or_else(|e| e.into_inner());
+        }
+        drop(d);
+        self.failed()
+    }
+
+    /// Whether write `seq` is done.
+    fn done(&self, seq: u64) -> bool {
+        self.lock().seq >= seq
+    }
+
+    /// The `sent` bound synced to the disk.
+    fn durable(&self) -> Option<usize> {
+        self.lock().durable
+    }
+
+    /// The error of a write that failed, if one did.
+    fn failed(&self) -> Result<(), DeviceError> {
+        match &self.lock().error {
+            Some(m) => Err(DeviceError::Journal {
+                path: self.path.clone(),
+                message: m.clone(),
+            }),
+            None => Ok(()),
+        }
+    }
+}
+
+impl Drop for Writer {
+    /// Let the thread write what is queued, then end it.
+    fn drop(&mut self) {
+        self.tx = None;
+        if let Some(h) = self.handle.take() {
+            let _ = h.join();
+        }
+    }
+}
+
+/// The writer thread: take the snapshots in order, write the latest of those waiting.
+fn write_loop(path: &std::path::Path, rx: &Receiver<(u64, Journal, bool)>, shared: &Shared) {
+    while let Ok(first) = rx.recv() {
+        let (mut seq, mut journal, mut sync) = first;
+        while let Ok((s, j, y)) = rx.try_recv() {
+            (seq, journal) = (s, j);
+            sync |= y;
+        }
+        let r = journal.save(path, sync);
+        finish_write(shared, seq, &journal, sync, r);
+    }
+}
+
+/// Record that write `seq` is done (with its result) and wake whoever waits for it.
+fn finish_write(
+    shared: &Shared,
+    seq: u64,
+    journal: &Journal,
+    sync: bool,
+    result: Result<(), DeviceError>,
+) {
+    let mut d = shared.0.lock().unwrap_or_else(|e| e.into_inner());
+    match result {
+        Err(e) => {
+            let m = match e {
+                DeviceError::Journal { message, .. } => message,
+                other => other.to_string(),
+            };
+            d.error.get_or_insert(m);
+        }
+        Ok(()) if sync => d.durable = d.durable.max(journal.sent),
+        Ok(()) => {}
+    }
+    d.seq = d.seq.max(seq);
+    drop(d);
+    shared.1.notify_all();
 }

@@ -84,8 +84,14 @@ pub struct StreamOptions {
     pub on_error: OnError,
     /// Send `$X` when the controller starts in alarm.
     pub unlock: bool,
-    /// Receive buffer budget in bytes.
+    /// Receive buffer budget in bytes (set to the controller's own by [`Hello::tune`]).
     pub rx_buffer: usize,
+    /// The controller, for the meaning of its error and alarm numbers and what it may
+    /// send (set by [`Hello::tune`]; classic GRBL until then).
+    pub identity: grbl::Identity,
+    /// Seconds without progress (no line acknowledged, no movement) while the controller
+    /// reports Idle with lines held, or Run, before the job stops as stalled.
+    pub stall_timeout: f64,
     /// Seconds between `?` status polls.
     pub status_interval: f64,
     /// Seconds to wait for the banner (before and after a soft reset).
@@ -112,6 +118,8 @@ impl Default for StreamOptions {
             on_error: OnError::Stop,
             unlock: false,
             rx_buffer: grbl::RX_BUFFER,
+            identity: grbl::Identity::default(),
+            stall_timeout: 3.0,
             status_interval: 0.2,
             banner_timeout: 2.5,
             ack_timeout: 300.0,
@@ -214,6 +222,8 @@ pub struct StreamReport {
     pub plot_time: f64,
     /// The last status report.
     pub last_status: Option<Status>,
+    /// The controller streamed to (for the meaning of its error and alarm numbers).
+    pub identity: grbl::Identity,
 }
 
 /// One line to send: text, and its index in the program (None for lines the streamer adds).
@@ -259,7 +269,8 @@ pub fn run_job(
     for m in &hello.messages {
         progress.message(m);
     }
-    let report = stream_program(link, &mut reader, program, opts, source, progress)?;
+    let opts = hello.tune(opts);
+    let report = stream_program(link, &mut reader, program, &opts, source, progress)?;
     Ok((hello, report))
 }
 

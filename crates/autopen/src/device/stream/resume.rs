@@ -253,7 +253,8 @@ pub fn resume_job(
         .status
         .as_ref()
         .and_then(|s| s.work_position([0.0; 3]));
-    resume_program(link, &mut reader, pos, program, opts, source, progress)
+    let opts = hello.tune(opts);
+    resume_program(link, &mut reader, pos, program, &opts, source, progress)
 }
 
 /// The journal a resume of `source` continues (at `opts.journal`, or beside the file),

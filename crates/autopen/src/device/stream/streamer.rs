@@ -8,7 +8,7 @@ use super::{
     secs,
 };
 use crate::device::DeviceError;
-use crate::device::grbl::{self, MachineState, Response, Status};
+use crate::device::grbl::{self, Firmware, MachineState, Response, Status};
 use crate::device::journal::Journal;
 use crate::device::link::{LineReader, Link};
 use crate::device::sim::{Dialect, PenModel};
@@ -42,6 +42,13 @@ struct Streamer<'a> {
     finished: bool,
     /// The work coordinate offset, which GRBL reports only every few status reports.
     wco: [f64; 3],
+    /// Link time of the last progress: a line answered, the head moved, or a state in
+    /// which standing still is expected (hold, tool change, homing, alarm).
+    last_progress: f64,
+    /// The machine position of the last status report that moved.
+    last_pos: Option<[f64; 3]>,
+    /// The controller waits for a tool change (grblHAL `Tool`).
+    tool_change: bool,
 }
 
 /// Stream `lines` over `link` (after [`connect`]). `journal` is the job's journal state
@@ -127,6 +134,7 @@ impl<'a> Streamer<'a> {
                 max_unacked: 0,
                 plot_time: 0.0,
                 last_status: None,
+                identity: opts.identity.clone(),
             },
             flow: if opts.dialect == Dialect::Marlin {
                 Flow::SendWait
@@ -145,6 +153,9 @@ impl<'a> Streamer<'a> {
             holding: false,
             finished: false,
             wco: [0.0; 3],
+            last_progress: t0,
+            last_pos: None,
+            tool_change: false,
             link,
             reader,
             lines,
@@ -189,6 +200,11 @@ impl<'a> Streamer<'a> {
                 self.progress.message("feed hold");
             }
             Some(Control::Resume) if self.grbl_rt && self.holding => {
+                if self.tool_change {
+                    // grblHAL: acknowledge the tool change, then cycle start
+                    self.link.write(&[grbl::TOOL_CHANGE_ACK])?;
+                    self.tool_change = false;
+                }
                 self.link.write(&[grbl::CYCLE_START])?;
                 self.holding = false;
                 self.progress.message("resumed");
@@ -328,8 +344,8 @@ impl<'a> Streamer<'a> {
             Response::Ok => self.on_ok(),
             Response::Error(code) => return self.on_error(code),
             Response::Alarm(code) => {
-                self.progress
-                    .message(&format!("ALARM:{code} ({})", grbl::alarm_message(code)));
+                let meaning = self.opts.identity.alarm_message(code);
+                self.progress.message(&format!("ALARM:{code} ({meaning})"));
                 return Ok(Some(Outcome::Alarm(code)));
             }
             Response::Status(s) => self.on_status(s)?,
@@ -340,6 +356,11 @@ impl<'a> Streamer<'a> {
             }
             Response::Garbled(t) => {
                 return Err(self.garbled(&format!("a garbled answer {t:?}")));
+            }
+            // FluidNC logs in plain lines too: shown, like its [MSG:…] lines
+            Response::Other(t) if self.opts.identity.firmware == Firmware::FluidNc => {
+                self.progress.message(&t);
+                self.report.messages.push(t);
             }
             // GRBL sends nothing else but the echo of its startup lines
             Response::Other(t) if self.grbl_rt && !t.starts_with('>') => {
@@ -390,7 +411,7 @@ impl<'a> Streamer<'a> {
                     "line {}: {:?}: error:{code} ({}); skipped",
                     l.file_line,
                     l.text,
-                    grbl::error_message(code)
+                    self.opts.identity.error_message(code)
                 ));
                 self.report
                     .skipped
@@ -414,15 +435,75 @@ impl<'a> Streamer<'a> {
             j.status(&s, self.wco, self.link.now())?;
         }
         if let Some(st) = s.state {
-            // a hold in Idle is ignored by GRBL
-            self.holding = matches!(st, MachineState::Hold(_));
+            // a hold in Idle is ignored by GRBL; a tool change holds until resumed
+            self.holding = matches!(st, MachineState::Hold(_) | MachineState::Tool);
+            self.note_tool_change(st);
         }
+        self.check_progress(&s)?;
         // every line answered and then Idle: the motion is over
         if self.all_answered() && s.state == Some(MachineState::Idle) {
             self.finished = true;
         }
         self.report.last_status = Some(s);
         Ok(())
+    }
+
+    /// grblHAL's `Tool` state: the job pauses (nothing more is sent) until resumed, which
+    /// acknowledges the tool change; said once.
+    fn note_tool_change(&mut self, st: MachineState) {
+        if st == MachineState::Tool && !self.tool_change {
+            self.tool_change = true;
+            let m = "the controller asks for a tool change (M6): the job is paused; change \
+                     the pen, then resume";
+            self.progress.message(m);
+            self.report.messages.push(m.into());
+        }
+    }
+
+    /// Stall detection on a status report: a movement counts as progress, and so does any
+    /// state in which standing still is expected; Idle with lines held, or Run without
+    /// movement, for longer than the stall timeout (plus the dwells in flight) is a
+    /// stalled controller.
+    fn check_progress(&mut self, s: &Status) -> Result<(), DeviceError> {
+        let now = self.link.now();
+        if let Some(p) = s.mpos.or(s.wpos) {
+            let moved = self
+                .last_pos
+                .is_none_or(|q| (0..3).any(|k| (p[k] - q[k]).abs() > 1e-4));
+            if moved {
+                self.last_pos = Some(p);
+                self.last_progress = now;
+            }
+        }
+        let waiting = match s.state {
+            Some(MachineState::Idle) => !self.inflight.is_empty(),
+            Some(MachineState::Run) => true,
+            _ => false,
+        };
+        if !waiting || self.holding {
+            self.last_progress = now;
+            return Ok(());
+        }
+        let dwells: f64 = self
+            .inflight
+            .iter()
+            .map(|&(i, _)| dwell_seconds(&self.lines[i].text))
+            .sum();
+        let quiet = now - self.last_progress.max(self.last_answer);
+        if quiet <= self.opts.stall_timeout + dwells {
+            return Ok(());
+        }
+        let state = s.state.map_or_else(|| "?".into(), |st| st.as_grbl());
+        let seen = match self.last_pos {
+            Some(p) => format!("{state} at X{:.3} Y{:.3}", p[0], p[1]),
+            None => state,
+        };
+        Err(DeviceError::Stalled {
+            port: self.link.name(),
+            seconds: quiet,
+            seen,
+            held: self.inflight.len(),
+        })
     }
 
     /// End the run: record the outcome and the time, and write the journal (complete
@@ -487,4 +568,43 @@ fn stop_job(
         report.last_status = Some(s);
     }
     Ok(())
+}
+
+/// Seconds a line dwells (`G4 P…`, GRBL's seconds), 0 for any other line.
+fn dwell_seconds(text: &str) -> f64 {
+    let t: String = text
+        .chars()
+        .take_while(|&c| c != ';' && c != '(')
+        .filter(|c| !c.is_whitespace())
+        .collect::<String>()
+        .to_ascii_uppercase();
+    let at = t.find("G4").or_else(|| t.find("G04").map(|i| i + 1));
+    let Some(at) = at else {
+        return 0.0;
+    };
+    if t[at + 2..].starts_with(|c: char| c.is_ascii_digit() || c == '.') {
+        return 0.0; // G40…G49
+    }
+    let Some(p) = t.find('P') else {
+        return 0.0;
+    };
+    let num: String = t[p + 1..]
+        .chars()
+        .take_while(|c| c.is_ascii_digit() || *c == '.')
+        .collect();
+    num.parse::<f64>().unwrap_or(0.0).max(0.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::dwell_seconds;
+
+    #[test]
+    fn dwells_are_read_from_their_lines() {
+        assert_eq!(dwell_seconds("G4 P0.15"), 0.15);
+        assert_eq!(dwell_seconds("g04p2"), 2.0);
+        assert_eq!(dwell_seconds("G40"), 0.0);
+        assert_eq!(dwell_seconds("G1 X4 P3"), 0.0);
+        assert_eq!(dwell_seconds("G1 X1 ; G4 P9"), 0.0);
+    }
 }
