@@ -160,7 +160,7 @@ fn plain_on_pty(m: &Machine, lines: &[String], rx: usize, speedup: f64) -> f64 {
         let t0 = link.now();
         let mut inflight = std::collections::VecDeque::new();
         let mut used = 0;
-        let mut next_ok = |link: &mut SerialLink, reader: &mut LineReader| loop {
+        let next_ok = |link: &mut SerialLink, reader: &mut LineReader| loop {
             let l = reader
                 .read_line(link, std::time::Duration::from_secs(30))
                 .expect("read")

@@ -225,7 +225,7 @@ fn note_code(table: &mut BTreeMap<u16, String>, value: &str) {
     let Some(Ok(n)) = f.next().map(|n| n.trim().parse::<u16>()) else {
         return;
     };
-    if let Some(m) = f.map(str::trim).filter(|m| !m.is_empty()).last() {
+    if let Some(m) = f.map(str::trim).rfind(|m| !m.is_empty()) {
         table.insert(n, m.to_string());
     }
 }
