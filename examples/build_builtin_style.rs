@@ -27,13 +27,17 @@ fn train_hand(unipen: &Path, hand: &Hand) -> Result<Style, Box<dyn std::error::E
             ..Default::default()
         },
     )?;
-    Ok(train(
+    let mut style = train(
         &ink.inks,
         &TrainOptions {
             name: Some(hand.name.into()),
             ..Default::default()
         },
-    )?)
+    )?;
+    // A built-in hand reads well rather than imitating its writer to the last accident:
+    // the legible instance weight (see `Style::instance_weight`).
+    style.instance_weight = None;
+    Ok(style)
 }
 
 /// Every character a hand should have: the required set and whatever the donors write.

@@ -12,6 +12,7 @@
 
 pub mod align;
 pub mod data;
+pub mod layout;
 pub mod legibility;
 pub mod lines;
 pub mod ocr;

@@ -28,6 +28,31 @@ impl Stat {
         Stat { mean, sd, n: 0 }
     }
 
+    /// A robust centre and spread of observations: the median and the scaled median
+    /// absolute deviation (1.4826 · MAD, the standard deviation of normal data), so that a
+    /// few badly cut words do not move them; `fallback` when there are fewer than `min`.
+    pub fn robust(values: &[f64], min: usize, fallback: Stat) -> Stat {
+        if values.len() < min.max(1) {
+            return fallback;
+        }
+        let mid = median_of(values.to_vec());
+        let mad = median_of(values.iter().map(|v| (v - mid).abs()).collect());
+        Stat {
+            mean: mid,
+            sd: 1.4826 * mad,
+            n: values.len(),
+        }
+    }
+
+    /// The statistic held to what real writers do: its centre within `centre`, its spread
+    /// at most `max_sd`; and whether either had to be moved.
+    pub fn bounded(self, centre: (f64, f64), max_sd: f64) -> (Stat, bool) {
+        let mean = self.mean.clamp(centre.0, centre.1);
+        let sd = self.sd.min(max_sd);
+        let moved = mean != self.mean || sd != self.sd;
+        (Stat { mean, sd, ..self }, moved)
+    }
+
     /// Mean and deviation of observations, or `fallback` when there are fewer than `min`.
     pub fn of(values: &[f64], min: usize, fallback: Stat) -> Stat {
         if values.len() < min.max(1) {
@@ -91,6 +116,80 @@ pub struct Layout {
     pub line_spacing: Stat,
     /// Slant of ascender strokes from the vertical, degrees (positive leans right).
     pub slant_deg: f64,
+    /// For each statistic (by its field name), whether it was learned from the samples,
+    /// is a default, or was learned and bounded to what real writers do. Empty in styles
+    /// trained before it was kept: see [`Layout::provenance`].
+    #[serde(default)]
+    pub provenance: BTreeMap<String, Provenance>,
+}
+
+/// Where a layout statistic came from, for `style show` and the training summary.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Provenance {
+    /// Measured on the writer's samples (robustly: medians and median deviations).
+    Learned,
+    /// The samples do not show it: a documented default.
+    Default,
+    /// Measured, but outside what real writers do (badly cut words): held to the bound.
+    Bounded,
+}
+
+impl Provenance {
+    /// The word `style show` prints.
+    pub fn word(self) -> &'static str {
+        match self {
+            Provenance::Learned => "learned",
+            Provenance::Default => "default",
+            Provenance::Bounded => "bounded",
+        }
+    }
+}
+
+/// The statistics whose provenance is kept, by field name.
+pub const PROVENANCE_FIELDS: [&str; 9] = [
+    "ascender",
+    "descender",
+    "capital",
+    "letter_gap",
+    "word_space",
+    "word_slope_deg",
+    "size_variation",
+    "line_angle_deg",
+    "line_spacing",
+];
+
+impl Layout {
+    /// Where a statistic came from: as recorded, or for a style that recorded none, learned
+    /// when it has observations and a default when not (sizes: learned).
+    pub fn provenance(&self, field: &str) -> Provenance {
+        if let Some(p) = self.provenance.get(field) {
+            return *p;
+        }
+        let n = match field {
+            "letter_gap" => self.letter_gap.n,
+            "word_space" => self.word_space.n,
+            "word_slope_deg" => self.word_slope_deg.n,
+            "line_angle_deg" => self.line_angle_deg.n,
+            "line_spacing" => self.line_spacing.n,
+            _ => 1,
+        };
+        if n > 0 {
+            Provenance::Learned
+        } else {
+            Provenance::Default
+        }
+    }
+
+    /// One line for a summary: every kept statistic with its provenance
+    /// (`word_space learned, line_angle_deg default, …`).
+    pub fn provenance_line(&self) -> String {
+        PROVENANCE_FIELDS
+            .iter()
+            .map(|f| format!("{f} {}", self.provenance(f).word()))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
 }
 
 /// Per-letter corrections of the gap between unjoined neighbours: the gap after `a` and
@@ -234,6 +333,17 @@ fn no_join_gap() -> Stat {
 const MIN_WORD_SPACES: usize = 5;
 /// Fewest lines to measure the writer's line angle (its mean and deviation) from.
 const MIN_LINES: usize = 3;
+/// What real writers do, x-heights or degrees: words lean on their line by a few degrees,
+/// lines keep within two degrees of the ruling, a word space is half an x-height to two
+/// and a half, a letter gap under one. A measure outside these came from badly cut words.
+const SLOPE_BOUNDS: ((f64, f64), f64) = ((-3.0, 3.0), 3.0);
+const LINE_ANGLE_BOUNDS: ((f64, f64), f64) = ((-2.0, 2.0), 1.0);
+const WORD_SPACE_BOUNDS: ((f64, f64), f64) = ((0.5, 2.5), 0.6);
+const LETTER_GAP_BOUNDS: ((f64, f64), f64) = ((-0.3, 0.8), 0.4);
+const ASCENDER_BOUNDS: (f64, f64) = (1.3, 3.2);
+const DESCENDER_BOUNDS: (f64, f64) = (0.4, 1.8);
+const CAPITAL_BOUNDS: (f64, f64) = (1.2, 3.2);
+const MAX_SIZE_VARIATION: f64 = 0.2;
 /// Defaults for what the samples do not show.
 const WORD_SPACE_DEFAULT: Stat = Stat::default_value(1.1, 0.2);
 const LETTER_GAP_DEFAULT: Stat = Stat::default_value(0.25, 0.12);
@@ -280,7 +390,7 @@ pub fn measure(samples: &Samples) -> Layout {
     let gap_stats = |joined: bool, fallback: Stat| -> (Stat, Bearings) {
         let pairs = pair_gaps(joined);
         let gaps: Vec<f64> = pairs.iter().map(|g| g.2).collect();
-        let stat = Stat::of(&gaps, 5, fallback);
+        let stat = Stat::robust(&gaps, 5, fallback);
         let bearings = if stat.n > 0 {
             Bearings::fit(&pairs, stat.mean)
         } else {
@@ -288,7 +398,9 @@ pub fn measure(samples: &Samples) -> Layout {
         };
         (stat, bearings)
     };
+    let mut provenance = BTreeMap::new();
     let (letter_gap, bearings) = gap_stats(false, LETTER_GAP_DEFAULT);
+    let letter_gap = keep(&mut provenance, "letter_gap", letter_gap, LETTER_GAP_BOUNDS);
     let gap_compensation = compensation(samples, letter_gap.mean, &bearings);
     let (join_gap, join_bearings) = gap_stats(true, JOIN_GAP_DEFAULT);
     let slant_deg = slant(insts);
@@ -302,31 +414,92 @@ pub fn measure(samples: &Samples) -> Layout {
         .map(|(w, line)| w.slope.to_degrees() - line.unwrap_or(0.0))
         .collect();
     let xh: Vec<f64> = samples.words.iter().map(|w| w.x_height_mm).collect();
-    let xh_mean = xh.iter().sum::<f64>() / xh.len().max(1) as f64;
-    let size_variation = if xh.len() > 1 && xh_mean > 0.0 {
-        (xh.iter().map(|v| (v - xh_mean).powi(2)).sum::<f64>() / (xh.len() - 1) as f64).sqrt()
-            / xh_mean
+    let xh_stat = Stat::robust(&xh, 2, Stat::default_value(0.0, 0.0));
+    let size_variation = if xh_stat.n > 0 && xh_stat.mean > 0.0 {
+        let v = xh_stat.sd / xh_stat.mean;
+        let bounded = v.min(MAX_SIZE_VARIATION);
+        note(&mut provenance, "size_variation", true, bounded != v);
+        bounded
     } else {
+        note(&mut provenance, "size_variation", false, false);
         0.08
     };
+    let mut size = |field: &str, v: f64, default: f64, range: (f64, f64)| -> f64 {
+        if v > 0.0 {
+            let b = v.clamp(range.0, range.1);
+            note(&mut provenance, field, true, b != v);
+            b
+        } else {
+            note(&mut provenance, field, false, false);
+            default
+        }
+    };
+    let ascender = size("ascender", ascender, 2.0, ASCENDER_BOUNDS);
+    let descender = size("descender", descender, 0.7, DESCENDER_BOUNDS);
+    let capital = size("capital", capital, 1.8, CAPITAL_BOUNDS);
+    let word_space = Stat::robust(&lines.word_spaces, MIN_WORD_SPACES, WORD_SPACE_DEFAULT);
+    let word_space = keep(&mut provenance, "word_space", word_space, WORD_SPACE_BOUNDS);
+    let word_slope_deg = Stat::robust(&slopes, 5, SLOPE_DEFAULT);
+    let word_slope_deg = keep(
+        &mut provenance,
+        "word_slope_deg",
+        word_slope_deg,
+        SLOPE_BOUNDS,
+    );
+    let line_angle_deg = Stat::robust(&lines.line_angles, MIN_LINES, LINE_ANGLE_DEFAULT);
+    let line_angle_deg = keep(
+        &mut provenance,
+        "line_angle_deg",
+        line_angle_deg,
+        LINE_ANGLE_BOUNDS,
+    );
+    note(&mut provenance, "line_spacing", false, false);
     Layout {
         x_height_mm: samples.word_x_height_mm,
         isolated_x_height_mm: samples.isolated_x_height_mm,
-        ascender: if ascender > 0.0 { ascender } else { 2.0 },
-        descender: if descender > 0.0 { descender } else { 0.7 },
-        capital: if capital > 0.0 { capital } else { 1.8 },
+        ascender,
+        descender,
+        capital,
         letter_gap,
         bearings,
         gap_compensation,
         join_gap,
         join_bearings,
-        word_space: Stat::of(&lines.word_spaces, MIN_WORD_SPACES, WORD_SPACE_DEFAULT),
-        word_slope_deg: Stat::of(&slopes, 5, SLOPE_DEFAULT),
+        word_space,
+        word_slope_deg,
         size_variation,
-        line_angle_deg: Stat::of(&lines.line_angles, MIN_LINES, LINE_ANGLE_DEFAULT),
+        line_angle_deg,
         line_spacing: LINE_SPACING_DEFAULT,
         slant_deg,
+        provenance,
     }
+}
+
+/// Record where a statistic came from: learned (bounded or not) or a default.
+fn note(p: &mut BTreeMap<String, Provenance>, field: &str, learned: bool, bounded: bool) {
+    let v = match (learned, bounded) {
+        (false, _) => Provenance::Default,
+        (true, false) => Provenance::Learned,
+        (true, true) => Provenance::Bounded,
+    };
+    p.insert(field.to_string(), v);
+}
+
+/// A measured statistic held to its bounds (a default is kept as it is), its provenance
+/// recorded.
+fn keep(
+    p: &mut BTreeMap<String, Provenance>,
+    field: &str,
+    stat: Stat,
+    (centre, max_sd): ((f64, f64), f64),
+) -> Stat {
+    if stat.n == 0 {
+        note(p, field, false, false);
+        return stat;
+    }
+    let (b, moved) = stat.bounded(centre, max_sd);
+    note(p, field, true, moved);
+    b
 }
 
 /// The writer's [`GapCompensation`]: every unjoined pair of letters in words, its gap's
@@ -399,6 +572,33 @@ pub fn slant(insts: &[Instance]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn robust_statistics_ignore_badly_cut_words_and_bounds_say_so() {
+        // Nine words leaning 1° ± a little, three badly cut ones at 25°.
+        let mut slopes: Vec<f64> = (0..9).map(|k| 1.0 + 0.1 * (k as f64 - 4.0)).collect();
+        slopes.extend([25.0, 25.0, 25.0]);
+        let robust = Stat::robust(&slopes, 5, SLOPE_DEFAULT);
+        let plain = Stat::of(&slopes, 5, SLOPE_DEFAULT);
+        assert!((robust.mean - 1.1).abs() < 0.15, "{robust:?}");
+        assert!(robust.sd < 1.0 && plain.sd > 5.0, "{robust:?} {plain:?}");
+        assert_eq!(robust.n, 12);
+        // Held to what writers do: a mean slope of 6° is brought to 3° and marked.
+        let mut p = BTreeMap::new();
+        let steep = Stat {
+            mean: 6.0,
+            ..robust
+        };
+        let kept = keep(&mut p, "word_slope_deg", steep, SLOPE_BOUNDS);
+        assert_eq!(kept.mean, 3.0);
+        assert_eq!(p["word_slope_deg"], Provenance::Bounded);
+        keep(&mut p, "word_space", WORD_SPACE_DEFAULT, WORD_SPACE_BOUNDS);
+        assert_eq!(p["word_space"], Provenance::Default);
+        keep(&mut p, "line_angle_deg", robust, LINE_ANGLE_BOUNDS);
+        assert_eq!(p["line_angle_deg"], Provenance::Learned);
+        // Too few observations: the default.
+        assert_eq!(Stat::robust(&slopes[..3], 5, SLOPE_DEFAULT), SLOPE_DEFAULT);
+    }
 
     #[test]
     fn bearings_recover_letters_that_leave_more_or_less_room() {

@@ -93,6 +93,14 @@ pub struct Style {
     pub layout: Layout,
     /// How the style was trained (options and counts), for the summary.
     pub training: train::TrainingRecord,
+    /// How much of a chosen sample's own shape a new letter keeps (the weight of the
+    /// writer's instance in Eq. 6's α): faithfulness against legibility. A trained style
+    /// imitates its writer ([`IMITATE_INSTANCE_WEIGHT`]: 0.5 brings every shared writer's
+    /// letters to a realism AUC of 0.60 or under); a style without it, as the built-in
+    /// hands, reads well ([`crate::synth::glyph::INSTANCE_WEIGHT`], 0.2: smoother letters
+    /// that lose the printed hand no legibility).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub instance_weight: Option<f64>,
     /// The joins by the start group of their second letter, built on first use: synthesis
     /// looks for joins like a pair's at every pair without joins of its own. Not saved; a
     /// clone starts empty (so a copy whose joins are changed indexes them anew).
@@ -103,6 +111,10 @@ pub struct Style {
 /// For each start group, the pairs whose second letter starts in it: (first letter, its
 /// finish group, the pair's key in [`Style::joins`]), in key order.
 pub type JoinsByStart = std::collections::HashMap<u8, Vec<(char, Option<u8>, String)>>;
+
+/// The instance weight of a trained style: it imitates its writer (see
+/// [`Style::instance_weight`]).
+pub const IMITATE_INSTANCE_WEIGHT: f64 = 0.5;
 
 /// The lazily built [`JoinsByStart`] of a style; all indexes compare equal.
 #[derive(Debug, Default)]
@@ -141,6 +153,7 @@ impl Style {
             layout: layout::measure(&samples::Samples::default()),
             training: train::TrainingRecord::default(),
             join_index: JoinIndex::default(),
+            instance_weight: None,
         }
     }
 

@@ -144,6 +144,7 @@ pub fn train(inks: &[Ink], opts: &TrainOptions) -> Result<Style> {
         layout,
         training: record,
         join_index: Default::default(),
+        instance_weight: Some(super::IMITATE_INSTANCE_WEIGHT),
     })
 }
 

@@ -83,11 +83,13 @@ pub fn choose_variant<R: Rng + ?Sized>(model: &CharModel, usage: Use, rng: &mut 
     pool.first().copied().unwrap_or(0)
 }
 
-/// How much of a chosen instance's deviation from the mean a new shape keeps.
+/// How much of a chosen instance's deviation from the mean a new shape keeps, in a style
+/// that does not say ([`Style::instance_weight`]): the built-in hands, which read well.
 pub const INSTANCE_WEIGHT: f64 = 0.2;
 
 /// Sample shape parameters for a variant: a random instance's α plus δ ~ N(0, √λ/3).
-pub fn sample_alpha<R: Rng + ?Sized>(v: &Variant, rng: &mut R) -> Vec<f64> {
+/// `weight` is the share of the instance's deviation kept ([`Style::instance_weight`]).
+pub fn sample_alpha<R: Rng + ?Sized>(v: &Variant, weight: f64, rng: &mut R) -> Vec<f64> {
     let base: Vec<f64> = if v.coords.is_empty() {
         vec![0.0; v.modes.len()]
     } else {
@@ -98,7 +100,7 @@ pub fn sample_alpha<R: Rng + ?Sized>(v: &Variant, rng: &mut R) -> Vec<f64> {
         // faithfulness.rs; 0.5 and 1.0 were further).
         v.coords[rng.random_range(0..v.coords.len())]
             .iter()
-            .map(|a| INSTANCE_WEIGHT * a)
+            .map(|a| weight * a)
             .collect()
     };
     base.iter()
@@ -130,7 +132,8 @@ pub fn sample_variant<R: Rng + ?Sized>(
     rng: &mut R,
 ) -> Option<Glyph> {
     let v = style.char_model(ch)?.variants.get(variant)?;
-    let alpha = sample_alpha(v, rng);
+    let weight = style.instance_weight.unwrap_or(INSTANCE_WEIGHT);
+    let alpha = sample_alpha(v, weight, rng);
     let ctrl = v.control_points(&alpha);
     Some(Glyph {
         ch,

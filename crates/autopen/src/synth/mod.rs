@@ -7,6 +7,7 @@
 pub mod glyph;
 pub mod join;
 pub mod page;
+pub mod room;
 pub mod word;
 
 use crate::error::Result;

@@ -3,6 +3,7 @@
 //! is drawn from the writer's line-angle statistics, the left margin drifts a little, lines
 //! wrap at the right margin, and a full page continues on the next.
 
+use super::room::{Profile, ink_gap, widest_letter_gap};
 use super::word::{CursiveMode, Letter, WordShape, compose};
 use crate::error::{Error, Result};
 use crate::geom::polyline::sheared_extent;
@@ -143,6 +144,22 @@ const SIGMA_HEIGHT: f64 = 0.06;
 const SIGMA_SLOPE_DEG: f64 = 2.0;
 /// Correlation of a word's size and slope with the preceding word's.
 const CARRY: f64 = 0.7;
+/// Largest mean word slope, degrees, whatever the style says: real writers' words keep to a
+/// few degrees of their line (the issue's ±4.3° came from badly cut words).
+const MAX_SLOPE_MEAN_DEG: f64 = 3.0;
+/// Largest mean line angle and line-to-line deviation, degrees.
+const MAX_LINE_ANGLE_DEG: f64 = 2.0;
+const MAX_LINE_ANGLE_SD_DEG: f64 = 1.0;
+/// A word gap is at least this many times the widest gap between letters of the words on
+/// either side (the measure asks 1.2: a little room for the pen's width).
+const STAND_OUT: f64 = 1.35;
+/// The widest word gap, as a share of the mean: the writer's own spread, but never a hole
+/// twice the usual.
+const MAX_SPACE_SHARE: f64 = 1.6;
+/// Room left between the ink of a line and the ink of the line above, x-heights.
+const LINE_CLEARANCE: f64 = 0.3;
+/// Width of the columns in which lines are kept apart, x-heights.
+const COLUMN: f64 = 0.05;
 /// Step and limit of the left-margin drift, mm.
 const MARGIN_DRIFT_MM: f64 = 0.4;
 const MARGIN_DRIFT_MAX_MM: f64 = 3.0;
@@ -253,10 +270,30 @@ struct Area {
     /// Room above a baseline: ascenders and capitals, plus what slant and the word's size
     /// and slope variation add.
     ascent: f64,
-    /// Room below a baseline.
+    /// Room a line needs below its baseline to be begun.
     descent: f64,
     /// Distance between baselines.
     line_step: f64,
+}
+
+/// Room between the tallest letters of a line and the deepest of the line above, at the
+/// default line spacing, x-heights (a line still moves down where its ink would come
+/// nearer than [`LINE_CLEARANCE`] to the line above).
+const LINE_GAP: f64 = 0.5;
+/// Room a line needs below its baseline to be begun on a page, x-heights: its words' own
+/// ink decides the rest (a word that would cross the bottom margin goes to the next page),
+/// so a page is filled as far as the writing really reaches.
+const MIN_DESCENT: f64 = 0.3;
+
+/// The default distance between baselines, x-heights: the writer's own when it was
+/// measured; else what the hand's ascenders or capitals and its descenders take, and
+/// [`LINE_GAP`] between them (a small hand is not spread over a page, a hand with long
+/// descenders not crammed).
+fn line_step(l: &crate::style::layout::Layout) -> f64 {
+    if l.line_spacing.n > 0 {
+        return l.line_spacing.mean;
+    }
+    l.ascender.max(l.capital) + l.descender + LINE_GAP
 }
 
 /// The largest x-height asked for, mm (letters a few centimetres high already fill A3).
@@ -281,8 +318,8 @@ impl Area {
             bottom: opts.paper.height - m.bottom,
             size,
             ascent: (l.ascender.max(l.capital) + 0.6) * size,
-            descent: (l.descender + 0.2) * size,
-            line_step: opts.line_spacing_mm.unwrap_or(l.line_spacing.mean * size),
+            descent: MIN_DESCENT * size,
+            line_step: opts.line_spacing_mm.unwrap_or(line_step(l) * size),
         };
         if let Some(mm) = opts.line_spacing_mm
             && !(mm.is_finite() && mm >= size)
@@ -371,9 +408,18 @@ impl Spacing {
             space_mean,
             space_floor,
             word_space: Normal::new(space_mean, space_sd.max(1e-6)).ok(),
-            line_angle: Normal::new(l.line_angle_deg.mean, l.line_angle_deg.sd.max(1e-6)).ok(),
+            line_angle: Normal::new(
+                l.line_angle_deg
+                    .mean
+                    .clamp(-MAX_LINE_ANGLE_DEG, MAX_LINE_ANGLE_DEG),
+                l.line_angle_deg.sd.clamp(1e-6, MAX_LINE_ANGLE_SD_DEG),
+            )
+            .ok(),
             unit: Normal::new(0.0, 1.0).ok(),
-            slope_mean: l.word_slope_deg.mean.clamp(-5.0, 5.0),
+            slope_mean: l
+                .word_slope_deg
+                .mean
+                .clamp(-MAX_SLOPE_MEAN_DEG, MAX_SLOPE_MEAN_DEG),
         })
     }
 
@@ -389,12 +435,19 @@ impl Spacing {
             .to_radians()
     }
 
-    /// The space after a word, x-heights.
+    /// The space after a word, x-heights: the writer's spread, between the floor and
+    /// [`MAX_SPACE_SHARE`] of the mean.
     fn word_space<R: Rng + ?Sized>(&self, rng: &mut R) -> f64 {
         self.word_space
             .as_ref()
             .map_or(self.space_mean, |d| d.sample(rng))
+            .min(self.space_cap())
             .max(self.space_floor)
+    }
+
+    /// The widest word gap, x-heights.
+    fn space_cap(&self) -> f64 {
+        (MAX_SPACE_SHARE * self.space_mean).max(self.space_floor)
     }
 }
 
@@ -426,6 +479,23 @@ struct Writer<'a> {
     /// Tangent of the writer's slant, along which words are spaced.
     lean: f64,
     line_has_words: bool,
+    /// The word before the pen on this line, which the next word's gap is measured from.
+    prev_word: Option<PrevWord>,
+    /// The gaps between words written so far (the last [`RECENT_GAPS`]), mm: the usual gap
+    /// a new one may not be twice of.
+    recent_gaps: VecDeque<f64>,
+}
+
+/// The widest word gap as a share of the usual (the median of the recent ones): a gap of
+/// twice the usual reads as a hole in the line.
+const USUAL_GAP_SHARE: f64 = 1.7;
+/// How many recent word gaps tell the usual one.
+const RECENT_GAPS: usize = 40;
+
+/// The ink of a word on the line being written, and the widest gap between its letters, mm.
+struct PrevWord {
+    ink: Vec<Vec<Point>>,
+    letter_gap: f64,
 }
 
 impl<'a> Writer<'a> {
@@ -453,6 +523,8 @@ impl<'a> Writer<'a> {
             angle: 0.0,
             lean: style.layout.slant_deg.to_radians().tan(),
             line_has_words: false,
+            prev_word: None,
+            recent_gaps: VecDeque::new(),
         })
     }
 
@@ -479,6 +551,39 @@ impl<'a> Writer<'a> {
             sink.page(page, progress)?;
         }
         Ok(())
+    }
+
+    /// Finish the line being written: move it down as far as it must go to keep clear of
+    /// the line above ([`LINE_CLEARANCE`], column by column, so a long descender of the
+    /// line above may hang where this line has no ink under it), and onto the next page
+    /// when that takes it past the bottom margin. True when it moved to a new page.
+    fn end_line(&mut self) -> bool {
+        self.prev_word = None;
+        if self.page.pending.is_empty() {
+            return false;
+        }
+        let size = self.area.size;
+        let ink = self.page.pending_ink();
+        let refs: Vec<&[Point]> = ink.iter().map(Vec::as_slice).collect();
+        let width = self.opts.paper.width;
+        let mut dy = self.page.above.as_ref().map_or(0.0, |above| {
+            let top = Profile::of(&refs, 0.0, width, COLUMN * size, false);
+            above.push_below(&top, LINE_CLEARANCE * size)
+        });
+        let b = crate::geom::polyline::bounds(ink.iter().flatten());
+        let mut moved = false;
+        if dy > 0.0 && b.max.y + dy > self.area.bottom && self.page.has_ink() {
+            let line = std::mem::take(&mut self.page.pending);
+            let old = self.baseline;
+            self.turn_page();
+            self.page.pending = line;
+            dy = (self.area.first_baseline() - old).max(self.area.top - b.min.y);
+            self.baseline = old;
+            moved = true;
+        }
+        self.page.commit_line(dy, COLUMN * size);
+        self.baseline += dy;
+        moved
     }
 
     /// Move down a line (and to a new page when the line would not fit).
@@ -516,7 +621,7 @@ impl<'a> Writer<'a> {
             self.write_word(&word, &mut queue, rng)?;
             self.flush(sink)?;
         }
-        self.page.end_line();
+        self.end_line();
         self.drift_margin(rng);
         self.next_baseline();
         self.flush(sink)
@@ -587,21 +692,92 @@ impl<'a> Writer<'a> {
         if !self.line_has_words && self.baseline + area.descent > area.bottom {
             self.turn_page();
         }
-        let Some((placement, _)) = self.fit(&shape, lean_left, scale, word, queue)? else {
+        let Some((placement, b)) = self.fit(&shape, lean_left, scale, word, queue)? else {
             return Ok(());
         };
-        let indices: Vec<usize> = letters.iter().map(|(_, i)| *i).collect();
-        let word_text: String = letters.iter().map(|(l, _)| l.ch).collect();
-        self.page.add_word(&shape, &placement, &indices, &word_text);
+        let chars: Vec<char> = letters.iter().map(|(l, _)| l.ch).collect();
+        let letter_gap = widest_letter_gap(&shape, &chars) * scale;
+        let ink: Vec<Vec<Point>> = shape
+            .strokes
+            .iter()
+            .map(|s| s.iter().map(|p| placement.apply(*p)).collect())
+            .collect();
+        let dx = self.spaced(&ink, letter_gap, scale);
+        if dx > 0.0 && b.max.x + dx > area.right && self.line_has_words {
+            // Spaced so that the gap reads, it no longer fits: it starts the next line.
+            queue.push_front(word.to_vec());
+            self.wrap(rng);
+            return Ok(());
+        }
+        let shift = Affine::translate(Point::new(dx, 0.0));
+        let ink = ink
+            .into_iter()
+            .map(|s| s.into_iter().map(|p| shift.apply(p)).collect())
+            .collect();
+        self.prev_word = Some(PrevWord { ink, letter_gap });
+        self.page.place(Placed {
+            shape,
+            placement: placement.then(&shift),
+            indices: letters.iter().map(|(_, i)| *i).collect(),
+            text: chars.iter().collect(),
+        });
         self.line_has_words = true;
         let space = self.spacing.word_space(rng) * scale;
-        self.x += (lean_right - lean_left) * scale + space;
+        self.x += dx + (lean_right - lean_left) * scale + space;
         Ok(())
+    }
+
+    /// How far to move a word placed after the previous word of its line (page `ink`, the
+    /// widest gap between its letters `letter_gap`, mm) so that the gap between them reads
+    /// as a word gap: at least the space floor and [`STAND_OUT`] times the widest letter
+    /// gap of either word (unless `--word-spacing` asked for narrower), and never twice the
+    /// usual gap of the words written so far. Gaps are the shortest distance between the
+    /// two words' ink ([`ink_gap`]).
+    fn spaced(&mut self, ink: &[Vec<Point>], letter_gap: f64, scale: f64) -> f64 {
+        let Some(prev) = &self.prev_word else {
+            return 0.0;
+        };
+        let own = self.opts.word_spacing_mm.is_none();
+        let letters = if own {
+            STAND_OUT * prev.letter_gap.max(letter_gap)
+        } else {
+            0.0
+        };
+        let floor = (self.spacing.space_floor * scale).max(letters);
+        let usual = median_of(&self.recent_gaps)
+            .unwrap_or(self.spacing.space_mean * scale)
+            .max(floor);
+        let cap = (self.spacing.space_cap() * scale)
+            .min(USUAL_GAP_SHARE * usual)
+            .max(1.25 * floor);
+        let before: Vec<&[Point]> = prev.ink.iter().map(Vec::as_slice).collect();
+        let mut dx = 0.0;
+        let mut gap = 0.0;
+        for _ in 0..4 {
+            let moved: Vec<Vec<Point>> = ink
+                .iter()
+                .map(|s| s.iter().map(|p| Point::new(p.x + dx, p.y)).collect())
+                .collect();
+            let after: Vec<&[Point]> = moved.iter().map(Vec::as_slice).collect();
+            gap = ink_gap(&before, &after, 2.0 * cap);
+            if gap < floor {
+                dx += floor - gap + 0.02 * self.area.size;
+            } else if gap > cap {
+                dx -= gap - cap;
+            } else {
+                break;
+            }
+        }
+        self.recent_gaps.push_back(gap);
+        if self.recent_gaps.len() > RECENT_GAPS {
+            self.recent_gaps.pop_front();
+        }
+        dx
     }
 
     /// End the line in the middle of the text's line: the next word starts a new one.
     fn wrap<R: Rng + ?Sized>(&mut self, rng: &mut R) {
-        self.page.end_line();
+        self.end_line();
         self.baseline += self.area.line_step;
         self.drift_margin(rng);
         self.x = self.area.left + self.drift;
@@ -661,8 +837,11 @@ impl<'a> Writer<'a> {
                     "a word does not fit between the top and bottom margins at {size} mm (try a smaller --size or margins)"
                 )));
             }
-            self.page.end_line();
-            self.turn_page();
+            if self.end_line() {
+                self.next_baseline();
+            } else {
+                self.turn_page();
+            }
             self.x = area.left + self.drift;
             self.line_has_words = false;
             queue.push_front(word.to_vec());
@@ -685,6 +864,7 @@ impl<'a> Writer<'a> {
 
     /// Finish the last page (an empty text still makes one, blank, page) and hand it over.
     fn finish(mut self, sink: &mut dyn PageSink) -> Result<()> {
+        self.end_line();
         if !self.page.is_empty() || self.pages_done == 0 {
             let last = std::mem::replace(
                 &mut self.page,
@@ -776,6 +956,15 @@ fn transformed_bounds(shape: &WordShape, m: &Affine) -> Rect {
     )
 }
 
+/// A word placed on the line being written, not yet on the page: the line may still move
+/// down, or to the next page, to keep clear of the line above.
+struct Placed {
+    shape: WordShape,
+    placement: Affine,
+    indices: Vec<usize>,
+    text: String,
+}
+
 /// Accumulates one page of ink.
 struct PageBuilder {
     ink: Ink,
@@ -783,6 +972,10 @@ struct PageBuilder {
     /// Text positions of the first and last character written on the page.
     first: Option<usize>,
     last: usize,
+    /// The words of the line being written.
+    pending: Vec<Placed>,
+    /// The lowest ink of the last line on the page, column by column.
+    above: Option<Profile>,
 }
 
 impl PageBuilder {
@@ -799,11 +992,56 @@ impl PageBuilder {
             line_words: Vec::new(),
             first: None,
             last: 0,
+            pending: Vec::new(),
+            above: None,
         }
     }
 
+    /// Whether nothing is written on the page, nor on the line being written.
     fn is_empty(&self) -> bool {
-        self.ink.strokes.is_empty()
+        self.ink.strokes.is_empty() && self.pending.is_empty()
+    }
+
+    /// Whether lines are written on the page.
+    fn has_ink(&self) -> bool {
+        !self.ink.strokes.is_empty()
+    }
+
+    /// Put a word on the line being written.
+    fn place(&mut self, word: Placed) {
+        self.pending.push(word);
+    }
+
+    /// The page ink of the line being written.
+    fn pending_ink(&self) -> Vec<Vec<Point>> {
+        self.pending
+            .iter()
+            .flat_map(|w| {
+                w.shape
+                    .strokes
+                    .iter()
+                    .map(|s| s.iter().map(|p| w.placement.apply(*p)).collect())
+            })
+            .collect()
+    }
+
+    /// Write the line being written onto the page, `dy` mm lower than it was placed, and
+    /// keep its lowest ink (columns `column` mm wide) for the next line to keep clear of.
+    fn commit_line(&mut self, dy: f64, column: f64) {
+        let start = self.ink.strokes.len();
+        let down = Affine::translate(Point::new(0.0, dy));
+        for w in std::mem::take(&mut self.pending) {
+            self.add_word(&w.shape, &w.placement.then(&down), &w.indices, &w.text);
+        }
+        let width = self.ink.page.map_or(0.0, |p| p.width);
+        let line: Vec<&[Point]> = self.ink.strokes[start..]
+            .iter()
+            .map(|s| s.points.as_slice())
+            .collect();
+        if !line.is_empty() {
+            self.above = Some(Profile::of(&line, 0.0, width, column, true));
+        }
+        self.end_line();
     }
 
     fn add_word(&mut self, shape: &WordShape, m: &Affine, indices: &[usize], text: &str) {
@@ -899,6 +1137,9 @@ impl PageBuilder {
     /// The page, its `text` the part of the whole text on it (from its first character
     /// to its last, spaces and line ends included) and every position counted into that.
     fn finish(mut self, chars: &[(usize, char)]) -> Ink {
+        if !self.pending.is_empty() {
+            self.commit_line(0.0, 1.0);
+        }
         self.end_line();
         let first = self.first.unwrap_or(0);
         let end = self.end();
@@ -916,4 +1157,11 @@ impl PageBuilder {
         }
         self.ink
     }
+}
+
+/// The median of some values (`None` for none).
+fn median_of(values: &VecDeque<f64>) -> Option<f64> {
+    let mut v: Vec<f64> = values.iter().copied().collect();
+    v.sort_by(f64::total_cmp);
+    v.get(v.len() / 2).copied()
 }
