@@ -76,7 +76,7 @@ fn mean_shape(m: &CharModel) -> Option<Vec<Point>> {
 fn own(style: &Style) -> impl Iterator<Item = (char, &CharModel)> {
     style.chars.iter().filter_map(|(k, m)| {
         let c = k.chars().next()?;
-        (m.borrowed.is_none() && !m.variants.is_empty()).then_some((c, m))
+        (m.is_own() && !m.variants.is_empty()).then_some((c, m))
     })
 }
 

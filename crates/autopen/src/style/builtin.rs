@@ -68,9 +68,12 @@ pub fn hand(name: &str) -> Option<&'static Hand> {
 }
 
 impl Hand {
-    /// Load its style.
+    /// Load its style, completed with the Latin letters and typographic marks composed
+    /// from its own glyphs ([`super::compose::complete`]).
     pub fn style(&self) -> Result<Style> {
-        Style::from_json(self.json, Path::new(self.file))
+        let mut style = Style::from_json(self.json, Path::new(self.file))?;
+        super::compose::complete(&mut style);
+        Ok(style)
     }
 }
 
@@ -93,7 +96,11 @@ pub fn load_spec(spec: &str) -> Result<Style> {
     }
     let path = std::path::Path::new(spec);
     if path.exists() {
-        return Style::load(path);
+        // A trained style writes every Latin letter its glyphs can compose, as the
+        // built-in hands do.
+        let mut style = Style::load(path)?;
+        super::compose::complete(&mut style);
+        return Ok(style);
     }
     Err(Error::Invalid(format!(
         "style \"{spec}\": no such file, and not a built-in hand (the built-in hands are {}; `autopen style list` describes them)",

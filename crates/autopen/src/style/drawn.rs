@@ -33,9 +33,23 @@ const MAX_DRAWN: f64 = 100.0;
 impl DrawnGlyphs {
     /// Read a drawn-glyphs file; errors name the file and line.
     pub fn load(path: &Path) -> Result<DrawnGlyphs> {
-        let text = crate::error::read_text(path)?;
+        DrawnGlyphs::from_json(&crate::error::read_text(path)?, path)
+    }
+
+    /// The committed drawn glyphs (`config/styles/drawn.json`), embedded in the binary:
+    /// every style borrows from them the characters no writer wrote
+    /// ([`super::compose::DRAWN`]).
+    pub fn builtin() -> Result<DrawnGlyphs> {
+        DrawnGlyphs::from_json(
+            include_str!("../../../../config/styles/drawn.json"),
+            Path::new("config/styles/drawn.json"),
+        )
+    }
+
+    /// Parse and check drawn glyphs; `path` names them in errors.
+    pub fn from_json(text: &str, path: &Path) -> Result<DrawnGlyphs> {
         let drawn: DrawnGlyphs =
-            serde_json::from_str(&text).map_err(|e| Error::parse(path, e.line(), e.to_string()))?;
+            serde_json::from_str(text).map_err(|e| Error::parse(path, e.line(), e.to_string()))?;
         for (c, insts) in &drawn.glyphs {
             let bad = c.chars().count() != 1
                 || insts.is_empty()
@@ -97,6 +111,7 @@ impl DrawnGlyphs {
                     variants: vec![v],
                     source: self.writer.clone(),
                     borrowed: None,
+                    composed: None,
                 },
             );
         }

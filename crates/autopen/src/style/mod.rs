@@ -9,11 +9,13 @@ pub mod borrow;
 pub mod builtin;
 pub mod check;
 pub mod clean;
+pub mod compose;
 pub mod drawn;
 pub mod joins;
 pub mod layout;
 pub mod letters;
 pub mod lines;
+pub mod marks;
 pub mod model;
 pub mod pca;
 pub mod samples;
@@ -59,12 +61,23 @@ pub struct CharModel {
     /// how it was fitted to this one ([`borrow`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub borrowed: Option<borrow::Borrowing>,
+    /// For a character composed from the style's own glyphs (a letter with a diacritic, a
+    /// typographic mark): what it was composed of ([`compose`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub composed: Option<compose::Composition>,
 }
 
 impl CharModel {
     /// Training instances over all variants.
     pub fn count(&self) -> usize {
         self.variants.iter().map(|v| v.count).sum()
+    }
+
+    /// True for a character of the writer's own hand: neither borrowed from another hand
+    /// nor composed from the style's glyphs. Only such letters are joined to their
+    /// neighbours (the writer's joins were learned between their own letters).
+    pub fn is_own(&self) -> bool {
+        self.borrowed.is_none() && self.composed.is_none()
     }
 }
 

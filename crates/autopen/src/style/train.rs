@@ -274,6 +274,7 @@ fn build_char(
             variants,
             source,
             borrowed: None,
+            composed: None,
         },
         placed,
     )

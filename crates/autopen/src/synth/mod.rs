@@ -46,6 +46,16 @@ pub fn write_into(
     opts: &WriteOptions,
     sink: &mut dyn page::PageSink,
 ) -> Result<()> {
+    use unicode_normalization::{IsNormalized, UnicodeNormalization, is_nfc_quick};
+    // Text in NFD (a letter followed by its combining mark) is written as the precomposed
+    // letters the style composes.
+    let nfc: String;
+    let text = if is_nfc_quick(text.chars()) == IsNormalized::Yes {
+        text
+    } else {
+        nfc = text.nfc().collect();
+        &nfc
+    };
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(opts.seed);
     page::lay_out_into(text, style, fallback, &opts.page, &mut rng, sink)
 }

@@ -175,8 +175,9 @@ fn words_of(line: &[(usize, char)]) -> Vec<InputWord> {
 
 /// Characters of `text` the style lacks (sorted, unique), excluding whitespace.
 pub fn missing_chars(text: &str, style: &Style) -> Vec<char> {
+    use unicode_normalization::UnicodeNormalization;
     let mut m: Vec<char> = text
-        .chars()
+        .nfc()
         .filter(|c| !c.is_whitespace() && !style.has(*c))
         .collect();
     m.sort_unstable();
@@ -530,7 +531,7 @@ impl<'a> Writer<'a> {
         word.iter()
             .filter(|(c, _)| style.has(*c))
             .map(|&(ch, i)| {
-                let own = style.char_model(ch).is_some_and(|m| m.borrowed.is_none());
+                let own = style.char_model(ch).is_some_and(|m| m.is_own());
                 (Letter { ch, style, own }, i)
             })
             .collect()
