@@ -174,7 +174,7 @@ fn the_dry_run_lists_every_rows_problem_and_writes_nothing() {
         format!(
             "{{\"name\": \"Ada\", \"topic\": \"engines\"}}\n\
              {{\"name\": \"Bob\"}}\n\
-             {{\"name\": \"Zoë €\", \"topic\": \"coins\"}}\n\
+             {{\"name\": \"Zoë ☺\", \"topic\": \"smiles\"}}\n\
              \n\
              {{\"name\": \"Cy\", \"topic\": \"{long}\"}}\n\
              {{\"name\": \"Di\", \"topic\": \"maps\", \"paper\": \"b9\"}}\n"
@@ -202,7 +202,7 @@ fn the_dry_run_lists_every_rows_problem_and_writes_nothing() {
         "{err}"
     );
     assert!(
-        problems[1].contains("row 3 (line 3)") && problems[1].contains('€'),
+        problems[1].contains("row 3 (line 3)") && problems[1].contains('☺'),
         "{err}"
     );
     assert!(
@@ -219,4 +219,124 @@ fn the_dry_run_lists_every_rows_problem_and_writes_nothing() {
     let (ok, _, err) = autopen(d, &["batch", "letter.txt", "people.jsonl", "-o", "out"]);
     assert!(!ok && err.contains("nothing written"), "{err}");
     assert!(!d.join("out").exists());
+}
+
+/// Every character of a written ink's segments, in order.
+fn written_text(path: &Path) -> String {
+    let ink: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    ink["segments"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|s| s["kind"] == "char")
+        .filter_map(|s| s["text"].as_str())
+        .collect()
+}
+
+#[test]
+fn a_row_with_real_names_is_written_whole_in_a_transliterated_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(
+        d.join("letter.txt"),
+        "Liebe {name},\nviele Grüße aus Łódź!\n",
+    )
+    .unwrap();
+    std::fs::write(
+        d.join("people.csv"),
+        "name,address\nZoë Müller,\"Hauptstraße 5\nGöttingen\"\n",
+    )
+    .unwrap();
+    let (ok, out, err) = autopen(
+        d,
+        &[
+            "batch",
+            "letter.txt",
+            "people.csv",
+            "-o",
+            "out",
+            "--format",
+            "json",
+            "--envelope",
+            "dl",
+        ],
+    );
+    assert!(ok, "{out}\n{err}");
+    let folder = d.join("out/0001-zoe-muller");
+    assert!(
+        folder.is_dir(),
+        "{:?}",
+        std::fs::read_dir(d.join("out"))
+            .unwrap()
+            .collect::<Vec<_>>()
+    );
+    let letter: String = written_text(&folder.join("letter.json"));
+    assert_eq!(letter, "LiebeZoëMüller,vieleGrüßeausŁódź!");
+    let envelope = written_text(&folder.join("envelope.json"));
+    assert_eq!(envelope, "ZoëMüllerHauptstraße5Göttingen");
+}
+
+#[test]
+fn a_rows_letter_and_envelope_problems_are_listed_together_with_the_closest_column() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(d.join("letter.txt"), "Dear {nmae}, ☺\n").unwrap();
+    std::fs::write(d.join("address.txt"), "{name}\n{adress}\n").unwrap();
+    std::fs::write(d.join("people.csv"), "name,address\nZoë Müller,Göttingen\n").unwrap();
+    let (ok, _, err) = autopen(
+        d,
+        &[
+            "batch",
+            "letter.txt",
+            "people.csv",
+            "-o",
+            "out",
+            "--dry-run",
+            "--envelope",
+            "dl",
+            "--address",
+            "address.txt",
+        ],
+    );
+    assert!(!ok);
+    assert!(
+        err.contains("letter: no value for {nmae} (did you mean {name}?)"),
+        "{err}"
+    );
+    assert!(
+        err.contains("envelope: no value for {adress} (did you mean {address}?)"),
+        "{err}"
+    );
+    // With the placeholders right, the letter's missing character and the envelope's are
+    // both listed.
+    std::fs::write(d.join("letter.txt"), "Dear {name}, ☺\n").unwrap();
+    std::fs::write(d.join("address.txt"), "{name} ✉\n{address}\n").unwrap();
+    let (ok, _, err) = autopen(
+        d,
+        &[
+            "batch",
+            "letter.txt",
+            "people.csv",
+            "-o",
+            "out",
+            "--dry-run",
+            "--envelope",
+            "dl",
+            "--address",
+            "address.txt",
+        ],
+    );
+    assert!(!ok);
+    let problems: Vec<&str> = err.lines().filter(|l| l.contains("row 1")).collect();
+    assert_eq!(problems.len(), 2, "{err}");
+    assert!(
+        problems[0].contains("letter:") && problems[0].contains('☺'),
+        "{err}"
+    );
+    assert!(
+        problems[1].contains("envelope:") && problems[1].contains('✉'),
+        "{err}"
+    );
+    assert!(err.contains("1 of 1 rows"), "{err}");
 }

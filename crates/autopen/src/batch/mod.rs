@@ -115,29 +115,24 @@ pub fn plan(
                 message,
             })
         };
-        let missing_text = |m: Vec<template::MissingField>| {
-            let names: Vec<String> = m.iter().map(|f| format!("{{{}}}", f.0)).collect();
-            format!(
-                "no value for {} (give the column, or a default: {{field|default}})",
-                names.join(", ")
-            )
+        let missing_text = |m: Vec<template::MissingField>| missing_fields(&m, &list.columns);
+        // The letter's and the envelope's problems are listed together.
+        let text = letter.fill(&row.fields).map_err(missing_text);
+        let address = match &opts.envelope {
+            Some((_, t)) => t.fill(&row.fields).map(Some).map_err(missing_text),
+            None => Ok(None),
         };
-        let text = match letter.fill(&row.fields) {
-            Ok(t) => t,
-            Err(m) => {
-                report(format!("letter: {}", missing_text(m)));
+        let (text, address) = match (text, address) {
+            (Ok(t), Ok(a)) => (t, a),
+            (t, a) => {
+                if let Err(m) = t {
+                    report(format!("letter: {m}"));
+                }
+                if let Err(m) = a {
+                    report(format!("envelope: {m}"));
+                }
                 continue;
             }
-        };
-        let address = match &opts.envelope {
-            Some((_, t)) => match t.fill(&row.fields) {
-                Ok(a) => Some(a),
-                Err(m) => {
-                    report(format!("envelope: {}", missing_text(m)));
-                    continue;
-                }
-            },
-            None => None,
         };
         match overrides(row, opts) {
             Ok((seed, style, page)) => plans.push(RowPlan {
@@ -153,6 +148,43 @@ pub fn plan(
         }
     }
     (plans, problems)
+}
+
+/// "no value for {nmae} (did you mean {name}?)": the placeholders a row has no value for,
+/// each with the column whose name is closest to it when one is close enough to be a typo.
+fn missing_fields(missing: &[template::MissingField], columns: &[String]) -> String {
+    let names: Vec<String> = missing
+        .iter()
+        .map(|f| match closest_column(&f.0, columns) {
+            Some(c) => format!("{{{}}} (did you mean {{{c}}}?)", f.0),
+            None => format!("{{{}}}", f.0),
+        })
+        .collect();
+    format!(
+        "no value for {} (give the column, or a default: {{field|default}})",
+        names.join(", ")
+    )
+}
+
+/// The column whose name is nearest to a placeholder's (case and separators aside), when
+/// it is at most two edits away (one for names of up to four letters): a typo, not
+/// another field.
+fn closest_column<'a>(name: &str, columns: &'a [String]) -> Option<&'a str> {
+    let key = |s: &str| -> String {
+        s.chars()
+            .filter(|c| c.is_alphanumeric())
+            .flat_map(char::to_lowercase)
+            .collect()
+    };
+    let k = key(name);
+    let most = if k.chars().count() <= 4 { 1 } else { 2 };
+    columns
+        .iter()
+        .filter(|c| c.as_str() != name)
+        .map(|c| (strsim::damerau_levenshtein(&k, &key(c)), c))
+        .filter(|(d, _)| *d <= most)
+        .min_by_key(|(d, _)| *d)
+        .map(|(_, c)| c.as_str())
 }
 
 /// A row's seed, style and page from its `seed`, `style`, `paper` and `size` columns.
@@ -184,8 +216,9 @@ fn overrides(row: &Row, opts: &BatchOptions) -> Result<(u64, String, PageOptions
     Ok((seed, style, page))
 }
 
-/// `0007-ada-lovelace`: the row's number and the first words of its first field that
-/// looks like a name, in file-name-safe letters.
+/// `0007-ada-lovelace`, `0003-zoe-muller`: the row's number and the first words of its
+/// first field that looks like a name, transliterated to ASCII (deunicode: `ë` → `e`,
+/// `ß` → `ss`, `Ł` → `L`) and kept to file-name-safe letters.
 fn folder_name(row: &Row) -> String {
     let name = ["name", "Name", "recipient", "first_name", "email"]
         .iter()
@@ -193,7 +226,10 @@ fn folder_name(row: &Row) -> String {
         .map(String::as_str)
         .unwrap_or("");
     let mut slug = String::new();
-    for c in name.chars().flat_map(char::to_lowercase) {
+    for c in deunicode::deunicode(name)
+        .chars()
+        .flat_map(char::to_lowercase)
+    {
         if c.is_ascii_alphanumeric() {
             slug.push(c);
         } else if !slug.ends_with('-') && !slug.is_empty() {
@@ -251,6 +287,14 @@ pub struct Written {
 
 /// Lay out one row (nothing is saved).
 pub fn compose(p: &RowPlan, styles: &Styles, opts: &BatchOptions) -> Result<Written> {
+    Ok(Written {
+        pages: compose_letter(p, styles, opts)?,
+        envelope: compose_envelope(p, styles, opts)?,
+    })
+}
+
+/// Lay out one row's letter.
+fn compose_letter(p: &RowPlan, styles: &Styles, opts: &BatchOptions) -> Result<Vec<Ink>> {
     let style = styles.get(&p.style)?;
     let fallback = styles.fallback.as_ref();
     let pages = write_text(
@@ -271,7 +315,14 @@ pub fn compose(p: &RowPlan, styles: &Styles, opts: &BatchOptions) -> Result<Writ
             paper_name(p.page.paper)
         )));
     }
-    let envelope = match (&opts.envelope, &p.address) {
+    Ok(pages)
+}
+
+/// Lay out one row's envelope (None without `--envelope`).
+fn compose_envelope(p: &RowPlan, styles: &Styles, opts: &BatchOptions) -> Result<Option<Ink>> {
+    let style = styles.get(&p.style)?;
+    let fallback = styles.fallback.as_ref();
+    Ok(match (&opts.envelope, &p.address) {
         (Some((kind, _)), Some(address)) => Some(envelope::write(
             address,
             opts.return_address.as_deref(),
@@ -282,26 +333,36 @@ pub fn compose(p: &RowPlan, styles: &Styles, opts: &BatchOptions) -> Result<Writ
             row_seed(p.seed, usize::MAX),
         )?),
         _ => None,
-    };
-    Ok(Written { pages, envelope })
+    })
 }
 
 fn paper_name(p: Page) -> String {
     format!("{:.0} × {:.0} mm", p.width, p.height)
 }
 
-/// Lay out every row and list what would go wrong (the dry run): nothing is written.
+/// Lay out every row and list what would go wrong (the dry run): nothing is written. A
+/// row's letter and envelope are checked apart, so that both their problems are listed.
 pub fn check(plans: &[RowPlan], styles: &Styles, opts: &BatchOptions) -> Vec<Problem> {
-    plans
-        .iter()
-        .filter_map(|p| {
-            compose(p, styles, opts).err().map(|e| Problem {
-                row: p.row.number,
-                line: p.row.line,
-                message: e.to_string(),
-            })
-        })
-        .collect()
+    let mut problems = Vec::new();
+    for p in plans {
+        let letter = compose_letter(p, styles, opts).err();
+        let envelope = compose_envelope(p, styles, opts).err();
+        let both = letter.is_some() && envelope.is_some();
+        for (what, e) in [("letter", letter), ("envelope", envelope)] {
+            if let Some(e) = e {
+                problems.push(Problem {
+                    row: p.row.number,
+                    line: p.row.line,
+                    message: if both || opts.envelope.is_some() {
+                        format!("{what}: {e}")
+                    } else {
+                        e.to_string()
+                    },
+                });
+            }
+        }
+    }
+    problems
 }
 
 /// Told about every row as it is written.

@@ -77,7 +77,7 @@ pub fn parse_csv(text: &str, file: &Path) -> Result<Recipients> {
     }
     let mut rows = Vec::new();
     for record in reader.records() {
-        let record = record.map_err(|e| Error::parse(file, at(&e), e.to_string()))?;
+        let record = record.map_err(|e| csv_error(&e, file, &columns, rows.len() + 1))?;
         let line = record.position().map_or(0, |p| p.line() as usize);
         if record.iter().all(|f| f.trim().is_empty()) {
             continue;
@@ -94,6 +94,34 @@ pub fn parse_csv(text: &str, file: &Path) -> Result<Recipients> {
         });
     }
     Ok(Recipients { columns, rows })
+}
+
+/// A CSV reading error in our own words: which row (and line), which column, what to do.
+fn csv_error(e: &csv::Error, file: &Path, columns: &[String], row: usize) -> Error {
+    let line = e.position().map_or(0, |p| p.line() as usize);
+    let message = match e.kind() {
+        csv::ErrorKind::UnequalLengths {
+            expected_len, len, ..
+        } => {
+            let (expected, len) = (*expected_len as usize, *len as usize);
+            if len > expected {
+                format!(
+                    "row {row} has {len} fields but the header names {expected} columns: field {} comes after the last column ({:?}); a comma inside a field needs the field in double quotes",
+                    expected + 1,
+                    columns.last().map_or("", String::as_str)
+                )
+            } else {
+                format!(
+                    "row {row} has {len} field{} but the header names {expected} columns: column {} ({:?}) and after have no value (leave them empty with commas: a,,)",
+                    if len == 1 { "" } else { "s" },
+                    len + 1,
+                    columns.get(len).map_or("", String::as_str)
+                )
+            }
+        }
+        _ => format!("row {row} cannot be read as CSV: {e}"),
+    };
+    Error::parse(file, line, message)
 }
 
 /// Parse JSON Lines: one object per non-blank line, values strings, numbers or booleans.
@@ -166,6 +194,19 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("r.csv:3"), "{e}");
+        assert!(
+            e.contains("row 2 has 1 field but the header names 2 columns: column 2 (\"b\")"),
+            "{e}"
+        );
+        let e = parse_csv("name,city\nZoë Müller,Göttingen,5\n", Path::new("r.csv"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("r.csv:2"), "{e}");
+        assert!(
+            e.contains("row 1 has 3 fields") && e.contains("after the last column (\"city\")"),
+            "{e}"
+        );
+        assert!(e.contains("double quotes"), "{e}");
         let e = parse_csv("a,a\n1,2\n", Path::new("r.csv"))
             .unwrap_err()
             .to_string();
