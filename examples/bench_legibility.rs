@@ -11,10 +11,19 @@
 //!    held-out words are rendered the same way; both are read word by word. The two rates
 //!    are printed side by side.
 //!
+//! 3. **Names** (`--names`, alone): every hand (and style file) writes names and addresses
+//!    from eleven languages with their diacritics
+//!    ([`autopen_eval::legibility::NAMES`]), without `--missing`, and the 22 plain
+//!    sentences, both read with Tesseract's eng+deu+fra+spa data; printed per hand: both
+//!    error rates and their difference (issue 27 asks the names to read no worse than the
+//!    plain sentences + 5 points), the letters with diacritics read right less than half
+//!    the time, and how often each of `? ! ( ) : ' "` is read right in the plain sentences
+//!    (issue 27: at least 80%).
+//!
 //! Images are autopen's own renderer at 40 px x-height with a 0.08 x-height black pen.
 //!
 //! Run: `cargo run --release --example bench_legibility -- [--seeds N] [--psm N]
-//! [--style PATH]... [--hands-only] [--writers-only] [--keep DIR]`. Tesseract must be
+//! [--style PATH]... [--hands-only] [--writers-only] [--names] [--keep DIR]`. Tesseract must be
 //! installed (`apt-get install tesseract-ocr tesseract-ocr-eng`); it is not part of
 //! `cargo test`. With `AUTOPEN_VERBOSE` set, every reading is printed beside its text.
 
@@ -23,7 +32,8 @@ use autopen::style::Style;
 use autopen::style::samples::extract;
 use autopen::style::train::{TrainOptions, train};
 use autopen_eval::legibility::{
-    SENTENCES, Tally, WRITTEN_LINE_X_HEIGHT, line_png, required_chars, written_line,
+    NAME_LANGUAGES, NAMES, SENTENCES, Tally, WRITTEN_LINE_X_HEIGHT, line_png, required_chars,
+    written_line,
 };
 use autopen_eval::split_writer;
 use std::path::{Path, PathBuf};
@@ -41,6 +51,7 @@ struct Args {
     hands: bool,
     writers: bool,
     keep: Option<PathBuf>,
+    names: bool,
 }
 
 fn parse_args() -> Result<Args, String> {
@@ -51,6 +62,7 @@ fn parse_args() -> Result<Args, String> {
         hands: true,
         writers: true,
         keep: None,
+        names: false,
     };
     let mut it = std::env::args().skip(1);
     while let Some(arg) = it.next() {
@@ -62,6 +74,11 @@ fn parse_args() -> Result<Args, String> {
             "--keep" => a.keep = Some(PathBuf::from(value("--keep")?)),
             "--hands-only" => a.writers = false,
             "--writers-only" => a.hands = false,
+            "--names" => {
+                a.names = true;
+                a.hands = false;
+                a.writers = false;
+            }
             other => return Err(format!("unknown argument {other:?}")),
         }
     }
@@ -79,8 +96,19 @@ struct Job {
 /// time); returns the readings in order. With `keep`, every image is saved there beside
 /// its text; with `AUTOPEN_VERBOSE` set, every reading is printed beside its text.
 fn read_all(jobs: &[Job], psm: u32, keep: Option<&Path>) -> Result<Vec<String>, String> {
+    read_all_in(jobs, psm, keep, "eng")
+}
+
+/// [`read_all`] with Tesseract's data for `languages`.
+fn read_all_in(
+    jobs: &[Job],
+    psm: u32,
+    keep: Option<&Path>,
+    languages: &str,
+) -> Result<Vec<String>, String> {
     let pngs: Vec<Vec<u8>> = jobs.iter().map(|j| j.png.clone()).collect();
-    let readings = autopen_eval::ocr::read_pngs(&pngs, psm, 2).map_err(|e| e.to_string())?;
+    let readings =
+        autopen_eval::ocr::read_pngs_in(&pngs, psm, 2, languages).map_err(|e| e.to_string())?;
     if let Some(k) = keep {
         std::fs::create_dir_all(k).map_err(|e| e.to_string())?;
         for (i, job) in jobs.iter().enumerate() {
@@ -111,7 +139,9 @@ fn hands(extra: &[PathBuf]) -> Result<Vec<(String, Style)>, Box<dyn std::error::
         out.push((name.to_string(), style));
     }
     for p in extra {
-        out.push((p.display().to_string(), Style::load(p)?));
+        // As `autopen write --style PATH` loads it: with the letters it composes.
+        let style = autopen::style::builtin::load_spec(&p.to_string_lossy())?;
+        out.push((p.display().to_string(), style));
     }
     Ok(out)
 }
@@ -248,6 +278,91 @@ fn print_writers(jobs: &[Job], readings: &[String], names: &[String]) {
     println!();
 }
 
+/// The names section's images: per hand and seed, every name (without a fallback: every
+/// hand must write them itself) and every plain sentence, grouped `hand|names` and
+/// `hand|plain`.
+fn name_jobs(
+    hands: &[(String, Style)],
+    seeds: u64,
+) -> Result<Vec<Job>, Box<dyn std::error::Error>> {
+    let mut jobs = Vec::new();
+    for (name, style) in hands {
+        for seed in 1..=seeds {
+            let sets = [("names", &NAMES[..]), ("plain", &SENTENCES[..])];
+            for (set, texts) in sets {
+                for text in texts {
+                    let strokes = written_line(text, style, None, seed)?;
+                    jobs.push(Job {
+                        group: format!("{name}|{set}"),
+                        truth: text.to_string(),
+                        png: line_png(&strokes, WRITTEN_LINE_X_HEIGHT)?,
+                    });
+                }
+            }
+        }
+    }
+    Ok(jobs)
+}
+
+/// The marks issue 27 asks to be read right in context at least 80% of the time.
+const MARKS: [char; 7] = ['?', '!', '(', ')', ':', '\'', '"'];
+
+fn print_names(jobs: &[Job], readings: &[String], names: &[String]) {
+    println!(
+        "## Names: {} names and addresses from eleven languages against the {} plain sentences, both read with {NAME_LANGUAGES}",
+        NAMES.len(),
+        SENTENCES.len()
+    );
+    println!();
+    let marks: Vec<String> = MARKS.iter().map(|c| format!("{c}")).collect();
+    println!(
+        "| hand | CER names | CER plain | names − plain | letters with diacritics read right < 50% | {} |",
+        marks.join(" | ")
+    );
+    println!(
+        "| --- | --- | --- | --- | --- |{}",
+        " --- |".repeat(MARKS.len())
+    );
+    for name in names {
+        let tally = |set: &str| {
+            let mut t = Tally::default();
+            for (j, r) in jobs.iter().zip(readings) {
+                if j.group == format!("{name}|{set}") {
+                    t.add(&j.truth, r);
+                }
+            }
+            t
+        };
+        let (n, p) = (tally("names"), tally("plain"));
+        let worst: Vec<String> = n
+            .worst(0.5)
+            .into_iter()
+            .filter(|(c, _)| !c.is_ascii())
+            .map(|(c, s)| format!("{c} {:.0}%", 100.0 * s))
+            .collect();
+        let marks: Vec<String> = MARKS
+            .iter()
+            .map(|c| match p.per_char.get(c) {
+                Some(&(ok, k)) => format!("{:.0}%", 100.0 * ok as f64 / k.max(1) as f64),
+                None => "–".into(),
+            })
+            .collect();
+        println!(
+            "| {name} | {:.1}% | {:.1}% | {:+.1} | {} | {} |",
+            100.0 * n.error_rate(),
+            100.0 * p.error_rate(),
+            100.0 * (n.error_rate() - p.error_rate()),
+            if worst.is_empty() {
+                "none".to_string()
+            } else {
+                worst.join(", ")
+            },
+            marks.join(" | ")
+        );
+    }
+    println!();
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args = parse_args()?;
     let t0 = std::time::Instant::now();
@@ -258,6 +373,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let jobs = hand_jobs(&hands, &fallback, args.seeds)?;
         let readings = read_all(&jobs, args.psm, args.keep.as_deref())?;
         print_hands(&jobs, &readings, &names);
+    }
+    if args.names {
+        let hands = hands(&args.styles)?;
+        let names: Vec<String> = hands.iter().map(|(n, _)| n.clone()).collect();
+        let jobs = name_jobs(&hands, args.seeds)?;
+        let readings = read_all_in(&jobs, args.psm, args.keep.as_deref(), NAME_LANGUAGES)?;
+        print_names(&jobs, &readings, &names);
     }
     if args.writers {
         let (jobs, names) = writer_jobs(&fallback, args.seeds)?;

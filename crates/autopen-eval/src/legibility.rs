@@ -43,6 +43,28 @@ pub const SENTENCES: [&str; 22] = [
     "Best wishes, Frank and Emma Young.",
 ];
 
+/// Names and addresses from eleven languages, with their diacritics (German, French,
+/// Spanish, Portuguese, Italian, Danish/Norwegian, Polish, Czech, Turkish, Hungarian,
+/// Romanian): the names section of the legibility benchmark. Romanian's comma-below
+/// letters (Latin Extended-B) are written with the cedilla forms of Latin Extended-A, as
+/// they long were.
+pub const NAMES: [&str; 11] = [
+    "Zoë Müller, Hauptstraße 5, Göttingen",
+    "François Lefèvre, 12 rue de la Paix, Besançon",
+    "José Núñez Peña, Calle Mayor 3, Logroño",
+    "João Gonçalves, Rua São Bento 9, Lisboa",
+    "Niccolò Caffè, Via Ghiberti 4, Forlì",
+    "Søren Ødegård, Åsgade 7, Ærøskøbing",
+    "Łucja Wiśniewska, ul. Żółkiewskiego 8, Łódź",
+    "Jiří Dvořák, Náměstí Míru 2, České Budějovice",
+    "Şükrü Öztürk, Atatürk Caddesi 11, Iğdır",
+    "Erdős Pál, Kőszegi utca 6, Győr",
+    "Ştefan Ţăranu, Strada Mării 4, Braşov",
+];
+
+/// Tesseract's language data the names are read with.
+pub const NAME_LANGUAGES: &str = "eng+deu+fra+spa";
+
 /// x-height of the rendered images, pixels (the measuring condition).
 pub const X_HEIGHT_PX: f64 = 40.0;
 /// Pen width of the rendered images, in x-heights.
@@ -309,6 +331,24 @@ pub const WRITTEN_LINE_X_HEIGHT: f64 = LINE_SIZE_MM;
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_names_hold_diacritics_every_hand_writes() {
+        let marks: std::collections::BTreeSet<char> = NAMES
+            .iter()
+            .flat_map(|n| n.chars())
+            .filter(|c| !c.is_ascii())
+            .collect();
+        assert!(marks.len() >= 30, "{marks:?}");
+        for (name, style) in autopen::style::builtin::all().expect("the built-in hands") {
+            for n in NAMES {
+                assert!(
+                    autopen::synth::page::missing_chars(n, &style).is_empty(),
+                    "{name}: {n}"
+                );
+            }
+        }
+    }
 
     #[test]
     fn the_sentences_hold_every_required_character() {

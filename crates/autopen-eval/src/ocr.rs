@@ -15,6 +15,17 @@ pub const PSM_LINE: u32 = 7;
 /// trimmed, in the order of the images. Fails on the first image that cannot be read,
 /// saying why (and how to install the engine when it is missing).
 pub fn read_pngs(pngs: &[Vec<u8>], psm: u32, threads: usize) -> Result<Vec<String>> {
+    read_pngs_in(pngs, psm, threads, "eng")
+}
+
+/// [`read_pngs`] with Tesseract's data for `languages` (`eng+deu+fra+spa`: the names and
+/// addresses of the legibility benchmark, whose letters English data does not know).
+pub fn read_pngs_in(
+    pngs: &[Vec<u8>],
+    psm: u32,
+    threads: usize,
+    languages: &str,
+) -> Result<Vec<String>> {
     let dir = std::env::temp_dir().join(format!("autopen-ocr-{}", std::process::id()));
     std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
     let next = Mutex::new(0usize);
@@ -27,7 +38,7 @@ pub fn read_pngs(pngs: &[Vec<u8>], psm: u32, threads: usize) -> Result<Vec<Strin
                     if failure.lock().map_or(true, |f| f.is_some()) {
                         break;
                     }
-                    match read_one(&dir, i, &pngs[i], psm) {
+                    match read_one(&dir, i, &pngs[i], psm, languages) {
                         Ok(text) => {
                             if let Ok(mut o) = out.lock() {
                                 o[i] = text;
@@ -59,18 +70,18 @@ fn take(next: &Mutex<usize>, n: usize) -> Option<usize> {
 }
 
 /// Write image `i` into `dir` and read it.
-fn read_one(dir: &Path, i: usize, png: &[u8], psm: u32) -> Result<String> {
+fn read_one(dir: &Path, i: usize, png: &[u8], psm: u32, languages: &str) -> Result<String> {
     let file = dir.join(format!("{i}.png"));
     std::fs::write(&file, png).map_err(|e| Error::io(&file, e))?;
     let out = Command::new("tesseract")
         .arg(&file)
         .arg("stdout")
-        .args(["--psm", &psm.to_string(), "-l", "eng"])
+        .args(["--psm", &psm.to_string(), "-l", languages])
         .env("OMP_THREAD_LIMIT", "1")
         .output()
         .map_err(|e| {
             Error::Invalid(format!(
-                "tesseract could not be run ({e}); install it with `apt-get install tesseract-ocr tesseract-ocr-eng`"
+                "tesseract could not be run ({e}); install it with `apt-get install tesseract-ocr tesseract-ocr-eng` (and tesseract-ocr-deu, -fra, -spa for the names)"
             ))
         })?;
     if !out.status.success() {

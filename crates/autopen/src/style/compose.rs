@@ -165,7 +165,7 @@ fn describe_sign(style: &Style, specs: &[marks::PieceSpec]) -> String {
 fn quoted(chars: &str) -> String {
     chars
         .chars()
-        .map(|c| format!("'{c}'"))
+        .map(|c| format!("\"{c}\""))
         .collect::<Vec<_>>()
         .join(" ")
 }

@@ -174,6 +174,20 @@ pub fn summary(style: &Style) -> String {
             borrowed.concat()
         );
     }
+    let composed: Vec<&str> = style
+        .chars
+        .iter()
+        .filter(|(_, m)| m.composed.is_some())
+        .map(|(c, _)| c.as_str())
+        .collect();
+    if !composed.is_empty() {
+        let _ = writeln!(
+            s,
+            "composed: {} characters are made of this hand's own letters and marks (each listed with what it is made of): {}",
+            composed.len(),
+            composed.concat()
+        );
+    }
     for (c, m) in &style.chars {
         let mut line = format!("  {c}:");
         for v in &m.variants {
@@ -193,7 +207,9 @@ pub fn summary(style: &Style) -> String {
             );
         }
         line.pop();
-        if let Some(b) = &m.borrowed {
+        if let Some(k) = &m.composed {
+            let _ = write!(line, " — composed: {}", k.of);
+        } else if let Some(b) = &m.borrowed {
             let _ = write!(
                 line,
                 " — borrowed from {} ({}): width ×{:.2}, height ×{:.2}, depth ×{:.2}, slant {:+.1}°",
