@@ -275,6 +275,7 @@ fn build_char(
             variants,
             source,
             borrowed: None,
+            composed: None,
         },
         placed,
     )
