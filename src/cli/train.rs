@@ -257,14 +257,23 @@ fn align_lines(inks: &mut [autopen::ink::Ink], from_files: usize, a: &TrainArgs)
     };
     let files = count(0..from_files);
     let sheets = count(from_files..inks.len());
+    if report.labelled_words > 0 {
+        println!(
+            "cut {} words labelled only by their text into letters: {} kept ({} letters), {} left out",
+            report.labelled_words,
+            report.labelled_accepted,
+            report.word_letters,
+            report.labelled_words - report.labelled_accepted
+        );
+    }
     if report.lines > 0 || !report.failed_lines.is_empty() {
         println!(
-            "aligned {} lines to their text: {} words, {} kept ({} letters), {} left out (confidence < {})",
+            "aligned {} lines to their text: {} words, {} kept ({} letters), {} left out (confidence < {} or a letter unlike the writer's)",
             report.lines,
             report.words,
             report.accepted,
-            report.letters,
-            report.rejected.len(),
+            report.letters - report.word_letters,
+            report.words - report.accepted,
             a.min_confidence
         );
     }

@@ -67,6 +67,19 @@ impl Template {
         })
     }
 
+    /// How far this shape is from `other`: the mean distance between corresponding points
+    /// plus the length term ([`LENGTH_WEIGHT`] times the squared log ratio), x-heights.
+    pub fn distance(&self, other: &Template) -> f64 {
+        let d: f64 = self
+            .shape
+            .iter()
+            .zip(&other.shape)
+            .map(|(a, b)| (*a - *b).norm())
+            .sum::<f64>()
+            / SHAPE_POINTS as f64;
+        d + length_term(self.length, other)
+    }
+
     /// The mean distance between corresponding points of this shape and `shape`
     /// (x-heights) plus `extra`, or `None` as soon as that is sure to be a cost `out` rules
     /// out (one that rules out every cost above any it rules out): the sum only grows, so a
@@ -223,8 +236,15 @@ pub struct AlignedWord {
     pub strokes: Vec<usize>,
     /// Each letter's point ranges (stroke numbers as given), in writing order.
     pub letters: Vec<Vec<Range>>,
+    /// Each letter's own cost (shape distance from its nearest template plus its length
+    /// term), x-heights: what tells a mis-cut letter in an otherwise good word.
+    pub letter_costs: Vec<f64>,
     /// Mean cost per letter, x-heights of shape distance.
     pub cost: f64,
+    /// Why the word is not to be trusted though confident, when it is not (a letter unlike
+    /// both the writer's isolated ones and its other instances, found once every line is
+    /// aligned).
+    pub doubt: Option<String>,
     /// How sure the alignment is, 0..1 (`exp(-cost / COST_SCALE)`).
     pub confidence: f64,
 }
@@ -270,8 +290,10 @@ pub fn align_line(
                 .into_iter()
                 .map(|rs| rs.into_iter().map(map).collect())
                 .collect(),
+            letter_costs: found.letter_costs,
             cost: found.cost,
             confidence: (-found.cost / COST_SCALE).exp(),
+            doubt: None,
         });
     }
     Ok(out)
@@ -303,6 +325,7 @@ pub fn line_x_height(text: &str, strokes: &[&[Point]], templates: &Templates) ->
 /// A word cut into letters (stroke numbers relative to the word's strokes).
 struct WordCut {
     letters: Vec<Vec<Range>>,
+    letter_costs: Vec<f64>,
     cost: f64,
 }
 
@@ -358,6 +381,7 @@ fn align_word(chars: &[char], pieces: &[&[Point]], xh: f64, templates: &Template
         // The ink cannot hold the letters: the whole word to its first letter, no trust.
         return WordCut {
             letters: vec![Vec::new(); n],
+            letter_costs: vec![f64::INFINITY; n],
             cost: f64::INFINITY,
         };
     };
@@ -365,9 +389,10 @@ fn align_word(chars: &[char], pieces: &[&[Point]], xh: f64, templates: &Template
     bounds.extend(cuts.into_iter().map(|c| cands[c]));
     bounds.push(path.len());
     refine_cuts(chars, &mut bounds, &scorer);
-    let cost = (0..n)
+    let letter_costs: Vec<f64> = (0..n)
         .map(|k| scorer.letter(chars[k], bounds[k], bounds[k + 1]))
-        .sum::<f64>()
+        .collect();
+    let cost = letter_costs.iter().sum::<f64>()
         + bounds[1..n]
             .iter()
             .map(|&i| scorer.cut_cost(i))
@@ -378,6 +403,7 @@ fn align_word(chars: &[char], pieces: &[&[Point]], xh: f64, templates: &Template
     assign_marks(chars, &mut letters, &marks, pieces, xh);
     WordCut {
         letters,
+        letter_costs,
         cost: cost / n as f64,
     }
 }

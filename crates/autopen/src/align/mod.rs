@@ -51,27 +51,44 @@ pub const DEFAULT_MIN_CONFIDENCE: f64 = 0.25;
 pub struct AlignReport {
     /// Lines aligned.
     pub lines: usize,
+    /// Words labelled only by their text (no letters) aligned.
+    pub labelled_words: usize,
+    /// Of those, kept for training.
+    pub labelled_accepted: usize,
     /// Lines that could not be aligned at all, each with its place and the reason.
     pub failed_lines: Vec<String>,
     /// Words found in the lines.
     pub words: usize,
-    /// Words kept for training.
+    /// Of those, kept for training.
     pub accepted: usize,
     /// Words left out: place, text and confidence.
     pub rejected: Vec<String>,
     /// Letters written into the ink from accepted words.
     pub letters: usize,
-    /// Of those, how many went into each ink (by its place in the inks given).
+    /// Of those, how many were found in lines, per ink (by its place in the inks given).
     pub letters_by_ink: Vec<usize>,
+    /// Of those, how many were found in words labelled only by their text.
+    pub word_letters: usize,
 }
 
-/// One line to align: where it is and what it says.
+/// One line (or one word labelled only by its text) to align: where it is and what it
+/// says.
 #[derive(Clone, Debug)]
 struct LineJob {
     ink: usize,
-    line: usize,
+    /// What the text labels: a line, or a word already in `Ink::words`.
+    unit: Unit,
     text: String,
     strokes: Vec<usize>,
+}
+
+/// What an alignment job's text labels.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Unit {
+    /// A line (index into `Ink::lines`): its words are found and added to `Ink::words`.
+    Line(usize),
+    /// A word (index into `Ink::words`) with no letters: only its letters are found.
+    Word(usize),
 }
 
 /// Align every line of `inks` that has a transcript but no letters, and write the words
@@ -86,18 +103,23 @@ pub fn align_inks(inks: &mut [Ink], opts: &AlignOptions) -> AlignReport {
     report.letters_by_ink = vec![0; inks.len()];
     for (job, result) in jobs.iter().zip(results) {
         let ink = &mut inks[job.ink];
-        let place = format!(
-            "{} line {} \"{}\"",
-            ink.source.as_deref().unwrap_or("ink"),
-            job.line + 1,
-            job.text
-        );
+        let place = job_place(ink, job);
         match result {
             Ok(words) => {
-                report.lines += 1;
-                report.words += words.len();
                 let before = report.letters;
-                write_line(ink, job.line, &words, opts, &place, &mut report);
+                match job.unit {
+                    Unit::Line(line) => {
+                        report.lines += 1;
+                        report.words += words.len();
+                        write_line(ink, line, &words, opts, &place, &mut report);
+                    }
+                    Unit::Word(word) => {
+                        report.labelled_words += 1;
+                        write_word(ink, word, &words, opts, &place, &mut report);
+                        report.word_letters += report.letters - before;
+                        continue;
+                    }
+                }
                 report.letters_by_ink[job.ink] += report.letters - before;
             }
             Err(why) => report.failed_lines.push(format!("{place}: {why}")),
@@ -106,31 +128,59 @@ pub fn align_inks(inks: &mut [Ink], opts: &AlignOptions) -> AlignReport {
     report
 }
 
-/// The lines of `inks` with a transcript, no words and no letters inside: what needs
-/// aligning.
+/// Where a job is, for messages: `source line 3 "text"` or `source word 12 "text"`.
+fn job_place(ink: &Ink, job: &LineJob) -> String {
+    let (what, k) = match job.unit {
+        Unit::Line(l) => ("line", l),
+        Unit::Word(w) => ("word", w),
+    };
+    format!(
+        "{} {what} {} \"{}\"",
+        ink.source.as_deref().unwrap_or("ink"),
+        k + 1,
+        job.text
+    )
+}
+
+/// What needs aligning: the lines of `inks` with a transcript, no words and no letters
+/// inside, and the words labelled only by their text (no letter inside, none of their
+/// strokes in another segment), such as UNIPEN's `.SEGMENT WORD 21 OK "came"`.
 fn line_jobs(inks: &[Ink]) -> Vec<LineJob> {
     let mut jobs = Vec::new();
     for (i, ink) in inks.iter().enumerate() {
-        let labelled: Vec<usize> = ink
+        let labelled: std::collections::BTreeSet<usize> = ink
             .segments
             .iter()
             .flat_map(|s| s.ranges.iter().flat_map(|r| r.from.stroke..=r.to.stroke))
             .collect();
-        let labelled: std::collections::BTreeSet<usize> = labelled.into_iter().collect();
+        let free = |strokes: &[usize]| {
+            !strokes.is_empty() && !strokes.iter().any(|s| labelled.contains(s))
+        };
         for (l, line) in ink.lines.iter().enumerate() {
             if line.text.trim().is_empty() || ink.words.iter().any(|w| w.line == Some(l)) {
                 continue;
             }
             let strokes = line_strokes(ink, &line.ranges);
-            if strokes.is_empty() || strokes.iter().any(|s| labelled.contains(s)) {
-                continue;
+            if free(&strokes) {
+                jobs.push(LineJob {
+                    ink: i,
+                    unit: Unit::Line(l),
+                    text: line.text.clone(),
+                    strokes,
+                });
             }
-            jobs.push(LineJob {
-                ink: i,
-                line: l,
-                text: line.text.clone(),
-                strokes,
-            });
+        }
+        for (w, word) in ink.words.iter().enumerate() {
+            let strokes = line_strokes(ink, &word.ranges);
+            let one_word = core::words_of(&word.text).len() == 1;
+            if one_word && !ink.segments.iter().any(|s| s.word == Some(w)) && free(&strokes) {
+                jobs.push(LineJob {
+                    ink: i,
+                    unit: Unit::Word(w),
+                    text: word.text.trim().to_string(),
+                    strokes,
+                });
+            }
         }
     }
     jobs
@@ -184,7 +234,104 @@ fn align_jobs(inks: &[Ink], jobs: &[LineJob], opts: &AlignOptions) -> Vec<LineRe
             templates = reestimate(inks, jobs, &results, &own, &start, opts);
         }
     }
+    reject_disagreeing(inks, jobs, &mut results, &own, &start, opts);
     results
+}
+
+/// Mean point distance (x-heights, with the length term) beyond which a cut letter is
+/// unlike another shape of its character ([`ink::Template::distance`]). Of the confident
+/// letters cut from `ostrowski`'s words and writer `0`'s lines, 99 % lie within 0.37-0.49
+/// of their nearest other instance (median 0.08-0.10).
+const DISAGREE: f64 = 0.75;
+
+/// A letter cut from a confident word, as [`reject_disagreeing`] compares them.
+struct CutLetter {
+    job: usize,
+    word: usize,
+    letter: usize,
+    ch: char,
+    shape: Template,
+}
+
+/// Doubt every confident word with a letter that disagrees both with the writer's
+/// isolated letters of its character and with every other letter of that character cut
+/// from confident words (a mis-cut letter is unlike all of them; a writer's cursive form
+/// that differs from their boxed print still has its peers): such a word is left out,
+/// not averaged into the letter's model. Characters the writer never wrote alone, and
+/// cut only once, have nothing to disagree with and are kept.
+fn reject_disagreeing(
+    inks: &[Ink],
+    jobs: &[LineJob],
+    results: &mut [LineResult],
+    own: &Templates,
+    start: &Templates,
+    opts: &AlignOptions,
+) {
+    let cut = cut_letters(inks, jobs, results, start, opts);
+    for (i, l) in cut.iter().enumerate() {
+        let isolated = own.by_char.get(&l.ch).map_or(&[][..], Vec::as_slice);
+        let peers = cut
+            .iter()
+            .enumerate()
+            .filter(|(j, p)| *j != i && p.ch == l.ch && (p.job, p.word) != (l.job, l.word));
+        let nearest = isolated
+            .iter()
+            .chain(peers.map(|(_, p)| &p.shape))
+            .map(|t| l.shape.distance(t))
+            .fold(f64::INFINITY, f64::min);
+        if nearest.is_finite() && nearest > DISAGREE {
+            if let Ok(words) = &mut results[l.job] {
+                words[l.word].doubt.get_or_insert_with(|| {
+                    format!(
+                        "letter {} '{}' is unlike the writer's other '{}'s (distance {:.2} > {DISAGREE})",
+                        l.letter + 1,
+                        l.ch,
+                        l.ch,
+                        nearest
+                    )
+                });
+            }
+        }
+    }
+}
+
+/// The letters of every confident word of the jobs' results, shaped as templates at
+/// their line's x-height.
+fn cut_letters(
+    inks: &[Ink],
+    jobs: &[LineJob],
+    results: &[LineResult],
+    start: &Templates,
+    opts: &AlignOptions,
+) -> Vec<CutLetter> {
+    let mut out = Vec::new();
+    for (j, (job, result)) in jobs.iter().zip(results).enumerate() {
+        let Ok(words) = result else { continue };
+        let ink = &inks[job.ink];
+        let strokes: Vec<&[Point]> = job
+            .strokes
+            .iter()
+            .map(|&s| ink.strokes[s].points.as_slice())
+            .collect();
+        let xh = ink::line_x_height(&job.text, &strokes, start);
+        for (wi, w) in words.iter().enumerate() {
+            if w.confidence < opts.min_confidence {
+                continue;
+            }
+            for (li, (ch, ranges)) in w.text.chars().zip(&w.letters).enumerate() {
+                if let Some(shape) = Template::of(&ink.pieces(ranges), xh) {
+                    out.push(CutLetter {
+                        job: j,
+                        word: wi,
+                        letter: li,
+                        ch,
+                        shape,
+                    });
+                }
+            }
+        }
+    }
+    out
 }
 
 /// Templates for the next round: the writer's isolated characters plus the most confident
@@ -250,27 +397,69 @@ fn write_line(
                 .collect(),
             line: Some(line),
         });
-        if w.confidence < opts.min_confidence || w.letters.iter().any(Vec::is_empty) {
-            report.rejected.push(format!(
-                "{place}: word \"{}\" aligned with confidence {:.2}",
-                w.text, w.confidence
-            ));
-            continue;
-        }
-        report.accepted += 1;
-        for (k, (c, ranges)) in w.text.chars().zip(&w.letters).enumerate() {
-            report.letters += 1;
-            ink.segments.push(Segment {
-                kind: SegmentKind::Char,
-                text: c.to_string(),
-                index: index + k,
-                ranges: ranges.clone(),
-                word: Some(widx),
-            });
+        if write_letters(ink, widx, w, opts, place, report) {
+            report.accepted += 1;
         }
     }
     ink.segments
         .sort_by_key(|s| s.ranges.iter().map(|r| r.from).min());
+}
+
+/// Write the letters found in a word labelled only by its text (word `widx` of the ink)
+/// into the ink, if the word is confident.
+fn write_word(
+    ink: &mut Ink,
+    widx: usize,
+    words: &[AlignedWord],
+    opts: &AlignOptions,
+    place: &str,
+    report: &mut AlignReport,
+) {
+    for w in words {
+        if write_letters(ink, widx, w, opts, place, report) {
+            report.labelled_accepted += 1;
+        }
+    }
+    ink.segments
+        .sort_by_key(|s| s.ranges.iter().map(|r| r.from).min());
+}
+
+/// Write an aligned word's letters as segments of word `widx` when it is confident (its
+/// confidence at least the threshold, every letter with ink, no doubt on it); report it
+/// left out if not. Whether it was written.
+fn write_letters(
+    ink: &mut Ink,
+    widx: usize,
+    w: &AlignedWord,
+    opts: &AlignOptions,
+    place: &str,
+    report: &mut AlignReport,
+) -> bool {
+    if w.confidence < opts.min_confidence || w.letters.iter().any(Vec::is_empty) {
+        report.rejected.push(format!(
+            "{place}: word \"{}\" aligned with confidence {:.2}",
+            w.text, w.confidence
+        ));
+        return false;
+    }
+    if let Some(why) = &w.doubt {
+        report
+            .rejected
+            .push(format!("{place}: word \"{}\": {why}", w.text));
+        return false;
+    }
+    let index = ink.words[widx].index;
+    for (k, (c, ranges)) in w.text.chars().zip(&w.letters).enumerate() {
+        report.letters += 1;
+        ink.segments.push(Segment {
+            kind: SegmentKind::Char,
+            text: c.to_string(),
+            index: index + k,
+            ranges: ranges.clone(),
+            word: Some(widx),
+        });
+    }
+    true
 }
 
 /// `work` applied to every job on up to 8 threads, results in job order (a worker's panic
