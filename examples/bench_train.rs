@@ -1,7 +1,11 @@
 //! Benchmark: time to train one writer's style from all of its files (release build).
-//! Reads the writer's UNIPEN files once, then trains repeatedly and prints the median.
+//! Reads the writer's UNIPEN files, aligns the lines and words labelled only by their text
+//! (as `autopen train` does) and trains, several times, and prints the medians. Writers
+//! whose files are not named after them (`ostrowski`'s imp*.dat, Princeton `0`'s 000.*.dat)
+//! are read from the whole UNIPEN folder.
 //! Run: `cargo run --release --example bench_train [WRITER] [RUNS]`.
 
+use autopen::align::{AlignOptions, align_inks};
 use autopen::ink::read::{ReadOptions, read_paths};
 use autopen::style::train::{TrainOptions, train};
 use std::time::Instant;
@@ -24,22 +28,31 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             })
         })
         .collect();
+    let files = if files.is_empty() {
+        vec![data.join("unipen/data")]
+    } else {
+        files
+    };
     let opts = ReadOptions {
         writer: Some(writer.clone()),
         ..Default::default()
     };
     let mut read_times = Vec::new();
+    let mut align_times = Vec::new();
     let mut train_times = Vec::new();
     let mut total = Vec::new();
     for _ in 0..runs {
         let t0 = Instant::now();
-        let loaded = read_paths(&files, &opts)?;
+        let mut loaded = read_paths(&files, &opts)?;
         let t1 = Instant::now();
+        align_inks(&mut loaded.inks, &AlignOptions::default());
+        let ta = Instant::now();
         let style = train(&loaded.inks, &TrainOptions::default())?;
         let t2 = Instant::now();
         std::hint::black_box(style);
         read_times.push((t1 - t0).as_secs_f64());
-        train_times.push((t2 - t1).as_secs_f64());
+        align_times.push((ta - t1).as_secs_f64());
+        train_times.push((t2 - ta).as_secs_f64());
         total.push((t2 - t0).as_secs_f64());
     }
     let med = |mut v: Vec<f64>| {
@@ -47,9 +60,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         v[v.len() / 2]
     };
     println!(
-        "writer {writer}: {} files; median over {runs} runs: read {:.1} ms, train {:.1} ms, total {:.1} ms (target < 1000 ms; paper: 360 s)",
+        "writer {writer}: {} files; median over {runs} runs: read {:.1} ms, align {:.1} ms, train {:.1} ms, total {:.1} ms (target < 2000 ms; paper: 360 s)",
         files.len(),
         1e3 * med(read_times),
+        1e3 * med(align_times),
         1e3 * med(train_times),
         1e3 * med(total)
     );

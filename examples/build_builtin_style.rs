@@ -8,6 +8,7 @@
 //! Run: `cargo run --release --example build_builtin_style` (the data are read from
 //! `../shared/data` or `$AUTOPEN_DATA`).
 
+use autopen::align::{AlignOptions, align_inks};
 use autopen::ink::read::{ReadOptions, read_paths};
 use autopen::style::Style;
 use autopen::style::borrow::complete;
@@ -18,15 +19,28 @@ use autopen::style::train::{TrainOptions, train};
 use autopen_eval::legibility::required_chars;
 use std::path::Path;
 
-/// Train a hand on its writer's ink.
+/// Train a hand on its writer's ink, as `autopen train` does: lines and words labelled
+/// only by their text are cut into letters first (`ostrowski`'s words).
 fn train_hand(unipen: &Path, hand: &Hand) -> Result<Style, Box<dyn std::error::Error>> {
-    let ink = read_paths(
+    let mut ink = read_paths(
         &[unipen.to_path_buf()],
         &ReadOptions {
             writer: Some(hand.writer.into()),
             ..Default::default()
         },
     )?;
+    let report = align_inks(&mut ink.inks, &AlignOptions::default());
+    if report.labelled_words + report.lines > 0 {
+        println!(
+            "{}: aligned {} lines ({} of {} words kept) and {} labelled words ({} kept)",
+            hand.name,
+            report.lines,
+            report.accepted,
+            report.words,
+            report.labelled_words,
+            report.labelled_accepted
+        );
+    }
     Ok(train(
         &ink.inks,
         &TrainOptions {

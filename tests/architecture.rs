@@ -43,7 +43,6 @@ const MAX_FUNCTION_LINES: usize = 100;
 /// a function that is no longer long must leave this list, and none may join it.
 const KNOWN_LONG: &[&str] = &[
     "ink/unipen/build.rs:build",
-    "style/summary.rs:summary",
     "scan/read.rs:read_located",
     "align/scan.rs:align_word",
     "ink/ujipen.rs:parse",

@@ -68,6 +68,10 @@ pub struct TrainArgs {
     /// them from the built-in hands (fitted to this writer's slant and proportions).
     #[arg(long)]
     pub no_borrow: bool,
+    /// Draw a pangram in the new style above some of the writer's own words (PNG), to see
+    /// at once whether the style looks like the hand.
+    #[arg(long, value_name = "FILE.png")]
+    pub preview: Option<PathBuf>,
 }
 
 /// Arguments of `autopen style show`.
@@ -121,6 +125,13 @@ pub fn run(a: TrainArgs) -> Result<()> {
     }
     style.save(&a.output)?;
     print!("{}", autopen::style::summary::summary(&style));
+    if let Some(p) = &a.preview {
+        write_preview(&style, &loaded.inks, p)?;
+        println!(
+            "drew a pangram in the style and the writer's own words in {}",
+            p.display()
+        );
+    }
     println!("read {} files; wrote {}", loaded.files, a.output.display());
     Ok(())
 }
@@ -352,4 +363,77 @@ pub fn list() -> Result<()> {
     }
     println!("credit: {CREDIT}");
     Ok(())
+}
+
+/// The pangram `--preview` writes in the new style.
+const PANGRAM: &str = "The quick brown fox jumps over the lazy dog.";
+
+/// Most of the writer's own words `--preview` shows under the pangram.
+const PREVIEW_WORDS: usize = 8;
+
+/// Gap between the pangram and the writer's words, and between those words, mm.
+const PREVIEW_GAP: f64 = 6.0;
+
+/// Write `--preview`: the pangram in `style` (the command line's default page and size),
+/// and below it up to [`PREVIEW_WORDS`] words the writer wrote that went into training
+/// (words with letters), scaled to the same x-height, in one PNG.
+fn write_preview(
+    style: &autopen::style::Style,
+    inks: &[autopen::ink::Ink],
+    path: &std::path::Path,
+) -> Result<()> {
+    use autopen::geom::Point;
+    use autopen::geom::polyline::bounds;
+    let page = autopen::synth::page::PageOptions {
+        missing: autopen::synth::page::MissingPolicy::Fallback,
+        ..Default::default()
+    };
+    let x_height = page.size_mm;
+    let opts = autopen::synth::WriteOptions { seed: 1, page };
+    let fallback = autopen::style::builtin::load(autopen::style::builtin::DEFAULT)?;
+    let pages = autopen::synth::write(PANGRAM, style, Some(&fallback), &opts)?;
+    let mut out = autopen::ink::Ink::new();
+    out.strokes = pages.into_iter().flat_map(|p| p.strokes).collect();
+    let written = bounds(out.strokes.iter().flat_map(|s| &s.points));
+    let scale = if style.layout.x_height_mm > 0.0 {
+        x_height / style.layout.x_height_mm
+    } else {
+        1.0
+    };
+    let mut x = written.min.x;
+    let y = written.max.y + PREVIEW_GAP;
+    for word in own_words(inks).into_iter().take(PREVIEW_WORDS) {
+        let b = bounds(word.iter().flatten());
+        for piece in &word {
+            let points = piece
+                .iter()
+                .map(|p| Point::new(x + (p.x - b.min.x) * scale, y + (p.y - b.min.y) * scale))
+                .collect();
+            out.strokes.push(autopen::ink::Stroke {
+                points,
+                times: None,
+            });
+        }
+        x += (b.max.x - b.min.x) * scale + PREVIEW_GAP;
+    }
+    autopen::render::save(&out, path, &autopen::render::RenderOptions::default())
+}
+
+/// The words of the training ink that went into training (those with letters), each as
+/// its pen-down pieces.
+fn own_words(inks: &[autopen::ink::Ink]) -> Vec<Vec<Vec<autopen::geom::Point>>> {
+    let mut out = Vec::new();
+    for ink in inks {
+        for (w, word) in ink.words.iter().enumerate() {
+            if ink.segments.iter().any(|s| s.word == Some(w)) {
+                out.push(
+                    ink.pieces(&word.ranges)
+                        .into_iter()
+                        .map(<[_]>::to_vec)
+                        .collect(),
+                );
+            }
+        }
+    }
+    out
 }

@@ -89,6 +89,75 @@ pub fn fitted_word_groups(
     Ok(groups_at(&cuts, &cl, spans))
 }
 
+/// Split a line's strokes, given in writing order as their horizontal extents, into words
+/// whose widths are expected in proportion to `expected`, cutting between strokes in
+/// writing order rather than between clusters of overlapping strokes: a joined writer's
+/// words run so close that a slanted ascender or a long final stroke overlaps the next
+/// word, and one cluster then holds two words. Every stroke boundary is a candidate, its
+/// gap the next stroke's left end less the furthest right end written before it (negative
+/// before an i dot or a t bar going back over its word, so those stay with their word);
+/// the cuts are chosen together ([`best_partition`]) so that the words' widths follow
+/// their text and the gaps cut are wide.
+pub fn ordered_word_groups(
+    spans: &[(f64, f64)],
+    expected: &[f64],
+) -> Result<Vec<WordGroup>, String> {
+    let words = expected.len();
+    if words == 0 {
+        return Err("the line has no text".into());
+    }
+    if spans.len() < words {
+        return Err(format!("found {} strokes for {} words", spans.len(), words));
+    }
+    let mut right = f64::NEG_INFINITY;
+    let gaps: Vec<f64> = spans
+        .iter()
+        .map(|&(a, b)| {
+            let g = a - right;
+            right = right.max(b);
+            g
+        })
+        .collect();
+    let left = spans.iter().map(|s| s.0).fold(f64::INFINITY, f64::min);
+    let mut sorted: Vec<f64> = gaps[1..].iter().map(|g| g.max(0.0)).collect();
+    sorted.sort_by(|a, b| b.total_cmp(a));
+    let spaces: f64 = sorted.iter().take(words - 1).sum();
+    let unit = ((right - left - spaces).max(1e-9)) / expected.iter().sum::<f64>().max(1e-9);
+    let extent = |a: usize, b: usize| {
+        spans[a..b]
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |e, s| {
+                (e.0.min(s.0), e.1.max(s.1))
+            })
+    };
+    let cuts = best_partition(
+        words,
+        spans.len(),
+        |w, a, b| {
+            let want = expected[w] * unit;
+            let (l, r) = extent(a, b);
+            let d = (r - l - want) / (want + unit);
+            WIDTH_WEIGHT * d * d
+        },
+        |p| -gaps[p] / unit,
+        |_, b| 0..b,
+    )
+    .map(|c| c.0)
+    .ok_or("no way to place the words")?;
+    let mut out = Vec::with_capacity(words);
+    let mut start = 0;
+    for &c in cuts.iter().chain(std::iter::once(&spans.len())) {
+        let mut strokes: Vec<usize> = (start..c).collect();
+        strokes.sort_by(|&a, &b| spans[a].0.total_cmp(&spans[b].0));
+        out.push(WordGroup {
+            clusters: clusters(&spans[start..c]).len(),
+            strokes,
+        });
+        start = c;
+    }
+    Ok(out)
+}
+
 /// The word groups that cutting the clusters before each of `cuts` (sorted cluster
 /// indices) makes, each word's strokes in left-to-right order.
 fn groups_at(

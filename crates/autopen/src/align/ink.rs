@@ -10,7 +10,9 @@
 //! strokes: they are set aside from the path and given to the letter they lie over. Every
 //! word gets a confidence; words below the threshold are not used.
 
-use super::core::{Bound, best_partition_bounded, fitted_word_groups, words_of};
+use super::core::{
+    Bound, WordGroup, best_partition_bounded, fitted_word_groups, ordered_word_groups, words_of,
+};
 use crate::geom::Point;
 use crate::geom::polyline::{arc_lengths, bounds, length, resample_along, resample_into};
 use crate::ink::{Ink, PointRef, Range, SegmentKind};
@@ -266,10 +268,39 @@ pub fn align_line(
         .iter()
         .map(|(_, w)| w.chars().map(crate::align::core::char_weight).sum())
         .collect();
-    let groups = fitted_word_groups(&spans, &expected)?;
     let xh = line_x_height(text, strokes, templates);
+    let by_gaps = fitted_word_groups(&spans, &expected)
+        .map(|g| align_groups(&words, g, strokes, ids, xh, templates));
+    let by_order = ordered_word_groups(&spans, &expected)
+        .map(|g| align_groups(&words, g, strokes, ids, xh, templates));
+    match (by_gaps, by_order) {
+        (Ok(a), Ok(b)) => Ok(if line_cost(&b) < line_cost(&a) { b } else { a }),
+        (Ok(a), Err(_)) | (Err(_), Ok(a)) => Ok(a),
+        (Err(why), Err(_)) => Err(why),
+    }
+}
+
+/// What a line's words cost together, to choose between two ways of splitting it: every
+/// word's mean letter cost (a word whose ink cannot hold its letters as much as a very
+/// bad one) times its letters.
+fn line_cost(words: &[AlignedWord]) -> f64 {
+    words
+        .iter()
+        .map(|w| w.cost.min(3.0) * w.letters.len() as f64)
+        .sum()
+}
+
+/// Cut every word of a line, its strokes given by `groups`, into its letters.
+fn align_groups(
+    words: &[(usize, String)],
+    groups: Vec<WordGroup>,
+    strokes: &[&[Point]],
+    ids: &[usize],
+    xh: f64,
+    templates: &Templates,
+) -> Vec<AlignedWord> {
     let mut out = Vec::with_capacity(words.len());
-    for ((offset, word), group) in words.into_iter().zip(groups) {
+    for ((offset, word), group) in words.iter().cloned().zip(groups) {
         let mut members = group.strokes;
         members.sort_unstable(); // writing order
         let pieces: Vec<&[Point]> = members.iter().map(|&k| strokes[k]).collect();
@@ -296,7 +327,7 @@ pub fn align_line(
             doubt: None,
         });
     }
-    Ok(out)
+    out
 }
 
 fn x_extent(s: &[Point]) -> (f64, f64) {

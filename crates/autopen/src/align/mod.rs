@@ -198,12 +198,21 @@ pub fn line_strokes(ink: &Ink, ranges: &[Range]) -> Vec<usize> {
     out
 }
 
+/// The built-in hands whose letters complete the starting templates, first first: the
+/// order the shared writers' alignments were measured with (print, jhkim, hykim), the
+/// joined `ostrowski` hand last (its shapes first cost the printed ART writer 2.7 % of its
+/// strokes).
+const TEMPLATE_HANDS: [&str; 4] = ["print", "cursive-kai", "mixed", "cursive"];
+
 /// The starting templates: the writer's isolated characters, completed by the built-in
 /// hands (not the one trained from this writer) for the characters they lack.
 pub fn starting_templates(inks: &[Ink]) -> Templates {
     let mut t = Templates::isolated(inks);
     let writers: Vec<&str> = inks.iter().filter_map(|i| i.writer.as_deref()).collect();
-    for h in &crate::style::builtin::HANDS {
+    for name in TEMPLATE_HANDS {
+        let Some(h) = crate::style::builtin::hand(name) else {
+            continue;
+        };
         if writers.contains(&h.writer) {
             continue;
         }
@@ -244,6 +253,11 @@ fn align_jobs(inks: &[Ink], jobs: &[LineJob], opts: &AlignOptions) -> Vec<LineRe
 /// of their nearest other instance (median 0.08-0.10).
 const DISAGREE: f64 = 0.75;
 
+/// Fewest other shapes of a character (isolated, or cut from other words) a cut letter is
+/// judged against: a rare capital or digit written twice may differ from its one peer and
+/// still be right (the printed ART writer's 349 words lose 11 to a judge of one peer).
+const MIN_OTHERS: usize = 3;
+
 /// A letter cut from a confident word, as [`reject_disagreeing`] compares them.
 struct CutLetter {
     job: usize,
@@ -257,8 +271,8 @@ struct CutLetter {
 /// isolated letters of its character and with every other letter of that character cut
 /// from confident words (a mis-cut letter is unlike all of them; a writer's cursive form
 /// that differs from their boxed print still has its peers): such a word is left out,
-/// not averaged into the letter's model. Characters the writer never wrote alone, and
-/// cut only once, have nothing to disagree with and are kept.
+/// not averaged into the letter's model. Characters with fewer than [`MIN_OTHERS`] other
+/// shapes have too little to disagree with and are kept.
 fn reject_disagreeing(
     inks: &[Ink],
     jobs: &[LineJob],
@@ -274,12 +288,18 @@ fn reject_disagreeing(
             .iter()
             .enumerate()
             .filter(|(j, p)| *j != i && p.ch == l.ch && (p.job, p.word) != (l.job, l.word));
-        let nearest = isolated
+        let others: Vec<&Template> = isolated
             .iter()
             .chain(peers.map(|(_, p)| &p.shape))
+            .collect();
+        if others.len() < MIN_OTHERS {
+            continue;
+        }
+        let nearest = others
+            .iter()
             .map(|t| l.shape.distance(t))
             .fold(f64::INFINITY, f64::min);
-        if nearest.is_finite() && nearest > DISAGREE {
+        if nearest > DISAGREE {
             if let Ok(words) = &mut results[l.job] {
                 words[l.word].doubt.get_or_insert_with(|| {
                     format!(

@@ -28,7 +28,7 @@ pub struct Hand {
 pub const CREDIT: &str = "UNIPEN Consortium / International Unipen Foundation, Unipen data set of on-line handwriting, train_r01_v07 (1999), doi:10.5281/zenodo.1195803, CC BY 4.0";
 
 /// The built-in hands, the default first.
-pub const HANDS: [Hand; 3] = [
+pub const HANDS: [Hand; 4] = [
     Hand {
         name: "print",
         description: "printed, right-slanted and even; capitals, digits and punctuation of its own",
@@ -39,9 +39,9 @@ pub const HANDS: [Hand; 3] = [
     },
     Hand {
         name: "cursive",
-        description: "joined cursive (three in four letter pairs joined); digits and punctuation borrowed from print",
-        writer: "jhkim",
-        source: "UNIPEN kai (KAIST AI Lab, Korea), jhkim: isolated letters (printed and cursive sessions) and 127 words",
+        description: "fluent, right-slanted joined cursive of a native English writer (nineteen in twenty letter pairs joined); digits and marks of his own",
+        writer: "ostrowski",
+        source: "UNIPEN imp (Imperial College London), ostrowski: 194 isolated characters and 200 words labelled at word level, cut into letters by the transcript aligner",
         file: "config/styles/cursive.json",
         json: include_str!("../../../../config/styles/cursive.json"),
     },
@@ -52,6 +52,14 @@ pub const HANDS: [Hand; 3] = [
         source: "UNIPEN kai (KAIST AI Lab, Korea), hykim: isolated letters (printed and cursive sessions) and 111 words",
         file: "config/styles/mixed.json",
         json: include_str!("../../../../config/styles/mixed.json"),
+    },
+    Hand {
+        name: "cursive-kai",
+        description: "joined cursive (three in four letter pairs joined); digits and punctuation borrowed from print",
+        writer: "jhkim",
+        source: "UNIPEN kai (KAIST AI Lab, Korea), jhkim: isolated letters (printed and cursive sessions) and 127 words",
+        file: "config/styles/cursive-kai.json",
+        json: include_str!("../../../../config/styles/cursive-kai.json"),
     },
 ];
 

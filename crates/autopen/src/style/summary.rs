@@ -29,10 +29,21 @@ fn coverage(style: &Style, set: impl Iterator<Item = char>) -> (usize, usize) {
     (have, all)
 }
 
-/// The summary text.
+/// The summary text: where the data came from, what was modelled, the layout learned, the
+/// joins, how good the style is, and one line per character.
 pub fn summary(style: &Style) -> String {
     let mut s = String::new();
-    let t = &style.training;
+    sources(&mut s, style);
+    samples(&mut s, style);
+    layout(&mut s, style);
+    joins(&mut s, style);
+    quality(&mut s, style);
+    characters(&mut s, style);
+    s
+}
+
+/// The style's name and writer and the data each writer's characters came from.
+fn sources(s: &mut String, style: &Style) {
     let _ = writeln!(s, "style \"{}\" (writer {})", style.name, style.writer);
     for src in &style.sources {
         let _ = writeln!(
@@ -46,6 +57,11 @@ pub fn summary(style: &Style) -> String {
             let _ = writeln!(s, "  data: {c} ← {}", m.source);
         }
     }
+}
+
+/// The characters modelled and the samples they were trained from.
+fn samples(s: &mut String, style: &Style) {
+    let t = &style.training;
     let (lo, lo_all) = coverage(style, 'a'..='z');
     let (up, up_all) = coverage(style, 'A'..='Z');
     let (dg, dg_all) = coverage(style, '0'..='9');
@@ -75,6 +91,10 @@ pub fn summary(style: &Style) -> String {
             t.left_out.len()
         );
     }
+}
+
+/// Sizes, slant, spacing and line statistics, each marked when it is a default.
+fn layout(s: &mut String, style: &Style) {
     let l = &style.layout;
     let _ = writeln!(
         s,
@@ -106,6 +126,11 @@ pub fn summary(style: &Style) -> String {
         l.line_spacing.mean,
         default(l.line_spacing.n)
     );
+}
+
+/// How many letter pairs were joined, and how many of the common English pairs were seen.
+fn joins(s: &mut String, style: &Style) {
+    let t = &style.training;
     let share = if t.adjacent_pairs > 0 {
         100.0 * t.joined_pairs as f64 / t.adjacent_pairs as f64
     } else {
@@ -148,6 +173,71 @@ pub fn summary(style: &Style) -> String {
         "pair coverage: {seen} of the {} most common English letter pairs seen in words, {joined} of them joined",
         common.len()
     );
+}
+
+/// Fewest samples of a letter or digit of the writer's own below which the summary names
+/// it as thin: such a character varies by the hand's general variation, not its own.
+const FEW_SAMPLES: usize = 3;
+
+/// How good the style is, in one place: the letters and digits with few samples of the
+/// writer's own, the ones borrowed, and the layout statistics that are defaults because
+/// the ink had none to measure (no words: no letter gaps; no lines of several words: no
+/// word spaces or line angles).
+fn quality(s: &mut String, style: &Style) {
+    let few: String = style
+        .chars
+        .iter()
+        .filter(|(c, m)| {
+            c.chars().all(|c| c.is_ascii_alphanumeric())
+                && m.borrowed.is_none()
+                && m.count() < FEW_SAMPLES
+        })
+        .map(|(c, _)| c.as_str())
+        .collect();
+    let l = &style.layout;
+    let stats = [
+        ("letter gap", l.letter_gap.n),
+        ("word space", l.word_space.n),
+        ("word slope", l.word_slope_deg.n),
+        ("line angle", l.line_angle_deg.n),
+        ("line spacing", l.line_spacing.n),
+    ];
+    let learned: Vec<String> = stats
+        .iter()
+        .filter(|(_, n)| *n > 0)
+        .map(|(name, n)| format!("{name} ({n})"))
+        .collect();
+    let defaulted: Vec<&str> = stats
+        .iter()
+        .filter(|(_, n)| *n == 0)
+        .map(|(name, _)| *name)
+        .collect();
+    let _ = writeln!(
+        s,
+        "quality: {} letters and digits with fewer than {FEW_SAMPLES} samples of the writer's own{}; layout learned: {}; defaulted: {}",
+        few.chars().count(),
+        if few.is_empty() {
+            String::new()
+        } else {
+            format!(" ({few})")
+        },
+        list_or_none(&learned.iter().map(String::as_str).collect::<Vec<_>>()),
+        list_or_none(&defaulted)
+    );
+}
+
+/// `a, b, c`, or `none`.
+fn list_or_none(items: &[&str]) -> String {
+    if items.is_empty() {
+        "none".into()
+    } else {
+        items.join(", ")
+    }
+}
+
+/// The borrowed characters, then one line per character: its variants and where it came
+/// from.
+fn characters(s: &mut String, style: &Style) {
     let _ = writeln!(
         s,
         "per character: variants as origin×samples N=<control points per component> r=<modes>[+<modes lent by the hand's general variation>] (<variance explained>)"
@@ -175,42 +265,47 @@ pub fn summary(style: &Style) -> String {
         );
     }
     for (c, m) in &style.chars {
-        let mut line = format!("  {c}:");
-        for v in &m.variants {
-            let n: Vec<String> = v.ctrl_counts.iter().map(usize::to_string).collect();
-            let lent = match v.lent_modes {
-                0 => String::new(),
-                k => format!("+{k}"),
-            };
-            let _ = write!(
-                line,
-                " {}×{} N={} r={}{lent} ({:.0}%);",
-                origin_name(v.origin),
-                v.count,
-                n.join("+"),
-                v.modes_kept() - v.lent_modes.min(v.modes_kept()),
-                100.0 * v.explained
-            );
-        }
-        line.pop();
-        if let Some(b) = &m.borrowed {
-            let _ = write!(
-                line,
-                " — borrowed from {} ({}): width ×{:.2}, height ×{:.2}, depth ×{:.2}, slant {:+.1}°",
-                b.from, m.source, b.width, b.height, b.depth, b.slant_deg
-            );
-        } else if m
-            .variants
-            .iter()
-            .all(|v| v.count < crate::style::spread::MIN_VARIANT_COUNT)
-        {
-            let _ = write!(
-                line,
-                " — written only {} time(s): varies by the hand's general variation",
-                m.count()
-            );
-        }
-        let _ = writeln!(s, "{line}");
+        let _ = writeln!(s, "{}", character_line(c, m));
     }
-    s
+}
+
+/// One character's line: `  a: isolated×3 N=8 r=2 (100%)` and, if so, whence it was
+/// borrowed or that it was written too rarely to vary by itself.
+fn character_line(c: &str, m: &super::CharModel) -> String {
+    let mut line = format!("  {c}:");
+    for v in &m.variants {
+        let n: Vec<String> = v.ctrl_counts.iter().map(usize::to_string).collect();
+        let lent = match v.lent_modes {
+            0 => String::new(),
+            k => format!("+{k}"),
+        };
+        let _ = write!(
+            line,
+            " {}×{} N={} r={}{lent} ({:.0}%);",
+            origin_name(v.origin),
+            v.count,
+            n.join("+"),
+            v.modes_kept() - v.lent_modes.min(v.modes_kept()),
+            100.0 * v.explained
+        );
+    }
+    line.pop();
+    if let Some(b) = &m.borrowed {
+        let _ = write!(
+            line,
+            " — borrowed from {} ({}): width ×{:.2}, height ×{:.2}, depth ×{:.2}, slant {:+.1}°",
+            b.from, m.source, b.width, b.height, b.depth, b.slant_deg
+        );
+    } else if m
+        .variants
+        .iter()
+        .all(|v| v.count < crate::style::spread::MIN_VARIANT_COUNT)
+    {
+        let _ = write!(
+            line,
+            " — written only {} time(s): varies by the hand's general variation",
+            m.count()
+        );
+    }
+    line
 }
