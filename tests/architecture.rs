@@ -42,7 +42,6 @@ const MAX_FUNCTION_LINES: usize = 100;
 /// Core functions still over the limit (`file:function`), being split into named steps;
 /// a function that is no longer long must leave this list, and none may join it.
 const KNOWN_LONG: &[&str] = &[
-    "style/summary.rs:summary",
     "align/scan.rs:align_word",
     "align/merge.rs:best_merge",
 ];

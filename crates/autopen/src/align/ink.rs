@@ -10,7 +10,9 @@
 //! strokes: they are set aside from the path and given to the letter they lie over. Every
 //! word gets a confidence; words below the threshold are not used.
 
-use super::core::{Bound, best_partition_bounded, fitted_word_groups, words_of};
+use super::core::{
+    Bound, WordGroup, best_partition_bounded, fitted_word_groups, ordered_word_groups, words_of,
+};
 use crate::geom::Point;
 use crate::geom::polyline::{arc_lengths, bounds, length, resample_along, resample_into};
 use crate::ink::{Ink, PointRef, Range, SegmentKind};
@@ -65,6 +67,19 @@ impl Template {
             shape: normalised(&path, xh),
             length: len.max(0.05),
         })
+    }
+
+    /// How far this shape is from `other`: the mean distance between corresponding points
+    /// plus the length term ([`LENGTH_WEIGHT`] times the squared log ratio), x-heights.
+    pub fn distance(&self, other: &Template) -> f64 {
+        let d: f64 = self
+            .shape
+            .iter()
+            .zip(&other.shape)
+            .map(|(a, b)| (*a - *b).norm())
+            .sum::<f64>()
+            / SHAPE_POINTS as f64;
+        d + length_term(self.length, other)
     }
 
     /// The mean distance between corresponding points of this shape and `shape`
@@ -223,8 +238,15 @@ pub struct AlignedWord {
     pub strokes: Vec<usize>,
     /// Each letter's point ranges (stroke numbers as given), in writing order.
     pub letters: Vec<Vec<Range>>,
+    /// Each letter's own cost (shape distance from its nearest template plus its length
+    /// term), x-heights: what tells a mis-cut letter in an otherwise good word.
+    pub letter_costs: Vec<f64>,
     /// Mean cost per letter, x-heights of shape distance.
     pub cost: f64,
+    /// Why the word is not to be trusted though confident, when it is not (a letter unlike
+    /// both the writer's isolated ones and its other instances, found once every line is
+    /// aligned).
+    pub doubt: Option<String>,
     /// How sure the alignment is, 0..1 (`exp(-cost / COST_SCALE)`).
     pub confidence: f64,
 }
@@ -246,10 +268,39 @@ pub fn align_line(
         .iter()
         .map(|(_, w)| w.chars().map(crate::align::core::char_weight).sum())
         .collect();
-    let groups = fitted_word_groups(&spans, &expected)?;
     let xh = line_x_height(text, strokes, templates);
+    let by_gaps = fitted_word_groups(&spans, &expected)
+        .map(|g| align_groups(&words, g, strokes, ids, xh, templates));
+    let by_order = ordered_word_groups(&spans, &expected)
+        .map(|g| align_groups(&words, g, strokes, ids, xh, templates));
+    match (by_gaps, by_order) {
+        (Ok(a), Ok(b)) => Ok(if line_cost(&b) < line_cost(&a) { b } else { a }),
+        (Ok(a), Err(_)) | (Err(_), Ok(a)) => Ok(a),
+        (Err(why), Err(_)) => Err(why),
+    }
+}
+
+/// What a line's words cost together, to choose between two ways of splitting it: every
+/// word's mean letter cost (a word whose ink cannot hold its letters as much as a very
+/// bad one) times its letters.
+fn line_cost(words: &[AlignedWord]) -> f64 {
+    words
+        .iter()
+        .map(|w| w.cost.min(3.0) * w.letters.len() as f64)
+        .sum()
+}
+
+/// Cut every word of a line, its strokes given by `groups`, into its letters.
+fn align_groups(
+    words: &[(usize, String)],
+    groups: Vec<WordGroup>,
+    strokes: &[&[Point]],
+    ids: &[usize],
+    xh: f64,
+    templates: &Templates,
+) -> Vec<AlignedWord> {
     let mut out = Vec::with_capacity(words.len());
-    for ((offset, word), group) in words.into_iter().zip(groups) {
+    for ((offset, word), group) in words.iter().cloned().zip(groups) {
         let mut members = group.strokes;
         members.sort_unstable(); // writing order
         let pieces: Vec<&[Point]> = members.iter().map(|&k| strokes[k]).collect();
@@ -270,11 +321,13 @@ pub fn align_line(
                 .into_iter()
                 .map(|rs| rs.into_iter().map(map).collect())
                 .collect(),
+            letter_costs: found.letter_costs,
             cost: found.cost,
             confidence: (-found.cost / COST_SCALE).exp(),
+            doubt: None,
         });
     }
-    Ok(out)
+    out
 }
 
 fn x_extent(s: &[Point]) -> (f64, f64) {
@@ -303,6 +356,7 @@ pub fn line_x_height(text: &str, strokes: &[&[Point]], templates: &Templates) ->
 /// A word cut into letters (stroke numbers relative to the word's strokes).
 struct WordCut {
     letters: Vec<Vec<Range>>,
+    letter_costs: Vec<f64>,
     cost: f64,
 }
 
@@ -358,6 +412,7 @@ fn align_word(chars: &[char], pieces: &[&[Point]], xh: f64, templates: &Template
         // The ink cannot hold the letters: the whole word to its first letter, no trust.
         return WordCut {
             letters: vec![Vec::new(); n],
+            letter_costs: vec![f64::INFINITY; n],
             cost: f64::INFINITY,
         };
     };
@@ -365,9 +420,10 @@ fn align_word(chars: &[char], pieces: &[&[Point]], xh: f64, templates: &Template
     bounds.extend(cuts.into_iter().map(|c| cands[c]));
     bounds.push(path.len());
     refine_cuts(chars, &mut bounds, &scorer);
-    let cost = (0..n)
+    let letter_costs: Vec<f64> = (0..n)
         .map(|k| scorer.letter(chars[k], bounds[k], bounds[k + 1]))
-        .sum::<f64>()
+        .collect();
+    let cost = letter_costs.iter().sum::<f64>()
         + bounds[1..n]
             .iter()
             .map(|&i| scorer.cut_cost(i))
@@ -378,6 +434,7 @@ fn align_word(chars: &[char], pieces: &[&[Point]], xh: f64, templates: &Template
     assign_marks(chars, &mut letters, &marks, pieces, xh);
     WordCut {
         letters,
+        letter_costs,
         cost: cost / n as f64,
     }
 }
