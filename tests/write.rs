@@ -129,20 +129,23 @@ fn shape_distance(a: &[Point], b: &[Point]) -> f64 {
 
 #[test]
 fn missing_characters_behave_as_documented() {
+    // Accented Latin letters are composed in every hand (issue 27); a character of another
+    // script is still missing, and only it is listed.
     let style = builtin_style();
-    let err = write("naïve café", &style, None, &options(1))
+    let err = write("naïve café 漢字", &style, None, &options(1))
         .unwrap_err()
         .to_string();
-    assert!(err.contains("'é'") && err.contains("'ï'"), "{err}");
+    assert!(err.contains("'漢'") && err.contains("'字'"), "{err}");
+    assert!(!err.contains("'ï'") && !err.contains("'é'"), "{err}");
     let mut o = options(1);
     o.page.missing = MissingPolicy::Skip;
-    let pages = write("naïve café", &style, None, &o).unwrap();
+    let pages = write("naïve café 漢字", &style, None, &o).unwrap();
     let n = pages[0]
         .segments
         .iter()
         .filter(|s| s.kind == SegmentKind::Char)
         .count();
-    assert_eq!(n, 7);
+    assert_eq!(n, 9);
 }
 
 #[test]

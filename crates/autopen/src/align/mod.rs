@@ -202,7 +202,7 @@ pub fn line_strokes(ink: &Ink, ranges: &[Range]) -> Vec<usize> {
 /// order the shared writers' alignments were measured with (print, jhkim, hykim), the
 /// joined `ostrowski` hand last (its shapes first cost the printed ART writer 2.7 % of its
 /// strokes).
-const TEMPLATE_HANDS: [&str; 4] = ["print", "cursive-kai", "mixed", "cursive"];
+const TEMPLATE_HANDS: [&str; 4] = ["print", "cursive", "mixed", "cursive-ostrowski"];
 
 /// The starting templates: the writer's isolated characters, completed by the built-in
 /// hands (not the one trained from this writer) for the characters they lack.
@@ -299,18 +299,18 @@ fn reject_disagreeing(
             .iter()
             .map(|t| l.shape.distance(t))
             .fold(f64::INFINITY, f64::min);
-        if nearest > DISAGREE {
-            if let Ok(words) = &mut results[l.job] {
-                words[l.word].doubt.get_or_insert_with(|| {
-                    format!(
-                        "letter {} '{}' is unlike the writer's other '{}'s (distance {:.2} > {DISAGREE})",
-                        l.letter + 1,
-                        l.ch,
-                        l.ch,
-                        nearest
-                    )
-                });
-            }
+        if nearest > DISAGREE
+            && let Ok(words) = &mut results[l.job]
+        {
+            words[l.word].doubt.get_or_insert_with(|| {
+                format!(
+                    "letter {} '{}' is unlike the writer's other '{}'s (distance {:.2} > {DISAGREE})",
+                    l.letter + 1,
+                    l.ch,
+                    l.ch,
+                    nearest
+                )
+            });
         }
     }
 }

@@ -39,9 +39,9 @@ pub const HANDS: [Hand; 4] = [
     },
     Hand {
         name: "cursive",
-        description: "fluent, right-slanted joined cursive of a native English writer (nineteen in twenty letter pairs joined); digits and marks of his own",
-        writer: "ostrowski",
-        source: "UNIPEN imp (Imperial College London), ostrowski: 194 isolated characters and 200 words labelled at word level, cut into letters by the transcript aligner",
+        description: "joined cursive (three in four letter pairs joined); digits and punctuation borrowed from print",
+        writer: "jhkim",
+        source: "UNIPEN kai (KAIST AI Lab, Korea), jhkim: isolated letters (printed and cursive sessions) and 127 words",
         file: "config/styles/cursive.json",
         json: include_str!("../../../../config/styles/cursive.json"),
     },
@@ -54,12 +54,12 @@ pub const HANDS: [Hand; 4] = [
         json: include_str!("../../../../config/styles/mixed.json"),
     },
     Hand {
-        name: "cursive-kai",
-        description: "joined cursive (three in four letter pairs joined); digits and punctuation borrowed from print",
-        writer: "jhkim",
-        source: "UNIPEN kai (KAIST AI Lab, Korea), jhkim: isolated letters (printed and cursive sessions) and 127 words",
-        file: "config/styles/cursive-kai.json",
-        json: include_str!("../../../../config/styles/cursive-kai.json"),
+        name: "cursive-ostrowski",
+        description: "fluent, right-slanted joined cursive of a native English writer (nineteen in twenty letter pairs joined); digits and marks of his own; reads worse by OCR than `cursive` (57% against 40% character error), so not the default cursive",
+        writer: "ostrowski",
+        source: "UNIPEN imp (Imperial College London), ostrowski: 194 isolated characters and 200 words labelled at word level, cut into letters by the transcript aligner",
+        file: "config/styles/cursive-ostrowski.json",
+        json: include_str!("../../../../config/styles/cursive-ostrowski.json"),
     },
 ];
 

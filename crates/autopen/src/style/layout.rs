@@ -356,53 +356,12 @@ const LINE_SPACING_DEFAULT: Stat = Stat::default_value(3.4, 0.1);
 /// Measure the layout statistics from the samples.
 pub fn measure(samples: &Samples) -> Layout {
     let insts = &samples.instances;
-    let heights = |pred: &dyn Fn(char) -> bool, top: bool| -> f64 {
-        median_of(
-            insts
-                .iter()
-                .filter(|i| pred(i.ch))
-                .map(|i| {
-                    let b = i.bounds();
-                    if top { -b.min.y } else { b.max.y }
-                })
-                .collect(),
-        )
-    };
-    let ascender = heights(&|c| matches!(c, 'b' | 'd' | 'h' | 'k' | 'l'), true);
-    let descender = heights(&|c| vertical(c) == Vertical::Descender, false);
-    let capital = heights(&|c| c.is_ascii_uppercase(), true);
-    // The gaps between the boxes of neighbours, of unjoined or of joined pairs.
-    let pair_gaps = |joined: bool| -> Vec<(char, char, f64)> {
-        samples
-            .words
-            .iter()
-            .flat_map(|w| {
-                w.gaps.iter().enumerate().filter_map(move |(k, g)| {
-                    if *w.joined.get(k)? != joined {
-                        return None;
-                    }
-                    let ch = |i: usize| Some(insts.get((*w.letters.get(i)?)?)?.ch);
-                    Some((ch(k)?, ch(k + 1)?, (*g)?))
-                })
-            })
-            .collect()
-    };
-    let gap_stats = |joined: bool, fallback: Stat| -> (Stat, Bearings) {
-        let pairs = pair_gaps(joined);
-        let gaps: Vec<f64> = pairs.iter().map(|g| g.2).collect();
-        let stat = Stat::robust(&gaps, 5, fallback);
-        let bearings = if stat.n > 0 {
-            Bearings::fit(&pairs, stat.mean)
-        } else {
-            Bearings::default()
-        };
-        (stat, bearings)
-    };
+    let (ascender, descender, capital) = extents(samples);
     let mut provenance = BTreeMap::new();
-    let (letter_gap, bearings) = gap_stats(false, LETTER_GAP_DEFAULT);
+    let (letter_gap, bearings) = gap_stats(samples, false, LETTER_GAP_DEFAULT);
     let letter_gap = keep(&mut provenance, "letter_gap", letter_gap, LETTER_GAP_BOUNDS);
     let gap_compensation = compensation(samples, letter_gap.mean, &bearings);
-    let (join_gap, join_bearings) = gap_stats(true, JOIN_GAP_DEFAULT);
+    let (join_gap, join_bearings) = gap_stats(samples, true, JOIN_GAP_DEFAULT);
     let slant_deg = slant(insts);
     let lines = super::lines::measure(samples, slant_deg);
     // A word in a measured line leans against its line, as the page draws it; a word
@@ -413,47 +372,18 @@ pub fn measure(samples: &Samples) -> Layout {
         .zip(&lines.line_angle_of_word)
         .map(|(w, line)| w.slope.to_degrees() - line.unwrap_or(0.0))
         .collect();
-    let xh: Vec<f64> = samples.words.iter().map(|w| w.x_height_mm).collect();
-    let xh_stat = Stat::robust(&xh, 2, Stat::default_value(0.0, 0.0));
-    let size_variation = if xh_stat.n > 0 && xh_stat.mean > 0.0 {
-        let v = xh_stat.sd / xh_stat.mean;
-        let bounded = v.min(MAX_SIZE_VARIATION);
-        note(&mut provenance, "size_variation", true, bounded != v);
-        bounded
-    } else {
-        note(&mut provenance, "size_variation", false, false);
-        0.08
-    };
-    let mut size = |field: &str, v: f64, default: f64, range: (f64, f64)| -> f64 {
-        if v > 0.0 {
-            let b = v.clamp(range.0, range.1);
-            note(&mut provenance, field, true, b != v);
-            b
-        } else {
-            note(&mut provenance, field, false, false);
-            default
-        }
-    };
-    let ascender = size("ascender", ascender, 2.0, ASCENDER_BOUNDS);
-    let descender = size("descender", descender, 0.7, DESCENDER_BOUNDS);
-    let capital = size("capital", capital, 1.8, CAPITAL_BOUNDS);
+    let size_variation = size_variation(samples, &mut provenance);
+    let p = &mut provenance;
+    let ascender = bounded_size(p, "ascender", ascender, 2.0, ASCENDER_BOUNDS);
+    let descender = bounded_size(p, "descender", descender, 0.7, DESCENDER_BOUNDS);
+    let capital = bounded_size(p, "capital", capital, 1.8, CAPITAL_BOUNDS);
     let word_space = Stat::robust(&lines.word_spaces, MIN_WORD_SPACES, WORD_SPACE_DEFAULT);
-    let word_space = keep(&mut provenance, "word_space", word_space, WORD_SPACE_BOUNDS);
+    let word_space = keep(p, "word_space", word_space, WORD_SPACE_BOUNDS);
     let word_slope_deg = Stat::robust(&slopes, 5, SLOPE_DEFAULT);
-    let word_slope_deg = keep(
-        &mut provenance,
-        "word_slope_deg",
-        word_slope_deg,
-        SLOPE_BOUNDS,
-    );
+    let word_slope_deg = keep(p, "word_slope_deg", word_slope_deg, SLOPE_BOUNDS);
     let line_angle_deg = Stat::robust(&lines.line_angles, MIN_LINES, LINE_ANGLE_DEFAULT);
-    let line_angle_deg = keep(
-        &mut provenance,
-        "line_angle_deg",
-        line_angle_deg,
-        LINE_ANGLE_BOUNDS,
-    );
-    note(&mut provenance, "line_spacing", false, false);
+    let line_angle_deg = keep(p, "line_angle_deg", line_angle_deg, LINE_ANGLE_BOUNDS);
+    note(p, "line_spacing", false, false);
     Layout {
         x_height_mm: samples.word_x_height_mm,
         isolated_x_height_mm: samples.isolated_x_height_mm,
@@ -472,6 +402,94 @@ pub fn measure(samples: &Samples) -> Layout {
         line_spacing: LINE_SPACING_DEFAULT,
         slant_deg,
         provenance,
+    }
+}
+
+/// The median ascender, descender and capital heights of the instances, in x-heights (0
+/// where the writer wrote no such letter).
+fn extents(samples: &Samples) -> (f64, f64, f64) {
+    let insts = &samples.instances;
+    let heights = |pred: &dyn Fn(char) -> bool, top: bool| -> f64 {
+        median_of(
+            insts
+                .iter()
+                .filter(|i| pred(i.ch))
+                .map(|i| {
+                    let b = i.bounds();
+                    if top { -b.min.y } else { b.max.y }
+                })
+                .collect(),
+        )
+    };
+    (
+        heights(&|c| matches!(c, 'b' | 'd' | 'h' | 'k' | 'l'), true),
+        heights(&|c| vertical(c) == Vertical::Descender, false),
+        heights(&|c| c.is_ascii_uppercase(), true),
+    )
+}
+
+/// The gaps between the boxes of neighbours in words, of unjoined or of joined pairs.
+fn pair_gaps(samples: &Samples, joined: bool) -> Vec<(char, char, f64)> {
+    let insts = &samples.instances;
+    samples
+        .words
+        .iter()
+        .flat_map(|w| {
+            w.gaps.iter().enumerate().filter_map(move |(k, g)| {
+                if *w.joined.get(k)? != joined {
+                    return None;
+                }
+                let ch = |i: usize| Some(insts.get((*w.letters.get(i)?)?)?.ch);
+                Some((ch(k)?, ch(k + 1)?, (*g)?))
+            })
+        })
+        .collect()
+}
+
+/// The robust gap statistic of unjoined or joined pairs, and the per-letter bearings
+/// fitted around it.
+fn gap_stats(samples: &Samples, joined: bool, fallback: Stat) -> (Stat, Bearings) {
+    let pairs = pair_gaps(samples, joined);
+    let gaps: Vec<f64> = pairs.iter().map(|g| g.2).collect();
+    let stat = Stat::robust(&gaps, 5, fallback);
+    let bearings = if stat.n > 0 {
+        Bearings::fit(&pairs, stat.mean)
+    } else {
+        Bearings::default()
+    };
+    (stat, bearings)
+}
+
+/// How much the writer's words vary in size (relative sd of their x-heights), bounded.
+fn size_variation(samples: &Samples, provenance: &mut BTreeMap<String, Provenance>) -> f64 {
+    let xh: Vec<f64> = samples.words.iter().map(|w| w.x_height_mm).collect();
+    let xh_stat = Stat::robust(&xh, 2, Stat::default_value(0.0, 0.0));
+    if xh_stat.n > 0 && xh_stat.mean > 0.0 {
+        let v = xh_stat.sd / xh_stat.mean;
+        let bounded = v.min(MAX_SIZE_VARIATION);
+        note(provenance, "size_variation", true, bounded != v);
+        bounded
+    } else {
+        note(provenance, "size_variation", false, false);
+        0.08
+    }
+}
+
+/// A measured height within what real writers do, or `default` when unmeasured (0).
+fn bounded_size(
+    provenance: &mut BTreeMap<String, Provenance>,
+    field: &str,
+    v: f64,
+    default: f64,
+    range: (f64, f64),
+) -> f64 {
+    if v > 0.0 {
+        let b = v.clamp(range.0, range.1);
+        note(provenance, field, true, b != v);
+        b
+    } else {
+        note(provenance, field, false, false);
+        default
     }
 }
 
