@@ -42,6 +42,23 @@ pub fn word_groups(spans: &[(f64, f64)], words: usize) -> Result<Vec<WordGroup>,
     Ok(groups_at(&cuts, &clusters, spans))
 }
 
+/// Millimetres per unit of expected word width: the line's extent less its `words - 1`
+/// widest gaps (the word spaces it must hold), shared out over the expected widths.
+/// `gaps` are the non-negative gaps between the line's pieces.
+fn width_unit(gaps: &[f64], words: usize, extent: f64, expected: &[f64]) -> f64 {
+    let mut sorted = gaps.to_vec();
+    sorted.sort_by(|a, b| b.total_cmp(a));
+    let spaces: f64 = sorted.iter().take(words.saturating_sub(1)).sum();
+    (extent - spaces).max(1e-9) / expected.iter().sum::<f64>().max(1e-9)
+}
+
+/// The cost of a word `width` mm wide where its text asks for `want` mm (`unit` mm per
+/// unit of expected width keeps a short word's cost from blowing up).
+fn width_cost(want: f64, unit: f64, width: f64) -> f64 {
+    let d = (width - want) / (want + unit);
+    WIDTH_WEIGHT * d * d
+}
+
 /// Split a line's strokes (horizontal extents) into words whose widths are expected in
 /// proportion to `expected` (one weight per word, such as the sum of its letters' typical
 /// widths): the cuts between clusters of overlapping strokes chosen together
@@ -67,20 +84,11 @@ pub fn fitted_word_groups(
     let gaps: Vec<f64> = (1..cl.len())
         .map(|k| (cl[k].0 - cl[k - 1].1).max(0.0))
         .collect();
-    let mut sorted = gaps.clone();
-    sorted.sort_by(|a, b| b.total_cmp(a));
-    let spaces: f64 = sorted[..words - 1].iter().sum();
-    let ink_width = (cl[cl.len() - 1].1 - cl[0].0 - spaces).max(1e-9);
-    // Millimetres per unit of expected width, and the typical word space.
-    let unit = ink_width / expected.iter().sum::<f64>().max(1e-9);
+    let unit = width_unit(&gaps, words, cl[cl.len() - 1].1 - cl[0].0, expected);
     let cuts = best_partition(
         words,
         cl.len(),
-        |w, a, b| {
-            let want = expected[w] * unit;
-            let d = (cl[b - 1].1 - cl[a].0 - want) / (want + unit);
-            WIDTH_WEIGHT * d * d
-        },
+        |w, a, b| width_cost(expected[w] * unit, unit, cl[b - 1].1 - cl[a].0),
         |p| -gaps[p - 1] / unit,
         |_, b| 0..b,
     )
@@ -119,10 +127,8 @@ pub fn ordered_word_groups(
         })
         .collect();
     let left = spans.iter().map(|s| s.0).fold(f64::INFINITY, f64::min);
-    let mut sorted: Vec<f64> = gaps[1..].iter().map(|g| g.max(0.0)).collect();
-    sorted.sort_by(|a, b| b.total_cmp(a));
-    let spaces: f64 = sorted.iter().take(words - 1).sum();
-    let unit = ((right - left - spaces).max(1e-9)) / expected.iter().sum::<f64>().max(1e-9);
+    let between: Vec<f64> = gaps[1..].iter().map(|g| g.max(0.0)).collect();
+    let unit = width_unit(&between, words, right - left, expected);
     let extent = |a: usize, b: usize| {
         spans[a..b]
             .iter()
@@ -134,10 +140,8 @@ pub fn ordered_word_groups(
         words,
         spans.len(),
         |w, a, b| {
-            let want = expected[w] * unit;
             let (l, r) = extent(a, b);
-            let d = (r - l - want) / (want + unit);
-            WIDTH_WEIGHT * d * d
+            width_cost(expected[w] * unit, unit, r - l)
         },
         |p| -gaps[p] / unit,
         |_, b| 0..b,
