@@ -81,28 +81,61 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         },
     };
     let style = builtin::load("cursive")?;
-    println!("{chars} characters, cursive, A5, median of {runs} runs:");
-    println!("| format | write s | of which encoding s | MB | chars/s |");
-    println!("| --- | --- | --- | --- | --- |");
+    println!("{chars} characters, cursive, A5:");
+    println!("| format | whole write s (median of {runs}) | MB | chars/s |");
+    println!("| --- | --- | --- | --- |");
     for (name, encoding) in [
         ("JSON", Encoding::Native(Format::Json)),
         ("SVG", Encoding::Native(Format::Svg)),
         ("JSON before (pretty, full precision)", Encoding::PrettyJson),
     ] {
-        let (mut total, mut enc, mut bytes) = (Vec::new(), Vec::new(), 0);
+        let (mut total, mut bytes) = (Vec::new(), 0);
         for _ in 0..runs {
-            let (t, e, b) = run(&text, &style, &opts, encoding)?;
+            let (t, _, b) = run(&text, &style, &opts, encoding)?;
             total.push(t);
-            enc.push(e);
             bytes = b;
         }
-        let (t, e) = (median(total), median(enc));
+        let t = median(total);
         println!(
-            "| {name} | {t:.2} | {e:.2} | {:.1} | {:.0} |",
+            "| {name} | {t:.2} | {:.1} | {:.0} |",
             bytes as f64 / 1e6,
             chars as f64 / t
         );
     }
+    encoding_only(&text, &style, &opts, runs.max(5) * 2)?;
     println!("target: JSON no slower than SVG");
+    Ok(())
+}
+
+/// Encoding alone, on the same synthesized pages, JSON and SVG alternating round by round
+/// so that a busy machine slows both alike: medians and their ratio.
+fn encoding_only(
+    text: &str,
+    style: &autopen::style::Style,
+    opts: &WriteOptions,
+    rounds: usize,
+) -> Result<(), Box<dyn std::error::Error>> {
+    let mut pages = Vec::new();
+    write_into(text, style, None, opts, &mut |p: Ink, _: PageProgress| {
+        pages.push(p);
+        Ok(())
+    })?;
+    let render = RenderOptions::default();
+    let (mut json, mut svg) = (Vec::new(), Vec::new());
+    for _ in 0..rounds {
+        for (format, times) in [(Format::Json, &mut json), (Format::Svg, &mut svg)] {
+            let t = Instant::now();
+            for page in &pages {
+                std::hint::black_box(encode(page, format, &render)?);
+            }
+            times.push(t.elapsed().as_secs_f64());
+        }
+    }
+    let (j, s) = (median(json), median(svg));
+    println!(
+        "encoding only, {} pages, median of {rounds} alternating rounds: JSON {j:.3} s, SVG {s:.3} s, JSON/SVG {:.3}",
+        pages.len(),
+        j / s
+    );
     Ok(())
 }

@@ -5,6 +5,7 @@
 //! `segments[].{kind,text,index,ranges}` keep their names and meaning.
 
 use super::{Ink, Stroke};
+use crate::decimal::{FIXED_MAX, format_fixed};
 use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -71,14 +72,22 @@ fn push_field<T: Serialize>(out: &mut String, key: &str, value: Option<&T>) {
         out.push_str(",\"");
         out.push_str(key);
         out.push_str("\":");
-        push_json(out, v);
+        push_json(out, &mut Vec::new(), v);
     }
 }
 
 /// Append the compact JSON of a plain value (strings, numbers, small structs; serializing
-/// them cannot fail).
-fn push_json<T: Serialize>(out: &mut String, value: &T) {
-    out.push_str(&serde_json::to_string(value).unwrap_or_else(|_| "null".into()));
+/// them cannot fail), serialized through `scratch`: a page has thousands of segments, and a
+/// `String` allocated for each one cost a tenth of the encoding time.
+fn push_json<T: Serialize>(out: &mut String, scratch: &mut Vec<u8>, value: &T) {
+    scratch.clear();
+    match serde_json::to_writer(&mut *scratch, value)
+        .ok()
+        .and_then(|()| std::str::from_utf8(scratch).ok())
+    {
+        Some(text) => out.push_str(text),
+        None => out.push_str("null"),
+    }
 }
 
 /// Append `,\n"key":[` and one element a line.
@@ -86,25 +95,29 @@ fn push_list<T: Serialize>(out: &mut String, key: &str, items: &[T]) {
     out.push_str(",\n\"");
     out.push_str(key);
     out.push_str("\":[");
+    let mut scratch = Vec::with_capacity(256);
     for (i, item) in items.iter().enumerate() {
         out.push_str(if i == 0 { "\n" } else { ",\n" });
-        push_json(out, item);
+        push_json(out, &mut scratch, item);
     }
     out.push_str(if items.is_empty() { "]" } else { "\n]" });
 }
 
-/// Append one stroke: its points as `[x,y]` pairs and its time stamps, if any.
+/// Append one stroke: its points as `[x,y]` pairs and its time stamps, if any. Each point
+/// is assembled on the stack and appended in one piece (the strokes are nine tenths of a
+/// page's bytes).
 fn push_stroke(out: &mut String, stroke: &Stroke) {
     out.push_str("{\"points\":[");
+    let (mut x, mut y) = ([0u8; FIXED_MAX], [0u8; FIXED_MAX]);
+    let mut point = String::with_capacity(2 * FIXED_MAX + 4);
     for (i, p) in stroke.points.iter().enumerate() {
-        if i > 0 {
-            out.push(',');
-        }
-        out.push('[');
-        push_number(out, p.x);
-        out.push(',');
-        push_number(out, p.y);
-        out.push(']');
+        point.clear();
+        point.push_str(if i > 0 { ",[" } else { "[" });
+        point.push_str(number(p.x, &mut x));
+        point.push(',');
+        point.push_str(number(p.y, &mut y));
+        point.push(']');
+        out.push_str(&point);
     }
     out.push(']');
     if let Some(times) = &stroke.times {
@@ -113,21 +126,22 @@ fn push_stroke(out: &mut String, stroke: &Stroke) {
             if i > 0 {
                 out.push(',');
             }
-            push_number(out, t);
+            out.push_str(number(t, &mut x));
         }
         out.push(']');
     }
     out.push('}');
 }
 
-/// Append `v` rounded to [`DECIMALS`] places (a checked ink's numbers are finite; anything
-/// else is written as JSON's `null` so that the file still parses and the reader names it).
-fn push_number(out: &mut String, v: f64) {
+/// The text of `v` rounded to [`DECIMALS`] places, built in `buf` (a checked ink's numbers
+/// are finite; anything else is written as JSON's `null` so that the file still parses and
+/// the reader names it).
+fn number(v: f64, buf: &mut [u8; FIXED_MAX]) -> &str {
     let scaled = (v * 10f64.powi(DECIMALS as i32)).round();
     if scaled.is_finite() && scaled.abs() < 9e15 {
-        crate::decimal::push_fixed(out, scaled as i64, DECIMALS);
+        format_fixed(scaled as i64, DECIMALS, buf)
     } else {
-        out.push_str("null");
+        "null"
     }
 }
 
