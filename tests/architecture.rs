@@ -41,7 +41,7 @@ const MAX_FUNCTION_LINES: usize = 100;
 
 /// Core functions still over the limit (`file:function`), being split into named steps;
 /// a function that is no longer long must leave this list, and none may join it.
-const KNOWN_LONG: &[&str] = &["align/scan.rs:align_word", "align/merge.rs:best_merge"];
+const KNOWN_LONG: &[&str] = &[];
 
 fn core_src() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("crates/autopen/src")

@@ -166,97 +166,157 @@ fn best_merge(line: &AlignedLine, word: usize, touch: f64) -> Option<Plan> {
                 if ia == ib || ra.from.stroke == rb.from.stroke {
                     continue;
                 }
-                let (pa, pb) = (range_points(line, ra), range_points(line, rb));
-                if !mergeable(c, pa, pb) {
+                let pair = PiecePair::new(line, si, (ia, ra), (ib, rb));
+                if !mergeable(c, pair.pa, pair.pb) {
                     continue;
                 }
-                let top_left = [pa[0], pa[pa.len() - 1], pb[0], pb[pb.len() - 1]]
-                    .into_iter()
-                    .map(key)
-                    .fold(f64::INFINITY, f64::min);
-                let last = |r: &Range| line.strokes[r.from.stroke].len() - 1;
-                let whole = |r: &Range| r.from.point == 0 && r.to.point == last(r);
-                if whole(rb) {
-                    let (i, di) = nearest(pa, pb[0]);
-                    let (j, dj) = nearest(pa, pb[pb.len() - 1]);
-                    if di <= touch && dj <= touch {
-                        // Go round from the later touch back to the earlier one.
-                        let (lo, hi) = (i.min(j), i.max(j));
-                        consider(
-                            &mut best,
-                            Plan {
-                                seg: si,
-                                body: ia,
-                                touching: ib,
-                                reverse_body: false,
-                                reverse_touching: i < j,
-                                join: Join::Loop {
-                                    from: ra.from.point + lo,
-                                },
-                                at: ra.from.point + hi,
-                                cost: LOOP_SHARE * length(&pa[lo..=hi]),
-                            },
-                        );
-                    }
+                if pair.whole_b {
+                    loop_merge(&pair, touch, &mut best);
                 }
-                for rev_a in [false, true] {
-                    if rev_a && !whole(ra) {
-                        continue;
-                    }
-                    let a_pts: Vec<Point> = if rev_a {
-                        pa.iter().rev().copied().collect()
-                    } else {
-                        pa.to_vec()
-                    };
-                    let a_start_open = ra.from.point == 0 || rev_a;
-                    let a_end_open = ra.to.point == last(ra) || rev_a;
-                    for rev_b in [false, true] {
-                        if rev_b && !whole(rb) {
-                            continue;
-                        }
-                        let (b_first, b_last) = if rev_b {
-                            (pb[pb.len() - 1], pb[0])
-                        } else {
-                            (pb[0], pb[pb.len() - 1])
-                        };
-                        let b_start_open = rb.from.point == 0 || rev_b;
-                        let b_end_open = rb.to.point == last(rb) || rev_b;
-                        let extra = f64::from(u8::from(rev_a) + u8::from(rev_b)) * REVERSE;
-                        let offset = if rev_a { 0 } else { ra.from.point };
-                        let plan = |join: Join, m: usize, cost: f64| Plan {
-                            seg: si,
-                            body: ia,
-                            touching: ib,
-                            reverse_body: rev_a,
-                            reverse_touching: rev_b,
-                            join,
-                            at: offset + m,
-                            cost,
-                        };
-                        // The touching piece starts on the body: body first, then back
-                        // along the body's tail to the touch.
-                        if a_end_open && b_start_open {
-                            let (m, d) = nearest(&a_pts, b_first);
-                            if d <= touch {
-                                let cost = length(&a_pts[m..]) + extra + key(a_pts[0]) - top_left;
-                                consider(&mut best, plan(Join::BodyFirst, m, cost));
-                            }
-                        }
-                        // The touching piece ends on the body: it first, then back along
-                        // the body's head to its start.
-                        if a_start_open && b_end_open {
-                            let (m, d) = nearest(&a_pts, b_last);
-                            if d <= touch {
-                                let cost = length(&a_pts[..=m]) + extra + key(b_first) - top_left;
-                                consider(&mut best, plan(Join::TouchingFirst, m, cost));
-                            }
-                        }
-                    }
-                }
+                end_merges(&pair, touch, &mut best);
             }
         }
     }
     best
+}
+
+/// Two single-stroke pieces of one letter, the body (`a`) and the piece that may touch it
+/// (`b`), with what the merges of them need to know.
+struct PiecePair<'a> {
+    seg: usize,
+    ia: usize,
+    ib: usize,
+    ra: &'a Range,
+    rb: &'a Range,
+    pa: &'a [Point],
+    pb: &'a [Point],
+    /// Whether each piece is its whole stroke (only a whole stroke may be reversed).
+    whole_a: bool,
+    whole_b: bool,
+    /// Whether each piece reaches its stroke's last point.
+    a_to_end: bool,
+    b_to_end: bool,
+    /// The least [`key`] of the four ends: where the tracer starts.
+    top_left: f64,
+}
+
+impl<'a> PiecePair<'a> {
+    fn new(
+        line: &'a AlignedLine,
+        seg: usize,
+        (ia, ra): (usize, &'a Range),
+        (ib, rb): (usize, &'a Range),
+    ) -> PiecePair<'a> {
+        let (pa, pb) = (range_points(line, ra), range_points(line, rb));
+        let top_left = [pa[0], pa[pa.len() - 1], pb[0], pb[pb.len() - 1]]
+            .into_iter()
+            .map(key)
+            .fold(f64::INFINITY, f64::min);
+        let to_end = |r: &Range| r.to.point == line.strokes[r.from.stroke].len() - 1;
+        let (a_to_end, b_to_end) = (to_end(ra), to_end(rb));
+        PiecePair {
+            seg,
+            ia,
+            ib,
+            ra,
+            rb,
+            pa,
+            pb,
+            whole_a: ra.from.point == 0 && a_to_end,
+            whole_b: rb.from.point == 0 && b_to_end,
+            a_to_end,
+            b_to_end,
+            top_left,
+        }
+    }
+
+    /// A plan merging the pair as oriented, joined by `join` at index `at` of the body.
+    fn plan(&self, rev_a: bool, rev_b: bool, join: Join, at: usize, cost: f64) -> Plan {
+        Plan {
+            seg: self.seg,
+            body: self.ia,
+            touching: self.ib,
+            reverse_body: rev_a,
+            reverse_touching: rev_b,
+            join,
+            at,
+            cost,
+        }
+    }
+}
+
+/// Both ends of the whole piece `b` lie on the body: go round from the later touch back to
+/// the earlier one (a loop closed on the body).
+fn loop_merge(pair: &PiecePair, touch: f64, best: &mut Option<Plan>) {
+    let (pa, pb) = (pair.pa, pair.pb);
+    let (i, di) = nearest(pa, pb[0]);
+    let (j, dj) = nearest(pa, pb[pb.len() - 1]);
+    if di > touch || dj > touch {
+        return;
+    }
+    let (lo, hi) = (i.min(j), i.max(j));
+    let join = Join::Loop {
+        from: pair.ra.from.point + lo,
+    };
+    let cost = LOOP_SHARE * length(&pa[lo..=hi]);
+    consider(
+        best,
+        pair.plan(false, i < j, join, pair.ra.from.point + hi, cost),
+    );
+}
+
+/// Merges where one end of `b` (either piece turned round, when it is whole) lies on the
+/// body: `b` starting on the body's tail, or ending on its head.
+fn end_merges(pair: &PiecePair, touch: f64, best: &mut Option<Plan>) {
+    let (pa, pb) = (pair.pa, pair.pb);
+    for rev_a in [false, true] {
+        if rev_a && !pair.whole_a {
+            continue;
+        }
+        let a_pts: Vec<Point> = if rev_a {
+            pa.iter().rev().copied().collect()
+        } else {
+            pa.to_vec()
+        };
+        let a_start_open = pair.ra.from.point == 0 || rev_a;
+        let a_end_open = pair.a_to_end || rev_a;
+        for rev_b in [false, true] {
+            if rev_b && !pair.whole_b {
+                continue;
+            }
+            let (b_first, b_last) = if rev_b {
+                (pb[pb.len() - 1], pb[0])
+            } else {
+                (pb[0], pb[pb.len() - 1])
+            };
+            let b_start_open = pair.rb.from.point == 0 || rev_b;
+            let b_end_open = pair.b_to_end || rev_b;
+            let extra = f64::from(u8::from(rev_a) + u8::from(rev_b)) * REVERSE;
+            let offset = if rev_a { 0 } else { pair.ra.from.point };
+            // The touching piece starts on the body: body first, then back along the
+            // body's tail to the touch.
+            if a_end_open && b_start_open {
+                let (m, d) = nearest(&a_pts, b_first);
+                if d <= touch {
+                    let cost = length(&a_pts[m..]) + extra + key(a_pts[0]) - pair.top_left;
+                    consider(
+                        best,
+                        pair.plan(rev_a, rev_b, Join::BodyFirst, offset + m, cost),
+                    );
+                }
+            }
+            // The touching piece ends on the body: it first, then back along the body's
+            // head to its start.
+            if a_start_open && b_end_open {
+                let (m, d) = nearest(&a_pts, b_last);
+                if d <= touch {
+                    let cost = length(&a_pts[..=m]) + extra + key(b_first) - pair.top_left;
+                    let join = Join::TouchingFirst;
+                    consider(best, pair.plan(rev_a, rev_b, join, offset + m, cost));
+                }
+            }
+        }
+    }
 }
 
 /// Keep `p` if it is the cheapest merge so far.

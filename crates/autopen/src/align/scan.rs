@@ -409,7 +409,39 @@ fn align_word(
     widths: &LetterWidths,
 ) {
     let wc: Vec<char> = word.chars().collect();
-    // Work in deslanted x: x + lean · (y − y_mid), so slanted letters stand upright.
+    let sheared = deslant(out, ws);
+    let (bounds, avg) = letter_bounds(&wc, &sheared, widths);
+    let char_at = |x: f64| column_of(&bounds, x);
+    let (ws, sheared) = if printed {
+        split_touching(out, ws, sheared, &char_at)
+    } else {
+        (ws.to_vec(), sheared)
+    };
+    if let Some(lw) = out.words.get_mut(w) {
+        lw.strokes = ws.clone();
+    }
+    let lig = LIGATURE_REACH * avg;
+    let mut char_ranges: Vec<Vec<Range>> = vec![Vec::new(); wc.len()];
+    let mut ligatures: Vec<(usize, Range)> = Vec::new();
+    for (&k, s) in ws.iter().zip(sheared) {
+        let (s, labels) = stroke_labels(out, k, s, &bounds, avg);
+        let (trimmed, carved) = carve_ligatures(&s, &label_runs(&labels), &bounds, lig, k);
+        ligatures.extend(carved);
+        for (l, a, b) in trimmed {
+            if a <= b {
+                char_ranges[l].push(Range::new(PointRef::new(k, a), PointRef::new(k, b)));
+            }
+        }
+    }
+    push_word_segments(out, w, offset, &wc, char_ranges, ligatures);
+    super::merge::merge_letter_pieces(out, w, super::merge::TOUCH_MM);
+    out.segments
+        .sort_by_key(|s| (s.word, s.ranges.first().map(|r| r.from)));
+}
+
+/// The word's strokes (`ws` of `out`) in deslanted x, x + lean · (y − y_mid), so that
+/// slanted letters stand upright and are cut along their slant.
+fn deslant(out: &AlignedLine, ws: &[usize]) -> Vec<Vec<Point>> {
     let k_lean = lean(
         &ws.iter()
             .map(|&k| out.strokes[k].as_slice())
@@ -426,16 +458,23 @@ fn align_word(
     } else {
         0.0
     };
-    let xs = |p: &Point| p.x + k_lean * (p.y - y_mid);
-    let sheared: Vec<Vec<Point>> = ws
-        .iter()
+    ws.iter()
         .map(|&k| {
             out.strokes[k]
                 .iter()
-                .map(|p| Point::new(xs(p), p.y))
+                .map(|p| Point::new(p.x + k_lean * (p.y - y_mid), p.y))
                 .collect()
         })
-        .collect();
+        .collect()
+}
+
+/// Column bin width for the ink density the cuts snap to (mm).
+const DENSITY_BIN: f64 = 0.2;
+
+/// The letters' column boundaries across the deslanted word (one more than letters: the
+/// outer two lie a millimetre beyond the ink), cut at thin ink in proportion to the
+/// writer's letter widths; and the word's mean letter width.
+fn letter_bounds(wc: &[char], sheared: &[Vec<Point>], widths: &LetterWidths) -> (Vec<f64>, f64) {
     let (x0, x1) = sheared
         .iter()
         .map(|s| x_span(s))
@@ -444,99 +483,119 @@ fn align_word(
         });
     let width = (x1 - x0).max(1e-6);
     let avg = width / wc.len() as f64;
-    // Ink density per column (0.2 mm bins), to snap cuts to thin places.
-    let bin = 0.2;
-    let nb = ((width / bin).ceil() as usize).max(1) + 1;
+    let nb = ((width / DENSITY_BIN).ceil() as usize).max(1) + 1;
     let mut hist = vec![0usize; nb];
-    for s in &sheared {
-        for p in s {
-            hist[(((p.x - x0) / bin) as usize).min(nb - 1)] += 1;
-        }
+    for p in sheared.iter().flatten() {
+        hist[(((p.x - x0) / DENSITY_BIN) as usize).min(nb - 1)] += 1;
     }
-    let mut bounds = vec![x0 - 1.0];
     let weights: Vec<f64> = wc.iter().map(|&c| widths.weight(c)).collect();
-    bounds.extend(cut_positions(&weights, &hist, x0, width, bin));
+    let mut bounds = vec![x0 - 1.0];
+    bounds.extend(cut_positions(&weights, &hist, x0, width, DENSITY_BIN));
     bounds.push(x1 + 1.0);
-    let char_at = |x: f64| {
-        (1..bounds.len())
-            .find(|&k| x < bounds[k])
-            .map_or(wc.len() - 1, |k| k - 1)
-    };
-    let (ws, sheared) = if printed {
-        split_touching(out, ws, sheared, &char_at)
-    } else {
-        (ws.to_vec(), sheared)
-    };
-    if let Some(lw) = out.words.get_mut(w) {
-        lw.strokes = ws.clone();
+    (bounds, avg)
+}
+
+/// The letter whose column holds deslanted `x` (the end columns run on beyond the ink).
+fn column_of(bounds: &[f64], x: f64) -> usize {
+    let last = bounds.len().saturating_sub(2);
+    (1..bounds.len())
+        .find(|&k| x < bounds[k])
+        .map_or(last, |k| k - 1)
+}
+
+/// The letter of every point of stroke `k` (deslanted `s`): a short mark belongs whole to
+/// the letter under its middle, a long stroke's letters follow its pen path in text order
+/// ([`monotone_labels`]); a stroke traced from its right end is turned round, in `out` as
+/// well. Returns the (possibly turned) deslanted stroke and its labels.
+fn stroke_labels(
+    out: &mut AlignedLine,
+    k: usize,
+    mut s: Vec<Point>,
+    bounds: &[f64],
+    avg: f64,
+) -> (Vec<Point>, Vec<usize>) {
+    if crate::geom::polyline::length(&s) < 0.6 * avg {
+        let (a, b) = x_span(&s);
+        let l = column_of(bounds, (a + b) / 2.0);
+        let n = s.len();
+        return (s, vec![l; n]);
     }
-    let ws = ws.as_slice();
-    let lig = LIGATURE_REACH * avg;
-    let mut char_ranges: Vec<Vec<Range>> = vec![Vec::new(); wc.len()];
-    let mut ligatures: Vec<(usize, Range)> = Vec::new();
-    for (&k, s) in ws.iter().zip(sheared) {
-        let mut s = s;
-        let small = crate::geom::polyline::length(&s) < 0.6 * avg;
-        let labels: Vec<usize> = if small {
-            let (a, b) = x_span(&s);
-            vec![char_at((a + b) / 2.0); s.len()]
-        } else {
-            let (labels, backwards) = monotone_labels(&s, &bounds);
-            if backwards {
-                // Traced from its right end: a pen-down writes its letters in text order.
-                s.reverse();
-                out.strokes[k].reverse();
-                labels.into_iter().rev().collect()
-            } else {
-                labels
-            }
-        };
-        // Runs of one label.
-        let mut runs: Vec<(usize, usize, usize)> = Vec::new(); // (label, from, to)
-        for (i, &l) in labels.iter().enumerate() {
-            match runs.last_mut() {
-                Some(r) if r.0 == l => r.2 = i,
-                _ => runs.push((l, i, i)),
-            }
-        }
-        // Carve ligatures where a run hands over to the next character.
-        let mut trimmed: Vec<(usize, usize, usize)> = runs.clone();
-        for r in 1..runs.len() {
-            let (la, _, _) = runs[r - 1];
-            let (lb, _, _) = runs[r];
-            if lb != la + 1 {
-                continue;
-            }
-            let cut = bounds[lb];
-            // The ligature takes the points near the cut, but never more than half of
-            // either letter's run: a narrow letter (a cursive l between its neighbours'
-            // columns) would otherwise be carved down to a single point.
-            let (ra, rb) = (runs[r - 1], runs[r]);
-            let a_min = ra.2 - (ra.2 - ra.1) / 2;
-            let b_max = rb.1 + (rb.2 - rb.1) / 2;
-            let mut a = trimmed[r - 1].2;
-            while a > trimmed[r - 1].1.max(a_min) && (s[a].x - cut).abs() < lig {
-                a -= 1;
-            }
-            let mut b = trimmed[r].1;
-            while b < trimmed[r].2.min(b_max) && (s[b].x - cut).abs() < lig {
-                b += 1;
-            }
-            if a + 1 < b {
-                ligatures.push((
-                    la,
-                    Range::new(PointRef::new(k, a + 1), PointRef::new(k, b - 1)),
-                ));
-                trimmed[r - 1].2 = a;
-                trimmed[r].1 = b;
-            }
-        }
-        for (l, a, b) in trimmed {
-            if a <= b {
-                char_ranges[l].push(Range::new(PointRef::new(k, a), PointRef::new(k, b)));
-            }
+    let (labels, backwards) = monotone_labels(&s, bounds);
+    if !backwards {
+        return (s, labels);
+    }
+    // Traced from its right end: a pen-down writes its letters in text order.
+    s.reverse();
+    out.strokes[k].reverse();
+    (s, labels.into_iter().rev().collect())
+}
+
+/// A run of one letter's label along a stroke: (label, first point, last point).
+type Run = (usize, usize, usize);
+
+/// Runs of one label along a stroke.
+fn label_runs(labels: &[usize]) -> Vec<Run> {
+    let mut runs: Vec<Run> = Vec::new();
+    for (i, &l) in labels.iter().enumerate() {
+        match runs.last_mut() {
+            Some(r) if r.0 == l => r.2 = i,
+            _ => runs.push((l, i, i)),
         }
     }
+    runs
+}
+
+/// Carve a ligature out of stroke `k` (deslanted `s`) wherever a run of one letter hands
+/// over to the next letter: the points within `lig` of the cut, but never more than half
+/// of either letter's run (a narrow letter, a cursive l between its neighbours' columns,
+/// would otherwise be carved down to a single point). Returns the letters' runs as trimmed
+/// and the ligatures (the letter they leave, their range).
+fn carve_ligatures(
+    s: &[Point],
+    runs: &[Run],
+    bounds: &[f64],
+    lig: f64,
+    k: usize,
+) -> (Vec<Run>, Vec<(usize, Range)>) {
+    let mut trimmed = runs.to_vec();
+    let mut ligatures = Vec::new();
+    for r in 1..runs.len() {
+        let (ra, rb) = (runs[r - 1], runs[r]);
+        if rb.0 != ra.0 + 1 {
+            continue;
+        }
+        let cut = bounds[rb.0];
+        let a_min = ra.2 - (ra.2 - ra.1) / 2;
+        let b_max = rb.1 + (rb.2 - rb.1) / 2;
+        let mut a = trimmed[r - 1].2;
+        while a > trimmed[r - 1].1.max(a_min) && (s[a].x - cut).abs() < lig {
+            a -= 1;
+        }
+        let mut b = trimmed[r].1;
+        while b < trimmed[r].2.min(b_max) && (s[b].x - cut).abs() < lig {
+            b += 1;
+        }
+        if a + 1 < b {
+            ligatures.push((
+                ra.0,
+                Range::new(PointRef::new(k, a + 1), PointRef::new(k, b - 1)),
+            ));
+            trimmed[r - 1].2 = a;
+            trimmed[r].1 = b;
+        }
+    }
+    (trimmed, ligatures)
+}
+
+/// Put word `w`'s letters (those that got ink) and ligatures into `out.segments`.
+fn push_word_segments(
+    out: &mut AlignedLine,
+    w: usize,
+    offset: usize,
+    wc: &[char],
+    char_ranges: Vec<Vec<Range>>,
+    ligatures: Vec<(usize, Range)>,
+) {
     for (c, ranges) in char_ranges.into_iter().enumerate() {
         if !ranges.is_empty() {
             out.segments.push(LineSegment {
@@ -557,9 +616,6 @@ fn align_word(
             ranges: vec![r],
         });
     }
-    super::merge::merge_letter_pieces(out, w, super::merge::TOUCH_MM);
-    out.segments
-        .sort_by_key(|s| (s.word, s.ranges.first().map(|r| r.from)));
 }
 
 #[cfg(test)]
