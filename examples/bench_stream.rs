@@ -109,16 +109,24 @@ fn stream_time(
     (r.plot_time, r.max_unacked, wall.elapsed().as_secs_f64())
 }
 
+/// The simulator's own plot time: virtual seconds from its first motion to its last, so
+/// that how soon a sender notices the end (its status polls) does not count.
+fn motion_span(sim: &Sim) -> f64 {
+    let st = sim.stats();
+    st.last_motion_end - st.first_motion_start.unwrap_or(0.0)
+}
+
 /// Our streamer on a simulator served on a pseudo-terminal at `speedup`, with the
-/// journal beside `gcode` as `autopen plot` keeps it: plot seconds (the simulator's),
-/// from the first line sent to the end of motion.
+/// journal beside `gcode` as `autopen plot` keeps it (or none, without `text`): plot
+/// seconds on the host's clock (from the first line sent to Idle seen, scaled to the
+/// simulator's) and the simulator's motion span.
 fn ours_on_pty(
     m: &Machine,
     prog: &[autopen::gcode::parse::ProgramLine],
     gcode: &Path,
-    text: &str,
+    text: Option<&str>,
     speedup: f64,
-) -> f64 {
+) -> (f64, f64) {
     let _ = std::fs::remove_file(autopen::device::journal::path_for(gcode));
     let pty = PtySim::spawn(Sim::new(profile::sim_config(m)), speedup).expect("pty");
     let opts = StreamOptions {
@@ -128,25 +136,25 @@ fn ours_on_pty(
     };
     let r = {
         let mut link = SerialLink::open(pty.path(), m.baud).expect("open pty");
-        stream::run_job(
-            &mut link,
-            prog,
-            &opts,
-            Some((gcode, text)),
-            &mut stream::Quiet,
-        )
-        .expect("stream")
-        .1
+        let journal = text.map(|t| (gcode, t));
+        stream::run_job(&mut link, prog, &opts, journal, &mut stream::Quiet)
+            .expect("stream")
+            .1
     };
-    let _ = pty.stop();
+    let sim = pty.stop().expect("simulator");
     assert_eq!(r.outcome, Outcome::Completed);
-    r.plot_time * speedup
+    if text.is_some() {
+        let (n, t) = r.journal_waits;
+        println!("    (ours: {n} waits for the journal, {t:.3} s of wall time)");
+    }
+    (r.plot_time * speedup, motion_span(&sim))
 }
 
 /// A minimal character-counting sender, as simple GRBL senders are: wait for the banner,
 /// keep at most `rx` bytes unacknowledged, read `ok`s, and at the end poll `?` (every
-/// 0.2 s, as ours does) until Idle. Plot seconds from the first line to Idle.
-fn plain_on_pty(m: &Machine, lines: &[String], rx: usize, speedup: f64) -> f64 {
+/// 0.2 s, as ours does) until Idle. Plot seconds from the first line to Idle (scaled to
+/// the simulator's clock) and the simulator's motion span.
+fn plain_on_pty(m: &Machine, lines: &[String], rx: usize, speedup: f64) -> (f64, f64) {
     let pty = PtySim::spawn(Sim::new(profile::sim_config(m)), speedup).expect("pty");
     let t = {
         let mut link = SerialLink::open(pty.path(), m.baud).expect("open pty");
@@ -195,8 +203,8 @@ fn plain_on_pty(m: &Machine, lines: &[String], rx: usize, speedup: f64) -> f64 {
         }
         link.now() - t0
     };
-    let _ = pty.stop();
-    t * speedup
+    let sim = pty.stop().expect("simulator");
+    (t * speedup, motion_span(&sim))
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -304,28 +312,52 @@ fn main() {
     );
 }
 
-/// Ours against the plain sender on the pseudo-terminal, alternating, 3 runs each.
+/// Ours (with and without the journal) against the plain sender on the
+/// pseudo-terminal, in turn, `AUTOPEN_BENCH_RUNS` runs each (default 3): medians of the
+/// host's plot time and of the simulator's motion span, and their ratios.
 fn pty_comparison(
     m: &Machine,
     prog: &[autopen::gcode::parse::ProgramLine],
     gpath: &Path,
     text: &str,
 ) {
-    let speedup: f64 = std::env::var("AUTOPEN_BENCH_SPEEDUP")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .filter(|s: &f64| *s > 0.0)
+    let env = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<f64>().ok());
+    let speedup = env("AUTOPEN_BENCH_SPEEDUP")
+        .filter(|s| *s > 0.0)
         .unwrap_or(8.0);
+    let runs = env("AUTOPEN_BENCH_RUNS").map_or(3, |n| n.clamp(1.0, 25.0) as usize);
     let lines: Vec<String> = prog.iter().map(|l| l.text.clone()).collect();
-    let (mut ours, mut plain) = (Vec::new(), Vec::new());
-    for _ in 0..3 {
+    let (mut ours, mut bare, mut plain) = (Vec::new(), Vec::new(), Vec::new());
+    for _ in 0..runs {
         plain.push(plain_on_pty(m, &lines, 128, speedup));
-        ours.push(ours_on_pty(m, prog, gpath, text, speedup));
+        ours.push(ours_on_pty(m, prog, gpath, Some(text), speedup));
+        bare.push(ours_on_pty(m, prog, gpath, None, speedup));
     }
-    let (o, p) = (median(ours.clone()), median(plain.clone()));
-    println!(
-        "pty at {speedup}x: plain character-counting sender {p:.2} s, ours (journal, status polls) {o:.2} s (medians of 3; plain {plain:.2?}, ours {ours:.2?}): ours/plain = {:.4} ({:+.2}%; target within 1%)",
-        o / p,
-        100.0 * (o / p - 1.0)
-    );
+    let host = |v: &[(f64, f64)]| median(v.iter().map(|r| r.0).collect());
+    let span = |v: &[(f64, f64)]| median(v.iter().map(|r| r.1).collect());
+    let all = |v: &[(f64, f64)]| {
+        v.iter()
+            .map(|r| format!("{:.2}/{:.2}", r.0, r.1))
+            .collect::<Vec<_>>()
+    };
+    println!("pty at {speedup}x, {runs} runs each (host plot time / simulator motion span, s):");
+    println!("  plain character-counting sender: {:?}", all(&plain));
+    println!("  ours with the journal:           {:?}", all(&ours));
+    println!("  ours without a journal:          {:?}", all(&bare));
+    for (name, v) in [
+        ("ours (journal, status polls)", &ours),
+        ("ours without a journal", &bare),
+    ] {
+        println!(
+            "  {name}: host {:.2} s vs plain {:.2} s = {:.4} ({:+.2}%); motion span {:.2} s vs {:.2} s = {:.4} ({:+.2}%; target within 1%)",
+            host(v),
+            host(&plain),
+            host(v) / host(&plain),
+            100.0 * (host(v) / host(&plain) - 1.0),
+            span(v),
+            span(&plain),
+            span(v) / span(&plain),
+            100.0 * (span(v) / span(&plain) - 1.0)
+        );
+    }
 }

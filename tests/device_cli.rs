@@ -192,3 +192,103 @@ fn the_grbl_z_profile_dry_runs_what_autopen_gcode_writes() {
     );
     assert!(out.contains("estimated plot time"), "{out}");
 }
+
+/// `autopen plot FILE --sim` with its terminal on a pseudo-terminal: everything it
+/// writes there (the progress bar's frames included), and whether it succeeded.
+#[cfg(unix)]
+fn plot_sim_on_a_terminal(file: &std::path::Path) -> (bool, String) {
+    use serialport::{SerialPort, TTYPort};
+    use std::io::Read;
+    use std::process::Stdio;
+    use std::time::{Duration, Instant};
+    let (mut master, slave) = TTYPort::pair().expect("a pseudo-terminal");
+    master.set_timeout(Duration::from_millis(50)).unwrap();
+    let tty = || {
+        std::fs::OpenOptions::new()
+            .read(true)
+            .write(true)
+            .open(slave.name().expect("its name"))
+            .unwrap()
+    };
+    let mut child = exe()
+        .arg("plot")
+        .arg(file)
+        .arg("--sim")
+        .stdin(Stdio::from(tty()))
+        .stdout(Stdio::from(tty()))
+        .stderr(Stdio::from(tty()))
+        .spawn()
+        .unwrap();
+    let (mut out, mut buf) = (Vec::new(), [0u8; 4096]);
+    let started = Instant::now();
+    let mut status = None;
+    loop {
+        match master.read(&mut buf) {
+            Ok(n) if n > 0 => out.extend_from_slice(&buf[..n]),
+            _ if status.is_some() => break,
+            _ => {}
+        }
+        if status.is_none() {
+            status = child.try_wait().unwrap();
+        }
+        if status.is_none() && started.elapsed() > Duration::from_secs(60) {
+            let _ = child.kill();
+            break;
+        }
+    }
+    let status = status.or_else(|| child.wait().ok());
+    drop(slave);
+    (
+        status.is_some_and(|s| s.success()),
+        String::from_utf8_lossy(&out).to_string(),
+    )
+}
+
+/// The bar of `plot --sim` follows the acknowledged lines: it is drawn as they are
+/// acknowledged, in order, up to all of them, even when the simulated plot takes less
+/// wall time than two refreshes of the terminal.
+#[cfg(unix)]
+#[test]
+fn the_sim_progress_bar_follows_the_acknowledged_lines() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("rows.gcode");
+    // 2000 short drawing moves in rows of 50: a few seconds of plot, simulated at once
+    let mut g = String::from("G21\nG90\nM5\nG0 X10 Y10\nM3 S1000\n");
+    for k in 0..2000 {
+        let (row, col) = (k / 50, k % 50);
+        let x = 10.0 + col as f64 * 0.5 + if row % 2 == 0 { 0.0 } else { 0.25 };
+        g.push_str(&format!(
+            "G1 X{x:.2} Y{:.2} F3000\n",
+            10.0 + row as f64 * 0.5
+        ));
+    }
+    g.push_str("M5\nG0 X0 Y0\n");
+    std::fs::write(&file, &g).unwrap();
+    let (ok, out) = plot_sim_on_a_terminal(&file);
+    assert!(ok, "{out}");
+    let frames: Vec<(u64, u64)> = out
+        .split(['\r', '\n'])
+        .filter_map(|f| {
+            let (pos, rest) = f
+                .split_once(" lines")?
+                .0
+                .rsplit_once(' ')?
+                .1
+                .split_once('/')?;
+            Some((pos.parse().ok()?, rest.parse().ok()?))
+        })
+        .collect();
+    let total = frames.last().map(|f| f.1).unwrap_or(0);
+    assert!(total > 2000, "{frames:?}\n{out}");
+    // drawn in order, each whole percent at least once, ending with every line
+    assert!(frames.windows(2).all(|w| w[0].0 <= w[1].0), "{frames:?}");
+    let percents: std::collections::BTreeSet<u64> =
+        frames.iter().map(|f| f.0 * 100 / f.1).collect();
+    assert!(
+        percents.len() >= 90,
+        "{} of 101 percentages drawn: {percents:?}",
+        percents.len()
+    );
+    assert_eq!(frames.last().map(|f| f.0), Some(total), "{frames:?}");
+    assert!(out.contains("plot time"), "{out}");
+}

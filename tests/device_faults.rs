@@ -4,6 +4,7 @@
 //! child process; and the sender killed (SIGKILL) at seeded random moments, then resumed
 //! with `--resume`, draws exactly what an uninterrupted run draws.
 
+mod common;
 mod gcode_support;
 
 use autopen::device::journal::{Journal, path_for};
@@ -11,13 +12,13 @@ use autopen::device::profile;
 use autopen::device::sim::pty::PtySim;
 use autopen::device::sim::{Faults, Sim, SimLink};
 use autopen::device::stream::{self, Outcome, StreamOptions};
-use autopen::geom::{Affine, Point};
+use autopen::geom::Point;
 use autopen::ink::Ink;
 use autopen::machine::Machine;
+use common::plot;
 use gcode_support::SegmentIndex;
 use rand::{RngExt, SeedableRng};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 /// The simulator's speed-up over the wall clock on the pseudo-terminal.
@@ -34,29 +35,9 @@ fn kills_wanted() -> usize {
         .clamp(1, 100)
 }
 
-/// A G-code job of real handwriting (the first `strokes` strokes of a UNIPEN writer) for
-/// grbl-servo, written in `dir`; None when the shared data is absent.
+/// A G-code job of real handwriting for grbl-servo (see [`common::handwriting_job`]).
 fn job(test: &str, dir: &Path, strokes: usize) -> Option<(Machine, PathBuf, String)> {
-    let data = autopen_eval::data::for_test(test)?;
-    let read = autopen::ink::unipen::read_file(
-        &data.join("unipen/data/8/ceb/Butsch.dat"),
-        &Default::default(),
-    )
-    .unwrap();
-    let mut ink = read.inks[0].clone();
-    ink.strokes.truncate(strokes);
-    let b = ink.bounds();
-    ink.transform(&Affine::translate(Point::new(-b.min.x, -b.min.y)));
-    let m = Machine::load("grbl-servo").unwrap();
-    let opts = autopen::gcode::EmitOptions {
-        offset: Point::new(20.0, 20.0),
-        ..Default::default()
-    };
-    let program = autopen::gcode::emit(&ink, &m, &opts).unwrap();
-    let path = dir.join("job.gcode");
-    program.write(&path).unwrap();
-    let text = std::fs::read_to_string(&path).unwrap();
-    Some((m, path, text))
+    common::handwriting_job(test, dir, strokes, "job.gcode")
 }
 
 fn length(ink: &Ink) -> f64 {
@@ -225,19 +206,6 @@ fn every_fault_is_reported_within_its_bound_in_virtual_time() {
         run_virtual(&mut sim, &dwell, &dpath).0,
         Ok(Outcome::Completed)
     );
-}
-
-/// `autopen plot` on `port` (with `--resume`), as a child process.
-fn plot(gcode: &Path, port: &str, resume: bool) -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_autopen"));
-    c.arg("plot").arg(gcode).arg("--port").arg(port);
-    if resume {
-        c.arg("--resume");
-    }
-    c.stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped());
-    c
 }
 
 #[test]

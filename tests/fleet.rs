@@ -799,3 +799,159 @@ fn errors_name_the_server_and_what_to_do() {
         String::from_utf8_lossy(&out.stderr)
     );
 }
+
+/// How many times `want` (a job's whole drawing) stands, stroke for stroke, in `drawn`.
+fn occurrences(drawn: &[Vec<Point>], want: &[Vec<Point>]) -> usize {
+    if want.is_empty() || want.len() > drawn.len() {
+        return 0;
+    }
+    drawn.windows(want.len()).filter(|w| *w == want).count()
+}
+
+/// Pen-down length of a drawing, mm.
+fn drawn_mm(strokes: &[Vec<Point>]) -> f64 {
+    strokes
+        .iter()
+        .map(|s| autopen::geom::polyline::length(s))
+        .sum()
+}
+
+/// The whole scenario at once: 20 letters with envelopes on three plotters, one
+/// worker killed mid-job, one plotter killed mid-job, and the server restarted; an
+/// operator redoes (without `--force`) every job `fleet status` calls interrupted, as
+/// often as it does, and restarts the killed worker with `--resume`. Every job is done
+/// exactly once, and no card is drawn twice: each job's whole drawing stands exactly once
+/// across the three plotters (the one resumed on its own paper stands in two pieces
+/// there), and nothing else was drawn but the part of the card on the killed plotter.
+#[test]
+fn killed_worker_killed_plotter_and_server_restart_draw_no_card_twice() {
+    if !have_server() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let m = Machine::load("grbl-servo").unwrap();
+    let manifest = batch(dir.path(), 20, true);
+    let mut server = Server::new(dir.path());
+    server.start();
+    let opts = server.options();
+    let mut sims: Vec<Option<PtySim>> = plotters(&m).into_iter().map(Some).collect();
+    let names = ["p1", "p2", "p3"];
+    let path = |k: usize, sims: &[Option<PtySim>]| sims[k].as_ref().unwrap().path().to_string();
+    submit(&server.url(), &manifest);
+    let mut workers: Vec<Worker> = (0..3)
+        .map(|k| Worker::spawn(&server.url(), names[k], &path(k, &sims), dir.path(), &[]))
+        .collect();
+    let plotting = |name: &'static str| {
+        move |s: &FleetStatus| {
+            s.plotters.iter().any(|p| {
+                p.record.name == name && p.state == PlotterState::Plotting && p.record.percent > 5.0
+            })
+        }
+    };
+    let job_of = |s: &FleetStatus, name: &str| {
+        s.plotters
+            .iter()
+            .find(|p| p.record.name == name)
+            .and_then(|p| p.record.job.clone())
+            .unwrap()
+    };
+    // a worker killed mid-job, then a plotter killed mid-job (its worker sees the port go)
+    let s = wait_for(&opts, 60.0, "p1 plotting", plotting("p1"));
+    workers[0].kill();
+    let worker_victim = job_of(&s, "p1");
+    let s = wait_for(&opts, 60.0, "p2 plotting", plotting("p2"));
+    let p2 = sims[1].take().unwrap().stop().unwrap();
+    let plotter_victim = job_of(&s, "p2");
+    // the server restarted, then the killed worker back on the same paper
+    server.stop();
+    std::thread::sleep(OUTAGE);
+    server.start();
+    workers[0] = Worker::spawn(
+        &server.url(),
+        "p1",
+        &path(0, &sims),
+        dir.path(),
+        &["--resume"],
+    );
+    let end = Instant::now() + Duration::from_secs(300);
+    let mut redone: Vec<(String, bool, String)> = Vec::new();
+    let s = loop {
+        assert!(Instant::now() < end, "the batch did not finish: {redone:?}");
+        let Ok(s) = autopen_fleet::status::status(&opts) else {
+            continue;
+        };
+        for j in s.jobs.iter().filter(|j| j.state == JobState::Interrupted) {
+            let out = Command::new(BIN)
+                .args(["fleet", "redo", &j.record.id, "--nats", &server.url()])
+                .output()
+                .unwrap();
+            redone.push((
+                j.record.id.clone(),
+                out.status.success(),
+                String::from_utf8_lossy(&out.stderr).to_string(),
+            ));
+        }
+        if count(&s, JobState::Done) == 20 {
+            break s;
+        }
+        std::thread::sleep(Duration::from_millis(150));
+    };
+    eprintln!("worker victim {worker_victim}, plotter victim {plotter_victim}; redone: {redone:?}");
+    // the plotter's job had to be redone (its paper is gone with it); no other job was
+    // redone while it could be drawn
+    assert!(
+        redone
+            .iter()
+            .any(|(id, ok, _)| *ok && *id == plotter_victim),
+        "{redone:?}"
+    );
+    done_once(&s);
+    drop(workers);
+    let mut drawn: Vec<Vec<Vec<Point>>> = Vec::new();
+    for (k, p) in sims.into_iter().enumerate() {
+        drawn.push(match p {
+            Some(p) => strokes(&p.stop().unwrap()),
+            None if k == 1 => strokes(&p2),
+            None => unreachable!(),
+        });
+    }
+    let mut jobs_mm = 0.0;
+    let resumed = s
+        .jobs
+        .iter()
+        .find(|j| j.record.id == worker_victim)
+        .is_some_and(|j| j.record.history.iter().any(|h| h.contains("resum")));
+    for j in &s.jobs {
+        let files: Vec<String> = j.record.sheets.iter().map(|s| s.file.clone()).collect();
+        let want = single_run(&manifest, &files, &m);
+        jobs_mm += drawn_mm(&want);
+        let times: usize = drawn.iter().map(|d| occurrences(d, &want)).sum();
+        if j.record.id == worker_victim && resumed {
+            // resumed on its own paper: in two pieces, never whole elsewhere
+            assert_eq!(times, 0, "{}: drawn whole besides its resume", j.record.id);
+        } else {
+            assert_eq!(times, 1, "{}: drawn {times} times", j.record.id);
+        }
+    }
+    // nothing drawn twice: beyond the jobs, only the part of a card on the killed plotter
+    // (and, when the killed worker's job was redone instead of resumed, its first part)
+    let total: f64 = drawn.iter().map(|d| drawn_mm(d)).sum();
+    let p2_jobs: f64 = s
+        .jobs
+        .iter()
+        .filter(|j| j.record.plotter.as_deref() == Some("p2") && j.record.id != plotter_victim)
+        .map(|j| {
+            let files: Vec<String> = j.record.sheets.iter().map(|s| s.file.clone()).collect();
+            drawn_mm(&single_run(&manifest, &files, &m))
+        })
+        .sum();
+    let partial = drawn_mm(&drawn[1]) - p2_jobs;
+    let slack = if resumed { 1.0 } else { jobs_mm / 20.0 * 2.0 };
+    eprintln!(
+        "drawn {total:.1} mm for jobs of {jobs_mm:.1} mm; the killed plotter's part card {partial:.1} mm"
+    );
+    assert!(
+        total <= jobs_mm + partial + slack,
+        "drawn {total:.1} mm, jobs {jobs_mm:.1} mm + {partial:.1} mm cut off"
+    );
+}

@@ -5,6 +5,8 @@
 //! a reset, a stalled controller reported within 5 s of its last progress, and the job
 //! resumed afterwards.
 
+mod common;
+
 use autopen::device::DeviceError;
 use autopen::device::grbl::{Firmware, MachineState};
 use autopen::device::journal::{Journal, path_for};
@@ -14,35 +16,14 @@ use autopen::device::profile;
 use autopen::device::sim::pty::PtySim;
 use autopen::device::sim::{Faults, Sim, SimConfig, SimLink};
 use autopen::device::stream::{self, Control, Outcome, Progress, ProgressInfo, StreamOptions};
-use autopen::geom::{Affine, Point};
 use autopen::machine::Machine;
 use std::path::{Path, PathBuf};
 
 const KINDS: [Firmware; 3] = [Firmware::Grbl, Firmware::GrblHal, Firmware::FluidNc];
 
-/// A G-code job of real handwriting (the first `strokes` strokes of a UNIPEN writer) for
-/// grbl-servo, written in `dir`; None when the shared data is absent.
+/// A G-code job of real handwriting for grbl-servo (see [`common::handwriting_job`]).
 fn job(test: &str, dir: &Path, strokes: usize) -> Option<(Machine, PathBuf, String)> {
-    let data = autopen_eval::data::for_test(test)?;
-    let read = autopen::ink::unipen::read_file(
-        &data.join("unipen/data/8/ceb/Butsch.dat"),
-        &Default::default(),
-    )
-    .unwrap();
-    let mut ink = read.inks[0].clone();
-    ink.strokes.truncate(strokes);
-    let b = ink.bounds();
-    ink.transform(&Affine::translate(Point::new(-b.min.x, -b.min.y)));
-    let m = Machine::load("grbl-servo").unwrap();
-    let opts = autopen::gcode::EmitOptions {
-        offset: Point::new(20.0, 20.0),
-        ..Default::default()
-    };
-    let program = autopen::gcode::emit(&ink, &m, &opts).unwrap();
-    let path = dir.join("card.gcode");
-    program.write(&path).unwrap();
-    let text = std::fs::read_to_string(&path).unwrap();
-    Some((m, path, text))
+    common::handwriting_job(test, dir, strokes, "card.gcode")
 }
 
 fn config(m: &Machine, fw: Firmware) -> SimConfig {
@@ -336,4 +317,133 @@ fn a_tool_change_pauses_the_job_and_says_so() {
         watch.messages
     );
     assert!(sim.events().iter().any(|e| e.ends_with("tool change done")));
+}
+
+/// `autopen plot` (with `resume`'s arguments) on a pseudo-terminal served at `SPEEDUP`: stdout and
+/// stderr, whether it succeeded, and the wall seconds from its start to its exit.
+fn plot_on_pty(path: &Path, port: &str, resume: &[&str]) -> (bool, String, f64) {
+    let start = std::time::Instant::now();
+    let out = common::plot(path, port, false)
+        .args(resume)
+        .output()
+        .unwrap();
+    let said = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    (out.status.success(), said, start.elapsed().as_secs_f64())
+}
+
+/// Plot seconds per wall second on the pseudo-terminal.
+const SPEEDUP: f64 = 10.0;
+
+/// Every kind of the GRBL family, each on a pseudo-terminal with `autopen plot` as a
+/// child process, as a user runs it: its messages during a job are shown (not fatal);
+/// a reset mid-job stops it as a reset and `--resume` finishes it; a stalled controller
+/// is reported within 5 s of its last progress and `--resume` finishes it. Each finished
+/// job executed every line of the program.
+#[test]
+fn over_a_pty_each_kind_shows_messages_survives_a_reset_and_a_stall_and_resumes() {
+    let dir = tempfile::tempdir().unwrap();
+    let Some((m, path, text)) = job("over_a_pty_each_kind", dir.path(), 30) else {
+        return;
+    };
+    let lines = autopen::gcode::parse::parse_program(&text, &path)
+        .unwrap()
+        .len();
+    for fw in KINDS {
+        let message: &[u8] = match fw {
+            Firmware::FluidNc => b"[MSG:INFO: Probe pin low]\nHeap low: 2048 bytes free\n",
+            _ => b"[MSG:Pgm End]\r\n",
+        };
+        let cases = [
+            (
+                "messages",
+                Faults {
+                    noise: Some((30, message.to_vec())),
+                    ..Default::default()
+                },
+            ),
+            (
+                "reset",
+                Faults {
+                    reset_after: Some(40),
+                    ..Default::default()
+                },
+            ),
+            (
+                "stall",
+                Faults {
+                    stall_after: Some(40),
+                    ..Default::default()
+                },
+            ),
+        ];
+        for (name, faults) in cases {
+            let _ = std::fs::remove_file(path_for(&path));
+            let mut sim = Sim::new(config(&m, fw));
+            sim.log_lines(true);
+            sim.inject(faults);
+            let pty = PtySim::spawn(sim, SPEEDUP).unwrap();
+            let (ok, said, took) = plot_on_pty(&path, pty.path(), &[]);
+            eprintln!("{fw:?} {name}: {} ({took:.2} s)", said.trim());
+            match name {
+                "messages" => {
+                    assert!(ok, "{fw:?} {name}: {said}");
+                    for shown in ["Pgm End", "Probe pin low", "Heap low"] {
+                        let sent = String::from_utf8_lossy(message).contains(shown);
+                        assert_eq!(said.contains(shown), sent, "{fw:?}: {shown}: {said}");
+                    }
+                }
+                "reset" => {
+                    assert!(!ok, "{fw:?} {name}: {said}");
+                    // a reset while moving is ALARM:3 first, on every firmware
+                    assert!(
+                        said.to_lowercase().contains("reset"),
+                        "{fw:?} {name}: {said}"
+                    );
+                    assert!(said.contains("--resume"), "{fw:?} {name}: {said}");
+                }
+                _ => {
+                    assert!(!ok, "{fw:?} {name}: {said}");
+                    assert!(said.contains("makes no progress"), "{fw:?} {name}: {said}");
+                    // from the last progress: the fault, or the end of the motion planned
+                    let last = {
+                        let sim = pty.sim();
+                        let sim = sim.lock().unwrap();
+                        sim.fault_time().unwrap().max(sim.stats().last_motion_end)
+                    };
+                    let after = took - last / SPEEDUP;
+                    assert!(
+                        after < 5.0 + 1.0,
+                        "{fw:?}: reported {after:.2} s after the stall"
+                    );
+                }
+            }
+            if !ok {
+                // as the error's help says: clear the alarm a reset left, and go on
+                let resume: &[&str] = match name {
+                    "reset" => &["--resume", "--unlock"],
+                    _ => &["--resume"],
+                };
+                let (ok, again, _) = plot_on_pty(&path, pty.path(), resume);
+                assert!(ok, "{fw:?} {name}: resume: {again}");
+            }
+            let sim = pty.stop().unwrap();
+            assert!(Journal::read(&path_for(&path), &text).unwrap().complete);
+            // every line executed once, in order, over the interruption and the resume
+            // (the resume's preamble and the lines before the stop aside)
+            let executed = sim.executed_lines().len();
+            assert!(
+                executed >= lines,
+                "{fw:?} {name}: {executed} of {lines} lines"
+            );
+            // (a stuck controller's full buffer loses what the resume asks before it
+            // resets it)
+            if name != "stall" {
+                assert_eq!(sim.stats().dropped_bytes, 0, "{fw:?} {name}");
+            }
+        }
+    }
 }

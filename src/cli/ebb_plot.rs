@@ -72,10 +72,13 @@ pub fn run(a: &PlotArgs, m: &Machine) -> Result<()> {
 /// `--sim`: the job on the simulated board in virtual time.
 fn simulate(a: &PlotArgs, job: &EbbJob) -> Result<()> {
     let mut sim = EbbSim::new(EbbSimConfig::for_machine(&job.ebb, SIM_FIRMWARE));
+    let mut progress = TermProgress::new(job.estimate().commands);
     let report = {
         let mut link = EbbSimLink::new(&mut sim);
-        job.run(&mut link, Start::Fresh, &mut autopen::device::stream::Quiet)?
+        job.run(&mut link, Start::Fresh, &mut progress)
     };
+    progress.finish();
+    let report = report?;
     describe(a, &report)?;
     for v in sim.violations() {
         eprintln!("simulator: {v}");

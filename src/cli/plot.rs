@@ -190,9 +190,16 @@ impl KeySource for TermKeys {
 
 /// A progress bar with keys (from the terminal, [`TermKeys`]): space holds/resumes, `q`
 /// or Ctrl-C stops the job ([`autopen::device::keys::request`]).
+///
+/// The bar follows the acknowledged lines whatever the pace: it is drawn whenever the
+/// whole percentage changes, not only when the terminal's refresh rate allows (a
+/// simulated plot can run in a fraction of a second, between two refreshes), and in its
+/// final state before it is cleared.
 pub struct TermProgress {
     bar: indicatif::ProgressBar,
     keys: TermKeys,
+    /// The whole percentage last drawn.
+    drawn: Option<u64>,
 }
 
 impl TermProgress {
@@ -209,11 +216,28 @@ impl TermProgress {
         if keys.active() {
             bar.println("keys: space = hold/resume, q or Ctrl-C = stop");
         }
-        TermProgress { bar, keys }
+        TermProgress {
+            bar,
+            keys,
+            drawn: None,
+        }
     }
 
-    /// Remove the bar and restore the terminal.
+    /// Draw the bar now when its whole percentage moved since it was last drawn.
+    fn draw_when_moved(&mut self) {
+        let len = self.bar.length().unwrap_or(0).max(1);
+        let percent = self.bar.position().min(len) * 100 / len;
+        if self.drawn != Some(percent) {
+            self.drawn = Some(percent);
+            self.bar.force_draw();
+        }
+    }
+
+    /// Show the bar's final state, then remove it and restore the terminal.
     pub fn finish(&mut self) {
+        if !self.bar.is_finished() {
+            self.bar.force_draw();
+        }
         self.bar.finish_and_clear();
         self.keys.finish();
     }
@@ -237,11 +261,18 @@ impl Progress for TermProgress {
                 .unwrap_or_default();
             self.bar.set_message(format!("{state}{pos}"));
         }
+        self.draw_when_moved();
         keys::next_request(&mut self.keys, info)
     }
 
+    /// Above the bar on a terminal; on standard error otherwise (a hidden bar prints
+    /// nothing, and the controller's messages must not be lost in a log).
     fn message(&mut self, text: &str) {
-        self.bar.println(text);
+        if self.bar.is_hidden() {
+            eprintln!("{text}");
+        } else {
+            self.bar.println(text);
+        }
     }
 }
 

@@ -217,6 +217,18 @@ impl PlotterRecord {
         g.max(2.0 * self.fresh_s())
     }
 
+    /// Seconds since its last heartbeat at `now` (on the clocks, an outage included).
+    pub fn heard_s_ago(&self, now: f64) -> f64 {
+        (now - self.heartbeat).max(0.0)
+    }
+
+    /// Seconds it has been silent at `now` while the server was known to be up (since
+    /// `up`): counted from the later of its last heartbeat and `up`, so the gap an
+    /// outage made is left out. The one measure a plotter's silence is judged by.
+    pub fn silent_while_up(&self, now: f64, up: f64) -> f64 {
+        now - self.heartbeat.max(up)
+    }
+
     /// Whether it is there at `now`, given `up_since`: the earliest moment from which
     /// the server is known to have been up without a break (see [`server_up_since`]);
     /// `None` when nothing shows it has been up at all (every record old: a restart the
@@ -224,7 +236,7 @@ impl PlotterRecord {
     /// the later of its last heartbeat and `up_since`, so the gap an outage made is never
     /// taken for a dead plotter.
     pub fn presence(&self, now: f64, up_since: Option<f64>) -> Presence {
-        let heard_s_ago = (now - self.heartbeat).max(0.0);
+        let heard_s_ago = self.heard_s_ago(now);
         if self.state == PlotterState::Offline {
             return Presence::Gone { heard_s_ago };
         }
@@ -234,8 +246,7 @@ impl PlotterRecord {
         let Some(up) = up_since else {
             return Presence::Silent { heard_s_ago };
         };
-        let silent_while_up = now - self.heartbeat.max(up);
-        if silent_while_up > self.grace() {
+        if self.silent_while_up(now, up) > self.grace() {
             Presence::Gone { heard_s_ago }
         } else {
             Presence::Silent { heard_s_ago }
@@ -300,7 +311,7 @@ pub fn valid_job_id(id: &str) -> bool {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     #[test]
@@ -334,7 +345,8 @@ mod tests {
         assert!(!p.alive(100.0));
     }
 
-    fn plotter(name: &str, heartbeat: f64, connected_since: f64) -> PlotterRecord {
+    /// A plotter record drawing job `b-r001` (shared with the status tests).
+    pub(crate) fn plotter(name: &str, heartbeat: f64, connected_since: f64) -> PlotterRecord {
         PlotterRecord {
             name: name.into(),
             state: PlotterState::Plotting,

@@ -105,7 +105,7 @@ fn plotter_view(record: PlotterRecord, now: f64, up_since: Option<f64>) -> Plott
             _ => record.state,
         },
         presence,
-        age_s: (now - record.heartbeat).max(0.0),
+        age_s: record.heard_s_ago(now),
         record,
     }
 }
@@ -272,7 +272,7 @@ pub fn may_still_be_drawing(
         Presence::Live => Some(format!(
             "{} is drawing it now ({at}, heard {:.1} s ago); stop that worker first",
             p.name,
-            (now - p.heartbeat).max(0.0)
+            p.heard_s_ago(now)
         )),
         Presence::Silent { heard_s_ago } => Some(match up_since {
             Some(up) => format!(
@@ -281,7 +281,7 @@ pub fn may_still_be_drawing(
                  up ({:.0} s so far); wait, or make sure it stopped",
                 p.name,
                 p.grace(),
-                now - p.heartbeat.max(up)
+                p.silent_while_up(now, up)
             ),
             None => format!(
                 "{} was last heard {heard_s_ago:.0} s ago ({at}) and may still be drawing it: \
@@ -426,20 +426,7 @@ mod tests {
     }
 
     fn plotter(heartbeat: f64, connected_since: f64) -> PlotterRecord {
-        PlotterRecord {
-            name: "p1".into(),
-            state: PlotterState::Plotting,
-            job: Some("b-r001".into()),
-            sheet: Some((0, 1)),
-            percent: 40.0,
-            eta_s: Some(20.0),
-            heartbeat,
-            interval_s: 1.0,
-            grace_s: 10.0,
-            connected_since,
-            port: "/dev/x".into(),
-            done: 0,
-        }
+        crate::model::tests::plotter("p1", heartbeat, connected_since)
     }
 
     #[test]

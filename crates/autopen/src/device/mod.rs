@@ -13,6 +13,7 @@ pub mod port;
 pub mod profile;
 pub mod sim;
 pub mod stream;
+pub mod virtual_time;
 
 /// Errors talking to a controller.
 #[derive(Debug, thiserror::Error)]

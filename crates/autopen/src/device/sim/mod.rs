@@ -54,6 +54,7 @@ pub struct Faults {
 pub use interp::Modal;
 
 use crate::device::grbl::{self, MachineState};
+use crate::device::virtual_time::{Simulated, VirtualLink};
 use crate::geom::Point;
 use crate::ink::{Ink, Stroke};
 use interp::Op;
@@ -1288,110 +1289,30 @@ fn is_realtime(b: u8, dialect: Dialect) -> bool {
 }
 
 /// The host's end of a simulator's wire, in virtual time: a [`crate::device::link::Link`]
-/// whose reads advance the simulator's clock. Dropping it leaves the simulator as it is
-/// (so a test can "reconnect" with a new link).
-pub struct SimLink<'a> {
-    sim: &'a mut Sim,
-    disconnect_at: Option<f64>,
-    cut: bool,
-    pending: VecDeque<u8>,
-    /// Real-time pacing: speed-up over the wall clock, wall and virtual start.
-    pace: Option<(f64, std::time::Instant, f64)>,
-}
+/// whose reads advance the simulator's clock (see [`VirtualLink`]).
+pub type SimLink<'a> = VirtualLink<'a, Sim>;
 
-impl<'a> SimLink<'a> {
-    /// Connect to `sim`.
-    pub fn new(sim: &'a mut Sim) -> Self {
-        SimLink {
-            sim,
-            disconnect_at: None,
-            cut: false,
-            pending: VecDeque::new(),
-            pace: None,
-        }
-    }
-
-    /// Keep virtual time from running ahead of `speedup` times the wall clock (reads
-    /// sleep), so that a person (or a test typing keys) can follow and steer the plot.
-    pub fn paced(mut self, speedup: f64) -> Self {
-        if speedup.is_finite() && speedup > 0.0 {
-            self.pace = Some((speedup, std::time::Instant::now(), self.sim.now()));
-        }
-        self
-    }
-
-    /// Pull the cable at virtual time `t` (reads and writes fail from then on).
-    pub fn disconnect_at(mut self, t: f64) -> Self {
-        self.disconnect_at = Some(t);
-        self
-    }
-
-    /// The simulator behind the link.
-    pub fn sim(&mut self) -> &mut Sim {
-        self.sim
-    }
-
-    fn check_cable(&mut self) -> Result<(), crate::device::DeviceError> {
-        if let Some(t) = self.disconnect_at
-            && self.sim.now() >= t
-        {
-            if !self.cut {
-                self.cut = true;
-                self.sim.disconnect();
-            }
-            return Err(crate::device::DeviceError::Disconnected("simulator".into()));
-        }
-        Ok(())
-    }
-}
-
-impl crate::device::link::Link for SimLink<'_> {
-    fn write(&mut self, data: &[u8]) -> Result<(), crate::device::DeviceError> {
-        self.check_cable()?;
-        self.sim.host_write(data);
-        Ok(())
-    }
-
-    fn read(
-        &mut self,
-        buf: &mut [u8],
-        timeout: std::time::Duration,
-    ) -> Result<usize, crate::device::DeviceError> {
-        self.check_cable()?;
-        if self.pending.is_empty() {
-            let mut end = self.sim.now() + timeout.as_secs_f64().max(1e-6);
-            if let Some(t) = self.disconnect_at {
-                end = end.min(t);
-            }
-            // what has already arrived is read at once; otherwise run until more arrives
-            if self.sim.next_host_byte().is_none_or(|t| t > self.sim.now()) {
-                self.sim.advance_to(end, true);
-            }
-            if let Some((speedup, wall, v0)) = self.pace {
-                let ahead = self.sim.now() - v0 - wall.elapsed().as_secs_f64() * speedup;
-                if ahead > 0.0 {
-                    std::thread::sleep(std::time::Duration::from_secs_f64(ahead / speedup));
-                }
-            }
-            self.pending.extend(self.sim.host_read());
-            if self.pending.is_empty() {
-                self.check_cable()?;
-                return Ok(0);
-            }
-        }
-        let n = buf.len().min(self.pending.len());
-        for (i, b) in self.pending.drain(..n).enumerate() {
-            buf[i] = b;
-        }
-        Ok(n)
-    }
-
+impl Simulated for Sim {
     fn now(&self) -> f64 {
-        self.sim.now()
+        self.now
     }
-
-    fn name(&self) -> String {
-        "simulator".into()
+    fn host_write(&mut self, data: &[u8]) {
+        Sim::host_write(self, data);
+    }
+    fn host_read(&mut self) -> Vec<u8> {
+        Sim::host_read(self)
+    }
+    fn output_ready(&self) -> bool {
+        self.next_host_byte().is_some_and(|t| t <= self.now)
+    }
+    fn advance_to(&mut self, t: f64, stop_on_output: bool) {
+        Sim::advance_to(self, t, stop_on_output);
+    }
+    fn cable_pulled(&mut self) {
+        self.disconnect();
+    }
+    fn link_name(&self) -> &'static str {
+        "simulator"
     }
 }
 

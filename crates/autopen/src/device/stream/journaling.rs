@@ -10,10 +10,23 @@ use std::path::PathBuf;
 use std::sync::mpsc::{self, Receiver, Sender};
 use std::sync::{Arc, Condvar, Mutex};
 
-/// How many program lines past the next one to send a journal write reserves: enough
-/// that the journal is written once every few dozen lines, few enough that the window a
-/// resume searches stays short.
-const RESERVE_AHEAD: usize = 64;
+/// How many program lines past the next one to send a journal write reserves at first.
+/// The next reservation is asked for once [`RESERVE_AGAIN`] of them are sent, so a
+/// durable write happens every [`RESERVE_AGAIN`] lines and has the rest of the window
+/// (192 lines: some 0.3 s of a fast page played at 8x, 2.5 s in real time) to reach the
+/// disk before the streamer would wait for it. When a write still comes late (a disk
+/// busy with others' writes can take a second to sync), the window doubles, up to
+/// [`MAX_AHEAD`], so the writes keep ahead of the lines again. With a fixed 64-line
+/// window asked again at its middle, the waits cost 3.8 % of a page's plot time at 8x.
+/// A resume is no less exact for a longer window: a reservation never holds two lines
+/// a resume could take for each other ([`clashes`]).
+const RESERVE_AHEAD: usize = 256;
+
+/// Lines of a reservation sent before the next one is asked for.
+const RESERVE_AGAIN: usize = 64;
+
+/// The longest window a reservation grows to, lines.
+const MAX_AHEAD: usize = 8192;
 
 /// Most seconds between syncs of the journal to the disk for status reports alone.
 const SYNC_INTERVAL: f64 = 1.0;
@@ -40,6 +53,11 @@ pub(super) struct Journaling {
     /// Per job line: the latest earlier line (as program index + 1, 0 for the start of
     /// the program) ending at the same place with motion in between, if any.
     clash: Vec<Option<usize>>,
+    /// Waits of a line for the disk, and their wall seconds.
+    pub(super) waits: (usize, f64),
+    /// Lines a reservation takes now: [`RESERVE_AHEAD`], doubled after each write that
+    /// came late.
+    ahead: usize,
 }
 
 impl Journaling {
@@ -57,6 +75,8 @@ impl Journaling {
             last_sync: f64::NEG_INFINITY,
             interval: opts.journal_interval,
             clash: clashes(lines, opts.pen.model, opts.dialect),
+            waits: (0, 0.0),
+            ahead: RESERVE_AHEAD,
         }
     }
 
@@ -83,10 +103,10 @@ impl Journaling {
     }
 
     /// Make sure the journal on disk covers job line `k` before it is sent: when it does
-    /// not, reserve up to [`RESERVE_AHEAD`] lines further (stopping before any line a
+    /// not, reserve up to the window's lines further (stopping before any line a
     /// resume could mistake for an earlier one of the window) and wait for the write.
-    /// Once past the middle of a reservation the next one is asked for ahead, off the
-    /// path of the lines. False when line `k` itself cannot be reserved until more lines
+    /// Once [`RESERVE_AGAIN`] lines into a reservation the next one is asked for ahead,
+    /// off the path of the lines. False when line `k` itself cannot be reserved until more lines
     /// are acknowledged (unless `force`: nothing is in flight, so waiting would wait
     /// forever).
     pub(super) fn cover(
@@ -104,8 +124,12 @@ impl Journaling {
             return Ok(true);
         }
         if let Some((hi, seq)) = self.requested.filter(|&(hi, _)| hi >= idx) {
-            // asked for ahead, not on the disk yet: the one wait on the path
-            self.writer.wait(seq)?;
+            // asked for ahead, not on the disk yet: the one wait on the path, and the
+            // sign that the window is too short for this disk
+            if !self.writer.done(seq) {
+                self.ahead = (self.ahead * 2).min(MAX_AHEAD);
+            }
+            self.wait(seq)?;
             debug_assert!(self.writer.durable().is_some_and(|r| r >= hi));
             return Ok(true);
         }
@@ -113,12 +137,25 @@ impl Journaling {
             return Ok(false);
         };
         let seq = self.request(hi, now);
-        self.writer.wait(seq)?;
+        self.wait(seq)?;
         Ok(true)
     }
 
-    /// Past the middle of the reservation on disk, and none pending: ask for the next one
-    /// now (from line `k` on), so it is on the disk before the lines reach its end.
+    /// Wait for write `seq`, counting the wait (when there is one) in [`Self::waits`].
+    fn wait(&mut self, seq: u64) -> Result<(), DeviceError> {
+        if self.writer.done(seq) {
+            return self.writer.failed();
+        }
+        let t = std::time::Instant::now();
+        let r = self.writer.wait(seq);
+        self.waits.0 += 1;
+        self.waits.1 += t.elapsed().as_secs_f64();
+        r
+    }
+
+    /// [`RESERVE_AGAIN`] lines into the reservation on disk, and none pending: ask for the
+    /// next one now (from line `k` on), so it is on the disk before the lines reach its
+    /// end.
     fn reserve_ahead(
         &mut self,
         lines: &[JobLine],
@@ -131,7 +168,7 @@ impl Journaling {
             return Ok(());
         };
         let pending = !self.writer.done(seq);
-        if pending || hi >= idx + RESERVE_AHEAD / 2 {
+        if pending || hi >= idx + (self.ahead - RESERVE_AGAIN) {
             return Ok(());
         }
         if let Some(next) = self.reservation(lines, k, idx, false).filter(|&n| n > hi) {
@@ -150,7 +187,7 @@ impl Journaling {
             return None;
         }
         let mut hi = idx;
-        for (j, l) in lines.iter().enumerate().skip(k + 1).take(RESERVE_AHEAD) {
+        for (j, l) in lines.iter().enumerate().skip(k + 1).take(self.ahead) {
             if !safe(j) {
                 break;
             }

@@ -224,6 +224,10 @@ pub struct StreamReport {
     pub last_status: Option<Status>,
     /// The controller streamed to (for the meaning of its error and alarm numbers).
     pub identity: grbl::Identity,
+    /// Times a line waited for the journal to reach the disk before it could be sent,
+    /// and the wall seconds those waits took (what journaling costs the plot; 0 when the
+    /// writes keep ahead of the lines, as they should).
+    pub journal_waits: (usize, f64),
 }
 
 /// One line to send: text, and its index in the program (None for lines the streamer adds).

@@ -135,6 +135,7 @@ impl<'a> Streamer<'a> {
                 plot_time: 0.0,
                 last_status: None,
                 identity: opts.identity.clone(),
+                journal_waits: (0, 0.0),
             },
             flow: if opts.dialect == Dialect::Marlin {
                 Flow::SendWait
@@ -343,11 +344,8 @@ impl<'a> Streamer<'a> {
         match r {
             Response::Ok => self.on_ok(),
             Response::Error(code) => return self.on_error(code),
-            Response::Alarm(code) => {
-                let meaning = self.opts.identity.alarm_message(code);
-                self.progress.message(&format!("ALARM:{code} ({meaning})"));
-                return Ok(Some(Outcome::Alarm(code)));
-            }
+            // the outcome says it, with its meaning for this firmware
+            Response::Alarm(code) => return Ok(Some(Outcome::Alarm(code))),
             Response::Status(s) => self.on_status(s)?,
             Response::Banner(_) | Response::MarlinStart => return Ok(Some(Outcome::Reset)),
             Response::Message(m) | Response::Feedback(m) => {
@@ -512,6 +510,7 @@ impl<'a> Streamer<'a> {
         let now = self.link.now();
         self.report.plot_time = now - self.t0;
         if let Some(j) = self.jr.as_mut() {
+            self.report.journal_waits = j.waits;
             j.journal.complete = outcome == Outcome::Completed;
             if j.journal.complete {
                 j.journal.done = j.journal.acked;
