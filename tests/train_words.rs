@@ -47,10 +47,75 @@ fn writer_0_lines_are_aligned_though_words_run_close() {
     assert!(report.failed_lines.is_empty(), "{:?}", report.failed_lines);
     assert_eq!(report.lines, 16, "{report:?}");
     assert_eq!(report.words, 81, "{report:?}");
-    // Measured 59 of 81 (before: 27 of the 42 words of the 13 lines aligned at all).
-    assert!(report.accepted >= 55, "{report:?}");
+    // Measured 81 of 81 since wrapped sentences are aligned row by row (before: 60, the
+    // 21 lost all in the sentences' second rows and around their full stops; at first 27).
+    assert!(report.accepted >= 78, "{report:?}");
     // The 37 labelled words of pri1 are used too (measured 36).
     assert!(report.labelled_accepted >= 33, "{report:?}");
+}
+
+#[test]
+fn writer_0_sentences_wrapped_onto_two_rows_are_aligned_row_by_row() {
+    let Some(data) = autopen_eval::data::for_test("writer_0_sentences_wrapped") else {
+        return;
+    };
+    let mut inks = read(&data, "0");
+    let report = align_inks(&mut inks, &AlignOptions::default());
+    // The five sentences of pri2, each written on two rows, 59 words between them.
+    let sentence_words: Vec<&str> = [
+        "Unfortunately, many bad bosses keep their subordinates under wraps.",
+        "Employers also should know what is taking place in the interviewing process.",
+        "All these arrangements yielded contractors hefty profits at little or no risk.",
+        "The March contract advanced 0.14 cent a pound to 14.11 cents.",
+        "But at the same time you better be sure you are making yourself look good.",
+    ]
+    .iter()
+    .flat_map(|s| s.split_whitespace())
+    .collect();
+    assert_eq!(sentence_words.len(), 59);
+    let lost: Vec<&String> = report
+        .rejected
+        .iter()
+        .filter(|r| r.contains("pri2"))
+        .collect();
+    // Measured 0 of 59 lost (before: 21, "under", "wraps.", "to", "14.11", "cents." ...).
+    assert!(lost.len() <= 3, "{lost:?}");
+    let mut rows = 0;
+    for ink in inks
+        .iter()
+        .filter(|i| i.source.as_deref().is_some_and(|s| s.contains("pri2")))
+    {
+        // Each sentence is now two lines: the rows as written, in text order, each row's
+        // words on it and above or below the other row's, never beside.
+        assert_eq!(ink.lines.len(), 2, "{:?}", ink.source);
+        rows += ink.lines.len();
+        let (first, second) = (&ink.lines[0], &ink.lines[1]);
+        assert!(first.index + first.text.chars().count() < second.index);
+        let y_of = |l: usize| {
+            let ys: Vec<f64> = ink
+                .words
+                .iter()
+                .filter(|w| w.line == Some(l))
+                .flat_map(|w| ink.pieces(&w.ranges).into_iter().flatten().map(|p| p.y))
+                .collect();
+            ys.iter().sum::<f64>() / ys.len().max(1) as f64
+        };
+        assert!(
+            y_of(1) > y_of(0) + 3.0,
+            "{:?}: rows {} {}",
+            ink.source,
+            y_of(0),
+            y_of(1)
+        );
+        let joined: Vec<&str> = ink.words.iter().map(|w| w.text.as_str()).collect();
+        let text = format!("{} {}", first.text, second.text);
+        assert_eq!(joined, text.split_whitespace().collect::<Vec<_>>());
+    }
+    assert_eq!(rows, 10);
+    // And the style learns its line angle from the rows as written (21 lines, level).
+    let style = autopen::style::train::train(&inks, &Default::default()).unwrap();
+    let t = &style.training;
+    assert!(t.words >= 110, "{t:?}");
 }
 
 #[test]

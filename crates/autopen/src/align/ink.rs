@@ -249,17 +249,50 @@ pub struct AlignedWord {
     pub doubt: Option<String>,
     /// How sure the alignment is, 0..1 (`exp(-cost / COST_SCALE)`).
     pub confidence: f64,
+    /// The row of its line it was written on: 0 but in a line the writer wrapped onto
+    /// further rows ([`super::rows`]).
+    pub row: usize,
 }
 
 /// A line aligned to its text, or why it could not be.
 pub type LineResult = std::result::Result<Vec<AlignedWord>, String>;
 
 /// Align `text` to the strokes of its line (`strokes[i]` the points of stroke `ids[i]`, in
-/// writing order), with letter shapes from `templates`.
+/// writing order), with letter shapes from `templates`. A line written on several rows
+/// ([`super::rows`]) is aligned with its rows laid side by side, and every word says
+/// which row it is on.
 pub fn align_line(
     text: &str,
     strokes: &[&[Point]],
     ids: &[usize],
+    templates: &Templates,
+) -> LineResult {
+    let xh = line_x_height(text, strokes, templates);
+    let rows = super::rows::rows_of(strokes, xh);
+    if rows.last().is_none_or(|&r| r == 0) {
+        return align_row(text, strokes, ids, xh, templates);
+    }
+    let flat = super::rows::side_by_side(strokes, &rows, xh);
+    let refs: Vec<&[Point]> = flat.iter().map(Vec::as_slice).collect();
+    let mut words = align_row(text, &refs, ids, xh, templates)?;
+    for w in &mut words {
+        let first = w
+            .strokes
+            .iter()
+            .filter_map(|s| ids.iter().position(|i| i == s));
+        w.row = first.map(|k| rows[k]).min().unwrap_or(0);
+    }
+    Ok(words)
+}
+
+/// Align `text` to the strokes of one row at x-height `xh`: the words split at the gaps
+/// between clusters of strokes or between strokes in writing order, whichever cuts the
+/// letters better.
+fn align_row(
+    text: &str,
+    strokes: &[&[Point]],
+    ids: &[usize],
+    xh: f64,
     templates: &Templates,
 ) -> LineResult {
     let words = words_of(text);
@@ -268,7 +301,6 @@ pub fn align_line(
         .iter()
         .map(|(_, w)| w.chars().map(crate::align::core::char_weight).sum())
         .collect();
-    let xh = line_x_height(text, strokes, templates);
     let by_gaps = fitted_word_groups(&spans, &expected)
         .map(|g| align_groups(&words, g, strokes, ids, xh, templates));
     let by_order = ordered_word_groups(&spans, &expected)
@@ -325,6 +357,7 @@ fn align_groups(
             cost: found.cost,
             confidence: (-found.cost / COST_SCALE).exp(),
             doubt: None,
+            row: 0,
         });
     }
     out

@@ -13,6 +13,7 @@ pub mod core;
 pub mod debug;
 pub mod ink;
 pub mod merge;
+pub mod rows;
 pub mod scan;
 pub mod text;
 
@@ -404,18 +405,15 @@ fn write_line(
     report: &mut AlignReport,
 ) {
     let base = ink.lines[line].index;
+    let row_lines = split_rows(ink, line, words);
     for w in words {
         let index = base + w.offset;
         let widx = ink.words.len();
         ink.words.push(Span {
             text: w.text.clone(),
             index,
-            ranges: w
-                .strokes
-                .iter()
-                .map(|&s| Range::whole_stroke(s, ink.strokes[s].points.len()))
-                .collect(),
-            line: Some(line),
+            ranges: whole_strokes(ink, &w.strokes),
+            line: row_lines.get(w.row).copied().or(Some(line)),
         });
         if write_letters(ink, widx, w, opts, place, report) {
             report.accepted += 1;
@@ -423,6 +421,63 @@ fn write_line(
     }
     ink.segments
         .sort_by_key(|s| s.ranges.iter().map(|r| r.from).min());
+}
+
+/// The ink line of every row of line `line` as its `words` were found on them
+/// ([`rows`]): the line itself for a line written on one row; else the line cut down to
+/// its first row's words and a new line (the row's text and strokes) for each further
+/// row, so that word spaces and line angles are measured on the rows as written.
+fn split_rows(ink: &mut Ink, line: usize, words: &[AlignedWord]) -> Vec<usize> {
+    let count = words.iter().map(|w| w.row + 1).max().unwrap_or(1);
+    if count == 1 {
+        return vec![line];
+    }
+    let original = ink.lines[line].clone();
+    let chars: Vec<char> = original.text.chars().collect();
+    let mut out = Vec::with_capacity(count);
+    for r in 0..count {
+        let members: Vec<&AlignedWord> = words.iter().filter(|w| w.row == r).collect();
+        let (Some(first), Some(last)) = (members.first(), members.last()) else {
+            out.push(line);
+            continue;
+        };
+        let (from, to) = (first.offset, last.offset + last.text.chars().count());
+        let text = chars.get(from..to).map_or_else(
+            || {
+                members
+                    .iter()
+                    .map(|w| w.text.as_str())
+                    .collect::<Vec<_>>()
+                    .join(" ")
+            },
+            |t| t.iter().collect(),
+        );
+        let mut strokes: Vec<usize> = members.iter().flat_map(|w| w.strokes.clone()).collect();
+        strokes.sort_unstable();
+        strokes.dedup();
+        let span = Span {
+            text,
+            index: original.index + from,
+            ranges: whole_strokes(ink, &strokes),
+            line: original.line,
+        };
+        if r == 0 {
+            ink.lines[line] = span;
+            out.push(line);
+        } else {
+            out.push(ink.lines.len());
+            ink.lines.push(span);
+        }
+    }
+    out
+}
+
+/// Ranges over the whole of each of `strokes`.
+fn whole_strokes(ink: &Ink, strokes: &[usize]) -> Vec<Range> {
+    strokes
+        .iter()
+        .map(|&s| Range::whole_stroke(s, ink.strokes[s].points.len()))
+        .collect()
 }
 
 /// Write the letters found in a word labelled only by its text (word `widx` of the ink)
