@@ -5,8 +5,11 @@
 //! simulator. Then the cost of streaming in real time: the same G-code on the same
 //! simulated GRBL served on a pseudo-terminal at a fixed speed-up
 //! (`AUTOPEN_BENCH_SPEEDUP`, default 8), plotted by our streamer as `autopen plot` does
-//! (journal, status polls) and by a minimal character-counting sender written here;
-//! prints the medians and their ratio (target: ours within 1 %). Run with
+//! (journal, status polls), by our streamer without a journal, and by a minimal
+//! character-counting sender written here, in turn (`AUTOPEN_BENCH_RUNS` each, default
+//! 3); prints each one's plot time on the host's clock and the simulator's own motion
+//! span (first motion to last, which no sender's end-of-job polling blurs), our waits
+//! for the journal, and the medians' ratios (target: ours within 1 %). Run with
 //! `cargo run --release --example bench_stream [-- OUT.gcode]`.
 
 use autopen::device::link::{LineReader, Link};

@@ -3,7 +3,9 @@
 //! `autopen fleet worker` processes: a 30-row batch is plotted with every job exactly once
 //! and every drawing identical to a single-plotter run of its row; a worker killed mid-job
 //! leaves its job interrupted (never plotted elsewhere, never done twice); a server
-//! restarted mid-batch loses no job; a worker started before the server waits for it.
+//! restarted mid-batch loses no job; a worker started before the server waits for it;
+//! and all of it at once (20 letters with envelopes, a worker killed, a plotter killed,
+//! the server restarted, every job status calls interrupted redone) draws no card twice.
 //!
 //! Without `nats-server` the scenarios are skipped with a message, except under CI
 //! (`CI` set), where its absence fails.
@@ -332,6 +334,26 @@ fn check_drawings(
     }
 }
 
+/// As an operator would: `fleet redo` (without `--force`) every job `s` calls
+/// interrupted; for each, its id, whether the redo was taken, and what it said.
+fn redo_interrupted(s: &FleetStatus, url: &str) -> Vec<(String, bool, String)> {
+    s.jobs
+        .iter()
+        .filter(|j| j.state == JobState::Interrupted)
+        .map(|j| {
+            let out = Command::new(BIN)
+                .args(["fleet", "redo", &j.record.id, "--nats", url])
+                .output()
+                .unwrap();
+            (
+                j.record.id.clone(),
+                out.status.success(),
+                String::from_utf8_lossy(&out.stderr).to_string(),
+            )
+        })
+        .collect()
+}
+
 /// Every job was done exactly once.
 fn done_once(s: &FleetStatus) {
     for j in &s.jobs {
@@ -600,17 +622,7 @@ fn a_server_restarted_mid_batch_loses_no_job() {
         let Ok(s) = autopen_fleet::status::status(&opts) else {
             continue;
         };
-        for j in s.jobs.iter().filter(|j| j.state == JobState::Interrupted) {
-            let out = Command::new(BIN)
-                .args(["fleet", "redo", &j.record.id, "--nats", &server.url()])
-                .output()
-                .unwrap();
-            redone.push((
-                j.record.id.clone(),
-                out.status.success(),
-                String::from_utf8_lossy(&out.stderr).to_string(),
-            ));
-        }
+        redone.extend(redo_interrupted(&s, &server.url()));
         let offline: Vec<&str> = s
             .plotters
             .iter()
@@ -834,7 +846,12 @@ fn killed_worker_killed_plotter_and_server_restart_draw_no_card_twice() {
     let mut server = Server::new(dir.path());
     server.start();
     let opts = server.options();
-    let mut sims: Vec<Option<PtySim>> = plotters(&m).into_iter().map(Some).collect();
+    // p2 plays ten times slower, so that it is killed in the middle of a card (at the
+    // others' speed a whole card takes less than a status poll)
+    let mut sims: Vec<Option<PtySim>> = [SPEEDUP, SPEEDUP / 10.0, SPEEDUP]
+        .into_iter()
+        .map(|x| Some(PtySim::spawn(Sim::new(profile::sim_config(&m)), x).expect("a pty")))
+        .collect();
     let names = ["p1", "p2", "p3"];
     let path = |k: usize, sims: &[Option<PtySim>]| sims[k].as_ref().unwrap().path().to_string();
     submit(&server.url(), &manifest);
@@ -880,17 +897,7 @@ fn killed_worker_killed_plotter_and_server_restart_draw_no_card_twice() {
         let Ok(s) = autopen_fleet::status::status(&opts) else {
             continue;
         };
-        for j in s.jobs.iter().filter(|j| j.state == JobState::Interrupted) {
-            let out = Command::new(BIN)
-                .args(["fleet", "redo", &j.record.id, "--nats", &server.url()])
-                .output()
-                .unwrap();
-            redone.push((
-                j.record.id.clone(),
-                out.status.success(),
-                String::from_utf8_lossy(&out.stderr).to_string(),
-            ));
-        }
+        redone.extend(redo_interrupted(&s, &server.url()));
         if count(&s, JobState::Done) == 20 {
             break s;
         }
@@ -925,12 +932,23 @@ fn killed_worker_killed_plotter_and_server_restart_draw_no_card_twice() {
         let files: Vec<String> = j.record.sheets.iter().map(|s| s.file.clone()).collect();
         let want = single_run(&manifest, &files, &m);
         jobs_mm += drawn_mm(&want);
-        let times: usize = drawn.iter().map(|d| occurrences(d, &want)).sum();
+        let on = |k: usize| occurrences(&drawn[k], &want);
+        let own = names
+            .iter()
+            .position(|n| j.record.plotter.as_deref() == Some(*n))
+            .expect("the plotter that did it");
+        let elsewhere: usize = (0..3).filter(|&k| k != own).map(on).sum();
+        assert_eq!(
+            elsewhere, 0,
+            "{}: drawn whole on another plotter too",
+            j.record.id
+        );
         if j.record.id == worker_victim && resumed {
-            // resumed on its own paper: in two pieces, never whole elsewhere
-            assert_eq!(times, 0, "{}: drawn whole besides its resume", j.record.id);
+            // resumed on its own paper: whole there when it stopped between two
+            // strokes, in two pieces when it stopped within one
+            assert!(on(own) <= 1, "{}: drawn {} times", j.record.id, on(own));
         } else {
-            assert_eq!(times, 1, "{}: drawn {times} times", j.record.id);
+            assert_eq!(on(own), 1, "{}: drawn {} times", j.record.id, on(own));
         }
     }
     // nothing drawn twice: beyond the jobs, only the part of a card on the killed plotter
