@@ -23,7 +23,7 @@
 //! Images are autopen's own renderer at 40 px x-height with a 0.08 x-height black pen.
 //!
 //! Run: `cargo run --release --example bench_legibility -- [--seeds N] [--psm N]
-//! [--style PATH]... [--hands-only] [--writers-only] [--names] [--keep DIR]`. Tesseract must be
+//! [--style PATH]... [--hand NAME]... [--hands-only] [--writers-only] [--names] [--keep DIR]`. Tesseract must be
 //! installed (`apt-get install tesseract-ocr tesseract-ocr-eng`); it is not part of
 //! `cargo test`. With `AUTOPEN_VERBOSE` set, every reading is printed beside its text.
 
@@ -52,6 +52,8 @@ struct Args {
     writers: bool,
     keep: Option<PathBuf>,
     names: bool,
+    /// Built-in hands to measure (`--hand NAME`, repeatable); empty: all of them.
+    only: Vec<String>,
 }
 
 fn parse_args() -> Result<Args, String> {
@@ -63,6 +65,7 @@ fn parse_args() -> Result<Args, String> {
         writers: true,
         keep: None,
         names: false,
+        only: Vec::new(),
     };
     let mut it = std::env::args().skip(1);
     while let Some(arg) = it.next() {
@@ -72,6 +75,7 @@ fn parse_args() -> Result<Args, String> {
             "--psm" => a.psm = value("--psm")?.parse().map_err(|e| format!("{e}"))?,
             "--style" => a.styles.push(PathBuf::from(value("--style")?)),
             "--keep" => a.keep = Some(PathBuf::from(value("--keep")?)),
+            "--hand" => a.only.push(value("--hand")?),
             "--hands-only" => a.writers = false,
             "--writers-only" => a.hands = false,
             "--names" => {
@@ -132,11 +136,17 @@ fn read_all_in(
     Ok(readings)
 }
 
-/// The hands to measure: the built-in ones, then the given style files.
-fn hands(extra: &[PathBuf]) -> Result<Vec<(String, Style)>, Box<dyn std::error::Error>> {
+/// The hands to measure: the built-in ones (those named in `only`, all when it is empty;
+/// `--hand none` names none), then the given style files.
+fn hands(
+    only: &[String],
+    extra: &[PathBuf],
+) -> Result<Vec<(String, Style)>, Box<dyn std::error::Error>> {
     let mut out = Vec::new();
     for (name, style) in autopen::style::builtin::all()? {
-        out.push((name.to_string(), style));
+        if only.is_empty() || only.iter().any(|o| o == name) {
+            out.push((name.to_string(), style));
+        }
     }
     for p in extra {
         // As `autopen write --style PATH` loads it: with the letters it composes.
@@ -368,14 +378,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let t0 = std::time::Instant::now();
     let fallback = autopen::style::builtin::style()?;
     if args.hands {
-        let hands = hands(&args.styles)?;
+        let hands = hands(&args.only, &args.styles)?;
         let names: Vec<String> = hands.iter().map(|(n, _)| n.clone()).collect();
         let jobs = hand_jobs(&hands, &fallback, args.seeds)?;
         let readings = read_all(&jobs, args.psm, args.keep.as_deref())?;
         print_hands(&jobs, &readings, &names);
     }
     if args.names {
-        let hands = hands(&args.styles)?;
+        let hands = hands(&args.only, &args.styles)?;
         let names: Vec<String> = hands.iter().map(|(n, _)| n.clone()).collect();
         let jobs = name_jobs(&hands, args.seeds)?;
         let readings = read_all_in(&jobs, args.psm, args.keep.as_deref(), NAME_LANGUAGES)?;

@@ -78,3 +78,33 @@ fn a_word_label_its_ink_cannot_hold_is_reported_not_fatal() {
     assert!(report.labelled_accepted >= 180, "{report:?}");
     assert!(autopen::style::train::train(&inks, &Default::default()).is_ok());
 }
+
+/// Share of the `t`s cut from ostrowski's words that keep a crossing (a second pen-down
+/// component), and of the `i`s that keep their dot.
+fn crossed_and_dotted(inks: &[Ink]) -> (f64, f64) {
+    let s = autopen::style::samples::extract(inks);
+    let share = |c: char| {
+        let of: Vec<_> = s
+            .instances
+            .iter()
+            .filter(|i| i.ch == c && i.context == autopen::style::samples::Context::Word)
+            .collect();
+        of.iter().filter(|i| i.components.len() >= 2).count() as f64 / of.len().max(1) as f64
+    };
+    (share('t'), share('i'))
+}
+
+#[test]
+fn ostrowski_keeps_his_t_crossings_and_i_dots() {
+    let Some(data) = autopen_eval::data::for_test("ostrowski_keeps_his_t_crossings") else {
+        return;
+    };
+    let mut inks = read(&data, "ostrowski");
+    align_inks(&mut inks, &AlignOptions::default());
+    // His crossing over "th" is as long as both letters and the bar of a last `t` ends
+    // where the word does: before, 12 of his 49 `t`s had none (the bar was dropped or
+    // given to a neighbour).
+    let (t, i) = crossed_and_dotted(&inks);
+    assert!(t >= 0.9, "{:.0}% of his t keep a crossing", 100.0 * t);
+    assert!(i >= 0.85, "{:.0}% of his i keep a dot", 100.0 * i);
+}

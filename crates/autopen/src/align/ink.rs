@@ -372,20 +372,42 @@ struct PathPoint {
 
 /// Which of a word's strokes (in writing order) are delayed: short strokes that lie left
 /// of ink already written by more than a third of an x-height (an i dot, a t bar added
-/// after the letters to its right). The first stroke never is.
+/// after the letters to its right), and bars ([`is_bar`]) drawn back over ink already
+/// written: a t crossing over "th" is as long as two letters, and the bar of a word's last
+/// `t` ends where the word does. The first stroke never is.
 fn delayed_strokes(pieces: &[&[Point]], xh: f64) -> Vec<bool> {
     let mut right = f64::NEG_INFINITY;
     pieces
         .iter()
         .map(|s| {
-            let (_, hi) = x_extent(s);
-            let late = right.is_finite() && hi < right - xh / 3.0 && length(s) < 1.5 * xh;
+            let (lo, hi) = x_extent(s);
+            let short = hi < right - xh / 3.0 && length(s) < 1.5 * xh;
+            let bar = is_bar(s, xh) && lo < right - xh / 2.0 && hi < right + xh / 4.0;
+            let late = right.is_finite() && (short || bar);
             if !late {
                 right = right.max(hi);
             }
             late
         })
         .collect()
+}
+
+/// Longest bar a writer crosses letters with, in x-heights (ostrowski's over "th": 3).
+const BAR_LENGTH: f64 = 4.0;
+/// How much longer than its chord a bar may be: ostrowski's bars end in a hook (1.1 to
+/// 1.25 times their chord); an arc of 140° is 1.3 times its chord.
+const BAR_STRAIGHTNESS: f64 = 1.3;
+
+/// Whether a stroke is a bar: nearly straight (its length within [`BAR_STRAIGHTNESS`] of
+/// its chord), at least twice as wide as it is high, and no longer than [`BAR_LENGTH`].
+fn is_bar(s: &[Point], xh: f64) -> bool {
+    let (Some(a), Some(b)) = (s.first(), s.last()) else {
+        return false;
+    };
+    let (dx, dy) = ((b.x - a.x).abs(), (b.y - a.y).abs());
+    let chord = dx.hypot(dy);
+    let len = length(s);
+    chord > 0.0 && len < BAR_STRAIGHTNESS * chord && dx > 2.0 * dy && len < BAR_LENGTH * xh
 }
 
 /// Cut a word's strokes (writing order) into the letters of `chars`.
@@ -827,9 +849,13 @@ fn length_term(len: f64, t: &Template) -> f64 {
     LENGTH_WEIGHT * r * r
 }
 
+/// Letters crossed by a bar ([`is_bar`]) among [`DELAYED_LETTERS`].
+const BAR_LETTERS: &str = "tfxTFEJ";
+
 /// Give each delayed stroke to the letter it lies over: of the letters whose ink overlaps
-/// its middle, one that takes delayed strokes ([`DELAYED_LETTERS`]) first, else the one it
-/// overlaps most, else the nearest.
+/// its middle (or, for a bar, any of it), one that takes delayed strokes
+/// ([`DELAYED_LETTERS`]; [`BAR_LETTERS`] for a bar, so that the i of "with" keeps its dot
+/// and the t its crossing) first, else the one it overlaps most, else the nearest.
 fn assign_marks(
     chars: &[char],
     letters: &mut [Vec<Range>],
@@ -853,13 +879,15 @@ fn assign_marks(
         .collect();
     for &(k, (lo, hi)) in marks {
         let mid = (lo + hi) / 2.0;
-        let near = |e: &(f64, f64)| mid >= e.0 - 0.2 * xh && mid <= e.1 + 0.2 * xh;
+        let bar = is_bar(pieces[k], xh) && hi - lo > xh / 2.0;
         let overlap = |e: &(f64, f64)| hi.min(e.1) - lo.max(e.0);
+        let near = |e: &(f64, f64)| {
+            (mid >= e.0 - 0.2 * xh && mid <= e.1 + 0.2 * xh) || (bar && overlap(e) > 0.0)
+        };
+        let takes = |c: char| DELAYED_LETTERS.contains(c) && (!bar || BAR_LETTERS.contains(c));
         let dist = |e: &(f64, f64)| (mid - (e.0 + e.1) / 2.0).abs();
         let pick = (0..letters.len())
-            .filter(|&l| {
-                extents[l].as_ref().is_some_and(near) && DELAYED_LETTERS.contains(chars[l])
-            })
+            .filter(|&l| extents[l].as_ref().is_some_and(near) && takes(chars[l]))
             .min_by(|&a, &b| {
                 dist(extents[a].as_ref().unwrap_or(&(0.0, 0.0)))
                     .total_cmp(&dist(extents[b].as_ref().unwrap_or(&(0.0, 0.0))))
@@ -879,5 +907,35 @@ fn assign_marks(
         if let Some(l) = pick {
             letters[l].push(Range::whole_stroke(k, pieces[k].len()));
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn stroke(pts: &[(f64, f64)]) -> Vec<Point> {
+        pts.iter().map(|&(x, y)| Point::new(x, y)).collect()
+    }
+
+    #[test]
+    fn a_long_t_crossing_and_a_last_t_bar_are_delayed_a_next_letter_is_not() {
+        // "then": the word in one stroke, then a bar over "th", 2.7 x-heights long.
+        let word = stroke(&[(0.0, 0.0), (0.3, -1.8), (0.6, 0.0), (1.5, -1.8), (4.3, 0.0)]);
+        let bar = stroke(&[(-0.1, -1.0), (1.2, -1.05), (2.6, -1.1)]);
+        assert_eq!(delayed_strokes(&[&word, &bar], 1.0), vec![false, true]);
+        // The same ending in a hook (1.2 times its chord).
+        let hooked = stroke(&[(-0.1, -1.0), (1.2, -1.05), (2.6, -1.1), (2.4, -0.8)]);
+        assert_eq!(delayed_strokes(&[&word, &hooked], 1.0), vec![false, true]);
+        // "to": the bar ends where the o does.
+        let to = stroke(&[(0.0, -1.5), (0.2, 0.0), (1.0, -0.9), (1.6, -0.5)]);
+        let bar = stroke(&[(0.1, -1.0), (1.6, -1.1)]);
+        assert_eq!(delayed_strokes(&[&to, &bar], 1.0), vec![false, true]);
+        // A straight stroke going on to the right is the next letter's, not a bar.
+        let next = stroke(&[(1.2, -0.5), (2.8, -0.5)]);
+        assert_eq!(delayed_strokes(&[&to, &next], 1.0), vec![false, false]);
+        // A bent stroke back over the word is not a bar.
+        let hook = stroke(&[(0.1, -1.0), (0.8, -2.0), (1.5, -1.0)]);
+        assert!(!is_bar(&hook, 1.0));
     }
 }

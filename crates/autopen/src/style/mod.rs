@@ -108,8 +108,9 @@ pub struct Style {
     pub training: train::TrainingRecord,
     /// How much of a chosen sample's own shape a new letter keeps (the weight of the
     /// writer's instance in Eq. 6's α): faithfulness against legibility. A trained style
-    /// imitates its writer ([`IMITATE_INSTANCE_WEIGHT`]: 0.5 brings every shared writer's
-    /// letters to a realism AUC of 0.60 or under); a style without it, as the built-in
+    /// imitates its writer ([`IMITATE_INSTANCE_WEIGHT`]: 0.7 brings every shared writer's
+    /// letters to a realism AUC under 0.60 over seeds: jhkim 0.56–0.59, where 0.5 left him at
+    /// 0.58–0.60); a style without it, as the built-in
     /// hands, reads well ([`crate::synth::glyph::INSTANCE_WEIGHT`], 0.2: smoother letters
     /// that lose the printed hand no legibility).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -127,7 +128,7 @@ pub type JoinsByStart = std::collections::HashMap<u8, Vec<(char, Option<u8>, Str
 
 /// The instance weight of a trained style: it imitates its writer (see
 /// [`Style::instance_weight`]).
-pub const IMITATE_INSTANCE_WEIGHT: f64 = 0.5;
+pub const IMITATE_INSTANCE_WEIGHT: f64 = 0.7;
 
 /// The lazily built [`JoinsByStart`] of a style; all indexes compare equal.
 #[derive(Debug, Default)]
