@@ -366,6 +366,10 @@ pub fn complete(style: &mut Style, donors: &[&Style], chars: &[char]) -> Vec<cha
         borrowed.push(c);
     }
     credit_writers(style, donors, &credit);
+    // A borrowed mark was scaled by the hands' capitals; it is placed by this hand's lines.
+    if borrowed.iter().any(|c| super::punct::FITTED.contains(*c)) {
+        super::punct::fit(style);
+    }
     borrowed
 }
 

@@ -44,6 +44,9 @@ pub const DRAWN: &str = "ßþÞðŋŊſ£§";
 /// the characters added. Characters the style has (its writer wrote them, or they were
 /// borrowed) are kept.
 pub fn complete(style: &mut Style) -> Vec<char> {
+    // Marks first: the composed ones (curly quotes, `¿`, the dots of `÷` and `…`) are
+    // drawn from them.
+    super::punct::fit(style);
     let mut added = Vec::new();
     if let Some(drawn) = drawn_style() {
         let want: Vec<char> = DRAWN.chars().collect();
@@ -447,7 +450,7 @@ fn mapped(v: &Variant, f: &dyn Fn(Point) -> Point) -> Variant {
 
 /// Modes brought back to unit length, their variances and the instances' coordinates
 /// rescaled to describe the same shapes.
-fn renormalized(mut v: Variant) -> Variant {
+pub(super) fn renormalized(mut v: Variant) -> Variant {
     for (j, mode) in v.modes.iter_mut().enumerate() {
         let norm = mode.iter().map(|x| x * x).sum::<f64>().sqrt();
         if norm > 1e-12 {

@@ -18,6 +18,7 @@ pub mod lines;
 pub mod marks;
 pub mod model;
 pub mod pca;
+pub mod punct;
 pub mod samples;
 pub mod shape_context;
 pub mod spread;

@@ -31,6 +31,26 @@ const CURVE_STEP: f64 = 0.04;
 /// (a t's bar over its neighbour), letters may not run into each other.
 const MIN_GAP: f64 = -0.15;
 
+/// The least gap between the boxes of a mark and its neighbour, x-heights: a mark that
+/// overlaps its neighbour merges with it (`:` and `'` read as `"`, `."` as `:`).
+const MARK_GAP_MIN: f64 = 0.06;
+
+/// How much more than the writer's mean letter gap a mark may stand from its neighbour,
+/// x-heights: a comma or a bracket belongs to its word (a gap beside it of a word space
+/// reads as a mark standing alone).
+const MARK_GAP_OVER: f64 = 0.1;
+
+/// Whether a character is a mark (punctuation or a symbol), spaced by [`mark_gap`].
+fn is_mark(c: char) -> bool {
+    !c.is_alphanumeric() && !c.is_whitespace()
+}
+
+/// The gap beside a mark: the writer's gap `g` (with its bearings and noise), kept between
+/// [`MARK_GAP_MIN`] and the writer's mean letter gap `mean` plus [`MARK_GAP_OVER`].
+fn mark_gap(g: f64, mean: f64) -> f64 {
+    g.clamp(MARK_GAP_MIN, mean.max(MARK_GAP_MIN) + MARK_GAP_OVER)
+}
+
 /// How far a joining stroke stretches or shrinks horizontally to put the next letter at the
 /// writer's joined gap, as a share of its length. Mean word chamfer to the writers' held-out
 /// words over seeds 1–10, summed over the 10 kai writers (with half the gap noise), for 0
@@ -468,7 +488,12 @@ fn place_letters<R: Rng + ?Sized>(
                         extra(left_mean, pp.width()),
                         extra(pl.mean_width, b.width()),
                     );
-                    by_gap((gap.mean + bearing + noise - taken).max(MIN_GAP))
+                    let g = gap.mean + bearing + noise - taken;
+                    if is_mark(letters[pi].ch) || is_mark(letters[i].ch) {
+                        by_gap(mark_gap(g, gap.mean))
+                    } else {
+                        by_gap(g.max(MIN_GAP))
+                    }
                 }
             }
         };
@@ -952,6 +977,57 @@ mod tests {
             // most half its length.
             assert!(g_wide < 2.0 && g_tight > -2.0, "{g_wide} {g_tight}");
             assert!(g_wide - g_none < lig && g_none - g_tight < lig, "{lig}");
+        }
+    }
+}
+
+#[cfg(test)]
+mod mark_tests {
+    use super::*;
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+
+    /// The gap between the ink of the characters at `a` and `a + 1` of `word`, x-heights.
+    fn ink_gap(style: &Style, word: &str, a: usize, seed: u64) -> f64 {
+        let letters: Vec<Letter> = word
+            .chars()
+            .map(|ch| Letter {
+                ch,
+                style,
+                own: true,
+            })
+            .collect();
+        let w = compose(
+            &letters,
+            CursiveMode::Auto,
+            &mut ChaCha8Rng::seed_from_u64(seed),
+        );
+        let bx = |i: usize| {
+            crate::geom::polyline::bounds(
+                w.chars[i]
+                    .iter()
+                    .flat_map(|&(s, a, b)| w.strokes[s][a..=b].iter()),
+            )
+        };
+        bx(a + 1).min.x - bx(a).max.x
+    }
+
+    #[test]
+    fn marks_stand_close_to_their_word_and_apart_from_each_other_in_every_hand() {
+        for (name, style) in crate::style::builtin::all().expect("the built-in hands") {
+            let most = style.layout.letter_gap.mean.max(MARK_GAP_MIN) + MARK_GAP_OVER;
+            for seed in 0..10 {
+                // Nothing between a word and its comma or stop but a letter gap.
+                for (word, at) in [("Ada,", 2), ("yes!", 2), ("true?", 3), ("show).", 3)] {
+                    let g = ink_gap(&style, word, at, seed);
+                    assert!(g < most + 0.3, "{name} {word:?}: {g:.2} after the word");
+                }
+                // Two marks side by side never touch.
+                for (word, at) in [("k:'", 1), ("it.\"", 2), ("no?\"", 2), ("(x),", 2)] {
+                    let g = ink_gap(&style, word, at, seed);
+                    assert!(g > 0.0, "{name} {word:?}: marks {g:.2} apart");
+                }
+            }
         }
     }
 }
