@@ -474,3 +474,87 @@ fn a_profile_with_impossible_ebb_settings_is_refused_with_its_key() {
     .to_string();
     assert!(e.contains("speed"), "{e}");
 }
+
+/// A board whose motion engine stops taking moves from its queue (it answers, `QG` says
+/// the FIFO is full) is reported stalled within 5 s of the end of its last move, in
+/// virtual time and over a pseudo-terminal; once it runs again (it finishes what it
+/// held), `--resume` finishes the card on the same paper, drawing nothing twice.
+#[test]
+fn a_stalled_board_is_reported_within_5_s_and_the_job_resumes_once_it_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let m = axidraw();
+    let ebb = m.ebb.clone().unwrap();
+    let file = write_card(dir.path(), "axidraw-v3", "Ada and Grace");
+    let paths = card_paths(&file, &m);
+    let whole_mm = {
+        let mut whole = board(&m);
+        let mut link = EbbSimLink::new(&mut whole);
+        EbbJob::new(paths.clone(), &m, None)
+            .unwrap()
+            .run(&mut link, Start::Fresh, &mut Quiet)
+            .unwrap();
+        drawn_mm(&whole)
+    };
+    // in virtual time
+    let job = EbbJob::new(paths.clone(), &m, Some(&file)).unwrap();
+    let mut cfg = EbbSimConfig::for_machine(&ebb, Version(3, 0, 2));
+    cfg.freeze_after = Some(80);
+    let mut sim = EbbSim::new(cfg.clone());
+    let e = {
+        let mut link = EbbSimLink::new(&mut sim);
+        job.run(&mut link, Start::Fresh, &mut Quiet).unwrap_err()
+    };
+    let took = sim.now() - sim.last_motion_end();
+    eprintln!("virtual: after {took:.2} s: {e}");
+    assert!(matches!(e, DeviceError::Stalled { .. }), "{e}");
+    assert!(took < 5.0, "reported {took:.2} s after the last move");
+    assert!(e.to_string().contains("motion queue full"), "{e}");
+    sim.thaw();
+    sim.advance_to(sim.now() + 5.0, false);
+    let again = {
+        let mut link = EbbSimLink::new(&mut sim);
+        job.run(&mut link, Start::Resume, &mut Quiet).unwrap()
+    };
+    assert_eq!(again.outcome, Outcome::Completed, "{again:?}");
+    assert_stream_follows_the_reference(&sim, ebb.min_move);
+    assert_drawn_within_a_step(&sim, &paths, 1.0 / ebb.steps_per_mm);
+    assert!((drawn_mm(&sim) - whole_mm).abs() < 0.05, "drawn twice");
+    // over a pseudo-terminal, in (scaled) real time
+    let _ = std::fs::remove_file(autopen::device::journal::path_for(&file));
+    let speedup = 4.0;
+    let pty = EbbPty::spawn(EbbSim::new(cfg), speedup).unwrap();
+    let start = std::time::Instant::now();
+    let e = {
+        let mut link = SerialLink::open(pty.path(), 9600).unwrap();
+        job.run(&mut link, Start::Fresh, &mut Quiet).unwrap_err()
+    };
+    let wall = start.elapsed().as_secs_f64();
+    let board = pty.sim();
+    let last = board.lock().unwrap().last_motion_end() / speedup;
+    eprintln!("pty: after {:.2} s: {e}", wall - last);
+    assert!(matches!(e, DeviceError::Stalled { .. }), "{e}");
+    assert!(
+        wall - last < 5.0,
+        "reported {:.2} s after the last move",
+        wall - last
+    );
+    board.lock().unwrap().thaw();
+    std::thread::sleep(std::time::Duration::from_secs(2));
+    let again = {
+        let mut link = SerialLink::open(pty.path(), 9600).unwrap();
+        job.run(&mut link, Start::Resume, &mut Quiet).unwrap()
+    };
+    assert_eq!(again.outcome, Outcome::Completed, "{again:?}");
+    let b = board.lock().unwrap();
+    assert!(b.violations().is_empty(), "{:?}", b.violations());
+    assert!((drawn_mm(&b) - whole_mm).abs() < 0.05, "drawn twice");
+}
+
+/// Pen-down length a board drew, mm.
+fn drawn_mm(s: &EbbSim) -> f64 {
+    s.drawing()
+        .strokes
+        .iter()
+        .map(|k| autopen::geom::polyline::length(&k.points))
+        .sum()
+}

@@ -25,6 +25,10 @@ use std::time::Duration;
 const REPLY_TIMEOUT: f64 = 1.0;
 /// Longest gap between two reads of the button while the board is busy, s.
 const BUTTON_POLL: f64 = 0.05;
+/// Seconds the board's queue may stay full after every move it was given should have
+/// ended (the prediction runs within a fraction of a percent of the board's time)
+/// before it is reported stalled: the report comes within 5 s of its last progress.
+const STALL_TIMEOUT: f64 = 4.0;
 
 /// The ports that look like an EBB: its USB id, or a description naming it.
 pub fn ebb_ports(ports: &[PortInfo]) -> Vec<PortInfo> {
@@ -218,6 +222,7 @@ impl<'l> Board<'l> {
     /// Wait until the FIFO has room for one more motion command (or the button was
     /// pressed), waking when the executing command should end, at least every 50 ms.
     fn wait_for_room(&mut self) -> Result<General, DeviceError> {
+        let mut overdue_since = None;
         loop {
             let g = self.general()?;
             let now = self.now();
@@ -230,9 +235,38 @@ impl<'l> Board<'l> {
                 }
                 return Ok(g);
             }
+            self.check_stall(g, now, &mut overdue_since)?;
             let wake = self.ends.front().map_or(0.002, |&e| e - now);
             self.pause_for(wake.clamp(0.001, BUTTON_POLL))?;
         }
+    }
+
+    /// A full queue when every move given should have ended (`overdue_since`: since
+    /// when it is so): stalled once that lasts [`STALL_TIMEOUT`], naming what the board
+    /// said. The journal covers what was sent, so the job resumes once the board runs.
+    fn check_stall(
+        &self,
+        g: General,
+        now: f64,
+        overdue_since: &mut Option<f64>,
+    ) -> Result<(), DeviceError> {
+        if !self.ends.is_empty() {
+            *overdue_since = None;
+            return Ok(());
+        }
+        let since = *overdue_since.get_or_insert(now);
+        if now - since <= STALL_TIMEOUT {
+            return Ok(());
+        }
+        Err(DeviceError::Stalled {
+            port: self.link.name(),
+            seconds: now - since,
+            seen: format!(
+                "the board's motion queue full (QG {:02X}) after its moves should have ended",
+                g.0
+            ),
+            held: 1 + usize::from(g.0 & 0x08 != 0),
+        })
     }
 
     /// Queue a motion command, predicting when it will end.

@@ -27,6 +27,10 @@ pub struct EbbSimConfig {
     pub axes: Axes,
     /// Press the PRG button once this many motion commands have been queued.
     pub button_after: Option<u64>,
+    /// Once this many motion commands have been queued, stop taking commands from the
+    /// FIFO (a stuck motion engine): the one executing finishes, the next waits there,
+    /// and `QG` keeps saying the FIFO is full, until [`EbbSim::thaw`].
+    pub freeze_after: Option<u64>,
 }
 
 impl EbbSimConfig {
@@ -36,6 +40,7 @@ impl EbbSimConfig {
             firmware,
             axes: Axes::of(ebb),
             button_after: None,
+            freeze_after: None,
         }
     }
 }
@@ -106,6 +111,8 @@ pub struct EbbSim {
     violations: Vec<String>,
     motion_time: f64,
     last_motion_end: f64,
+    /// The motion engine is stuck ([`EbbSimConfig::freeze_after`]).
+    frozen: bool,
 }
 
 /// Replies of the legacy mode.
@@ -139,7 +146,15 @@ impl EbbSim {
             violations: Vec::new(),
             motion_time: 0.0,
             last_motion_end: 0.0,
+            frozen: false,
         }
+    }
+
+    /// Let a stuck motion engine go on: it executes what its FIFO holds.
+    pub fn thaw(&mut self) {
+        self.frozen = false;
+        self.start_next();
+        self.process();
     }
 
     /// Virtual seconds since the board started.
@@ -289,7 +304,7 @@ impl EbbSim {
 
     /// Start the command at the head of the FIFO, if any.
     fn start_next(&mut self) {
-        while self.running.is_none() {
+        while self.running.is_none() && !self.frozen {
             let Some(m) = self.fifo.pop_front() else {
                 return;
             };
@@ -454,13 +469,16 @@ impl EbbSim {
 
     /// One executing and the FIFO (one deep) taken.
     fn queue_full(&self) -> bool {
-        self.running.is_some() && !self.fifo.is_empty()
+        (self.running.is_some() || self.frozen) && !self.fifo.is_empty()
     }
 
     /// Queue a motion command (starting it when the board is idle).
     fn enqueue(&mut self, m: Motion) {
         self.queued += 1;
         self.fifo.push_back(m);
+        if self.cfg.freeze_after == Some(self.queued) {
+            self.frozen = true;
+        }
         if self.running.is_none() {
             self.start_next();
         }
@@ -792,6 +810,7 @@ mod tests {
                 geometry: Geometry::Mixed,
             },
             button_after: None,
+            freeze_after: None,
         })
     }
 
