@@ -55,7 +55,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     // The other shared writers with words: the ART and Princeton writers wrote lines (cut
     // into letters by their data or the transcript aligner), ostrowski words labelled
     // only by their text; aligned as `autopen train` aligns them.
-    let mut aligned = loaded.inks.clone();
+    let mut aligned: Vec<_> = loaded
+        .inks
+        .iter()
+        .filter(|i| {
+            i.writer
+                .as_deref()
+                .is_some_and(|w| OTHER_WRITERS.contains(&w))
+        })
+        .cloned()
+        .collect();
     align_inks(&mut aligned, &AlignOptions::default());
     let writers = KAI_WRITERS
         .iter()
