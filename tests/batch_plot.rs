@@ -128,6 +128,15 @@ fn a_whole_batch_draws_what_its_sheets_draw_one_by_one_and_is_not_plotted_twice(
     let o = run(batch_plot(&out, pty.path(), &[]));
     assert!(o.status.success(), "{}", text(&o));
     assert!(text(&o).contains("6 sheets plotted"), "{}", text(&o));
+    // Not a terminal, so the bar is hidden: each sheet's start and end still reach the log.
+    let log = String::from_utf8_lossy(&o.stderr);
+    for n in 1..=6 {
+        assert!(log.contains(&format!("[{n}/6] plotting")), "{log}");
+        assert!(
+            log.contains(&format!("[{n}/6]")) && log.contains("done"),
+            "{log}"
+        );
+    }
     // a plain run over a finished batch is refused; --resume has nothing left to do
     let again = run(batch_plot(&out, pty.path(), &[]));
     assert!(!again.status.success());

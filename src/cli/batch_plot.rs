@@ -2,7 +2,7 @@
 //! [`autopen::batch::plot`]); this file parses the arguments, asks for paper and shows the
 //! progress of the sheet and of the batch.
 
-use super::plot::{TermKeys, hms};
+use super::plot::{TermKeys, hms, say};
 use autopen::batch::plot::{
     self as bplot, BatchObserver, BatchPlotOptions, FeederLines, PaperFeed, PaperReady, SheetInfo,
 };
@@ -240,21 +240,24 @@ impl Progress for BatchBar {
     }
 
     fn message(&mut self, text: &str) {
-        self.bar.println(text);
+        say(&self.bar, text);
     }
 }
 
 impl BatchObserver for BatchBar {
     fn sheet_started(&mut self, sheet: &SheetInfo) {
         let how = if sheet.resume { "resuming" } else { "plotting" };
-        self.bar.println(format!(
-            "[{}/{}] {how} {} ({}, about {})",
-            sheet.number,
-            sheet.of,
-            sheet.label,
-            sheet.file.display(),
-            hms(sheet.plot_s)
-        ));
+        say(
+            &self.bar,
+            &format!(
+                "[{}/{}] {how} {} ({}, about {})",
+                sheet.number,
+                sheet.of,
+                sheet.label,
+                sheet.file.display(),
+                hms(sheet.plot_s)
+            ),
+        );
         self.bar.reset();
         self.sheet = Some(sheet.clone());
         self.keys = Some(TermKeys::new());
@@ -265,10 +268,10 @@ impl BatchObserver for BatchBar {
             k.finish();
         }
         if report.completed() {
-            self.bar.println(format!(
-                "[{}/{}] {} done",
-                sheet.number, sheet.of, sheet.label
-            ));
+            say(
+                &self.bar,
+                &format!("[{}/{}] {} done", sheet.number, sheet.of, sheet.label),
+            );
         }
     }
 }

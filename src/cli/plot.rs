@@ -268,11 +268,18 @@ impl Progress for TermProgress {
     /// Above the bar on a terminal; on standard error otherwise (a hidden bar prints
     /// nothing, and the controller's messages must not be lost in a log).
     fn message(&mut self, text: &str) {
-        if self.bar.is_hidden() {
-            eprintln!("{text}");
-        } else {
-            self.bar.println(text);
-        }
+        say(&self.bar, text);
+    }
+}
+
+/// Print a line above a progress bar on a terminal, on standard error otherwise: a hidden
+/// bar prints nothing, and the controller's messages and the sheets' progress must not be
+/// lost when the output goes to a log.
+pub fn say(bar: &indicatif::ProgressBar, text: &str) {
+    if bar.is_hidden() {
+        eprintln!("{text}");
+    } else {
+        bar.println(text);
     }
 }
 
