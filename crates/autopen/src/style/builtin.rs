@@ -55,7 +55,7 @@ pub const HANDS: [Hand; 4] = [
     },
     Hand {
         name: "cursive-ostrowski",
-        description: "fluent, right-slanted joined cursive of a native English writer (nineteen in twenty letter pairs joined); digits and marks of his own; reads worse by OCR than `cursive` (57% against 40% character error), so not the default cursive",
+        description: "fluent, right-slanted joined cursive of a native English writer (nineteen in twenty letter pairs joined); digits and marks of his own; reads worse by OCR than `cursive` (51% against 37% character error), so not the default cursive",
         writer: "ostrowski",
         source: "UNIPEN imp (Imperial College London), ostrowski: 194 isolated characters and 200 words labelled at word level, cut into letters by the transcript aligner",
         file: "config/styles/cursive-ostrowski.json",
