@@ -318,3 +318,65 @@ fn train_reads_scanned_sheet_pages_directly() {
     assert!(debug.join("page-1").join("page1-binarized.png").is_file());
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn train_preview_draws_the_pangram_above_the_writers_own_words_and_says_what_was_enough() {
+    let Some(data) = autopen_eval::data::for_test("train_preview") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("preview.png");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_autopen"))
+        .arg("train")
+        .arg(data.join("unipen/data"))
+        .args(["--writer", "0", "-o"])
+        .arg(dir.path().join("0.json"))
+        .arg("--preview")
+        .arg(&png)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        stdout.contains("and 12 of the writer's own words below it"),
+        "{stdout}"
+    );
+    // Writer 0 has letters, words and lines: enough; the summary says where every layout
+    // statistic came from.
+    assert!(stdout.contains("input: enough"), "{stdout}");
+    assert!(stdout.contains("layout learned: letter gap"), "{stdout}");
+    assert!(stdout.contains("defaulted: line spacing"), "{stdout}");
+    // Ink in the pangram's part of the picture and in the words' part below, the words
+    // set in rows (no more than a few rows of overlap-free ink: ink rows are separated).
+    let img = image::open(&png).unwrap().to_luma8();
+    let (w, h) = img.dimensions();
+    let dark_rows: Vec<bool> = (0..h)
+        .map(|y| (0..w).any(|x| img.get_pixel(x, y)[0] < 128))
+        .collect();
+    let inked = |a: u32, b: u32| (a..b).filter(|&y| dark_rows[y as usize]).count();
+    assert!(inked(0, h / 4) > 0, "no pangram at the top");
+    assert!(inked(3 * h / 4, h) > 0, "no words at the bottom");
+    // Blank bands between the rows: the words do not run into each other.
+    let bands = dark_rows.windows(2).filter(|p| p[0] && !p[1]).count();
+    assert!(bands >= 4, "{bands} separate bands of ink");
+}
+
+#[test]
+fn train_says_plainly_when_the_input_was_not_enough() {
+    let Some(data) = autopen_eval::data::for_test("train_not_enough") else {
+        return;
+    };
+    // A kai writer's boxed words have no lines: word spaces and line angles are defaults.
+    let style = style_of(&data, "jhkim", HandChoice::default());
+    let text = autopen::style::summary::summary(&style);
+    assert!(text.contains("input: NOT ENOUGH"), "{text}");
+    assert!(text.contains("no lines of several words"), "{text}");
+    assert!(
+        autopen::style::summary::verdict(&style).len() == 1,
+        "{text}"
+    );
+}

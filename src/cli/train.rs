@@ -126,11 +126,18 @@ pub fn run(a: TrainArgs) -> Result<()> {
     style.save(&a.output)?;
     print!("{}", autopen::style::summary::summary(&style));
     if let Some(p) = &a.preview {
-        write_preview(&style, &loaded.inks, p)?;
-        println!(
-            "drew a pangram in the style and the writer's own words in {}",
-            p.display()
-        );
+        let shown = write_preview(&style, &loaded.inks, p)?;
+        if shown == 0 {
+            println!(
+                "drew a pangram in the style in {} (the training ink has no words of the writer's own to show beside it)",
+                p.display()
+            );
+        } else {
+            println!(
+                "drew a pangram in the style and {shown} of the writer's own words below it in {}",
+                p.display()
+            );
+        }
     }
     println!("read {} files; wrote {}", loaded.files, a.output.display());
     Ok(())
@@ -277,15 +284,32 @@ fn align_lines(inks: &mut [autopen::ink::Ink], from_files: usize, a: &TrainArgs)
             report.labelled_words - report.labelled_accepted
         );
     }
+    // Words of lines (`… line 3 "…": word …`), not the words labelled on their own.
+    let line_rejections: Vec<String> = report
+        .rejected
+        .iter()
+        .filter(|r| {
+            r.split(": word ")
+                .next()
+                .is_some_and(|p| p.contains(" line "))
+        })
+        .cloned()
+        .collect();
     if report.lines > 0 || !report.failed_lines.is_empty() {
         println!(
-            "aligned {} lines to their text: {} words, {} kept ({} letters), {} left out (confidence < {} or a letter unlike the writer's)",
+            "aligned {} lines to their text: {} words, {} kept ({} letters), {} left out{}{}",
             report.lines,
             report.words,
             report.accepted,
             report.letters - report.word_letters,
             report.words - report.accepted,
-            a.min_confidence
+            left_out_why(&line_rejections, a.min_confidence),
+            match report.failed_lines.len() {
+                0 => String::new(),
+                n => format!(
+                    "; {n} lines not aligned at all (their ink cannot hold their text: listed above)"
+                ),
+            }
         );
     }
     for (name, c) in [("ink files", files), ("scanned sheets", sheets)] {
@@ -310,6 +334,28 @@ fn align_lines(inks: &mut [autopen::ink::Ink], from_files: usize, a: &TrainArgs)
         );
     }
     Ok(())
+}
+
+/// Why words were left out, counted: ` (12 aligned with confidence < 0.25, 3 with a letter
+/// unlike the writer's others)`, or nothing when none were.
+fn left_out_why(rejected: &[String], min_confidence: f64) -> String {
+    let unlike = rejected
+        .iter()
+        .filter(|r| r.contains(" is unlike "))
+        .count();
+    let low = rejected.len() - unlike;
+    let mut why = Vec::new();
+    if low > 0 {
+        why.push(format!("{low} aligned with confidence < {min_confidence}"));
+    }
+    if unlike > 0 {
+        why.push(format!("{unlike} with a letter unlike the writer's others"));
+    }
+    if why.is_empty() {
+        String::new()
+    } else {
+        format!(" ({})", why.join(", "))
+    }
 }
 
 /// Complete a trained style with the characters every built-in hand writes (a-z, A-Z,
@@ -369,19 +415,24 @@ pub fn list() -> Result<()> {
 const PANGRAM: &str = "The quick brown fox jumps over the lazy dog.";
 
 /// Most of the writer's own words `--preview` shows under the pangram.
-const PREVIEW_WORDS: usize = 8;
+const PREVIEW_WORDS: usize = 12;
 
 /// Gap between the pangram and the writer's words, and between those words, mm.
 const PREVIEW_GAP: f64 = 6.0;
 
+/// Letters that reach below the baseline: left out when finding a word's baseline.
+const DESCENDING: &str = "gjpqy,;()";
+
 /// Write `--preview`: the pangram in `style` (the command line's default page and size),
 /// and below it up to [`PREVIEW_WORDS`] words the writer wrote that went into training
-/// (words with letters), scaled to the same x-height, in one PNG.
+/// (words with letters, spread over the training ink, the longer first), scaled to the
+/// same x-height, on their baselines, in rows as wide as the pangram, in one PNG. Says
+/// how many of the writer's words it shows (none when the ink had no words).
 fn write_preview(
     style: &autopen::style::Style,
     inks: &[autopen::ink::Ink],
     path: &std::path::Path,
-) -> Result<()> {
+) -> Result<usize> {
     use autopen::geom::Point;
     use autopen::geom::polyline::bounds;
     let page = autopen::synth::page::PageOptions {
@@ -393,46 +444,138 @@ fn write_preview(
     let fallback = autopen::style::builtin::load(autopen::style::builtin::DEFAULT)?;
     let pages = autopen::synth::write(PANGRAM, style, Some(&fallback), &opts)?;
     let mut out = autopen::ink::Ink::new();
-    out.strokes = pages.into_iter().flat_map(|p| p.strokes).collect();
+    // The pangram fits one page; should it not, its first page (pages would overlap).
+    out.strokes = pages.into_iter().take(1).flat_map(|p| p.strokes).collect();
     let written = bounds(out.strokes.iter().flat_map(|s| &s.points));
     let scale = if style.layout.x_height_mm > 0.0 {
         x_height / style.layout.x_height_mm
     } else {
         1.0
     };
-    let mut x = written.min.x;
-    let y = written.max.y + PREVIEW_GAP;
-    for word in own_words(inks).into_iter().take(PREVIEW_WORDS) {
-        let b = bounds(word.iter().flatten());
-        for piece in &word {
-            let points = piece
-                .iter()
-                .map(|p| Point::new(x + (p.x - b.min.x) * scale, y + (p.y - b.min.y) * scale))
-                .collect();
-            out.strokes.push(autopen::ink::Stroke {
-                points,
-                times: None,
-            });
+    let words = own_words(inks);
+    let shown = words.len();
+    let width = (written.max.x - written.min.x).max(PREVIEW_ROW_X * x_height);
+    let rows = preview_rows(&words, scale, width);
+    let mut baseline = written.max.y + PREVIEW_GAP;
+    for row in rows {
+        // Room for the tallest ascender of this row under the deepest descender above.
+        let ascent = row.iter().map(|w| w.ascent * scale).fold(0.0, f64::max);
+        baseline += ascent;
+        let mut x = written.min.x;
+        for word in &row {
+            for piece in &word.pieces {
+                let points = piece
+                    .iter()
+                    .map(|p| {
+                        let px = x + (p.x - word.left) * scale;
+                        Point::new(px, baseline + (p.y - word.baseline) * scale)
+                    })
+                    .collect();
+                out.strokes.push(autopen::ink::Stroke {
+                    points,
+                    times: None,
+                });
+            }
+            x += word.width * scale + PREVIEW_GAP;
         }
-        x += (b.max.x - b.min.x) * scale + PREVIEW_GAP;
+        let descent = row.iter().map(|w| w.descent * scale).fold(0.0, f64::max);
+        baseline += descent + PREVIEW_GAP;
     }
-    autopen::render::save(&out, path, &autopen::render::RenderOptions::default())
+    autopen::render::save(&out, path, &autopen::render::RenderOptions::default())?;
+    Ok(shown)
 }
 
-/// The words of the training ink that went into training (those with letters), each as
-/// its pen-down pieces.
-fn own_words(inks: &[autopen::ink::Ink]) -> Vec<Vec<Vec<autopen::geom::Point>>> {
-    let mut out = Vec::new();
+/// The writer's words are set in rows at least this many x-heights wide.
+const PREVIEW_ROW_X: f64 = 60.0;
+
+/// One of the writer's own words for the preview: its pen-down pieces, its baseline (page
+/// y of the bottom of its letters that stay on the line), its left end and width, and how
+/// far its ink reaches above and below the baseline (mm, as written).
+struct OwnWord {
+    pieces: Vec<Vec<autopen::geom::Point>>,
+    baseline: f64,
+    left: f64,
+    width: f64,
+    ascent: f64,
+    descent: f64,
+}
+
+/// The words in rows no wider than `width` mm once scaled by `scale` (a word wider than
+/// a row has a row of its own).
+fn preview_rows(words: &[OwnWord], scale: f64, width: f64) -> Vec<Vec<&OwnWord>> {
+    let mut rows: Vec<Vec<&OwnWord>> = Vec::new();
+    let mut x = 0.0;
+    for w in words {
+        let wide = w.width * scale;
+        match rows.last_mut() {
+            Some(row) if x + wide <= width => row.push(w),
+            _ => {
+                rows.push(vec![w]);
+                x = 0.0;
+            }
+        }
+        x += wide + PREVIEW_GAP;
+    }
+    rows
+}
+
+/// Up to [`PREVIEW_WORDS`] words of the training ink that went into training (those with
+/// letters): picked evenly over all of them (so from different files and lines), the
+/// longest of each stretch.
+fn own_words(inks: &[autopen::ink::Ink]) -> Vec<OwnWord> {
+    let mut all: Vec<(usize, OwnWord)> = Vec::new();
     for ink in inks {
         for (w, word) in ink.words.iter().enumerate() {
-            if ink.segments.iter().any(|s| s.word == Some(w)) {
-                out.push(
-                    ink.pieces(&word.ranges)
-                        .into_iter()
-                        .map(<[_]>::to_vec)
-                        .collect(),
-                );
+            let letters: Vec<&autopen::ink::Segment> = ink
+                .segments
+                .iter()
+                .filter(|s| s.word == Some(w) && s.kind == autopen::ink::SegmentKind::Char)
+                .collect();
+            if letters.is_empty() {
+                continue;
             }
+            let bottom = |s: &&autopen::ink::Segment| {
+                autopen::geom::polyline::bounds(ink.pieces(&s.ranges).into_iter().flatten())
+                    .max
+                    .y
+            };
+            let on_line: Vec<f64> = letters
+                .iter()
+                .filter(|s| !s.text.chars().any(|c| DESCENDING.contains(c)))
+                .map(bottom)
+                .collect();
+            let bottoms = if on_line.is_empty() {
+                letters.iter().map(bottom).collect()
+            } else {
+                on_line
+            };
+            let pieces: Vec<Vec<autopen::geom::Point>> = ink
+                .pieces(&word.ranges)
+                .into_iter()
+                .map(<[_]>::to_vec)
+                .collect();
+            let b = autopen::geom::polyline::bounds(pieces.iter().flatten());
+            let baseline = autopen::style::samples::median_of(bottoms);
+            all.push((
+                word.text.chars().count(),
+                OwnWord {
+                    pieces,
+                    baseline,
+                    left: b.min.x,
+                    width: b.max.x - b.min.x,
+                    ascent: (baseline - b.min.y).max(0.0),
+                    descent: (b.max.y - baseline).max(0.0),
+                },
+            ));
+        }
+    }
+    let stretch = all.len().div_ceil(PREVIEW_WORDS).max(1);
+    let mut out = Vec::new();
+    let mut rest = all.into_iter().peekable();
+    while rest.peek().is_some() {
+        let part: Vec<(usize, OwnWord)> = rest.by_ref().take(stretch).collect();
+        if let Some((_, w)) = part.into_iter().max_by_key(|(n, _)| *n) {
+            out.push(w);
         }
     }
     out

@@ -179,11 +179,30 @@ fn joins(s: &mut String, style: &Style) {
 /// it as thin: such a character varies by the hand's general variation, not its own.
 const FEW_SAMPLES: usize = 3;
 
+/// The layout statistics the quality line reports: field name (as
+/// [`super::layout::Layout::provenance`] knows it), what the summary calls it, and how
+/// many observations it was learned from (none kept for the sizes).
+fn layout_stats(l: &super::layout::Layout) -> [(&'static str, &'static str, Option<usize>); 9] {
+    [
+        ("letter_gap", "letter gap", Some(l.letter_gap.n)),
+        ("word_space", "word space", Some(l.word_space.n)),
+        ("word_slope_deg", "word slope", Some(l.word_slope_deg.n)),
+        ("line_angle_deg", "line angle", Some(l.line_angle_deg.n)),
+        ("line_spacing", "line spacing", Some(l.line_spacing.n)),
+        ("size_variation", "size variation", None),
+        ("ascender", "ascender", None),
+        ("descender", "descender", None),
+        ("capital", "capital height", None),
+    ]
+}
+
 /// How good the style is, in one place: the letters and digits with few samples of the
-/// writer's own, the ones borrowed, and the layout statistics that are defaults because
-/// the ink had none to measure (no words: no letter gaps; no lines of several words: no
-/// word spaces or line angles).
+/// writer's own, and every layout statistic by its provenance: learned (with its count of
+/// observations), bounded (measured outside what real writers do, from badly cut words,
+/// and held to the bound) or defaulted (the ink had none to measure: no words, no letter
+/// gaps; no lines of several words, no word spaces or line angles). Then [`verdict`].
 fn quality(s: &mut String, style: &Style) {
+    use super::layout::Provenance;
     let few: String = style
         .chars
         .iter()
@@ -195,35 +214,94 @@ fn quality(s: &mut String, style: &Style) {
         .map(|(c, _)| c.as_str())
         .collect();
     let l = &style.layout;
-    let stats = [
-        ("letter gap", l.letter_gap.n),
-        ("word space", l.word_space.n),
-        ("word slope", l.word_slope_deg.n),
-        ("line angle", l.line_angle_deg.n),
-        ("line spacing", l.line_spacing.n),
-    ];
-    let learned: Vec<String> = stats
-        .iter()
-        .filter(|(_, n)| *n > 0)
-        .map(|(name, n)| format!("{name} ({n})"))
-        .collect();
-    let defaulted: Vec<&str> = stats
-        .iter()
-        .filter(|(_, n)| *n == 0)
-        .map(|(name, _)| *name)
-        .collect();
+    let stats = layout_stats(l);
+    let with = |p: Provenance| -> Vec<String> {
+        stats
+            .iter()
+            .filter(|(f, _, _)| l.provenance(f) == p)
+            .map(|(_, name, n)| match n {
+                Some(n) if p != Provenance::Default => format!("{name} ({n})"),
+                _ => (*name).to_string(),
+            })
+            .collect()
+    };
+    let (learned, bounded, defaulted) = (
+        with(Provenance::Learned),
+        with(Provenance::Bounded),
+        with(Provenance::Default),
+    );
+    let names = |v: &[String]| list_or_none(&v.iter().map(String::as_str).collect::<Vec<_>>());
     let _ = writeln!(
         s,
-        "quality: {} letters and digits with fewer than {FEW_SAMPLES} samples of the writer's own{}; layout learned: {}; defaulted: {}",
+        "quality: {} letters and digits with fewer than {FEW_SAMPLES} samples of the writer's own{}; layout learned: {}; bounded to what writers do: {}; defaulted: {}",
         few.chars().count(),
         if few.is_empty() {
             String::new()
         } else {
             format!(" ({few})")
         },
-        list_or_none(&learned.iter().map(String::as_str).collect::<Vec<_>>()),
-        list_or_none(&defaulted)
+        names(&learned),
+        names(&bounded),
+        names(&defaulted)
     );
+    let v = verdict(style);
+    if v.is_empty() {
+        let _ = writeln!(s, "input: enough for a style of this writer's own");
+    } else {
+        let _ = writeln!(s, "input: NOT ENOUGH — {}", v.join("; "));
+    }
+    if !bounded.is_empty() {
+        let _ = writeln!(
+            s,
+            "note: {} measured outside what real writers do and held to the bound (an unusual hand, or words badly cut)",
+            stats
+                .iter()
+                .filter(|(f, _, _)| l.provenance(f) == Provenance::Bounded)
+                .map(|(_, name, _)| *name)
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+}
+
+/// Fewest of the 26 lower-case letters a style must have of its writer's own (not
+/// borrowed) before it counts as the writer's hand.
+const MIN_OWN_LOWER: usize = 20;
+
+/// What the input lacked, plainly, one item per shortfall (empty when it was enough): too
+/// few of the writer's own lower-case letters, no words (so no joins or letter spacing
+/// of their own), no lines of several words (word spaces and line angles are defaults).
+/// Statistics held to bounds are a note of their own: an unusual hand is not too little
+/// input.
+pub fn verdict(style: &Style) -> Vec<String> {
+    use super::layout::Provenance;
+    let mut out = Vec::new();
+    let own_lower = ('a'..='z')
+        .filter(|c| {
+            style
+                .chars
+                .get(&c.to_string())
+                .is_some_and(|m| m.borrowed.is_none())
+        })
+        .count();
+    if own_lower < MIN_OWN_LOWER {
+        out.push(format!(
+            "only {own_lower} of the 26 lower-case letters are the writer's own (the rest borrowed from the built-in hands): give samples of the others"
+        ));
+    }
+    let l = &style.layout;
+    if style.training.words == 0 {
+        out.push(
+            "no words: how the writer joins and spaces letters is a default; give words or lines with their text"
+                .into(),
+        );
+    } else if l.provenance("word_space") == Provenance::Default {
+        out.push(
+            "no lines of several words: word spaces and line angles are defaults; give lines of text with their transcript"
+                .into(),
+        );
+    }
+    out
 }
 
 /// `a, b, c`, or `none`.
