@@ -22,7 +22,9 @@ const CARD_TOO_TALL: [&str; 3] = ["sb1210", "writer01", "built-in cursive-ostrow
 
 /// Known open defects, held at their measured figure so that any other defect (or more of
 /// these) fails: AT&T crlmtchl's sentences have one word gap of 407 that is twice the usual
-/// (over three seeds). Open.
+/// (over three seeds): the gap before the lone digit of "bought 2" (seed 1: 7.75 mm against
+/// the page's median of 3.53 mm; the next widest, 6.8 mm, is not flagged), so the digit's
+/// placement as a word of its own, not the word spacing learned, is the cause. Open.
 const KNOWN_WIDE_GAPS: [(&str, usize); 1] = [("crlmtchl", 1)];
 
 fn check(name: &str, d: &StyleDefects, failures: &mut Vec<String>) {
