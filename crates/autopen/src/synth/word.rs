@@ -761,6 +761,33 @@ mod tests {
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
 
+    /// `word` composed from the style's own letters, with its seed.
+    pub(super) fn compose_own(
+        style: &Style,
+        word: &str,
+        mode: CursiveMode,
+        seed: u64,
+    ) -> WordShape {
+        let letters: Vec<Letter> = word
+            .chars()
+            .map(|ch| Letter {
+                ch,
+                style,
+                own: true,
+            })
+            .collect();
+        compose(&letters, mode, &mut ChaCha8Rng::seed_from_u64(seed))
+    }
+
+    /// The bounding box of the ink of character `i` of a composed word.
+    pub(super) fn char_bounds(w: &WordShape, i: usize) -> crate::geom::Rect {
+        crate::geom::polyline::bounds(
+            w.chars[i]
+                .iter()
+                .flat_map(|&(s, a, b)| w.strokes[s][a..=b].iter()),
+        )
+    }
+
     #[test]
     fn a_joined_letter_takes_a_form_the_writer_joined_with() {
         let Some(style) = crate::data::trained_for_test("a joined hand", "scoh") else {
@@ -938,26 +965,8 @@ mod tests {
         let (wide, none, tight) = (with_gap(Some(3.0)), with_gap(None), with_gap(Some(-3.0)));
         // The gap between the boxes of the two letters of "un", and the word's pen-downs.
         let gap = |style: &Style, seed: u64| {
-            let letters: Vec<Letter> = "un"
-                .chars()
-                .map(|ch| Letter {
-                    ch,
-                    style,
-                    own: true,
-                })
-                .collect();
-            let w = compose(
-                &letters,
-                CursiveMode::Always,
-                &mut ChaCha8Rng::seed_from_u64(seed),
-            );
-            let bx = |i: usize| {
-                crate::geom::polyline::bounds(
-                    w.chars[i]
-                        .iter()
-                        .flat_map(|&(s, a, b)| w.strokes[s][a..=b].iter()),
-                )
-            };
+            let w = compose_own(style, "un", CursiveMode::Always, seed);
+            let bx = |i: usize| char_bounds(&w, i);
             let lig = w.ligatures.first().map_or(0.0, |&(_, (s, a, b))| {
                 crate::geom::polyline::length(&w.strokes[s][a..=b])
             });
@@ -984,32 +993,11 @@ mod tests {
 #[cfg(test)]
 mod mark_tests {
     use super::*;
-    use rand::SeedableRng;
-    use rand_chacha::ChaCha8Rng;
 
     /// The gap between the ink of the characters at `a` and `a + 1` of `word`, x-heights.
     fn ink_gap(style: &Style, word: &str, a: usize, seed: u64) -> f64 {
-        let letters: Vec<Letter> = word
-            .chars()
-            .map(|ch| Letter {
-                ch,
-                style,
-                own: true,
-            })
-            .collect();
-        let w = compose(
-            &letters,
-            CursiveMode::Auto,
-            &mut ChaCha8Rng::seed_from_u64(seed),
-        );
-        let bx = |i: usize| {
-            crate::geom::polyline::bounds(
-                w.chars[i]
-                    .iter()
-                    .flat_map(|&(s, a, b)| w.strokes[s][a..=b].iter()),
-            )
-        };
-        bx(a + 1).min.x - bx(a).max.x
+        let w = super::tests::compose_own(style, word, CursiveMode::Auto, seed);
+        super::tests::char_bounds(&w, a + 1).min.x - super::tests::char_bounds(&w, a).max.x
     }
 
     #[test]
