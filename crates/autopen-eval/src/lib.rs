@@ -262,87 +262,34 @@ pub fn split_words(ink: &Ink, held: impl Fn(usize) -> bool) -> (Ink, Ink) {
 /// The part of `ink` made of the words with `is_held[w] == side` (and, on the `false` side,
 /// the segments outside words).
 fn subset(ink: &Ink, is_held: &[bool], side: bool) -> Ink {
-    let mut word_map = vec![None; ink.words.len()];
-    let mut next = 0;
-    for (w, &h) in is_held.iter().enumerate() {
-        if h == side {
-            word_map[w] = Some(next);
-            next += 1;
-        }
-    }
+    let word_map = word_map(is_held, side);
+    let kept = |w: usize| word_map.get(w).copied().flatten();
     let segments: Vec<_> = ink
         .segments
         .iter()
-        .filter(|s| match s.word {
-            Some(w) => word_map.get(w).copied().flatten().is_some(),
-            None => !side,
-        })
+        .filter(|s| s.word.map_or(!side, |w| kept(w).is_some()))
         .cloned()
         .collect();
     let words: Vec<&Span> = ink
         .words
         .iter()
         .enumerate()
-        .filter(|(w, _)| word_map[*w].is_some())
+        .filter(|(w, _)| kept(*w).is_some())
         .map(|(_, s)| s)
         .collect();
-    // The strokes used by what is kept.
-    let n = ink.strokes.len();
-    let mut used = vec![false; n];
-    let mut mark = |ranges: &[Range]| {
-        for r in ranges {
-            let to = r.to.stroke.min(n.saturating_sub(1));
-            if let Some(run) = used.get_mut(r.from.stroke..=to) {
-                run.fill(true);
-            }
-        }
-    };
-    for s in &segments {
-        mark(&s.ranges);
-    }
-    for w in &words {
-        mark(&w.ranges);
-    }
-    let mut stroke_map = vec![None; n];
-    let mut strokes = Vec::new();
-    for (i, s) in ink.strokes.iter().enumerate() {
-        if used[i] {
-            stroke_map[i] = Some(strokes.len());
-            strokes.push(s.clone());
-        }
-    }
-    // A range's ends are on used strokes by construction; strokes it skips over are dropped.
-    let remap_ref = |p: PointRef| {
-        stroke_map
-            .get(p.stroke)
-            .copied()
-            .flatten()
-            .map(|s| PointRef::new(s, p.point))
-    };
-    let remap = |ranges: &[Range]| -> Option<Vec<Range>> {
-        ranges
+    let used = used_strokes(
+        ink.strokes.len(),
+        segments
             .iter()
-            .map(|r| Some(Range::new(remap_ref(r.from)?, remap_ref(r.to)?)))
-            .collect()
-    };
-    let mut line_map = vec![None; ink.lines.len()];
-    let mut lines = Vec::new();
-    for (i, l) in ink.lines.iter().enumerate() {
-        let whole = l.ranges.iter().all(|r| {
-            (r.from.stroke..=r.to.stroke).all(|s| stroke_map.get(s).copied().flatten().is_some())
-        });
-        if whole && let Some(ranges) = remap(&l.ranges) {
-            line_map[i] = Some(lines.len());
-            lines.push(Span {
-                ranges,
-                ..l.clone()
-            });
-        }
-    }
-    let words: Vec<Span> = words
+            .map(|s| &s.ranges[..])
+            .chain(words.iter().map(|w| &w.ranges[..])),
+    );
+    let (strokes, stroke_map) = keep_strokes(ink, &used);
+    let (lines, line_map) = whole_lines(ink, &stroke_map);
+    let words = words
         .into_iter()
         .map(|w| Span {
-            ranges: remap(&w.ranges).unwrap_or_default(),
+            ranges: remap(&stroke_map, &w.ranges).unwrap_or_default(),
             line: w.line.and_then(|l| line_map.get(l).copied().flatten()),
             ..w.clone()
         })
@@ -350,8 +297,8 @@ fn subset(ink: &Ink, is_held: &[bool], side: bool) -> Ink {
     let segments = segments
         .into_iter()
         .map(|s| autopen::ink::Segment {
-            ranges: remap(&s.ranges).unwrap_or_default(),
-            word: s.word.and_then(|w| word_map.get(w).copied().flatten()),
+            ranges: remap(&stroke_map, &s.ranges).unwrap_or_default(),
+            word: s.word.and_then(kept),
             ..s
         })
         .collect();
@@ -368,6 +315,81 @@ fn subset(ink: &Ink, is_held: &[bool], side: bool) -> Ink {
         text: ink.text.clone(),
     }
 }
+
+/// The new index of every word on `side`, in order; `None` for the others.
+fn word_map(is_held: &[bool], side: bool) -> Vec<Option<usize>> {
+    let mut next = 0;
+    is_held
+        .iter()
+        .map(|&h| {
+            (h == side).then(|| {
+                next += 1;
+                next - 1
+            })
+        })
+        .collect()
+}
+
+/// Which of `n` strokes the ranges touch (every stroke from a range's first to its last).
+fn used_strokes<'a>(n: usize, ranges: impl Iterator<Item = &'a [Range]>) -> Vec<bool> {
+    let mut used = vec![false; n];
+    for r in ranges.flatten() {
+        let to = r.to.stroke.min(n.saturating_sub(1));
+        if let Some(run) = used.get_mut(r.from.stroke..=to) {
+            run.fill(true);
+        }
+    }
+    used
+}
+
+/// The used strokes, and each old stroke's new index.
+fn keep_strokes(ink: &Ink, used: &[bool]) -> (Vec<autopen::ink::Stroke>, Vec<Option<usize>>) {
+    let mut stroke_map = vec![None; ink.strokes.len()];
+    let mut strokes = Vec::new();
+    for (i, s) in ink.strokes.iter().enumerate() {
+        if used[i] {
+            stroke_map[i] = Some(strokes.len());
+            strokes.push(s.clone());
+        }
+    }
+    (strokes, stroke_map)
+}
+
+/// Ranges on the kept strokes; `None` when an end lies on a dropped stroke (a range's ends
+/// are on used strokes by construction; strokes it skips over are dropped).
+fn remap(stroke_map: &[Option<usize>], ranges: &[Range]) -> Option<Vec<Range>> {
+    let point = |p: PointRef| {
+        stroke_map
+            .get(p.stroke)
+            .copied()
+            .flatten()
+            .map(|s| PointRef::new(s, p.point))
+    };
+    ranges
+        .iter()
+        .map(|r| Some(Range::new(point(r.from)?, point(r.to)?)))
+        .collect()
+}
+
+/// The lines all of whose strokes are kept, remapped, and each old line's new index.
+fn whole_lines(ink: &Ink, stroke_map: &[Option<usize>]) -> (Vec<Span>, Vec<Option<usize>>) {
+    let mut line_map = vec![None; ink.lines.len()];
+    let mut lines = Vec::new();
+    for (i, l) in ink.lines.iter().enumerate() {
+        let whole = l.ranges.iter().all(|r| {
+            (r.from.stroke..=r.to.stroke).all(|s| stroke_map.get(s).copied().flatten().is_some())
+        });
+        if whole && let Some(ranges) = remap(stroke_map, &l.ranges) {
+            line_map[i] = Some(lines.len());
+            lines.push(Span {
+                ranges,
+                ..l.clone()
+            });
+        }
+    }
+    (lines, line_map)
+}
+
 /// The UNIPEN kai writers with words segmented letter by letter (issue 3): the first eight
 /// also have isolated-character sessions, `jspark` and `kclee` have words only.
 pub const KAI_WRITERS: [&str; 10] = [

@@ -83,6 +83,18 @@ struct LineJob {
     strokes: Vec<usize>,
 }
 
+impl LineJob {
+    /// The x-height of the job's ink as its text and the templates put it.
+    fn x_height(&self, ink: &Ink, templates: &Templates) -> f64 {
+        let strokes: Vec<&[Point]> = self
+            .strokes
+            .iter()
+            .map(|&s| ink.strokes[s].points.as_slice())
+            .collect();
+        ink::line_x_height(&self.text, &strokes, templates)
+    }
+}
+
 /// What an alignment job's text labels.
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Unit {
@@ -329,12 +341,7 @@ fn cut_letters(
     for (j, (job, result)) in jobs.iter().zip(results).enumerate() {
         let Ok(words) = result else { continue };
         let ink = &inks[job.ink];
-        let strokes: Vec<&[Point]> = job
-            .strokes
-            .iter()
-            .map(|&s| ink.strokes[s].points.as_slice())
-            .collect();
-        let xh = ink::line_x_height(&job.text, &strokes, start);
+        let xh = job.x_height(ink, start);
         for (wi, w) in words.iter().enumerate() {
             if w.confidence < opts.min_confidence {
                 continue;
@@ -370,12 +377,7 @@ fn reestimate(
     for (job, result) in jobs.iter().zip(results) {
         let Ok(words) = result else { continue };
         let ink = &inks[job.ink];
-        let strokes: Vec<&[Point]> = job
-            .strokes
-            .iter()
-            .map(|&s| ink.strokes[s].points.as_slice())
-            .collect();
-        let xh = ink::line_x_height(&job.text, &strokes, start);
+        let xh = job.x_height(ink, start);
         for w in words.iter().filter(|w| w.confidence >= opts.min_confidence) {
             for (c, ranges) in w.text.chars().zip(&w.letters) {
                 if let Some(t) = Template::of(&ink.pieces(ranges), xh) {
